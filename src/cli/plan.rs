@@ -1,0 +1,122 @@
+//! `lodplan plan` and `lodplan demo`: prepass, plan, table, JSON.
+
+use crate::atomic_file::write_atomically;
+use crate::lod::{build_plan, Plan, PrepassInfo, Stages, Visibility};
+use crate::prepass::{Backend, BackendChoice};
+use crate::scene::{load_scene, Formula, Scene};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct PlanOptions {
+    /// Rasterizer: the GPU when one opens (auto), the GPU or fail (gpu), the CPU (cpu).
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Resolution formula; overrides the scene's `plan.formula`.
+    #[arg(long, value_enum)]
+    pub formula: Option<Formula>,
+    /// Write zeros for timings, so that the same scene gives a byte-identical plan file.
+    #[arg(long)]
+    pub reproducible: bool,
+}
+
+/// Loads the scene at `path` and plans it: the library form of `lodplan plan`.
+pub fn plan_scene(path: &Path, options: &PlanOptions) -> Result<Plan> {
+    let mut scene = load_scene(path)?;
+    if let Some(formula) = options.formula {
+        scene.plan.formula = formula;
+    }
+    let (backend, fallback_reason, device_ms) = Backend::open(options.backend)?;
+    plan_loaded(&scene, &backend, fallback_reason, device_ms, options.reproducible)
+}
+
+/// Plans an already loaded scene on an opened backend.
+pub fn plan_loaded(
+    scene: &Scene,
+    backend: &Backend,
+    fallback_reason: Option<String>,
+    device_ms: f64,
+    reproducible: bool,
+) -> Result<Plan> {
+    let mut output = backend
+        .run(scene)
+        .with_context(|| format!("prepass of {}", scene.path.display()))?;
+    output.timings.device_ms += device_ms;
+    let info = PrepassInfo {
+        backend: backend.name().to_string(),
+        adapter: backend.adapter(),
+        fallback_reason,
+        raster: [scene.raster.width, scene.raster.height],
+        render: [scene.render.width, scene.render.height],
+        cameras: scene.cameras.len(),
+        formula: scene.plan.formula,
+        millis: 0.0,
+        stages: Stages::new(output.timings, 0.0),
+    };
+    let mut plan = build_plan(scene, &output, info);
+    if reproducible {
+        plan.prepass.millis = 0.0;
+        plan.prepass.stages = Stages::default();
+    }
+    Ok(plan)
+}
+
+pub(super) fn run_plan(scene: &Path, output: Option<&Path>, options: &PlanOptions) -> Result<()> {
+    let plan = plan_scene(scene, options)?;
+    print_plan(&plan);
+    if let Some(path) = output {
+        let mut json = serde_json::to_string_pretty(&plan)?;
+        json.push('\n');
+        write_atomically(path, json.as_bytes())?;
+        println!("plan written to {}", path.display());
+    }
+    Ok(())
+}
+
+fn megabytes(bytes: u64) -> f64 {
+    bytes as f64 / 1e6
+}
+
+fn print_plan(plan: &Plan) {
+    let p = &plan.prepass;
+    println!(
+        "prepass: {} on {}, raster {}x{} for render {}x{}, {} camera(s), {:.1} ms",
+        p.backend, p.adapter, p.raster[0], p.raster[1], p.render[0], p.render[1], p.cameras, p.millis
+    );
+    if let Some(reason) = &p.fallback_reason {
+        println!("  (no GPU: {reason})");
+    }
+    let name_width = plan.textures.iter().map(|t| t.name.len()).max().unwrap_or(7).max(7);
+    println!(
+        "{:<name_width$}  {:<10}  {:>11}  {:>11}  {:>9}  {:>9}  status",
+        "texture", "usage", "source", "planned", "MB before", "MB after"
+    );
+    for t in &plan.textures {
+        let status = match (t.status, t.limited_by) {
+            (Visibility::Unseen, _) => "unseen".to_string(),
+            (Visibility::Seen, None) => "seen".to_string(),
+            (Visibility::Seen, Some(limit)) => format!("seen, limited by {limit:?}"),
+        };
+        println!(
+            "{:<name_width$}  {:<10}  {:>11}  {:>11}  {:>9.3}  {:>9.3}  {status}",
+            t.name,
+            format!("{:?}", t.usage).to_lowercase(),
+            format!("{}x{}", t.reference[0], t.reference[1]),
+            format!("{}x{}", t.width, t.height),
+            megabytes(t.reference_bytes),
+            megabytes(t.bytes),
+        );
+    }
+    let totals = &plan.totals;
+    let ratio = totals.reference_texture_bytes as f64 / totals.texture_bytes.max(1) as f64;
+    println!(
+        "total texture memory: {:.3} MB -> {:.3} MB ({ratio:.2}x less)",
+        megabytes(totals.reference_texture_bytes),
+        megabytes(totals.texture_bytes)
+    );
+    for o in &plan.objects {
+        if o.status == Visibility::Unseen {
+            println!("object {:?} is not visible from any camera", o.name);
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! lodplan: plan the detail of precomputed content from a rasterization prepass.
+//!
+//! Data flow (see `ARCHITECTURE.md`): a [`scene::Scene`] is loaded and validated, turned into a
+//! [`prepass::DrawList`] (a flat triangle soup with per-vertex UVs already transformed by each
+//! material), rasterized by a [`prepass::Backend`] into one [`prepass::Frame`] per camera, and
+//! reduced by [`lod`] into a [`lod::Plan`].
+
+pub mod atomic_file;
+pub mod cli;
+pub mod lod;
+pub mod prepass;
+pub mod scene;

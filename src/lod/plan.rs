@@ -1,0 +1,251 @@
+//! The plan: what lodplan decided, as written to `plan.json`.
+
+use super::texture::{texture_requirements, Requirement};
+use crate::prepass::{PrepassOutput, StageTimings};
+use crate::scene::{PlanSettings, Scene, TextureSource, TextureUsage, UnseenPolicy};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub scene: String,
+    pub prepass: PrepassInfo,
+    pub textures: Vec<TexturePlan>,
+    pub objects: Vec<ObjectPlan>,
+    pub totals: Totals,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PrepassInfo {
+    /// `"gpu"` or `"cpu"`.
+    pub backend: String,
+    pub adapter: String,
+    /// Why `--backend auto` fell back to the CPU, when it did.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub fallback_reason: Option<String>,
+    pub raster: [u32; 2],
+    pub render: [u32; 2],
+    pub cameras: usize,
+    pub formula: crate::scene::Formula,
+    /// Total prepass time: device, setup, raster, readback and reduction.
+    pub millis: f64,
+    pub stages: Stages,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stages {
+    pub device_ms: f64,
+    pub setup_ms: f64,
+    pub raster_ms: f64,
+    pub readback_ms: f64,
+    pub reduce_ms: f64,
+}
+
+impl Stages {
+    pub fn new(t: StageTimings, reduce_ms: f64) -> Self {
+        Self {
+            device_ms: t.device_ms,
+            setup_ms: t.setup_ms,
+            raster_ms: t.raster_ms,
+            readback_ms: t.readback_ms,
+            reduce_ms,
+        }
+    }
+
+    pub fn total_ms(&self) -> f64 {
+        self.device_ms + self.setup_ms + self.raster_ms + self.readback_ms + self.reduce_ms
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Visibility {
+    Seen,
+    Unseen,
+}
+
+/// What bounded a planned size, when something other than the requirement did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureLimit {
+    /// The plan's `max_size`: the requirement was larger (or infinite).
+    MaxSize,
+    /// The image's own size: lodplan never upscales.
+    Source,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TexturePlan {
+    pub name: String,
+    pub usage: TextureUsage,
+    /// `"image"` or `"procedural"`.
+    pub kind: String,
+    /// The reference size: an image's native size, or `procedural_reference_size` squared.
+    pub reference: [u32; 2],
+    pub width: u32,
+    pub height: u32,
+    pub status: Visibility,
+    /// The continuous requirement before bias, rounding and clamping; `null` when infinite.
+    pub required: Option<[f64; 2]>,
+    pub bias: i32,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub limited_by: Option<TextureLimit>,
+    pub pixels: u64,
+    /// Uncompressed bytes, no mip chain, at `TextureUsage::bytes_per_texel`.
+    pub bytes: u64,
+    pub reference_bytes: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectPlan {
+    pub name: String,
+    pub status: Visibility,
+    pub pixels: u64,
+    /// Per-region subdivision levels (terrain); empty for meshes.
+    pub regions: Vec<RegionPlan>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RegionPlan {
+    pub index: u32,
+    pub level: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Totals {
+    pub texture_bytes: u64,
+    pub reference_texture_bytes: u64,
+}
+
+/// Turns prepass frames into a plan. `info.stages.reduce_ms` is filled in here.
+pub fn build_plan(scene: &Scene, output: &PrepassOutput, mut info: PrepassInfo) -> Plan {
+    let start = std::time::Instant::now();
+    let settings = &scene.plan;
+    let requirements = texture_requirements(scene, &output.frames, settings.formula);
+    let textures: Vec<TexturePlan> = scene
+        .textures
+        .iter()
+        .zip(requirements)
+        .map(|(texture, req)| plan_texture(texture, req, settings))
+        .collect();
+    let objects = object_visibility(scene, output);
+    info.stages.reduce_ms = crate::prepass::gpu::elapsed_ms(start);
+    info.millis = info.stages.total_ms();
+    let totals = Totals {
+        texture_bytes: textures.iter().map(|t| t.bytes).sum(),
+        reference_texture_bytes: textures.iter().map(|t| t.reference_bytes).sum(),
+    };
+    Plan {
+        scene: scene.path.display().to_string(),
+        prepass: info,
+        textures,
+        objects,
+        totals,
+    }
+}
+
+fn object_visibility(scene: &Scene, output: &PrepassOutput) -> Vec<ObjectPlan> {
+    let mut pixels = vec![0u64; scene.objects.len() + 1];
+    for frame in &output.frames {
+        for id in &frame.ids {
+            if let Some(p) = pixels.get_mut(id[0] as usize) {
+                *p += 1;
+            }
+        }
+    }
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(i, o)| ObjectPlan {
+            name: o.name.clone(),
+            status: visibility(pixels[i + 1]),
+            pixels: pixels[i + 1],
+            regions: Vec::new(),
+        })
+        .collect()
+}
+
+fn visibility(pixels: u64) -> Visibility {
+    if pixels > 0 {
+        Visibility::Seen
+    } else {
+        Visibility::Unseen
+    }
+}
+
+fn plan_texture(
+    texture: &crate::scene::Texture,
+    requirement: Option<Requirement>,
+    settings: &PlanSettings,
+) -> TexturePlan {
+    let (kind, reference, source) = match &texture.source {
+        TextureSource::Image { width, height, .. } => ("image", [*width, *height], Some([*width, *height])),
+        TextureSource::Procedural { .. } => {
+            let r = settings.procedural_reference_size;
+            ("procedural", [r, r], None)
+        }
+    };
+    let bias = settings.bias(texture.usage);
+    let mut limited_by = None;
+    let size = match requirement {
+        None => match settings.unseen {
+            UnseenPolicy::Min => [settings.min_size; 2],
+            UnseenPolicy::Reference => reference,
+        },
+        Some(req) => {
+            let factor = 2f64.powi(bias);
+            [req.width, req.height].map(|r| {
+                let (size, hit_max) = round_and_clamp(r * factor, settings);
+                if hit_max {
+                    limited_by = Some(TextureLimit::MaxSize);
+                }
+                size
+            })
+        }
+    };
+    let size = match source {
+        Some(src) if size[0] > src[0] || size[1] > src[1] => {
+            limited_by = Some(TextureLimit::Source);
+            [size[0].min(src[0]), size[1].min(src[1])]
+        }
+        _ => size,
+    };
+    let bytes_per_texel = texture.usage.bytes_per_texel();
+    let texels = |s: [u32; 2]| s[0] as u64 * s[1] as u64;
+    TexturePlan {
+        name: texture.name.clone(),
+        usage: texture.usage,
+        kind: kind.to_string(),
+        reference,
+        width: size[0],
+        height: size[1],
+        status: visibility(requirement.map_or(0, |r| r.pixels)),
+        required: requirement
+            .map(|r| [r.width, r.height])
+            .filter(|r| r.iter().all(|v| v.is_finite())),
+        bias,
+        limited_by,
+        pixels: requirement.map_or(0, |r| r.pixels),
+        bytes: texels(size) * bytes_per_texel,
+        reference_bytes: texels(reference) * bytes_per_texel,
+    }
+}
+
+/// Relative slack below which a requirement counts as the integer under it: f32 derivatives
+/// carry about 1e-7 of noise, which must not turn an exact 256 into 257.
+const ROUNDING_SLACK: f64 = 1e-5;
+
+/// Rounds a continuous size up (optionally to a power of two) and clamps it to
+/// `[min_size, max_size]`; says whether `max_size` bound it. NaN counts as infinite.
+fn round_and_clamp(size: f64, settings: &PlanSettings) -> (u32, bool) {
+    let max = settings.max_size as f64;
+    if size.is_nan() || size * (1.0 - ROUNDING_SLACK) > max {
+        return (settings.max_size, true);
+    }
+    let mut rounded = (size * (1.0 - ROUNDING_SLACK)).ceil().max(1.0) as u32;
+    if settings.power_of_two {
+        rounded = rounded.next_power_of_two();
+    }
+    let hit_max = rounded > settings.max_size;
+    (rounded.clamp(settings.min_size, settings.max_size), hit_max)
+}

@@ -1,0 +1,74 @@
+//! The draw list: every object of a scene as one flat triangle soup in world space.
+//!
+//! Triangles are expanded (three vertices each, no index buffer) so that per-triangle data
+//! (object, terrain region) rides along as flat vertex attributes, identical for both backends.
+
+use crate::scene::{Geometry, Scene, UvTransform};
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat2, Vec2};
+
+/// One corner of a prepass triangle. `uv` is already transformed by the material's
+/// `uv_transform`, so its screen-space derivatives are those every texture lookup sees.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub uv: [f32; 2],
+    /// Object index + 1 (0 marks "no object" in the id target).
+    pub object: u32,
+    /// Terrain region index; 0 for meshes.
+    pub region: u32,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct DrawList {
+    /// Three per triangle.
+    pub vertices: Vec<Vertex>,
+}
+
+impl DrawList {
+    pub fn from_scene(scene: &Scene) -> Self {
+        let mut vertices = Vec::new();
+        for (index, object) in scene.objects.iter().enumerate() {
+            let material = &scene.materials[object.material];
+            let uv_of = uv_mapper(material.uv_transform);
+            let id = index as u32 + 1;
+            let proxy;
+            let (mesh, regions) = match &object.geometry {
+                Geometry::Mesh(m) => (m, None),
+                Geometry::Terrain(t) => {
+                    proxy = t.proxy_mesh();
+                    (&proxy.0, Some(&proxy.1))
+                }
+            };
+            vertices.reserve(mesh.triangles.len() * 3);
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                let region = regions.map_or(0, |r| r[t]);
+                for &v in tri {
+                    let uv = mesh
+                        .uvs
+                        .as_ref()
+                        .map_or(Vec2::ZERO, |uvs| uv_of(uvs[v as usize]));
+                    vertices.push(Vertex {
+                        position: mesh.positions[v as usize].to_array(),
+                        uv: uv.to_array(),
+                        object: id,
+                        region,
+                    });
+                }
+            }
+        }
+        Self { vertices }
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.vertices.len() / 3
+    }
+}
+
+/// The affine map `uv -> R * (scale * uv) + offset` of a material.
+pub fn uv_mapper(t: UvTransform) -> impl Fn(Vec2) -> Vec2 {
+    let linear = Mat2::from_angle(t.rotation_deg.to_radians()) * Mat2::from_diagonal(t.scale.into());
+    let offset = Vec2::from(t.offset);
+    move |uv| linear * uv + offset
+}

@@ -1,0 +1,44 @@
+//! What one prepass view produces: per raster pixel, who is visible and its derivatives.
+
+/// Per-pixel prepass output, one array per render target (structure of arrays, as read back).
+///
+/// Derivatives are per *rendered* pixel: the raster-pixel differences are multiplied by
+/// `R_rast / R_rend` per axis (the paper's eq. 1-2 factor) before they are stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    /// `[object index + 1, region]`; object 0 means background.
+    pub ids: Vec<[u32; 2]>,
+    /// `[du/dx, dv/dx, du/dy, dv/dy]` of the material-transformed UV.
+    pub uv_derivatives: Vec<[f32; 4]>,
+    /// Singular values `[min, max]` of the world-position Jacobian: world units per rendered
+    /// pixel in the finest and the coarsest screen direction.
+    pub world_footprint: Vec<[f32; 2]>,
+}
+
+impl Frame {
+    pub fn empty(width: u32, height: u32) -> Self {
+        let n = (width * height) as usize;
+        Self {
+            width,
+            height,
+            ids: vec![[0, 0]; n],
+            uv_derivatives: vec![[0.0; 4]; n],
+            world_footprint: vec![[0.0; 2]; n],
+        }
+    }
+}
+
+/// Singular values of the 3x2 Jacobian `[dp/dx, dp/dy]`, smallest first. The same closed form
+/// runs in `shaders/prepass.wgsl`, so both backends store the same quantity.
+pub fn jacobian_singular_values(dx: [f32; 3], dy: [f32; 3]) -> [f32; 2] {
+    let dot = |a: [f32; 3], b: [f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (a, b, c) = (dot(dx, dx), dot(dx, dy), dot(dy, dy));
+    let mean = 0.5 * (a + c);
+    let spread = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    [
+        (mean - spread).max(0.0).sqrt(),
+        (mean + spread).max(0.0).sqrt(),
+    ]
+}

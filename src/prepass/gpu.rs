@@ -1,0 +1,347 @@
+//! The wgpu prepass: headless, one render pass into three colour targets plus depth.
+//!
+//! Target budget: Rg32Uint (8 B) + Rgba32Float (16 B) + Rg32Float (8 B) = 32 B per sample, exactly
+//! wgpu's default `max_color_attachment_bytes_per_sample`, so the pass runs on any adapter without
+//! splitting. The per-texture reduction runs on the CPU after readback (see `lod::texture`).
+
+use super::draw::{DrawList, Vertex};
+use super::frame::Frame;
+use super::StageTimings;
+use anyhow::{anyhow, bail, Context, Result};
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec2};
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+/// A device and queue on the first adapter wgpu offers (a real GPU, or Mesa's lavapipe).
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub adapter: wgpu::AdapterInfo,
+}
+
+impl GpuContext {
+    /// Opens a headless device, with every limit the adapter supports (large scenes need big
+    /// vertex buffers).
+    pub fn new() -> Result<Self> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            ..wgpu::InstanceDescriptor::new_without_display_handle_from_env()
+        });
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| anyhow!("no GPU adapter ({e}); install mesa-vulkan-drivers for lavapipe"))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("lodplan"),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .context("cannot open the GPU device")?;
+        Ok(Self {
+            device,
+            queue,
+            adapter: adapter.get_info(),
+        })
+    }
+
+    /// "name (backend, device type)", as reported in plans.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({:?}, {:?})",
+            self.adapter.name, self.adapter.backend, self.adapter.device_type
+        )
+    }
+
+    /// Copies mip level 0 of a 2D texture with texels of type `T` into a tightly packed vector.
+    pub fn read_texture<T: Pod>(&self, texture: &wgpu::Texture, mip_level: u32) -> Result<Vec<T>> {
+        let size = texture.size().mip_level_size(mip_level, texture.dimension());
+        let texel = std::mem::size_of::<T>() as u32;
+        let row = size.width * texel;
+        let padded_row = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: padded_row as u64 * size.height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded_row),
+                    rows_per_image: Some(size.height),
+                },
+            },
+            wgpu::Extent3d {
+                depth_or_array_layers: 1,
+                ..size
+            },
+        );
+        self.queue.submit([encoder.finish()]);
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .context("GPU readback did not finish")?;
+        rx.recv()
+            .context("GPU readback was dropped")?
+            .context("cannot map the GPU readback buffer")?;
+        let mapped = slice.get_mapped_range().context("cannot read the mapped buffer")?;
+        let mut out = Vec::with_capacity((size.width * size.height) as usize);
+        for r in 0..size.height as usize {
+            let start = r * padded_row as usize;
+            out.extend_from_slice(bytemuck::cast_slice(&mapped[start..start + row as usize]));
+        }
+        drop(mapped);
+        buffer.unmap();
+        Ok(out)
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct ViewUniform {
+    view_proj: [[f32; 4]; 4],
+    pixel_scale: [f32; 2],
+    _pad: [f32; 2],
+}
+
+const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
+const UV_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+const WORLD_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The prepass pipeline on one device; build once, draw many views.
+pub struct GpuPrepass {
+    pub context: GpuContext,
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl GpuPrepass {
+    pub fn new() -> Result<Self> {
+        let context = GpuContext::new()?;
+        let device = &context.device;
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("prepass"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/prepass.wgsl").into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("view"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("prepass"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![
+            0 => Float32x3, 1 => Float32x2, 2 => Uint32, 3 => Uint32
+        ];
+        let target = |format| {
+            Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })
+        };
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("prepass"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[target(ID_FORMAT), target(UV_FORMAT), target(WORLD_FORMAT)],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Ok(Self {
+            context,
+            pipeline,
+            layout,
+        })
+    }
+
+    /// Draws `list` through `view_proj` at `width x height`, timing upload, raster and readback.
+    pub fn rasterize(
+        &self,
+        list: &DrawList,
+        view_proj: Mat4,
+        width: u32,
+        height: u32,
+        pixel_scale: Vec2,
+        timings: &mut StageTimings,
+    ) -> Result<Frame> {
+        let device = &self.context.device;
+        let start = Instant::now();
+        let max_buffer = device.limits().max_buffer_size;
+        let bytes = std::mem::size_of_val(list.vertices.as_slice()) as u64;
+        if bytes > max_buffer {
+            bail!(
+                "the scene's {} triangles need a {bytes}-byte vertex buffer; this adapter allows {max_buffer} (use --backend cpu)",
+                list.triangle_count()
+            );
+        }
+        let uniform = ViewUniform {
+            view_proj: view_proj.to_cols_array_2d(),
+            pixel_scale: pixel_scale.to_array(),
+            _pad: [0.0; 2],
+        };
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("view"),
+            contents: bytemuck::bytes_of(&uniform),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("view"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            }],
+        });
+        let vertices = (!list.vertices.is_empty()).then(|| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vertices"),
+                contents: bytemuck::cast_slice(&list.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            })
+        });
+        let target = |format, label| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let ids = target(ID_FORMAT, "ids");
+        let uvs = target(UV_FORMAT, "uv derivatives");
+        let world = target(WORLD_FORMAT, "world footprint");
+        let depth = target(DEPTH_FORMAT, "depth");
+        let views = [&ids, &uvs, &world].map(|t| t.create_view(&Default::default()));
+        let depth_view = depth.create_view(&Default::default());
+        timings.setup_ms += elapsed_ms(start);
+
+        let start = Instant::now();
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let attachment = |view| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("prepass"),
+                color_attachments: &[
+                    attachment(&views[0]),
+                    attachment(&views[1]),
+                    attachment(&views[2]),
+                ],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some(vertices) = &vertices {
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.set_vertex_buffer(0, vertices.slice(..));
+                pass.draw(0..list.vertices.len() as u32, 0..1);
+            }
+        }
+        self.context.queue.submit([encoder.finish()]);
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .context("the GPU prepass did not finish")?;
+        timings.raster_ms += elapsed_ms(start);
+
+        let start = Instant::now();
+        let frame = Frame {
+            width,
+            height,
+            ids: self.context.read_texture(&ids, 0)?,
+            uv_derivatives: self.context.read_texture(&uvs, 0)?,
+            world_footprint: self.context.read_texture(&world, 0)?,
+        };
+        timings.readback_ms += elapsed_ms(start);
+        Ok(frame)
+    }
+}
+
+pub(crate) fn elapsed_ms(start: Instant) -> f64 {
+    start.elapsed().as_secs_f64() * 1e3
+}

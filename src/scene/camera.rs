@@ -1,0 +1,60 @@
+//! Pinhole cameras and their wgpu-convention projection (clip z in [0, 1]).
+
+use anyhow::{bail, Result};
+use glam::{Mat4, Vec3};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    pub fov_y_deg: f32,
+    pub near: f32,
+    pub far: f32,
+}
+
+impl Camera {
+    /// Checks the camera describes a real view; `what` names it in errors.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        let finite = [self.eye, self.target, self.up]
+            .iter()
+            .all(|v| v.is_finite())
+            && self.fov_y_deg.is_finite()
+            && self.near.is_finite()
+            && self.far.is_finite();
+        if !finite {
+            bail!("{what}: every number must be finite");
+        }
+        let forward = self.target - self.eye;
+        if forward.length_squared() == 0.0 {
+            bail!("{what}: eye and target are the same point");
+        }
+        if self.up.cross(forward).length_squared() <= 1e-12 * forward.length_squared() {
+            bail!("{what}: up is zero or parallel to the view direction");
+        }
+        if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
+            bail!("{what}: fov_y_deg must be in (0, 180), got {}", self.fov_y_deg);
+        }
+        if !(self.near > 0.0 && self.far > self.near) {
+            bail!(
+                "{what}: need 0 < near < far, got near {} far {}",
+                self.near,
+                self.far
+            );
+        }
+        Ok(())
+    }
+
+    /// World to clip space for an image of the given aspect (width / height).
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        // wgpu's NDC is y-up with z in [0, 1]: the DirectX convention.
+        let view = glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up);
+        let proj = glam::camera::rh::proj::directx::perspective(
+            self.fov_y_deg.to_radians(),
+            aspect,
+            self.near,
+            self.far,
+        );
+        proj * view
+    }
+}

@@ -1,0 +1,278 @@
+//! The scene file as written by users: plain serde types, validated and resolved in `load.rs`.
+//!
+//! Unknown fields are rejected so that a misspelt option is an error, not a silent default.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Resolution of the final photo-realistic render.
+    pub render: Resolution,
+    /// Resolution of the prepass; default: `render` scaled so its long side is 512.
+    #[serde(default)]
+    pub raster: Option<Resolution>,
+    pub cameras: Vec<CameraFile>,
+    #[serde(default)]
+    pub textures: Vec<TextureFile>,
+    pub materials: Vec<MaterialFile>,
+    pub objects: Vec<ObjectFile>,
+    #[serde(default)]
+    pub plan: PlanSettings,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    pub width: u32,
+    pub height: u32,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFile {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub eye: [f32; 3],
+    pub target: [f32; 3],
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+    #[serde(default = "default_near")]
+    pub near: f32,
+    #[serde(default = "default_far")]
+    pub far: f32,
+}
+
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_near() -> f32 {
+    0.01
+}
+fn default_far() -> f32 {
+    10_000.0
+}
+
+/// What a texture feeds; decides its storage format and its default level bias.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureUsage {
+    Diffuse,
+    Specular,
+    Emission,
+    Opacity,
+    Normal,
+    Bump,
+    Roughness,
+    Metallic,
+    Displacement,
+}
+
+impl TextureUsage {
+    /// Bytes per texel of the baked texture, uncompressed and without a mip chain: colour and
+    /// normal maps as RGBA8, scalar data as 16-bit single channel.
+    pub fn bytes_per_texel(self) -> u64 {
+        match self {
+            Self::Diffuse | Self::Specular | Self::Emission | Self::Normal => 4,
+            Self::Opacity | Self::Bump | Self::Roughness | Self::Metallic | Self::Displacement => 2,
+        }
+    }
+
+    /// Default bias in mip levels (positive: finer). Bump and normal maps feed derivatives of
+    /// shading, which alias earlier than colour, so they get one level more by default.
+    pub fn default_bias(self) -> i32 {
+        match self {
+            Self::Normal | Self::Bump => 1,
+            _ => 0,
+        }
+    }
+}
+
+/// A texture is either an image on disk or a procedural generator (synthesized after planning).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextureFile {
+    pub name: String,
+    pub usage: TextureUsage,
+    #[serde(default)]
+    pub image: Option<ImageSource>,
+    #[serde(default)]
+    pub procedural: Option<ProceduralSource>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageSource {
+    pub path: String,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProceduralSource {
+    pub generator: String,
+    #[serde(default)]
+    pub params: serde_json::Map<String, serde_json::Value>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialFile {
+    pub name: String,
+    /// Slot name (`diffuse`, `bump`, ...) to texture name.
+    #[serde(default)]
+    pub textures: BTreeMap<String, String>,
+    #[serde(default)]
+    pub uv_transform: UvTransform,
+    #[serde(default)]
+    pub transparent: bool,
+    #[serde(default)]
+    pub reflective: bool,
+}
+
+/// `uv' = R(rotation) * (scale * uv) + offset`, applied before any texture lookup.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct UvTransform {
+    #[serde(default = "unit_scale")]
+    pub scale: [f32; 2],
+    #[serde(default)]
+    pub rotation_deg: f32,
+    #[serde(default)]
+    pub offset: [f32; 2],
+}
+
+fn unit_scale() -> [f32; 2] {
+    [1.0, 1.0]
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        Self {
+            scale: unit_scale(),
+            rotation_deg: 0.0,
+            offset: [0.0, 0.0],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectFile {
+    pub name: String,
+    pub material: String,
+    #[serde(default)]
+    pub mesh: Option<MeshSource>,
+    #[serde(default)]
+    pub terrain: Option<TerrainSource>,
+    #[serde(default)]
+    pub transform: TransformFile,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSource {
+    pub path: String,
+}
+
+/// A height-mapped terrain on the xz plane: x in `[-size.0/2, size.0/2]`, z likewise, y up.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainSource {
+    /// 8/16-bit grayscale PNG; the normalized value `h` in [0, 1] becomes `y = offset + h * height_scale`.
+    pub heightmap: String,
+    /// World extent along x and z.
+    pub size: [f32; 2],
+    pub height_scale: f32,
+    #[serde(default)]
+    pub height_offset: f32,
+    /// Number of regions along x and z; each region gets its own subdivision level.
+    pub regions: [u32; 2],
+}
+
+/// Object-to-world transform: scale, then rotate about x, y, z (degrees), then translate.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformFile {
+    #[serde(default)]
+    pub translate: [f32; 3],
+    #[serde(default)]
+    pub rotate_deg: [f32; 3],
+    #[serde(default = "unit_scale3")]
+    pub scale: [f32; 3],
+}
+
+fn unit_scale3() -> [f32; 3] {
+    [1.0, 1.0, 1.0]
+}
+
+impl Default for TransformFile {
+    fn default() -> Self {
+        Self {
+            translate: [0.0; 3],
+            rotate_deg: [0.0; 3],
+            scale: unit_scale3(),
+        }
+    }
+}
+
+/// Which per-pixel resolution formula to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Formula {
+    /// rho = max(|J_x|, |J_y|): the Vulkan/OpenGL isotropic LOD scale factor (default).
+    #[default]
+    Isotropic,
+    /// The paper's eq. 1-4: du/dx and dv/dy only (wrong for rotated UVs; for comparison).
+    Paper,
+}
+
+/// What a texture that no pixel uses gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UnseenPolicy {
+    /// The minimum size (default): nothing on screen needs it.
+    #[default]
+    Min,
+    /// The reference size: the source size of an image, `procedural_reference_size` otherwise.
+    Reference,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanSettings {
+    pub formula: Formula,
+    pub min_size: u32,
+    pub max_size: u32,
+    pub power_of_two: bool,
+    /// Extra levels per usage (positive: finer); overrides `TextureUsage::default_bias`.
+    pub usage_bias: BTreeMap<TextureUsage, i32>,
+    pub unseen: UnseenPolicy,
+    /// Side of the square that a procedural texture is baked at without a plan (the reference).
+    pub procedural_reference_size: u32,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        Self {
+            formula: Formula::default(),
+            min_size: 1,
+            max_size: 16384,
+            power_of_two: false,
+            usage_bias: BTreeMap::new(),
+            unseen: UnseenPolicy::default(),
+            procedural_reference_size: 4096,
+        }
+    }
+}
+
+impl PlanSettings {
+    pub fn bias(&self, usage: TextureUsage) -> i32 {
+        self.usage_bias
+            .get(&usage)
+            .copied()
+            .unwrap_or(usage.default_bias())
+    }
+}

@@ -1,0 +1,271 @@
+//! Reading a scene file: parse, resolve paths against the scene's folder, validate references.
+
+use super::format::{ObjectFile, SceneFile, TextureFile, TransformFile};
+use super::{Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource};
+use super::{Resolution, TriMesh};
+use anyhow::{bail, Context, Result};
+use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Long side of the default prepass resolution.
+pub const DEFAULT_RASTER_LONG_SIDE: u32 = 512;
+
+/// Loads and validates the scene at `path`. Every error names the scene file, and the element
+/// (camera, texture, material, object) and file at fault.
+pub fn load_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scene {}", path.display()))?;
+    let file: SceneFile = serde_json::from_str(&text)
+        .with_context(|| format!("scene {} is not a valid scene description", path.display()))?;
+    resolve(file, path).with_context(|| format!("scene {}", path.display()))
+}
+
+fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
+    let dir = path.parent().unwrap_or_else(|| Path::new("."));
+    check_resolution(file.render, "render")?;
+    let raster = match file.raster {
+        Some(r) => {
+            check_resolution(r, "raster")?;
+            r
+        }
+        None => default_raster(file.render),
+    };
+    if file.cameras.is_empty() {
+        bail!("no cameras: a plan needs at least one view");
+    }
+    let cameras = file
+        .cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let camera = Camera {
+                eye: c.eye.into(),
+                target: c.target.into(),
+                up: c.up.into(),
+                fov_y_deg: c.fov_y_deg,
+                near: c.near,
+                far: c.far,
+            };
+            let what = match &c.name {
+                Some(n) => format!("camera {n:?}"),
+                None => format!("camera {}", i + 1),
+            };
+            camera.validate(&what).map(|_| camera)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let textures = file
+        .textures
+        .iter()
+        .map(|t| resolve_texture(t, dir))
+        .collect::<Result<Vec<_>>>()?;
+    let texture_index = unique_names(textures.iter().map(|t| t.name.as_str()), "texture")?;
+    let materials = file
+        .materials
+        .iter()
+        .map(|m| {
+            let slots = m
+                .textures
+                .iter()
+                .map(|(slot, tex)| match texture_index.get(tex.as_str()) {
+                    Some(&i) => Ok((slot.clone(), i)),
+                    None => bail!(
+                        "material {:?} slot {slot:?} names texture {tex:?}, which is not defined",
+                        m.name
+                    ),
+                })
+                .collect::<Result<BTreeMap<_, _>>>()?;
+            let uv = m.uv_transform;
+            let finite = uv.scale.iter().chain(&uv.offset).all(|v| v.is_finite())
+                && uv.rotation_deg.is_finite();
+            if !finite {
+                bail!("material {:?}: uv_transform must be finite", m.name);
+            }
+            Ok(Material {
+                name: m.name.clone(),
+                slots,
+                uv_transform: uv,
+                transparent: m.transparent,
+                reflective: m.reflective,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let material_index = unique_names(materials.iter().map(|m| m.name.as_str()), "material")?;
+    unique_names(file.objects.iter().map(|o| o.name.as_str()), "object")?;
+    let objects = file
+        .objects
+        .iter()
+        .map(|o| {
+            let material = *material_index.get(o.material.as_str()).with_context(|| {
+                format!("object {:?} names material {:?}, which is not defined", o.name, o.material)
+            })?;
+            let geometry = resolve_geometry(o, dir, materials[material].is_textured())
+                .with_context(|| format!("object {:?}", o.name))?;
+            Ok(Object {
+                name: o.name.clone(),
+                material,
+                geometry,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    check_plan_settings(&file)?;
+    Ok(Scene {
+        path: path.to_path_buf(),
+        render: file.render,
+        raster,
+        cameras,
+        textures,
+        materials,
+        objects,
+        plan: file.plan,
+    })
+}
+
+fn check_resolution(r: Resolution, what: &str) -> Result<()> {
+    const LIMIT: u32 = 1 << 15;
+    if r.width == 0 || r.height == 0 || r.width > LIMIT || r.height > LIMIT {
+        bail!(
+            "{what} resolution {}x{} must be between 1 and {LIMIT} on each side",
+            r.width,
+            r.height
+        );
+    }
+    Ok(())
+}
+
+/// The render resolution scaled so its long side is [`DEFAULT_RASTER_LONG_SIDE`] (never up).
+pub fn default_raster(render: Resolution) -> Resolution {
+    let long = render.width.max(render.height);
+    if long <= DEFAULT_RASTER_LONG_SIDE {
+        return render;
+    }
+    let scale = DEFAULT_RASTER_LONG_SIDE as f64 / long as f64;
+    Resolution {
+        width: ((render.width as f64 * scale).round() as u32).max(1),
+        height: ((render.height as f64 * scale).round() as u32).max(1),
+    }
+}
+
+fn check_plan_settings(file: &SceneFile) -> Result<()> {
+    let p = &file.plan;
+    if p.min_size == 0 || p.min_size > p.max_size {
+        bail!(
+            "plan: need 1 <= min_size <= max_size, got {} and {}",
+            p.min_size,
+            p.max_size
+        );
+    }
+    if p.procedural_reference_size == 0 {
+        bail!("plan: procedural_reference_size must be at least 1");
+    }
+    if let Some((usage, bias)) = p.usage_bias.iter().find(|(_, b)| b.abs() > 16) {
+        bail!("plan: usage_bias for {usage:?} is {bias}; more than 16 levels is no bias");
+    }
+    Ok(())
+}
+
+fn unique_names<'a>(
+    names: impl Iterator<Item = &'a str>,
+    what: &str,
+) -> Result<BTreeMap<&'a str, usize>> {
+    let mut index = BTreeMap::new();
+    for (i, name) in names.enumerate() {
+        if index.insert(name, i).is_some() {
+            bail!("{what} name {name:?} is used twice");
+        }
+    }
+    Ok(index)
+}
+
+fn resolve_texture(t: &TextureFile, dir: &Path) -> Result<Texture> {
+    let source = match (&t.image, &t.procedural) {
+        (Some(image), None) => {
+            let path = dir.join(&image.path);
+            let (width, height) = image::image_dimensions(&path).with_context(|| {
+                format!("texture {:?}: cannot read image {}", t.name, path.display())
+            })?;
+            TextureSource::Image {
+                path,
+                width,
+                height,
+            }
+        }
+        (None, Some(p)) => TextureSource::Procedural {
+            generator: p.generator.clone(),
+            params: p.params.clone(),
+        },
+        _ => bail!(
+            "texture {:?}: give exactly one of \"image\" or \"procedural\"",
+            t.name
+        ),
+    };
+    Ok(Texture {
+        name: t.name.clone(),
+        usage: t.usage,
+        source,
+    })
+}
+
+fn object_matrix(t: &TransformFile) -> Result<Mat4> {
+    let all = t.translate.iter().chain(&t.rotate_deg).chain(&t.scale);
+    if !all.clone().all(|v| v.is_finite()) {
+        bail!("transform must be finite");
+    }
+    if t.scale.iter().any(|&s| s == 0.0) {
+        bail!("transform scale {:?} has a zero axis", t.scale);
+    }
+    let [rx, ry, rz] = t.rotate_deg.map(f32::to_radians);
+    Ok(Mat4::from_scale_rotation_translation(
+        Vec3::from(t.scale),
+        Quat::from_euler(EulerRot::ZYX, rz, ry, rx),
+        Vec3::from(t.translate),
+    ))
+}
+
+fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geometry> {
+    let transform = object_matrix(&o.transform)?;
+    match (&o.mesh, &o.terrain) {
+        (Some(mesh), None) => {
+            let path = dir.join(&mesh.path);
+            let mut mesh = TriMesh::load_obj(&path)?;
+            if textured && mesh.uvs.is_none() {
+                bail!(
+                    "OBJ {} has no texture coordinates, but its material {:?} is textured",
+                    path.display(),
+                    o.material
+                );
+            }
+            mesh.transform(transform);
+            Ok(Geometry::Mesh(mesh))
+        }
+        (None, Some(t)) => {
+            let heightmap = HeightMap::load_png(&dir.join(&t.heightmap))?;
+            let size = Vec2::from(t.size);
+            if !(size.is_finite() && size.x > 0.0 && size.y > 0.0) {
+                bail!("terrain size {:?} must be positive and finite", t.size);
+            }
+            if !(t.height_scale.is_finite() && t.height_offset.is_finite()) {
+                bail!("terrain height_scale and height_offset must be finite");
+            }
+            let max_regions = [heightmap.width - 1, heightmap.height - 1];
+            if t.regions.iter().zip(max_regions).any(|(&r, m)| r == 0 || r > m) {
+                bail!(
+                    "terrain region grid {:?} must be between 1x1 and the height map's {}x{} cells ({})",
+                    t.regions,
+                    max_regions[0],
+                    max_regions[1],
+                    heightmap.path.display()
+                );
+            }
+            Ok(Geometry::Terrain(Terrain {
+                heightmap,
+                size,
+                height_scale: t.height_scale,
+                height_offset: t.height_offset,
+                regions: t.regions,
+                transform,
+            }))
+        }
+        _ => bail!("give exactly one of \"mesh\" or \"terrain\""),
+    }
+}

@@ -1,0 +1,84 @@
+//! Indexed triangle meshes and OBJ loading.
+
+use anyhow::{bail, Context, Result};
+use glam::{Mat4, Vec2, Vec3};
+use std::path::Path;
+
+/// An indexed triangle mesh. UVs, when present, are per vertex (OBJ corners are de-duplicated
+/// into single-index vertices on load).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TriMesh {
+    pub positions: Vec<Vec3>,
+    pub uvs: Option<Vec<Vec2>>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriMesh {
+    /// Loads every model of an OBJ file into one mesh. Fails, naming the file, on unreadable
+    /// files, non-finite coordinates and out-of-range indices.
+    pub fn load_obj(path: &Path) -> Result<Self> {
+        let options = tobj::LoadOptions {
+            triangulate: true,
+            single_index: true,
+            ignore_points: true,
+            ignore_lines: true,
+        };
+        let (models, _materials) = tobj::load_obj(path, &options)
+            .with_context(|| format!("cannot load OBJ {}", path.display()))?;
+        let mut mesh = TriMesh::default();
+        let mut uvs = Vec::new();
+        let mut all_have_uvs = true;
+        for model in &models {
+            let m = &model.mesh;
+            let base = mesh.positions.len() as u32;
+            let count = m.positions.len() / 3;
+            mesh.positions
+                .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+            if m.texcoords.len() == count * 2 {
+                uvs.extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])));
+            } else {
+                all_have_uvs = false;
+            }
+            for tri in m.indices.chunks_exact(3) {
+                mesh.triangles
+                    .push([base + tri[0], base + tri[1], base + tri[2]]);
+            }
+        }
+        if all_have_uvs && !mesh.positions.is_empty() {
+            mesh.uvs = Some(uvs);
+        }
+        if mesh.triangles.is_empty() {
+            bail!("OBJ {} contains no triangles", path.display());
+        }
+        mesh.validate()
+            .with_context(|| format!("OBJ {}", path.display()))?;
+        Ok(mesh)
+    }
+
+    /// Rejects what would otherwise turn into NaN derivatives or out-of-bounds reads.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            bail!("vertex {} has a non-finite position {:?}", i + 1, self.positions[i]);
+        }
+        if let Some(uvs) = &self.uvs {
+            if uvs.len() != self.positions.len() {
+                bail!("{} UVs for {} vertices", uvs.len(), self.positions.len());
+            }
+            if let Some(i) = uvs.iter().position(|t| !t.is_finite()) {
+                bail!("vertex {} has a non-finite UV {:?}", i + 1, uvs[i]);
+            }
+        }
+        let n = self.positions.len() as u32;
+        if let Some(t) = self.triangles.iter().position(|t| t.iter().any(|&i| i >= n)) {
+            bail!("triangle {} indexes a vertex past the {} there are", t + 1, n);
+        }
+        Ok(())
+    }
+
+    /// Applies an object-to-world transform to every position.
+    pub fn transform(&mut self, m: Mat4) {
+        for p in &mut self.positions {
+            *p = m.transform_point3(*p);
+        }
+    }
+}

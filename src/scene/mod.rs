@@ -1,0 +1,95 @@
+//! Scenes: what the user describes (`format`), resolved and validated into what the prepass draws.
+
+mod camera;
+mod format;
+mod load;
+mod mesh;
+mod terrain;
+
+pub use camera::Camera;
+pub use format::{
+    Formula, PlanSettings, Resolution, SceneFile, TextureUsage, UnseenPolicy, UvTransform,
+};
+pub use load::load_scene;
+pub use mesh::TriMesh;
+pub use terrain::{HeightMap, Terrain};
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// A loaded scene: every path resolved, every reference checked, every mesh in world space.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub path: PathBuf,
+    pub render: Resolution,
+    pub raster: Resolution,
+    pub cameras: Vec<Camera>,
+    pub textures: Vec<Texture>,
+    pub materials: Vec<Material>,
+    pub objects: Vec<Object>,
+    pub plan: PlanSettings,
+}
+
+#[derive(Debug, Clone)]
+pub struct Texture {
+    pub name: String,
+    pub usage: TextureUsage,
+    pub source: TextureSource,
+}
+
+#[derive(Debug, Clone)]
+pub enum TextureSource {
+    /// An image on disk; its native size caps the plan (we never upscale).
+    Image {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+    },
+    /// A generator and its parameters, stored until the plan fixes the size to bake at.
+    Procedural {
+        generator: String,
+        params: serde_json::Map<String, serde_json::Value>,
+    },
+}
+
+#[derive(Debug, Clone)]
+pub struct Material {
+    pub name: String,
+    /// Slot name to index into `Scene::textures`.
+    pub slots: BTreeMap<String, usize>,
+    pub uv_transform: UvTransform,
+    pub transparent: bool,
+    pub reflective: bool,
+}
+
+impl Material {
+    pub fn is_textured(&self) -> bool {
+        !self.slots.is_empty()
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Object {
+    pub name: String,
+    /// Index into `Scene::materials`.
+    pub material: usize,
+    pub geometry: Geometry,
+}
+
+#[derive(Debug, Clone)]
+pub enum Geometry {
+    Mesh(TriMesh),
+    Terrain(Terrain),
+}
+
+impl Scene {
+    /// Indices of the materials that reference texture `texture` in any slot.
+    pub fn materials_using(&self, texture: usize) -> Vec<usize> {
+        self.materials
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| m.slots.values().any(|&t| t == texture))
+            .map(|(i, _)| i)
+            .collect()
+    }
+}
