@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-pub use plan::{plan_scene, PlanOptions};
+pub use plan::{plan_loaded, plan_scene, PlanOptions};
 
 #[derive(Debug, Parser)]
 #[command(name = "lodplan", version, about = "Plans the detail of precomputed content from a rasterization prepass")]

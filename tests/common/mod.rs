@@ -1,0 +1,94 @@
+//! Helpers shared by the integration tests: scenes written to a temporary folder, and the GPU
+//! backend when this machine has one.
+#![allow(dead_code)] // each test binary uses its own subset
+
+use lodplan::prepass::{Backend, BackendChoice};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+pub const QUAD_OBJ: &str = "\
+v -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\n\
+vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+f 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
+
+/// A scene folder with `quad.obj` in it.
+pub struct SceneDir {
+    pub dir: tempfile::TempDir,
+}
+
+impl SceneDir {
+    pub fn new() -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("quad.obj"), QUAD_OBJ).unwrap();
+        Self { dir }
+    }
+
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    pub fn write(&self, name: &str, contents: &str) -> PathBuf {
+        let path = self.path(name);
+        std::fs::write(&path, contents).unwrap();
+        path
+    }
+
+    pub fn write_scene(&self, scene: &Value) -> PathBuf {
+        self.write("scene.json", &serde_json::to_string_pretty(scene).unwrap())
+    }
+}
+
+/// One procedural diffuse texture on a unit quad facing the camera at `distance`, scaled by
+/// `size`, with the given UV transform and object rotation.
+pub fn quad_scene(distance: f32, size: f32, fov_y_deg: f32, uv_transform: Value, rotate_deg: [f32; 3]) -> Value {
+    json!({
+        "render": { "width": 1024, "height": 768 },
+        "raster": { "width": 512, "height": 384 },
+        "cameras": [{ "eye": [0, 0, distance], "target": [0, 0, 0], "fov_y_deg": fov_y_deg }],
+        "textures": [{ "name": "t", "usage": "diffuse", "procedural": { "generator": "checker" } }],
+        "materials": [{ "name": "m", "textures": { "diffuse": "t" }, "uv_transform": uv_transform }],
+        "objects": [{ "name": "quad", "material": "m", "mesh": { "path": "quad.obj" },
+                      "transform": { "rotate_deg": rotate_deg, "scale": [size, size, 1] } }]
+    })
+}
+
+/// The rendered pixels a world length at `distance` covers, vertically.
+pub fn pixels_per_unit(render_height: f32, distance: f32, fov_y_deg: f32) -> f32 {
+    render_height / (2.0 * distance * (fov_y_deg.to_radians() * 0.5).tan())
+}
+
+/// The GPU backend, or `None` (with a note) when no adapter opens. With
+/// `LODPLAN_REQUIRE_GPU=1` (set by `./scripts/test`, which installs lavapipe) a missing adapter
+/// fails the test instead.
+pub fn gpu_backend() -> Option<Backend> {
+    match Backend::open(BackendChoice::Gpu) {
+        Ok((backend, _, _)) => Some(backend),
+        Err(e) if std::env::var("LODPLAN_REQUIRE_GPU").as_deref() != Ok("1") => {
+            eprintln!("GPU part skipped: {e:#}");
+            None
+        }
+        Err(e) => panic!("LODPLAN_REQUIRE_GPU=1 but no GPU adapter: {e:#}"),
+    }
+}
+
+/// Both backends that this machine has: the CPU always, the GPU when it opens.
+pub fn backends() -> Vec<Backend> {
+    let mut all = vec![Backend::Cpu];
+    all.extend(gpu_backend());
+    all
+}
+
+pub fn relative_error(got: f64, want: f64) -> f64 {
+    (got - want).abs() / want.abs()
+}
+
+pub fn assert_close(got: f64, want: f64, tolerance: f64, what: &str) {
+    assert!(
+        relative_error(got, want) <= tolerance,
+        "{what}: got {got}, want {want} (tolerance {tolerance})"
+    );
+}
+
+pub fn exists(p: &Path) -> bool {
+    p.exists()
+}
