@@ -51,14 +51,20 @@ fn tilted_ground() -> serde_json::Value {
 
 /// Renders the scene at render resolution and returns the mip level picked per covered pixel.
 fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32) -> Vec<u32> {
-    let Backend::Gpu(gpu) = backend else { unreachable!() };
+    let Backend::Gpu(gpu) = backend else {
+        unreachable!()
+    };
     let ctx = &gpu.context;
     let device = &ctx.device;
     let base = [size[0] * 4, size[1] * 4];
     let mip_count = 32 - base[0].max(base[1]).leading_zeros();
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("levels"),
-        size: wgpu::Extent3d { width: base[0], height: base[1], depth_or_array_layers: 1 },
+        size: wgpu::Extent3d {
+            width: base[0],
+            height: base[1],
+            depth_or_array_layers: 1,
+        },
         mip_level_count: mip_count,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -67,7 +73,9 @@ fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32
         view_formats: &[],
     });
     for level in 0..mip_count {
-        let extent = texture.size().mip_level_size(level, wgpu::TextureDimension::D2);
+        let extent = texture
+            .size()
+            .mip_level_size(level, wgpu::TextureDimension::D2);
         let texels = vec![[level as u8, 0, 0, 255]; (extent.width * extent.height) as usize];
         ctx.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
@@ -140,12 +148,20 @@ fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32
         label: None,
         layout: &pipeline.get_bind_group_layout(0),
         entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            },
             wgpu::BindGroupEntry {
                 binding: 1,
-                resource: wgpu::BindingResource::TextureView(&texture.create_view(&Default::default())),
+                resource: wgpu::BindingResource::TextureView(
+                    &texture.create_view(&Default::default()),
+                ),
             },
-            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
         ],
     });
     let list = DrawList::from_scene(scene);
@@ -156,7 +172,11 @@ fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32
     });
     let target = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("picked levels"),
-        size: wgpu::Extent3d { width: render.width, height: render.height, depth_or_array_layers: 1 },
+        size: wgpu::Extent3d {
+            width: render.width,
+            height: render.height,
+            depth_or_array_layers: 1,
+        },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -174,7 +194,12 @@ fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r: -1.0, g: 0.0, b: 0.0, a: 0.0 }),
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: -1.0,
+                        g: 0.0,
+                        b: 0.0,
+                        a: 0.0,
+                    }),
                     store: wgpu::StoreOp::Store,
                 },
             })],
@@ -190,7 +215,11 @@ fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32
     }
     ctx.queue.submit([encoder.finish()]);
     let picked: Vec<f32> = ctx.read_texture(&target, 0).unwrap();
-    picked.into_iter().filter(|&v| v >= 0.0).map(|v| v.round() as u32).collect()
+    picked
+        .into_iter()
+        .filter(|&v| v >= 0.0)
+        .map(|v| v.round() as u32)
+        .collect()
 }
 
 #[test]
@@ -202,19 +231,35 @@ fn driver_mip_selection_confirms_the_plan() {
         let plan = plan_loaded(&scene, planner, None, 0.0, true).unwrap();
         let t = &plan.textures[0];
         assert_eq!(t.limited_by, None, "the oracle needs an unclamped plan");
-        assert_ne!(t.width, t.height, "the scene should need a non-square texture");
+        assert_ne!(
+            t.width, t.height,
+            "the scene should need a non-square texture"
+        );
         let size = [t.width, t.height];
         let who = format!("plan by {} ({}x{})", planner.name(), size[0], size[1]);
 
         let plain = picked_levels(&backend, &scene, size, 0.0);
         assert!(plain.len() > 10_000, "the quad should cover the image");
-        assert_eq!(plain.iter().min(), Some(&2), "{who}: finest level picked without bias");
+        assert_eq!(
+            plain.iter().min(),
+            Some(&2),
+            "{who}: finest level picked without bias"
+        );
 
         let finer = picked_levels(&backend, &scene, size, -(0.5 - TOLERANCE));
         let finest = *finer.iter().min().unwrap();
-        assert!(finest >= 2, "{who}: some pixel needs lambda < {} (picked level {finest})", 2.0 - TOLERANCE);
+        assert!(
+            finest >= 2,
+            "{who}: some pixel needs lambda < {} (picked level {finest})",
+            2.0 - TOLERANCE
+        );
 
         let coarser = picked_levels(&backend, &scene, size, 0.5 - TOLERANCE);
-        assert_eq!(coarser.iter().min(), Some(&2), "{who}: no pixel has lambda < {}: the plan is too large", 2.0 + TOLERANCE);
+        assert_eq!(
+            coarser.iter().min(),
+            Some(&2),
+            "{who}: no pixel has lambda < {}: the plan is too large",
+            2.0 + TOLERANCE
+        );
     }
 }

@@ -10,7 +10,11 @@ use std::path::PathBuf;
 pub use plan::{plan_loaded, plan_scene, PlanOptions};
 
 #[derive(Debug, Parser)]
-#[command(name = "lodplan", version, about = "Plans the detail of precomputed content from a rasterization prepass")]
+#[command(
+    name = "lodplan",
+    version,
+    about = "Plans the detail of precomputed content from a rasterization prepass"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,

@@ -27,7 +27,13 @@ pub fn plan_scene(path: &Path, options: &PlanOptions) -> Result<Plan> {
         scene.plan.formula = formula;
     }
     let (backend, fallback_reason, device_ms) = Backend::open(options.backend)?;
-    plan_loaded(&scene, &backend, fallback_reason, device_ms, options.reproducible)
+    plan_loaded(
+        &scene,
+        &backend,
+        fallback_reason,
+        device_ms,
+        options.reproducible,
+    )
 }
 
 /// Plans an already loaded scene on an opened backend.
@@ -81,12 +87,25 @@ fn print_plan(plan: &Plan) {
     let p = &plan.prepass;
     println!(
         "prepass: {} on {}, raster {}x{} for render {}x{}, {} camera(s), {:.1} ms",
-        p.backend, p.adapter, p.raster[0], p.raster[1], p.render[0], p.render[1], p.cameras, p.millis
+        p.backend,
+        p.adapter,
+        p.raster[0],
+        p.raster[1],
+        p.render[0],
+        p.render[1],
+        p.cameras,
+        p.millis
     );
     if let Some(reason) = &p.fallback_reason {
         println!("  (no GPU: {reason})");
     }
-    let name_width = plan.textures.iter().map(|t| t.name.len()).max().unwrap_or(7).max(7);
+    let name_width = plan
+        .textures
+        .iter()
+        .map(|t| t.name.len())
+        .max()
+        .unwrap_or(7)
+        .max(7);
     println!(
         "{:<name_width$}  {:<10}  {:>11}  {:>11}  {:>9}  {:>9}  status",
         "texture", "usage", "source", "planned", "MB before", "MB after"

@@ -3,5 +3,8 @@
 mod plan;
 mod texture;
 
-pub use plan::{build_plan, ObjectPlan, Plan, PrepassInfo, RegionPlan, Stages, TextureLimit, TexturePlan, Visibility};
+pub use plan::{
+    build_plan, ObjectPlan, Plan, PrepassInfo, RegionPlan, Stages, TextureLimit, TexturePlan,
+    Visibility,
+};
 pub use texture::{texture_requirements, Requirement};

@@ -179,7 +179,9 @@ fn plan_texture(
     settings: &PlanSettings,
 ) -> TexturePlan {
     let (kind, reference, source) = match &texture.source {
-        TextureSource::Image { width, height, .. } => ("image", [*width, *height], Some([*width, *height])),
+        TextureSource::Image { width, height, .. } => {
+            ("image", [*width, *height], Some([*width, *height]))
+        }
         TextureSource::Procedural { .. } => {
             let r = settings.procedural_reference_size;
             ("procedural", [r, r], None)

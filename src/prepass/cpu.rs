@@ -106,13 +106,9 @@ struct ClipVertex {
 }
 
 fn lerp_vertex(a: &ClipVertex, b: &ClipVertex, t: f32) -> ClipVertex {
-    let mut attr = [0.0; ATTRS];
-    for (k, out) in attr.iter_mut().enumerate() {
-        *out = a.attr[k] + (b.attr[k] - a.attr[k]) * t;
-    }
     ClipVertex {
         clip: a.clip.lerp(b.clip, t),
-        attr,
+        attr: std::array::from_fn(|k| a.attr[k] + (b.attr[k] - a.attr[k]) * t),
     }
 }
 
@@ -137,7 +133,13 @@ fn setup_triangle(tri: &[Vertex], view_proj: Mat4, width: u32, height: u32) -> V
         .iter()
         .map(|v| ClipVertex {
             clip: view_proj * Vec4::new(v.position[0], v.position[1], v.position[2], 1.0),
-            attr: [v.position[0], v.position[1], v.position[2], v.uv[0], v.uv[1]],
+            attr: [
+                v.position[0],
+                v.position[1],
+                v.position[2],
+                v.uv[0],
+                v.uv[1],
+            ],
         })
         .collect();
     if corners.iter().any(|c| !c.clip.is_finite()) {
@@ -187,12 +189,7 @@ fn screen_triangle(
         return None;
     }
     let inv_w = c.map(|v| 1.0 / v.clip.w);
-    let mut attr_over_w = [[0.0; ATTRS]; 3];
-    for k in 0..3 {
-        for a in 0..ATTRS {
-            attr_over_w[k][a] = c[k].attr[a] * inv_w[k];
-        }
-    }
+    let attr_over_w = std::array::from_fn(|k| c[k].attr.map(|a| a * inv_w[k]));
     Some(ScreenTriangle {
         xy,
         depth: c.map(|v| v.clip.z / v.clip.w),

@@ -68,7 +68,8 @@ impl DrawList {
 
 /// The affine map `uv -> R * (scale * uv) + offset` of a material.
 pub fn uv_mapper(t: UvTransform) -> impl Fn(Vec2) -> Vec2 {
-    let linear = Mat2::from_angle(t.rotation_deg.to_radians()) * Mat2::from_diagonal(t.scale.into());
+    let linear =
+        Mat2::from_angle(t.rotation_deg.to_radians()) * Mat2::from_diagonal(t.scale.into());
     let offset = Vec2::from(t.offset);
     move |uv| linear * uv + offset
 }

@@ -42,3 +42,22 @@ pub fn jacobian_singular_values(dx: [f32; 3], dy: [f32; 3]) -> [f32; 2] {
         (mean + spread).max(0.0).sqrt(),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::jacobian_singular_values;
+
+    #[test]
+    fn singular_values_of_known_jacobians() {
+        // Orthogonal columns: the singular values are their lengths.
+        let [lo, hi] = jacobian_singular_values([3.0, 0.0, 0.0], [0.0, 0.0, 0.5]);
+        assert!((lo - 0.5).abs() < 1e-6 && (hi - 3.0).abs() < 1e-6);
+        // Parallel columns: rank one, the smaller value vanishes.
+        let [lo, hi] = jacobian_singular_values([1.0, 1.0, 0.0], [2.0, 2.0, 0.0]);
+        assert!(lo.abs() < 1e-3 && (hi - 10f32.sqrt()).abs() < 1e-5);
+        // A rotation in the plane keeps them.
+        let (c, s) = (0.6f32, 0.8f32);
+        let [lo, hi] = jacobian_singular_values([2.0 * c, 2.0 * s, 0.0], [-s, c, 0.0]);
+        assert!((lo - 1.0).abs() < 1e-5 && (hi - 2.0).abs() < 1e-5);
+    }
+}

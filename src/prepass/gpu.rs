@@ -58,11 +58,13 @@ impl GpuContext {
 
     /// Copies mip level 0 of a 2D texture with texels of type `T` into a tightly packed vector.
     pub fn read_texture<T: Pod>(&self, texture: &wgpu::Texture, mip_level: u32) -> Result<Vec<T>> {
-        let size = texture.size().mip_level_size(mip_level, texture.dimension());
+        let size = texture
+            .size()
+            .mip_level_size(mip_level, texture.dimension());
         let texel = std::mem::size_of::<T>() as u32;
         let row = size.width * texel;
-        let padded_row = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded_row =
+            row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: padded_row as u64 * size.height as u64,
@@ -104,7 +106,9 @@ impl GpuContext {
         rx.recv()
             .context("GPU readback was dropped")?
             .context("cannot map the GPU readback buffer")?;
-        let mapped = slice.get_mapped_range().context("cannot read the mapped buffer")?;
+        let mapped = slice
+            .get_mapped_range()
+            .context("cannot read the mapped buffer")?;
         let mut out = Vec::with_capacity((size.width * size.height) as usize);
         for r in 0..size.height as usize {
             let start = r * padded_row as usize;

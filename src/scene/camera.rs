@@ -33,7 +33,10 @@ impl Camera {
             bail!("{what}: up is zero or parallel to the view direction");
         }
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
-            bail!("{what}: fov_y_deg must be in (0, 180), got {}", self.fov_y_deg);
+            bail!(
+                "{what}: fov_y_deg must be in (0, 180), got {}",
+                self.fov_y_deg
+            );
         }
         if !(self.near > 0.0 && self.far > self.near) {
             bail!(

@@ -1,7 +1,9 @@
 //! Reading a scene file: parse, resolve paths against the scene's folder, validate references.
 
 use super::format::{ObjectFile, SceneFile, TextureFile, TransformFile};
-use super::{Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource};
+use super::{
+    Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
+};
 use super::{Resolution, TriMesh};
 use anyhow::{bail, Context, Result};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
@@ -97,7 +99,10 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
         .iter()
         .map(|o| {
             let material = *material_index.get(o.material.as_str()).with_context(|| {
-                format!("object {:?} names material {:?}, which is not defined", o.name, o.material)
+                format!(
+                    "object {:?} names material {:?}, which is not defined",
+                    o.name, o.material
+                )
             })?;
             let geometry = resolve_geometry(o, dir, materials[material].is_textured())
                 .with_context(|| format!("object {:?}", o.name))?;
@@ -211,7 +216,7 @@ fn object_matrix(t: &TransformFile) -> Result<Mat4> {
     if !all.clone().all(|v| v.is_finite()) {
         bail!("transform must be finite");
     }
-    if t.scale.iter().any(|&s| s == 0.0) {
+    if t.scale.contains(&0.0) {
         bail!("transform scale {:?} has a zero axis", t.scale);
     }
     let [rx, ry, rz] = t.rotate_deg.map(f32::to_radians);
@@ -248,7 +253,11 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
                 bail!("terrain height_scale and height_offset must be finite");
             }
             let max_regions = [heightmap.width - 1, heightmap.height - 1];
-            if t.regions.iter().zip(max_regions).any(|(&r, m)| r == 0 || r > m) {
+            if t.regions
+                .iter()
+                .zip(max_regions)
+                .any(|(&r, m)| r == 0 || r > m)
+            {
                 bail!(
                     "terrain region grid {:?} must be between 1x1 and the height map's {}x{} cells ({})",
                     t.regions,
@@ -267,5 +276,18 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
             }))
         }
         _ => bail!("give exactly one of \"mesh\" or \"terrain\""),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_raster_keeps_the_aspect_with_a_long_side_of_512() {
+        let r = |width, height| Resolution { width, height };
+        assert_eq!(default_raster(r(1920, 1080)), r(512, 288));
+        assert_eq!(default_raster(r(1080, 1920)), r(288, 512));
+        assert_eq!(default_raster(r(300, 200)), r(300, 200));
     }
 }

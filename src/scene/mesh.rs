@@ -32,8 +32,11 @@ impl TriMesh {
             let m = &model.mesh;
             let base = mesh.positions.len() as u32;
             let count = m.positions.len() / 3;
-            mesh.positions
-                .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+            mesh.positions.extend(
+                m.positions
+                    .chunks_exact(3)
+                    .map(|p| Vec3::new(p[0], p[1], p[2])),
+            );
             if m.texcoords.len() == count * 2 {
                 uvs.extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])));
             } else {
@@ -58,7 +61,11 @@ impl TriMesh {
     /// Rejects what would otherwise turn into NaN derivatives or out-of-bounds reads.
     pub fn validate(&self) -> Result<()> {
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
-            bail!("vertex {} has a non-finite position {:?}", i + 1, self.positions[i]);
+            bail!(
+                "vertex {} has a non-finite position {:?}",
+                i + 1,
+                self.positions[i]
+            );
         }
         if let Some(uvs) = &self.uvs {
             if uvs.len() != self.positions.len() {
@@ -69,8 +76,16 @@ impl TriMesh {
             }
         }
         let n = self.positions.len() as u32;
-        if let Some(t) = self.triangles.iter().position(|t| t.iter().any(|&i| i >= n)) {
-            bail!("triangle {} indexes a vertex past the {} there are", t + 1, n);
+        if let Some(t) = self
+            .triangles
+            .iter()
+            .position(|t| t.iter().any(|&i| i >= n))
+        {
+            bail!(
+                "triangle {} indexes a vertex past the {} there are",
+                t + 1,
+                n
+            );
         }
         Ok(())
     }

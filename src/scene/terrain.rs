@@ -131,3 +131,44 @@ impl Terrain {
         (mesh, regions)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write_png(img: image::DynamicImage) -> (tempfile::TempDir, PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("h.png");
+        img.save(&path).unwrap();
+        (dir, path)
+    }
+
+    #[test]
+    fn colour_and_tiny_height_maps_are_refused() {
+        let (_d, rgb) = write_png(image::DynamicImage::new_rgb8(4, 4));
+        let err = format!("{:#}", HeightMap::load_png(&rgb).unwrap_err());
+        assert!(
+            err.contains("h.png") && err.contains("not 8- or 16-bit grayscale"),
+            "{err}"
+        );
+        let (_d, tiny) = write_png(image::DynamicImage::new_luma16(1, 5));
+        let err = format!("{:#}", HeightMap::load_png(&tiny).unwrap_err());
+        assert!(err.contains("1x5") && err.contains("2x2"), "{err}");
+    }
+
+    #[test]
+    fn bilinear_sampling_hits_nodes_and_interpolates_between() {
+        let mut img = image::ImageBuffer::<image::Luma<u16>, _>::new(2, 2);
+        img.put_pixel(1, 0, image::Luma([65535]));
+        let (_d, path) = write_png(img.into());
+        let h = HeightMap::load_png(&path).unwrap();
+        assert_eq!(h.sample_bilinear(Vec2::new(0.0, 0.0)), 0.0);
+        assert_eq!(h.sample_bilinear(Vec2::new(1.0, 0.0)), 1.0);
+        assert!((h.sample_bilinear(Vec2::new(0.5, 0.5)) - 0.25).abs() < 1e-6);
+        assert_eq!(
+            h.sample_bilinear(Vec2::new(7.0, -3.0)),
+            1.0,
+            "clamped to the border"
+        );
+    }
+}

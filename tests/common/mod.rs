@@ -40,7 +40,13 @@ impl SceneDir {
 
 /// One procedural diffuse texture on a unit quad facing the camera at `distance`, scaled by
 /// `size`, with the given UV transform and object rotation.
-pub fn quad_scene(distance: f32, size: f32, fov_y_deg: f32, uv_transform: Value, rotate_deg: [f32; 3]) -> Value {
+pub fn quad_scene(
+    distance: f32,
+    size: f32,
+    fov_y_deg: f32,
+    uv_transform: Value,
+    rotate_deg: [f32; 3],
+) -> Value {
     json!({
         "render": { "width": 1024, "height": 768 },
         "raster": { "width": 512, "height": 384 },
