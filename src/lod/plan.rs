@@ -251,3 +251,26 @@ fn round_and_clamp(size: f64, settings: &PlanSettings) -> (u32, bool) {
     let hit_max = rounded > settings.max_size;
     (rounded.clamp(settings.min_size, settings.max_size), hit_max)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounding_ignores_float_noise_but_rounds_real_excess_up() {
+        let s = PlanSettings::default();
+        assert_eq!(round_and_clamp(256.0, &s), (256, false));
+        assert_eq!(round_and_clamp(256.0 * (1.0 + 1e-7), &s), (256, false));
+        assert_eq!(round_and_clamp(256.01, &s), (257, false));
+        assert_eq!(round_and_clamp(0.2, &s), (1, false));
+        assert_eq!(round_and_clamp(f64::INFINITY, &s), (16384, true));
+        assert_eq!(round_and_clamp(f64::NAN, &s), (16384, true));
+        let pow2 = PlanSettings {
+            power_of_two: true,
+            max_size: 1000,
+            ..PlanSettings::default()
+        };
+        assert_eq!(round_and_clamp(300.0, &pow2), (512, false));
+        assert_eq!(round_and_clamp(600.0, &pow2), (1000, true));
+    }
+}
