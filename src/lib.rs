@@ -10,3 +10,4 @@ pub mod cli;
 pub mod lod;
 pub mod prepass;
 pub mod scene;
+pub mod subdiv;

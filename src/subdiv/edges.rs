@@ -1,0 +1,92 @@
+//! Edges of an indexed triangle mesh, found by sorting half-edges (no hash maps, no per-element
+//! allocation), with the one or two faces beside each.
+
+use anyhow::{bail, Result};
+use rayon::prelude::*;
+
+/// Marks the missing second face of a boundary edge.
+pub const NO_FACE: u32 = u32::MAX;
+
+/// Every undirected edge once, in a deterministic order (by vertex pair).
+#[derive(Debug, Clone)]
+pub struct EdgeTable {
+    /// `[a, b]` as traversed by `faces[0]` (so `faces[0]` has the directed edge a -> b).
+    pub ends: Vec<[u32; 2]>,
+    /// The face with a -> b, and the face with b -> a (or [`NO_FACE`] on the boundary).
+    pub faces: Vec<[u32; 2]>,
+    /// Per face, the edge id of its edge k (from corner k to corner k + 1).
+    pub face_edges: Vec<[u32; 3]>,
+}
+
+impl EdgeTable {
+    /// Builds the table; fails on non-manifold edges (three or more faces) and on edges that two
+    /// faces traverse in the same direction (inconsistent winding), naming the first one.
+    pub fn new(triangles: &[[u32; 3]]) -> Result<Self> {
+        let mut half: Vec<(u64, u32)> = triangles
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(f, t)| {
+                (0..3).map(move |k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    let key = (a.min(b) as u64) << 32 | a.max(b) as u64;
+                    (key, (f * 3 + k) as u32)
+                })
+            })
+            .collect();
+        half.par_sort_unstable();
+        let mut ends = Vec::with_capacity(half.len() / 2 + 1);
+        let mut faces = Vec::with_capacity(half.len() / 2 + 1);
+        let mut face_edges = vec![[0u32; 3]; triangles.len()];
+        let mut i = 0;
+        while i < half.len() {
+            let key = half[i].0;
+            let mut j = i + 1;
+            while j < half.len() && half[j].0 == key {
+                j += 1;
+            }
+            let (a, b) = ((key >> 32) as u32, key as u32);
+            if j - i > 2 {
+                bail!("edge {}-{} is shared by {} faces (non-manifold)", a + 1, b + 1, j - i);
+            }
+            let id = ends.len() as u32;
+            let he = half[i].1;
+            let (f, k) = (he / 3, he % 3);
+            let t = triangles[f as usize];
+            let from = t[k as usize];
+            let to = t[(k as usize + 1) % 3];
+            let mut pair = [f, NO_FACE];
+            if j - i == 2 {
+                let other = half[i + 1].1;
+                let (g, kg) = (other / 3, other % 3);
+                let tg = triangles[g as usize];
+                if tg[kg as usize] == from {
+                    bail!(
+                        "edge {}-{} is traversed in the same direction by faces {} and {} (inconsistent winding)",
+                        from + 1,
+                        to + 1,
+                        f + 1,
+                        g + 1
+                    );
+                }
+                pair[1] = g;
+                face_edges[g as usize][kg as usize] = id;
+            }
+            if from == to {
+                bail!("face {} has a repeated vertex {}", f + 1, from + 1);
+            }
+            face_edges[f as usize][k as usize] = id;
+            ends.push([from, to]);
+            faces.push(pair);
+            i = j;
+        }
+        Ok(Self {
+            ends,
+            faces,
+            face_edges,
+        })
+    }
+
+    pub fn is_boundary(&self, edge: u32) -> bool {
+        self.faces[edge as usize][1] == NO_FACE
+    }
+}
