@@ -11,3 +11,4 @@ pub mod lod;
 pub mod prepass;
 pub mod scene;
 pub mod subdiv;
+pub mod terrain;

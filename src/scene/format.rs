@@ -190,6 +190,15 @@ pub struct TerrainSource {
     pub height_offset: f32,
     /// Number of regions along x and z; each region gets its own subdivision level.
     pub regions: [u32; 2],
+    /// Base-mesh cells (two triangles each) per region along x and z, before subdivision.
+    #[serde(default = "one_cell")]
+    pub cells_per_region: [u32; 2],
+    #[serde(default)]
+    pub sampling: crate::terrain::Sampling,
+}
+
+fn one_cell() -> [u32; 2] {
+    [1, 1]
 }
 
 /// Object-to-world transform: scale, then rotate about x, y, z (degrees), then translate.
@@ -252,6 +261,40 @@ pub struct PlanSettings {
     pub unseen: UnseenPolicy,
     /// Side of the square that a procedural texture is baked at without a plan (the reference).
     pub procedural_reference_size: u32,
+    pub subdivision: SubdivisionSettings,
+}
+
+/// How a region's subdivision level is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum LevelMetric {
+    /// The paper's: subdivided edges project to at most `pixel_error` rendered pixels.
+    #[default]
+    Edge,
+    /// The displaced surface deviates from the height field by at most `pixel_error` pixels.
+    Error,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SubdivisionSettings {
+    pub metric: LevelMetric,
+    /// Rendered pixels an edge (metric `edge`) or a deviation (metric `error`) may span.
+    pub pixel_error: f32,
+    /// Level of regions no pixel sees, and the least any region gets.
+    pub min_level: u32,
+    pub max_level: u32,
+}
+
+impl Default for SubdivisionSettings {
+    fn default() -> Self {
+        Self {
+            metric: LevelMetric::Edge,
+            pixel_error: 1.0,
+            min_level: 0,
+            max_level: 12,
+        }
+    }
 }
 
 impl Default for PlanSettings {
@@ -264,6 +307,7 @@ impl Default for PlanSettings {
             usage_bias: BTreeMap::new(),
             unseen: UnseenPolicy::default(),
             procedural_reference_size: 4096,
+            subdivision: SubdivisionSettings::default(),
         }
     }
 }

@@ -163,6 +163,17 @@ fn check_plan_settings(file: &SceneFile) -> Result<()> {
     if p.procedural_reference_size == 0 {
         bail!("plan: procedural_reference_size must be at least 1");
     }
+    let sub = &p.subdivision;
+    if !(sub.pixel_error.is_finite() && sub.pixel_error > 0.0) {
+        bail!("plan.subdivision.pixel_error must be positive, got {}", sub.pixel_error);
+    }
+    if sub.min_level > sub.max_level || sub.max_level > 30 {
+        bail!(
+            "plan.subdivision: need min_level <= max_level <= 30, got {} and {}",
+            sub.min_level,
+            sub.max_level
+        );
+    }
     if let Some((usage, bias)) = p.usage_bias.iter().find(|(_, b)| b.abs() > 16) {
         bail!("plan: usage_bias for {usage:?} is {bias}; more than 16 levels is no bias");
     }
@@ -244,7 +255,7 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
             Ok(Geometry::Mesh(mesh))
         }
         (None, Some(t)) => {
-            let heightmap = HeightMap::load_png(&dir.join(&t.heightmap))?;
+            let heightmap = HeightMap::load(&dir.join(&t.heightmap))?;
             let size = Vec2::from(t.size);
             if !(size.is_finite() && size.x > 0.0 && size.y > 0.0) {
                 bail!("terrain size {:?} must be positive and finite", t.size);
@@ -268,10 +279,12 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
             }
             Ok(Geometry::Terrain(Terrain {
                 heightmap,
+                sampling: t.sampling,
                 size,
                 height_scale: t.height_scale,
                 height_offset: t.height_offset,
                 regions: t.regions,
+                cells_per_region: t.cells_per_region,
                 transform,
             }))
         }

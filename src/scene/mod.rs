@@ -4,15 +4,15 @@ mod camera;
 mod format;
 mod load;
 mod mesh;
-mod terrain;
 
 pub use camera::Camera;
 pub use format::{
-    Formula, PlanSettings, Resolution, SceneFile, TextureUsage, UnseenPolicy, UvTransform,
+    Formula, LevelMetric, PlanSettings, Resolution, SceneFile, SubdivisionSettings, TextureUsage,
+    UnseenPolicy, UvTransform,
 };
 pub use load::load_scene;
 pub use mesh::TriMesh;
-pub use terrain::{HeightMap, Terrain};
+pub use crate::terrain::{HeightMap, Terrain};
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -12,7 +12,7 @@
 //! of its flip, every boundary edge one triangle, so faces go 3x per step with no mesh editing.
 
 use super::edges::{EdgeTable, NO_FACE};
-use anyhow::{bail, Result};
+use anyhow::Result;
 use glam::DVec3;
 use rayon::prelude::*;
 

@@ -1,0 +1,142 @@
+//! Height-mapped terrain: the height map, the region grid, the base mesh that is subdivided,
+//! and the proxy grid the prepass draws.
+
+mod build;
+mod heightmap;
+
+pub use build::{build_terrain_mesh, estimate_triangles, TerrainMesh};
+pub use heightmap::{HeightMap, Sampling};
+
+use crate::scene::TriMesh;
+use glam::{DVec3, Mat4, Vec2, Vec3};
+
+/// A terrain object: height map, extent, and the region grid whose cells get their own levels.
+#[derive(Debug, Clone)]
+pub struct Terrain {
+    pub heightmap: HeightMap,
+    pub sampling: Sampling,
+    /// World extent along local x and z.
+    pub size: Vec2,
+    pub height_scale: f32,
+    pub height_offset: f32,
+    /// Regions along u and v; each gets its own subdivision level.
+    pub regions: [u32; 2],
+    /// Base-mesh cells (two triangles each) per region along u and v.
+    pub cells_per_region: [u32; 2],
+    pub transform: Mat4,
+}
+
+/// The densest proxy grid the prepass draws for a terrain, per axis. The prepass measures
+/// screen-space derivatives, which a proxy at a few hundred cells already resolves; drawing a
+/// 4k height map at full density would cost the prepass its cheapness.
+pub const MAX_PROXY_CELLS: u32 = 256;
+
+impl Terrain {
+    /// Region index (row-major, x fastest) of the point at (u, v).
+    pub fn region_of(&self, uv: Vec2) -> u32 {
+        let rx = ((uv.x * self.regions[0] as f32) as u32).min(self.regions[0] - 1);
+        let rz = ((uv.y * self.regions[1] as f32) as u32).min(self.regions[1] - 1);
+        rz * self.regions[0] + rx
+    }
+
+    /// World position of the displaced surface at (u, v): the one function every vertex goes
+    /// through, so vertices shared by regions agree bit for bit.
+    pub fn position(&self, uv: Vec2) -> Vec3 {
+        let h = self.height_offset + self.heightmap.sample(uv, self.sampling) * self.height_scale;
+        let local = Vec3::new((uv.x - 0.5) * self.size.x, h, (uv.y - 0.5) * self.size.y);
+        self.transform.transform_point3(local)
+    }
+
+    /// The (u, v) rectangle of region `r`.
+    pub fn region_rect(&self, r: u32) -> (Vec2, Vec2) {
+        let [nx, nz] = self.regions;
+        let (i, j) = (r % nx, r / nx);
+        (
+            Vec2::new(i as f32 / nx as f32, j as f32 / nz as f32),
+            Vec2::new((i + 1) as f32 / nx as f32, (j + 1) as f32 / nz as f32),
+        )
+    }
+
+    /// World length of a step of `du` along u, and of `dv` along v (ignoring height).
+    pub fn world_extent(&self, du: f32, dv: f32) -> (f32, f32) {
+        let along = |v: Vec3| self.transform.transform_vector3(v).length();
+        (along(Vec3::X * du * self.size.x), along(Vec3::Z * dv * self.size.y))
+    }
+
+    /// Base-mesh cells along u and v over the whole terrain.
+    pub fn base_cells(&self) -> [u32; 2] {
+        [
+            self.regions[0] * self.cells_per_region[0],
+            self.regions[1] * self.cells_per_region[1],
+        ]
+    }
+
+    /// Region `r`'s part of the base mesh in the flat (u, v, 0) domain: a grid of
+    /// `cells_per_region` cells, split along the same diagonal as [`Terrain::proxy_mesh`].
+    pub fn base_region(&self, r: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let [cx, cz] = self.cells_per_region;
+        let [nx, nz] = self.base_cells();
+        let (i0, j0) = ((r % self.regions[0]) * cx, (r / self.regions[0]) * cz);
+        let mut positions = Vec::new();
+        for j in 0..=cz {
+            for i in 0..=cx {
+                positions.push(DVec3::new(
+                    (i0 + i) as f64 / nx as f64,
+                    (j0 + j) as f64 / nz as f64,
+                    0.0,
+                ));
+            }
+        }
+        (positions, grid_triangles(cx, cz))
+    }
+
+    /// A displaced grid at the height map's resolution (capped by [`MAX_PROXY_CELLS`], and a
+    /// whole number of cells per region so no cell straddles two regions), UVs over [0, 1]^2,
+    /// with the region of each triangle.
+    pub fn proxy_mesh(&self) -> (TriMesh, Vec<u32>) {
+        let cells = |texels: u32, regions: u32| {
+            let wanted = (texels - 1).min(MAX_PROXY_CELLS);
+            regions * (wanted / regions).max(1)
+        };
+        let cells_x = cells(self.heightmap.width, self.regions[0]);
+        let cells_z = cells(self.heightmap.height, self.regions[1]);
+        let mut positions = Vec::new();
+        let mut uvs = Vec::new();
+        for j in 0..=cells_z {
+            for i in 0..=cells_x {
+                let uv = Vec2::new(i as f32 / cells_x as f32, j as f32 / cells_z as f32);
+                positions.push(self.position(uv));
+                uvs.push(uv);
+            }
+        }
+        let triangles = grid_triangles(cells_x, cells_z);
+        let regions = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| uvs[v as usize]);
+                self.region_of((a + b + c) / 3.0)
+            })
+            .collect();
+        let mesh = TriMesh {
+            positions,
+            uvs: Some(uvs),
+            triangles,
+        };
+        (mesh, regions)
+    }
+}
+
+
+/// Two counter-clockwise (seen from +y, in (u, v)) triangles per cell of a `cx x cz` grid whose
+/// nodes are numbered row by row.
+fn grid_triangles(cx: u32, cz: u32) -> Vec<[u32; 3]> {
+    let node = |i: u32, j: u32| j * (cx + 1) + i;
+    let mut triangles = Vec::with_capacity((2 * cx * cz) as usize);
+    for j in 0..cz {
+        for i in 0..cx {
+            triangles.push([node(i, j), node(i, j + 1), node(i + 1, j)]);
+            triangles.push([node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)]);
+        }
+    }
+    triangles
+}
