@@ -28,3 +28,72 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     }
     result.with_context(|| format!("cannot write {}", path.display()))
 }
+
+/// A directory that is filled under a temporary name and published by a rename, so that a
+/// failed run leaves the previous output (or nothing) rather than half of a new one.
+pub struct StagedDir {
+    staging: std::path::PathBuf,
+    target: std::path::PathBuf,
+}
+
+impl StagedDir {
+    /// Refuses an existing, non-empty `target` unless `force`.
+    pub fn new(target: &Path, force: bool) -> Result<Self> {
+        let non_empty = std::fs::read_dir(target).is_ok_and(|mut d| d.next().is_some());
+        if non_empty && !force {
+            anyhow::bail!(
+                "output directory {} exists and is not empty; pass --force to replace it",
+                target.display()
+            );
+        }
+        let name = target
+            .file_name()
+            .with_context(|| format!("{} is not a directory path", target.display()))?
+            .to_string_lossy()
+            .into_owned();
+        let parent = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or_else(|| Path::new("."));
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create directory {}", parent.display()))?;
+        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&staging);
+        std::fs::create_dir(&staging)
+            .with_context(|| format!("cannot create directory {}", staging.display()))?;
+        Ok(Self {
+            staging,
+            target: target.to_path_buf(),
+        })
+    }
+
+    /// Where files go until [`StagedDir::publish`].
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Replaces the target with the staged directory.
+    pub fn publish(self) -> Result<()> {
+        let old = self.staging.with_extension("old");
+        let had_old = self.target.exists();
+        if had_old {
+            std::fs::rename(&self.target, &old)
+                .with_context(|| format!("cannot move {} aside", self.target.display()))?;
+        }
+        std::fs::rename(&self.staging, &self.target)
+            .with_context(|| format!("cannot publish {}", self.target.display()))?;
+        if had_old {
+            std::fs::remove_dir_all(&old)
+                .with_context(|| format!("cannot remove {}", old.display()))?;
+        }
+        std::mem::forget(self);
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    /// An unpublished staging directory is removed: no partial output.
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.staging);
+    }
+}

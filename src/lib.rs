@@ -8,6 +8,7 @@
 pub mod atomic_file;
 pub mod cli;
 pub mod lod;
+pub mod meshio;
 pub mod prepass;
 pub mod scene;
 pub mod subdiv;

@@ -1,5 +1,6 @@
 //! The `lodplan` command line.
 
+mod bake;
 mod bench;
 mod plan;
 
@@ -31,6 +32,13 @@ pub enum Command {
         output: Option<PathBuf>,
         #[command(flatten)]
         options: PlanOptions,
+    },
+    /// Plan, then write the planned terrain meshes (OBJ + PLY), a uniform reference and a manifest.
+    Bake {
+        /// Scene description (JSON).
+        scene: PathBuf,
+        #[command(flatten)]
+        options: bake::BakeOptions,
     },
     /// Plan the bundled demo scene (terrain_fixtures/demo/scene.json).
     Demo {
@@ -66,6 +74,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Demo { output, options } => {
             plan::run_plan(&demo_scene_path(), Some(&output), &options)
         }
+        Command::Bake { scene, options } => bake::run_bake(&scene, &options),
         Command::Bench { runs, json } => bench::run_bench(runs, json.as_deref()),
     }
 }

@@ -3,7 +3,7 @@
 use crate::atomic_file::write_atomically;
 use crate::lod::{build_plan, Plan, PrepassInfo, Stages, Visibility};
 use crate::prepass::{Backend, BackendChoice};
-use crate::scene::{load_scene, Formula, Scene};
+use crate::scene::{load_scene, Formula, LevelMetric, Scene};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -15,17 +15,40 @@ pub struct PlanOptions {
     /// Resolution formula; overrides the scene's `plan.formula`.
     #[arg(long, value_enum)]
     pub formula: Option<Formula>,
+    /// Subdivision level metric; overrides the scene's `plan.subdivision.metric`.
+    #[arg(long, value_enum)]
+    pub metric: Option<LevelMetric>,
+    /// Rendered pixels an edge or a deviation may span; overrides `plan.subdivision.pixel_error`.
+    #[arg(long)]
+    pub pixel_error: Option<f32>,
     /// Write zeros for timings, so that the same scene gives a byte-identical plan file.
     #[arg(long)]
     pub reproducible: bool,
 }
 
+impl PlanOptions {
+    /// Applies the command-line overrides to a loaded scene.
+    pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(formula) = self.formula {
+            scene.plan.formula = formula;
+        }
+        if let Some(metric) = self.metric {
+            scene.plan.subdivision.metric = metric;
+        }
+        if let Some(pe) = self.pixel_error {
+            if !(pe.is_finite() && pe > 0.0) {
+                anyhow::bail!("--pixel-error must be positive, got {pe}");
+            }
+            scene.plan.subdivision.pixel_error = pe;
+        }
+        Ok(())
+    }
+}
+
 /// Loads the scene at `path` and plans it: the library form of `lodplan plan`.
 pub fn plan_scene(path: &Path, options: &PlanOptions) -> Result<Plan> {
     let mut scene = load_scene(path)?;
-    if let Some(formula) = options.formula {
-        scene.plan.formula = formula;
-    }
+    options.apply(&mut scene)?;
     let (backend, fallback_reason, device_ms) = Backend::open(options.backend)?;
     plan_loaded(
         &scene,
@@ -56,6 +79,7 @@ pub fn plan_loaded(
         render: [scene.render.width, scene.render.height],
         cameras: scene.cameras.len(),
         formula: scene.plan.formula,
+        subdivision: scene.plan.subdivision,
         millis: 0.0,
         stages: Stages::new(output.timings, 0.0),
     };

@@ -1,8 +1,9 @@
 //! The plan: what lodplan decided, as written to `plan.json`.
 
+use super::levels::{region_footprints, region_levels, RegionPlan};
 use super::texture::{texture_requirements, Requirement};
 use crate::prepass::{PrepassOutput, StageTimings};
-use crate::scene::{PlanSettings, Scene, TextureSource, TextureUsage, UnseenPolicy};
+use crate::scene::{Geometry, PlanSettings, Scene, TextureSource, TextureUsage, UnseenPolicy};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -26,6 +27,7 @@ pub struct PrepassInfo {
     pub render: [u32; 2],
     pub cameras: usize,
     pub formula: crate::scene::Formula,
+    pub subdivision: crate::scene::SubdivisionSettings,
     /// Total prepass time: device, setup, raster, readback and reduction.
     pub millis: f64,
     pub stages: Stages,
@@ -104,12 +106,6 @@ pub struct ObjectPlan {
     pub regions: Vec<RegionPlan>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RegionPlan {
-    pub index: u32,
-    pub level: u32,
-}
-
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Totals {
     pub texture_bytes: u64,
@@ -160,7 +156,14 @@ fn object_visibility(scene: &Scene, output: &PrepassOutput) -> Vec<ObjectPlan> {
             name: o.name.clone(),
             status: visibility(pixels[i + 1]),
             pixels: pixels[i + 1],
-            regions: Vec::new(),
+            regions: match &o.geometry {
+                Geometry::Terrain(t) => region_levels(
+                    t,
+                    &region_footprints(t, i, &output.frames),
+                    &scene.plan.subdivision,
+                ),
+                Geometry::Mesh(_) => Vec::new(),
+            },
         })
         .collect()
 }

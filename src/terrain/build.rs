@@ -98,30 +98,38 @@ pub fn build_terrain_mesh(terrain: &Terrain, levels: &[u32]) -> Result<TerrainMe
     let mut welded: HashMap<(i64, i64), u32> = HashMap::new();
     let mut triangles = Vec::new();
     let mut triangle_region = Vec::new();
+    // Pass 1, weld: border vertices by key, interior vertices are their region's alone. All
+    // regions first, so that a region can find its finer neighbours' border vertices.
+    let globals: Vec<Vec<u32>> = regions
+        .iter()
+        .map(|region| {
+            let mut on_border = vec![false; region.uv.len()];
+            for &[a, b] in &region.border {
+                on_border[a as usize] = true;
+                on_border[b as usize] = true;
+            }
+            region
+                .uv
+                .iter()
+                .zip(&on_border)
+                .map(|(&p, &border)| {
+                    let mut push = |uv: Vec2| {
+                        uvs.push(uv);
+                        uvs.len() as u32 - 1
+                    };
+                    if border {
+                        let key = key_of(p);
+                        *welded.entry(key).or_insert_with(|| push(uv_of_key(key)))
+                    } else {
+                        push(Vec2::new(p.x as f32, p.y as f32))
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    // Pass 2, stitch and emit.
     for (r, region) in regions.iter().enumerate() {
-        let mut on_border = vec![false; region.uv.len()];
-        for &[a, b] in &region.border {
-            on_border[a as usize] = true;
-            on_border[b as usize] = true;
-        }
-        // Weld border vertices by key; interior vertices are this region's alone.
-        let global: Vec<u32> = region
-            .uv
-            .iter()
-            .zip(&on_border)
-            .map(|(&p, &border)| {
-                let mut push = |uv: Vec2| {
-                    uvs.push(uv);
-                    uvs.len() as u32 - 1
-                };
-                if border {
-                    let key = key_of(p);
-                    *welded.entry(key).or_insert_with(|| push(uv_of_key(key)))
-                } else {
-                    push(Vec2::new(p.x as f32, p.y as f32))
-                }
-            })
-            .collect();
+        let global = &globals[r];
         // Per border segment of this region, the keys of its points: its ends, and the finer
         // neighbour's border vertices between them.
         let own = border_segments(levels[r]);

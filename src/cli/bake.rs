@@ -1,0 +1,237 @@
+//! `lodplan bake`: plan, then write the planned terrain meshes (and their uniform reference).
+
+use super::plan::{plan_loaded, PlanOptions};
+use crate::atomic_file::StagedDir;
+use crate::meshio::{geometry_bytes, write_obj, write_ply};
+use crate::prepass::Backend;
+use crate::scene::{load_scene, Geometry};
+use crate::subdiv::{topology_report, TopologyReport};
+use crate::terrain::{build_terrain_mesh, estimate_triangles, Terrain, TerrainMesh};
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use std::io::BufWriter;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct BakeOptions {
+    /// Output directory (meshes, manifest.json, plan.json).
+    #[arg(long)]
+    pub out: std::path::PathBuf,
+    /// Level of the uniform reference bake (default: the largest planned level).
+    #[arg(long)]
+    pub uniform: Option<u32>,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Refuse bakes whose estimated geometry exceeds this many GB (10^9 bytes).
+    #[arg(long, default_value_t = 8.0)]
+    pub max_memory_gb: f64,
+    #[command(flatten)]
+    pub plan: PlanOptions,
+}
+
+#[derive(Debug, Serialize)]
+pub struct Manifest {
+    pub scene: String,
+    pub plan: String,
+    pub objects: Vec<ObjectBake>,
+    pub totals: Totals,
+    pub bake_ms: f64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct ObjectBake {
+    pub name: String,
+    pub obj: String,
+    pub ply: String,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub bytes: u64,
+    pub topology: TopologyReport,
+    pub regions: Vec<RegionBake>,
+    pub uniform: UniformBake,
+}
+
+#[derive(Debug, Serialize)]
+pub struct RegionBake {
+    pub index: u32,
+    pub level: u32,
+    /// Vertices of this region's triangles; border vertices count in every region they touch.
+    pub vertices: usize,
+    pub triangles: usize,
+    pub bytes: u64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct UniformBake {
+    pub level: u32,
+    pub obj: String,
+    pub ply: String,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub bytes: u64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct Totals {
+    pub geometry_bytes: u64,
+    pub reference_geometry_bytes: u64,
+    pub triangles: usize,
+    pub reference_triangles: usize,
+}
+
+pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
+    let out = StagedDir::new(&options.out, options.force)?;
+    let mut scene = load_scene(scene_path)?;
+    options.plan.apply(&mut scene)?;
+    let (backend, fallback, device_ms) = Backend::open(options.plan.backend)?;
+    let plan = plan_loaded(&scene, &backend, fallback, device_ms, options.plan.reproducible)?;
+    let start = Instant::now();
+    let mut objects = Vec::new();
+    for (index, object) in scene.objects.iter().enumerate() {
+        let Geometry::Terrain(terrain) = &object.geometry else { continue };
+        let levels: Vec<u32> = plan.objects[index].regions.iter().map(|r| r.level).collect();
+        let uniform = options
+            .uniform
+            .unwrap_or_else(|| levels.iter().copied().max().unwrap_or(0));
+        let uniform_levels = vec![uniform; levels.len()];
+        for (what, levels) in [("planned", &levels), ("uniform", &uniform_levels)] {
+            check_memory(terrain, levels, options.max_memory_gb)
+                .with_context(|| format!("{what} bake of terrain {:?}", object.name))?;
+        }
+        let planned = build_terrain_mesh(terrain, &levels)?;
+        let reference = build_terrain_mesh(terrain, &uniform_levels)?;
+        let name = &object.name;
+        let files = |suffix: &str| (format!("{name}{suffix}.obj"), format!("{name}{suffix}.ply"));
+        let (obj, ply) = files("");
+        write_mesh(out.path(), &obj, &ply, &planned)?;
+        let (uobj, uply) = files(".uniform");
+        write_mesh(out.path(), &uobj, &uply, &reference)?;
+        objects.push(ObjectBake {
+            name: name.clone(),
+            obj,
+            ply,
+            vertices: planned.mesh.positions.len(),
+            triangles: planned.mesh.triangles.len(),
+            bytes: geometry_bytes(planned.mesh.positions.len(), planned.mesh.triangles.len()),
+            topology: topology_report(planned.mesh.positions.len(), &planned.mesh.triangles)?,
+            regions: region_rows(&planned, &levels),
+            uniform: UniformBake {
+                level: uniform,
+                obj: uobj,
+                ply: uply,
+                vertices: reference.mesh.positions.len(),
+                triangles: reference.mesh.triangles.len(),
+                bytes: geometry_bytes(reference.mesh.positions.len(), reference.mesh.triangles.len()),
+            },
+        });
+    }
+    let totals = Totals {
+        geometry_bytes: objects.iter().map(|o| o.bytes).sum(),
+        reference_geometry_bytes: objects.iter().map(|o| o.uniform.bytes).sum(),
+        triangles: objects.iter().map(|o| o.triangles).sum(),
+        reference_triangles: objects.iter().map(|o| o.uniform.triangles).sum(),
+    };
+    let bake_ms = if options.plan.reproducible {
+        0.0
+    } else {
+        start.elapsed().as_secs_f64() * 1e3
+    };
+    let manifest = Manifest {
+        scene: scene.path.display().to_string(),
+        plan: "plan.json".to_string(),
+        objects,
+        totals,
+        bake_ms,
+    };
+    write_json(&out.path().join("plan.json"), &plan)?;
+    write_json(&out.path().join("manifest.json"), &manifest)?;
+    print_bake(&manifest);
+    out.publish()?;
+    println!("baked into {}", options.out.display());
+    Ok(())
+}
+
+/// Refuses a bake whose geometry estimate passes the limit, before allocating any of it.
+fn check_memory(terrain: &Terrain, levels: &[u32], max_gb: f64) -> Result<()> {
+    let triangles = estimate_triangles(terrain, levels);
+    // Vertices are about half the triangles; subdivision holds two generations at once.
+    let bytes = 2.0 * geometry_bytes((triangles / 2) as usize, triangles as usize) as f64;
+    if bytes > max_gb * 1e9 {
+        bail!(
+            "it would make about {triangles} triangles and need about {:.1} GB; pass --max-memory-gb {:.0} (or more) to allow it",
+            bytes / 1e9,
+            (bytes / 1e9).ceil()
+        );
+    }
+    Ok(())
+}
+
+fn region_rows(mesh: &TerrainMesh, levels: &[u32]) -> Vec<RegionBake> {
+    let mut triangles = vec![0usize; levels.len()];
+    let mut seen = vec![u32::MAX; mesh.mesh.positions.len()];
+    let mut vertices = vec![0usize; levels.len()];
+    // Triangles come region by region, so "last region that counted this vertex" suffices.
+    for (t, &r) in mesh.mesh.triangles.iter().zip(&mesh.triangle_region) {
+        triangles[r as usize] += 1;
+        for &v in t {
+            if seen[v as usize] != r {
+                seen[v as usize] = r;
+                vertices[r as usize] += 1;
+            }
+        }
+    }
+    levels
+        .iter()
+        .enumerate()
+        .map(|(r, &level)| RegionBake {
+            index: r as u32,
+            level,
+            vertices: vertices[r],
+            triangles: triangles[r],
+            bytes: geometry_bytes(vertices[r], triangles[r]),
+        })
+        .collect()
+}
+
+fn write_mesh(dir: &Path, obj: &str, ply: &str, mesh: &TerrainMesh) -> Result<()> {
+    for (name, ply_format) in [(obj, false), (ply, true)] {
+        let path = dir.join(name);
+        let file = std::fs::File::create(&path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        let mut out = BufWriter::new(file);
+        if ply_format {
+            write_ply(&mut out, &mesh.mesh, &mesh.normals)
+        } else {
+            write_obj(&mut out, &mesh.mesh, &mesh.normals)
+        }
+        .and_then(|_| std::io::Write::flush(&mut out))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    let mut json = serde_json::to_string_pretty(value)?;
+    json.push('\n');
+    std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn print_bake(manifest: &Manifest) {
+    for o in &manifest.objects {
+        let levels: Vec<u32> = o.regions.iter().map(|r| r.level).collect();
+        let (min, max) = (levels.iter().min().unwrap_or(&0), levels.iter().max().unwrap_or(&0));
+        println!(
+            "terrain {:?}: {} regions at levels {min}..{max}: {} triangles, {:.3} MB; uniform level {}: {} triangles, {:.3} MB ({:.2}x)",
+            o.name,
+            o.regions.len(),
+            o.triangles,
+            o.bytes as f64 / 1e6,
+            o.uniform.level,
+            o.uniform.triangles,
+            o.uniform.bytes as f64 / 1e6,
+            o.uniform.bytes as f64 / o.bytes.max(1) as f64
+        );
+    }
+}

@@ -1,0 +1,187 @@
+//! Per-region subdivision levels from the prepass's world-position footprint.
+//!
+//! Per pixel the prepass stores `sigma_min`, the world length that one rendered pixel spans in
+//! its finest screen direction; per region lodplan keeps the smallest over all pixels and views
+//! (the worst pixel). A sqrt(3) step shrinks edges by sqrt(3), so:
+//!
+//! - `edge` (the paper's): the smallest `L` with `e0 * stretch / sqrt(3)^L <= pixel_error * sigma`,
+//!   `e0` the longest base edge (the cell diagonal) and `stretch = sqrt(1 + slope^2)` for the
+//!   region's steepest slope (a displaced edge is longer than its (u, v) shadow);
+//! - `error` (beyond the paper): the smallest `L` with `K h_L^2 / 8 <= pixel_error * sigma`, the
+//!   classic bound on how far a linear interpolant with edges `h_L = e0 / sqrt(3)^L` strays from a
+//!   surface whose second derivatives are at most `K` (measured on the height map per region):
+//!   flat regions need nothing, cliffs need much.
+//!
+//! Both are capped by `max_level` and by the height map: never a vertex spacing (the shortest
+//! base edge over sqrt(3)^L) finer than one texel, since that detail does not exist. Regions no
+//! pixel sees get `min_level`.
+
+use crate::prepass::Frame;
+use crate::scene::{LevelMetric, SubdivisionSettings};
+use crate::terrain::Terrain;
+use serde::{Deserialize, Serialize};
+
+/// Edge shrink per sqrt(3) step.
+const SQRT3_SHRINK: f64 = 1.732_050_807_568_877_2;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LevelLimit {
+    MaxLevel,
+    /// The height map's texel spacing.
+    Heightmap,
+}
+
+/// What lodplan decided for one region, with both metrics' answers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RegionPlan {
+    pub index: u32,
+    pub level: u32,
+    pub status: super::Visibility,
+    pub pixels: u64,
+    /// The worst pixel's world units per rendered pixel; `null` when unseen.
+    pub world_per_pixel: Option<f64>,
+    /// The level under each metric, after the caps.
+    pub edge_level: u32,
+    pub error_level: u32,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub limited_by: Option<LevelLimit>,
+}
+
+/// The worst (smallest) world-per-pixel footprint and the pixel count, per region of the
+/// terrain drawn as object `object`.
+pub fn region_footprints(terrain: &Terrain, object: usize, frames: &[Frame]) -> Vec<(f64, u64)> {
+    let regions = (terrain.regions[0] * terrain.regions[1]) as usize;
+    let mut worst = vec![(f64::INFINITY, 0u64); regions];
+    let id = object as u32 + 1;
+    for frame in frames {
+        for (ids, footprint) in frame.ids.iter().zip(&frame.world_footprint) {
+            if ids[0] != id {
+                continue;
+            }
+            let Some(slot) = worst.get_mut(ids[1] as usize) else { continue };
+            slot.1 += 1;
+            let sigma = footprint[0] as f64;
+            if sigma.is_finite() && sigma > 0.0 {
+                slot.0 = slot.0.min(sigma);
+            }
+        }
+    }
+    worst
+}
+
+/// Levels for every region of a terrain.
+pub fn region_levels(
+    terrain: &Terrain,
+    footprints: &[(f64, u64)],
+    settings: &SubdivisionSettings,
+) -> Vec<RegionPlan> {
+    let [nx, nz] = terrain.base_cells();
+    let (cell_w, cell_h) = terrain.world_extent(1.0 / nx as f32, 1.0 / nz as f32);
+    let (texel_w, texel_h) = terrain.world_extent(
+        1.0 / (terrain.heightmap.width - 1) as f32,
+        1.0 / (terrain.heightmap.height - 1) as f32,
+    );
+    let (cell_w, cell_h, texel) = (cell_w as f64, cell_h as f64, texel_w.min(texel_h) as f64);
+    let diagonal = cell_w.hypot(cell_h);
+    // Local-space texel spacing: slopes and curvatures are ratios, unchanged by a uniform scale.
+    let local_texel = (terrain.size.x as f64 / (terrain.heightmap.width - 1) as f64)
+        .min(terrain.size.y as f64 / (terrain.heightmap.height - 1) as f64);
+    let height_scale = terrain.height_scale.abs() as f64;
+    let heightmap_cap = levels_within(cell_w.min(cell_h) / texel);
+    let cap = settings.max_level.min(heightmap_cap);
+    let pixel_error = settings.pixel_error as f64;
+    footprints
+        .iter()
+        .enumerate()
+        .map(|(r, &(sigma, pixels))| {
+            let seen = pixels > 0 && sigma.is_finite();
+            let (lo, hi) = terrain.region_rect(r as u32);
+            let clamp = |level: u32| level.clamp(settings.min_level, cap.max(settings.min_level));
+            let (edge, error) = if seen {
+                let slope = terrain.heightmap.max_first_difference(lo, hi) as f64 * height_scale
+                    / local_texel;
+                let curvature = terrain.heightmap.max_second_difference(lo, hi) as f64
+                    * height_scale
+                    / (local_texel * local_texel)
+                    * (local_texel / texel); // per world unit: undo the transform's scale
+                let edge = levels_until(diagonal * slope.hypot(1.0) / (pixel_error * sigma));
+                let error = levels_until(
+                    (curvature * diagonal * diagonal / (8.0 * pixel_error * sigma)).sqrt(),
+                );
+                (edge, error)
+            } else {
+                (settings.min_level, settings.min_level)
+            };
+            let wanted = match settings.metric {
+                LevelMetric::Edge => edge,
+                LevelMetric::Error => error,
+            };
+            let limited_by = if !seen || wanted <= cap {
+                None
+            } else if cap == settings.max_level && settings.max_level < heightmap_cap {
+                Some(LevelLimit::MaxLevel)
+            } else {
+                Some(LevelLimit::Heightmap)
+            };
+            RegionPlan {
+                index: r as u32,
+                level: clamp(wanted),
+                status: if seen {
+                    super::Visibility::Seen
+                } else {
+                    super::Visibility::Unseen
+                },
+                pixels,
+                world_per_pixel: seen.then_some(sigma),
+                edge_level: clamp(edge),
+                error_level: clamp(error),
+                limited_by,
+            }
+        })
+        .collect()
+}
+
+/// The smallest number of sqrt(3) steps that shrinks a length by at least `ratio`:
+/// `ceil(log_sqrt3(ratio))`, 0 for ratios up to 1 (with a little slack for float noise).
+fn levels_until(ratio: f64) -> u32 {
+    if !(ratio > 1.0) {
+        return 0;
+    }
+    let steps = (ratio.ln() / SQRT3_SHRINK.ln() - 1e-9).ceil();
+    steps.min(64.0) as u32
+}
+
+/// The largest number of sqrt(3) steps that keeps a length of `ratio` at or above 1:
+/// `floor(log_sqrt3(ratio))`, 0 below 1.
+fn levels_within(ratio: f64) -> u32 {
+    if !(ratio >= 1.0) {
+        return 0;
+    }
+    (ratio.ln() / SQRT3_SHRINK.ln() + 1e-9).floor().min(64.0) as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{levels_until, levels_within};
+
+    #[test]
+    fn levels_within_keeps_spacing_above_a_texel() {
+        assert_eq!(levels_within(0.9), 0);
+        assert_eq!(levels_within(1.0), 0);
+        assert_eq!(levels_within(1.8), 1);
+        assert_eq!(levels_within(3.0), 2);
+        assert_eq!(levels_within(2.99), 1);
+    }
+
+    #[test]
+    fn levels_until_counts_sqrt3_steps() {
+        assert_eq!(levels_until(0.5), 0);
+        assert_eq!(levels_until(1.0), 0);
+        assert_eq!(levels_until(1.7), 1);
+        assert_eq!(levels_until(3.0), 2);
+        assert_eq!(levels_until(3.0001), 3);
+        assert_eq!(levels_until(f64::NAN), 0);
+        assert_eq!(levels_until(f64::INFINITY), 64);
+    }
+}
