@@ -86,12 +86,24 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     let mut scene = load_scene(scene_path)?;
     options.plan.apply(&mut scene)?;
     let (backend, fallback, device_ms) = Backend::open(options.plan.backend)?;
-    let plan = plan_loaded(&scene, &backend, fallback, device_ms, options.plan.reproducible)?;
+    let plan = plan_loaded(
+        &scene,
+        &backend,
+        fallback,
+        device_ms,
+        options.plan.reproducible,
+    )?;
     let start = Instant::now();
     let mut objects = Vec::new();
     for (index, object) in scene.objects.iter().enumerate() {
-        let Geometry::Terrain(terrain) = &object.geometry else { continue };
-        let levels: Vec<u32> = plan.objects[index].regions.iter().map(|r| r.level).collect();
+        let Geometry::Terrain(terrain) = &object.geometry else {
+            continue;
+        };
+        let levels: Vec<u32> = plan.objects[index]
+            .regions
+            .iter()
+            .map(|r| r.level)
+            .collect();
         let uniform = options
             .uniform
             .unwrap_or_else(|| levels.iter().copied().max().unwrap_or(0));
@@ -123,7 +135,10 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
                 ply: uply,
                 vertices: reference.mesh.positions.len(),
                 triangles: reference.mesh.triangles.len(),
-                bytes: geometry_bytes(reference.mesh.positions.len(), reference.mesh.triangles.len()),
+                bytes: geometry_bytes(
+                    reference.mesh.positions.len(),
+                    reference.mesh.triangles.len(),
+                ),
             },
         });
     }
@@ -221,7 +236,10 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
 fn print_bake(manifest: &Manifest) {
     for o in &manifest.objects {
         let levels: Vec<u32> = o.regions.iter().map(|r| r.level).collect();
-        let (min, max) = (levels.iter().min().unwrap_or(&0), levels.iter().max().unwrap_or(&0));
+        let (min, max) = (
+            levels.iter().min().unwrap_or(&0),
+            levels.iter().max().unwrap_or(&0),
+        );
         println!(
             "terrain {:?}: {} regions at levels {min}..{max}: {} triangles, {:.3} MB; uniform level {}: {} triangles, {:.3} MB ({:.2}x)",
             o.name,

@@ -59,7 +59,9 @@ pub fn region_footprints(terrain: &Terrain, object: usize, frames: &[Frame]) -> 
             if ids[0] != id {
                 continue;
             }
-            let Some(slot) = worst.get_mut(ids[1] as usize) else { continue };
+            let Some(slot) = worst.get_mut(ids[1] as usize) else {
+                continue;
+            };
             slot.1 += 1;
             let sigma = footprint[0] as f64;
             if sigma.is_finite() && sigma > 0.0 {
@@ -145,7 +147,7 @@ pub fn region_levels(
 /// The smallest number of sqrt(3) steps that shrinks a length by at least `ratio`:
 /// `ceil(log_sqrt3(ratio))`, 0 for ratios up to 1 (with a little slack for float noise).
 fn levels_until(ratio: f64) -> u32 {
-    if !(ratio > 1.0) {
+    if ratio.is_nan() || ratio <= 1.0 {
         return 0;
     }
     let steps = (ratio.ln() / SQRT3_SHRINK.ln() - 1e-9).ceil();
@@ -155,7 +157,7 @@ fn levels_until(ratio: f64) -> u32 {
 /// The largest number of sqrt(3) steps that keeps a length of `ratio` at or above 1:
 /// `floor(log_sqrt3(ratio))`, 0 below 1.
 fn levels_within(ratio: f64) -> u32 {
-    if !(ratio >= 1.0) {
+    if ratio.is_nan() || ratio < 1.0 {
         return 0;
     }
     (ratio.ln() / SQRT3_SHRINK.ln() + 1e-9).floor().min(64.0) as u32

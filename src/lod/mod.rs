@@ -6,7 +6,6 @@ mod texture;
 
 pub use levels::{region_footprints, region_levels, LevelLimit, RegionPlan};
 pub use plan::{
-    build_plan, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan,
-    Visibility,
+    build_plan, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan, Visibility,
 };
 pub use texture::{texture_requirements, Requirement};

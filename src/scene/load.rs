@@ -165,7 +165,10 @@ fn check_plan_settings(file: &SceneFile) -> Result<()> {
     }
     let sub = &p.subdivision;
     if !(sub.pixel_error.is_finite() && sub.pixel_error > 0.0) {
-        bail!("plan.subdivision.pixel_error must be positive, got {}", sub.pixel_error);
+        bail!(
+            "plan.subdivision.pixel_error must be positive, got {}",
+            sub.pixel_error
+        );
     }
     if sub.min_level > sub.max_level || sub.max_level > 30 {
         bail!(

@@ -5,6 +5,7 @@ mod format;
 mod load;
 mod mesh;
 
+pub use crate::terrain::{HeightMap, Terrain};
 pub use camera::Camera;
 pub use format::{
     Formula, LevelMetric, PlanSettings, Resolution, SceneFile, SubdivisionSettings, TextureUsage,
@@ -12,7 +13,6 @@ pub use format::{
 };
 pub use load::load_scene;
 pub use mesh::TriMesh;
-pub use crate::terrain::{HeightMap, Terrain};
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

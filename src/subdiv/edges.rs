@@ -46,7 +46,12 @@ impl EdgeTable {
             }
             let (a, b) = ((key >> 32) as u32, key as u32);
             if j - i > 2 {
-                bail!("edge {}-{} is shared by {} faces (non-manifold)", a + 1, b + 1, j - i);
+                bail!(
+                    "edge {}-{} is shared by {} faces (non-manifold)",
+                    a + 1,
+                    b + 1,
+                    j - i
+                );
             }
             let id = ends.len() as u32;
             let he = half[i].1;

@@ -60,7 +60,10 @@ fn step(
         .map(|fe| {
             let mut sides = (0..3u8).filter(|&k| odd && edges.is_boundary(fe[k as usize]));
             let side = sides.next();
-            debug_assert!(sides.next().is_none(), "two boundary edges after an even step");
+            debug_assert!(
+                sides.next().is_none(),
+                "two boundary edges after an even step"
+            );
             side
         })
         .collect();
@@ -138,7 +141,10 @@ fn step(
             Smoothing::Smooth => {
                 let p1 = boundary_sum[a as usize] - p3;
                 let p4 = boundary_sum[b as usize] - p2;
-                ((p1 + 16.0 * p2 + 10.0 * p3) / 27.0, (10.0 * p2 + 16.0 * p3 + p4) / 27.0)
+                (
+                    (p1 + 16.0 * p2 + 10.0 * p3) / 27.0,
+                    (10.0 * p2 + 16.0 * p3 + p4) / 27.0,
+                )
             }
         };
         new[(first - v_old) as usize] = near;
@@ -161,7 +167,12 @@ fn step(
             }
         }
     };
-    let local = |f: u32, e: u32| edges.face_edges[f as usize].iter().position(|&x| x == e).unwrap();
+    let local = |f: u32, e: u32| {
+        edges.face_edges[f as usize]
+            .iter()
+            .position(|&x| x == e)
+            .unwrap()
+    };
     let new_triangles: Vec<[u32; 3]> = (0..edges.ends.len() as u32)
         .into_par_iter()
         .flat_map_iter(|e| {
@@ -225,7 +236,10 @@ mod tests {
             let (p2, t2) = sqrt3(&p, &t, steps, Smoothing::Smooth).unwrap();
             assert_eq!(t2.len(), 4 * 3usize.pow(steps));
             // Euler: V - E + F = 2 with E = 3F / 2.
-            assert_eq!(p2.len() as i64 - (3 * t2.len() / 2) as i64 + t2.len() as i64, 2);
+            assert_eq!(
+                p2.len() as i64 - (3 * t2.len() / 2) as i64 + t2.len() as i64,
+                2
+            );
             let report = topology_report(p2.len(), &t2).unwrap();
             assert_eq!(report.boundary_edges, 0);
             assert_eq!(report.isolated_vertices, 0);
@@ -247,11 +261,18 @@ mod tests {
             f *= 3;
             let (p2, t2) = sqrt3(&p, &t, steps, Smoothing::Flat).unwrap();
             let report = topology_report(p2.len(), &t2).unwrap();
-            assert_eq!((report.vertices, report.triangles, report.boundary_edges), (v, f, b), "{steps} steps");
+            assert_eq!(
+                (report.vertices, report.triangles, report.boundary_edges),
+                (v, f, b),
+                "{steps} steps"
+            );
             assert_eq!(report.isolated_vertices, 0);
         }
         // Known values after 1..4 steps of the 3x3 grid, written out.
-        let counts: Vec<_> = (1..=4).map(|s| sqrt3(&p, &t, s, Smoothing::Flat).unwrap()).map(|(p, t)| (p.len(), t.len())).collect();
+        let counts: Vec<_> = (1..=4)
+            .map(|s| sqrt3(&p, &t, s, Smoothing::Flat).unwrap())
+            .map(|(p, t)| (p.len(), t.len()))
+            .collect();
         assert_eq!(counts, vec![(34, 54), (100, 162), (262, 486), (784, 1458)]);
     }
 
@@ -268,7 +289,10 @@ mod tests {
                 area
             })
             .sum();
-        assert!((total - 16.0).abs() < 1e-9, "the domain is covered exactly once");
+        assert!(
+            (total - 16.0).abs() < 1e-9,
+            "the domain is covered exactly once"
+        );
         assert!(p2.iter().all(|q| q.z == 0.0 && q.x >= 0.0 && q.x <= 4.0));
     }
 
@@ -283,7 +307,10 @@ mod tests {
         assert!((p2[centre].z - 2.0 / 3.0).abs() < 1e-12);
         // A face centroid next to it: (1 + 0 + 0) / 3.
         let (p1, t1) = (p.clone(), t.clone());
-        let f = t1.iter().position(|f| f.contains(&(centre as u32))).unwrap();
+        let f = t1
+            .iter()
+            .position(|f| f.contains(&(centre as u32)))
+            .unwrap();
         let (q, _) = sqrt3(&p1, &t1, 1, Smoothing::Smooth).unwrap();
         assert!((q[p.len() + f].z - 1.0 / 3.0).abs() < 1e-12);
     }
@@ -304,7 +331,10 @@ mod tests {
         let (p, mut t) = grid(1);
         t.push([0, 1, 2]); // a duplicate face: edge 1-2 now has three faces
         let err = sqrt3(&p, &t, 1, Smoothing::Flat).unwrap_err().to_string();
-        assert!(err.contains("non-manifold") || err.contains("same direction"), "{err}");
+        assert!(
+            err.contains("non-manifold") || err.contains("same direction"),
+            "{err}"
+        );
         let (p, mut t) = grid(1);
         t[1] = [t[1][0], t[1][2], t[1][1]]; // flip one face
         let err = sqrt3(&p, &t, 1, Smoothing::Flat).unwrap_err().to_string();

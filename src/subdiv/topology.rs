@@ -15,7 +15,10 @@ pub struct TopologyReport {
 }
 
 /// Counts edges by kind; `Err` carries the first non-manifold or inconsistently wound edge.
-pub fn topology_report(vertex_count: usize, triangles: &[[u32; 3]]) -> anyhow::Result<TopologyReport> {
+pub fn topology_report(
+    vertex_count: usize,
+    triangles: &[[u32; 3]],
+) -> anyhow::Result<TopologyReport> {
     let edges = EdgeTable::new(triangles)?;
     let boundary_edges = (0..edges.ends.len() as u32)
         .filter(|&e| edges.is_boundary(e))

@@ -179,8 +179,14 @@ pub fn build_terrain_mesh(terrain: &Terrain, levels: &[u32]) -> Result<TerrainMe
                 // Points on one side: a fan from the opposite corner.
                 [k] => {
                     let apex = global[tri[(k + 2) % 3] as usize];
-                    let start = outline.iter().position(|&v| v == global[tri[*k] as usize]).unwrap();
-                    let end = outline.iter().position(|&v| v == global[tri[(k + 1) % 3] as usize]).unwrap();
+                    let start = outline
+                        .iter()
+                        .position(|&v| v == global[tri[*k] as usize])
+                        .unwrap();
+                    let end = outline
+                        .iter()
+                        .position(|&v| v == global[tri[(k + 1) % 3] as usize])
+                        .unwrap();
                     let n = outline.len();
                     let mut i = start;
                     while i != end {

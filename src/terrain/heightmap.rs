@@ -116,14 +116,21 @@ impl HeightMap {
     }
 
     /// Largest second difference of the samples (in value units per texel squared) over the
-    /// texels covering the (u, v) rectangle `[lo, hi]`, one texel of margin included: a bound on
-    /// how far a linear interpolant over that rectangle strays from the surface.
+    /// texels covering the (u, v) rectangle `[lo, hi]`: a bound on how far a linear interpolant
+    /// over that rectangle strays from the surface.
     pub fn max_second_difference(&self, lo: Vec2, hi: Vec2) -> f32 {
         let (x0, y0) = self.texel(lo);
         let (x1, y1) = self.texel(hi);
+        // Stencil centres stay one texel inside the grid: at the border a clamped neighbour
+        // would turn the second difference into a first one.
+        let (w, h) = (self.width as i64, self.height as i64);
+        let xs = (x0.floor() as i64).clamp(1, (w - 2).max(1))
+            ..=(x1.ceil() as i64).clamp(1, (w - 2).max(1));
+        let ys = (y0.floor() as i64).clamp(1, (h - 2).max(1))
+            ..=(y1.ceil() as i64).clamp(1, (h - 2).max(1));
         let mut worst = 0.0f32;
-        for y in (y0.floor() as i64)..=(y1.ceil() as i64) {
-            for x in (x0.floor() as i64)..=(x1.ceil() as i64) {
+        for y in ys {
+            for x in xs.clone() {
                 let c = self.at(x, y);
                 let xx = self.at(x - 1, y) - 2.0 * c + self.at(x + 1, y);
                 let yy = self.at(x, y - 1) - 2.0 * c + self.at(x, y + 1);
@@ -196,7 +203,10 @@ mod tests {
     fn colour_tiny_and_non_finite_height_maps_are_refused() {
         let (_d, rgb) = write(image::DynamicImage::new_rgb8(4, 4), "h.png");
         let err = format!("{:#}", HeightMap::load(&rgb).unwrap_err());
-        assert!(err.contains("h.png") && err.contains("not 8/16-bit grayscale"), "{err}");
+        assert!(
+            err.contains("h.png") && err.contains("not 8/16-bit grayscale"),
+            "{err}"
+        );
         let (_d, tiny) = write(image::DynamicImage::new_luma16(1, 5), "h.png");
         let err = format!("{:#}", HeightMap::load(&tiny).unwrap_err());
         assert!(err.contains("1x5") && err.contains("2x2"), "{err}");
@@ -204,7 +214,10 @@ mod tests {
         nan.put_pixel(2, 1, image::Rgb([f32::NAN; 3]));
         let (_d, exr) = write(nan.into(), "h.exr");
         let err = format!("{:#}", HeightMap::load(&exr).unwrap_err());
-        assert!(err.contains("h.exr") && err.contains("non-finite") && err.contains("column 2, row 1"), "{err}");
+        assert!(
+            err.contains("h.exr") && err.contains("non-finite") && err.contains("column 2, row 1"),
+            "{err}"
+        );
         let mut colour = image::Rgb32FImage::new(3, 3);
         colour.put_pixel(0, 0, image::Rgb([1.0, 0.0, 0.0]));
         let (_d, exr) = write(colour.into(), "c.exr");
@@ -217,11 +230,18 @@ mod tests {
         img.put_pixel(1, 1, image::Rgb([-3.5; 3]));
         let (_d, exr) = write(img.into(), "h.exr");
         let h = HeightMap::load(&exr).unwrap();
-        assert_eq!(h.values, vec![0.0, 0.0, 0.0, -3.5], "EXR heights are raw values");
+        assert_eq!(
+            h.values,
+            vec![0.0, 0.0, 0.0, -3.5],
+            "EXR heights are raw values"
+        );
         let mut img = image::ImageBuffer::<image::Luma<u16>, _>::new(2, 2);
         img.put_pixel(0, 1, image::Luma([65535]));
         let (_d, tif) = write(img.into(), "h.tif");
-        assert_eq!(HeightMap::load(&tif).unwrap().values, vec![0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(
+            HeightMap::load(&tif).unwrap().values,
+            vec![0.0, 0.0, 1.0, 0.0]
+        );
     }
 
     #[test]
@@ -232,13 +252,21 @@ mod tests {
         let h = HeightMap::load(&path).unwrap();
         let third = 1.0 / 3.0;
         for s in [Sampling::Bilinear, Sampling::Bicubic] {
-            assert_eq!(h.sample(Vec2::new(third, 0.0), s), 1.0, "{s:?} passes through nodes");
+            assert_eq!(
+                h.sample(Vec2::new(third, 0.0), s),
+                1.0,
+                "{s:?} passes through nodes"
+            );
             assert_eq!(h.sample(Vec2::new(1.0, 1.0), s), 0.0);
         }
         let mid = Vec2::new(0.5 * third, 0.0);
         assert!((h.sample_bilinear(mid) - 0.5).abs() < 1e-6);
         // Catmull-Rom between 0 and 1 with neighbours 0 and 0: 0.5625 at the midpoint.
         assert!((h.sample_bicubic(mid) - 0.5625).abs() < 1e-6);
-        assert_eq!(h.sample_bilinear(Vec2::new(7.0, -3.0)), 0.0, "clamped to the border");
+        assert_eq!(
+            h.sample_bilinear(Vec2::new(7.0, -3.0)),
+            0.0,
+            "clamped to the border"
+        );
     }
 }

@@ -60,7 +60,10 @@ impl Terrain {
     /// World length of a step of `du` along u, and of `dv` along v (ignoring height).
     pub fn world_extent(&self, du: f32, dv: f32) -> (f32, f32) {
         let along = |v: Vec3| self.transform.transform_vector3(v).length();
-        (along(Vec3::X * du * self.size.x), along(Vec3::Z * dv * self.size.y))
+        (
+            along(Vec3::X * du * self.size.x),
+            along(Vec3::Z * dv * self.size.y),
+        )
     }
 
     /// Base-mesh cells along u and v over the whole terrain.
@@ -125,7 +128,6 @@ impl Terrain {
         (mesh, regions)
     }
 }
-
 
 /// Two counter-clockwise (seen from +y, in (u, v)) triangles per cell of a `cx x cz` grid whose
 /// nodes are numbered row by row.

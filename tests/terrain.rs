@@ -1,0 +1,345 @@
+//! Terrain: crack-free planned meshes, level selection against analytic cases, bake outputs.
+
+mod common;
+
+use common::*;
+use glam::{Vec2, Vec3};
+use lodplan::cli::plan_loaded;
+use lodplan::lod::{Plan, Visibility};
+use lodplan::prepass::Backend;
+use lodplan::scene::{load_scene, Geometry, Scene};
+use lodplan::subdiv::EdgeTable;
+use lodplan::terrain::{build_terrain_mesh, Terrain, TerrainMesh};
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// Writes a `n x n` float EXR height map of `f(u, v)`.
+fn write_exr(path: &Path, n: u32, f: impl Fn(f32, f32) -> f32) {
+    let mut img = image::Rgb32FImage::new(n, n);
+    for y in 0..n {
+        for x in 0..n {
+            let h = f(x as f32 / (n - 1) as f32, y as f32 / (n - 1) as f32);
+            img.put_pixel(x, y, image::Rgb([h; 3]));
+        }
+    }
+    img.save(path).unwrap();
+}
+
+/// A terrain of side `size` centred on the origin, seen by `camera`.
+fn terrain_scene(size: f32, regions: [u32; 2], camera: Value) -> Value {
+    json!({
+        "render": { "width": 800, "height": 600 },
+        "raster": { "width": 400, "height": 300 },
+        "cameras": [camera],
+        "materials": [{ "name": "ground" }],
+        "objects": [{ "name": "terrain", "material": "ground",
+                      "terrain": { "heightmap": "h.exr", "size": [size, size], "height_scale": 1,
+                                   "regions": regions } }]
+    })
+}
+
+fn load_terrain(dir: &SceneDir, scene: &Value) -> (Scene, Terrain) {
+    let scene = load_scene(&dir.write_scene(scene)).unwrap();
+    let Geometry::Terrain(t) = &scene.objects[0].geometry else {
+        panic!("not a terrain")
+    };
+    let t = t.clone();
+    (scene, t)
+}
+
+fn top_down(height: f32) -> Value {
+    json!({ "eye": [0, height, 0], "target": [0, 0, 0], "up": [0, 0, -1], "fov_y_deg": 40, "far": 1e5 })
+}
+
+/// Asserts the welded terrain is one manifold, consistently wound sheet whose only boundary is
+/// the terrain's border, covering the (u, v) square exactly once.
+fn assert_watertight(mesh: &TerrainMesh, what: &str) {
+    let uvs = mesh.mesh.uvs.as_ref().unwrap();
+    let edges = EdgeTable::new(&mesh.mesh.triangles).unwrap_or_else(|e| panic!("{what}: {e}"));
+    for (e, ends) in edges.ends.iter().enumerate() {
+        if edges.is_boundary(e as u32) {
+            let [a, b] = ends.map(|v| uvs[v as usize]);
+            let on_border = (a.x == 0.0 && b.x == 0.0)
+                || (a.x == 1.0 && b.x == 1.0)
+                || (a.y == 0.0 && b.y == 0.0)
+                || (a.y == 1.0 && b.y == 1.0);
+            assert!(
+                on_border,
+                "{what}: boundary edge {a} - {b} inside the terrain (a crack)"
+            );
+        }
+    }
+    let mut area = 0.0f64;
+    for t in &mesh.mesh.triangles {
+        let [a, b, c] = t.map(|v| uvs[v as usize].as_dvec2());
+        let signed = 0.5 * (b - a).perp_dot(c - a);
+        assert!(
+            signed < 0.0,
+            "{what}: a triangle flipped or degenerate in (u, v)"
+        );
+        area -= signed;
+    }
+    assert!(
+        (area - 1.0).abs() < 1e-9,
+        "{what}: the (u, v) square is covered {area} times"
+    );
+}
+
+/// Vertical rays hit the terrain at `uv` (brute force, Moller-Trumbore).
+fn vertical_ray_hits(mesh: &TerrainMesh, terrain: &Terrain, uv: Vec2) -> bool {
+    let ground = terrain.position(uv);
+    let origin = ground + Vec3::Y * 1000.0;
+    mesh.mesh.triangles.iter().any(|t| {
+        let [a, b, c] = t.map(|v| mesh.mesh.positions[v as usize]);
+        let (e1, e2) = (b - a, c - a);
+        let p = Vec3::NEG_Y.cross(e2);
+        let det = e1.dot(p);
+        if det.abs() < 1e-12 {
+            return false;
+        }
+        let s = origin - a;
+        let u = s.dot(p) / det;
+        let q = s.cross(e1);
+        let v = Vec3::NEG_Y.dot(q) / det;
+        (-1e-6..=1.0 + 1e-6).contains(&u) && v >= -1e-6 && u + v <= 1.0 + 1e-6
+    })
+}
+
+#[test]
+fn neighbouring_regions_at_different_levels_are_watertight() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 65, |u, v| {
+        (7.0 * u).sin() + (5.0 * v).cos()
+    });
+    let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [3, 3], top_down(50.0)));
+    // Checkerboards with neighbours 1, 2 and 4 levels apart, and a mixed layout.
+    let layouts: [(&str, [u32; 9]); 5] = [
+        ("1 apart", [1, 2, 1, 2, 1, 2, 1, 2, 1]),
+        ("2 apart", [0, 2, 0, 2, 0, 2, 0, 2, 0]),
+        ("4 apart", [1, 5, 1, 5, 1, 5, 1, 5, 1]),
+        ("4 apart, even", [0, 4, 0, 4, 0, 4, 0, 4, 0]),
+        ("mixed", [0, 1, 2, 3, 4, 5, 6, 3, 0]),
+    ];
+    for (what, levels) in layouts {
+        let mesh = build_terrain_mesh(&terrain, &levels).unwrap();
+        assert_watertight(&mesh, what);
+        // Displacement: every vertex is exactly the shared height function of its (u, v).
+        let uvs = mesh.mesh.uvs.as_ref().unwrap();
+        for (p, &uv) in mesh.mesh.positions.iter().zip(uvs) {
+            assert_eq!(*p, terrain.position(uv), "{what}");
+        }
+        // Rays along the region borders (and just beside them) never pass through.
+        for k in 0..=60 {
+            let s = k as f32 / 60.0;
+            for line in [1.0 / 3.0, 2.0 / 3.0] {
+                for offset in [-1e-4, 0.0, 1e-4] {
+                    for uv in [Vec2::new(line + offset, s), Vec2::new(s, line + offset)] {
+                        let uv = uv.clamp(Vec2::ZERO, Vec2::ONE);
+                        assert!(
+                            vertical_ray_hits(&mesh, &terrain, uv),
+                            "{what}: a ray at {uv} passes through"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn regions_are_subdivided_to_their_own_level() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 65, |u, _| u);
+    let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [2, 1], top_down(50.0)));
+    let uniform = build_terrain_mesh(&terrain, &[3, 3]).unwrap();
+    assert_eq!(
+        uniform.mesh.triangles.len(),
+        2 * 2 * 27,
+        "two cells of two triangles, 3^3 each"
+    );
+    let mixed = build_terrain_mesh(&terrain, &[1, 3]).unwrap();
+    let coarse = mixed.triangle_region.iter().filter(|&&r| r == 0).count();
+    // Level 1 has 2 * 3 triangles; its border triangle next to level 3 becomes a fan of 3
+    // (level 3 trisects the shared edge once more than level 1 does).
+    assert_eq!(coarse, 6 + 2);
+    assert_watertight(&mixed, "levels 1 and 3");
+}
+
+fn plan_terrain(dir: &SceneDir, scene: &Value) -> (Plan, Terrain) {
+    let (scene, terrain) = load_terrain(dir, scene);
+    (
+        plan_loaded(&scene, &Backend::Cpu, None, 0.0, true).unwrap(),
+        terrain,
+    )
+}
+
+/// `ceil(log_sqrt3(ratio))`, the number of sqrt(3) steps that shrink a length by `ratio`.
+fn sqrt3_steps(ratio: f64) -> u32 {
+    (ratio.ln() / 3f64.sqrt().ln()).ceil().max(0.0) as u32
+}
+
+#[test]
+fn flat_terrain_seen_from_above_gets_the_analytic_levels() {
+    // Seen straight down, a plane at distance d projects uniformly: every pixel spans
+    // 2 d tan(fov / 2) / H_render world units. Size 64, 4x4 regions: base cells of 16 x 16,
+    // diagonal 16 sqrt(2). A 513-texel map keeps the texel cap (spacing 0.125: at most 8
+    // levels) out of the way at these heights.
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 513, |_, _| 0.0);
+    for height in [400.0f32, 900.0] {
+        let mut scene = terrain_scene(64.0, [4, 4], top_down(height));
+        for (metric, pixel_error) in [("edge", 1.0), ("edge", 3.0), ("error", 1.0)] {
+            scene["plan"] =
+                json!({ "subdivision": { "metric": metric, "pixel_error": pixel_error } });
+            let (plan, _) = plan_terrain(&dir, &scene);
+            let wpp = 2.0 * height as f64 * 20f64.to_radians().tan() / 600.0;
+            let want = match metric {
+                "edge" => sqrt3_steps(16.0 * 2f64.sqrt() / (pixel_error * wpp)),
+                _ => 0, // flat: a linear interpolant is exact
+            };
+            let regions = &plan.objects[0].regions;
+            let seen: Vec<_> = regions
+                .iter()
+                .filter(|r| r.status == Visibility::Seen)
+                .collect();
+            assert!(!seen.is_empty());
+            for r in seen {
+                assert_close(r.world_per_pixel.unwrap(), wpp, 1e-3, "footprint");
+                assert_eq!(
+                    r.level, want,
+                    "{metric} at height {height}, pixel error {pixel_error}, region {}",
+                    r.index
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn error_metric_follows_the_curvature() {
+    // A parabolic valley h = c (x / size)^2 has second derivative K = 2c / size^2 everywhere:
+    // the error metric asks for the smallest L with K e0^2 / (8 * 3^L) <= wpp.
+    let dir = SceneDir::new();
+    let c = 40.0f32;
+    write_exr(&dir.path("h.exr"), 513, |u, _| c * (u - 0.5) * (u - 0.5));
+    let height = 120.0f32;
+    let mut scene = terrain_scene(64.0, [4, 4], top_down(height));
+    scene["plan"] = json!({ "subdivision": { "metric": "error" } });
+    let (plan, _) = plan_terrain(&dir, &scene);
+    let k = 2.0 * c as f64 / (64.0 * 64.0);
+    let diagonal = 16.0 * 2f64.sqrt();
+    for r in &plan.objects[0].regions {
+        let wpp = r.world_per_pixel.unwrap();
+        let want = sqrt3_steps((k * diagonal * diagonal / (8.0 * wpp)).sqrt());
+        assert!(want >= 2, "the case should need some levels");
+        assert_eq!(r.level, want, "region {}", r.index);
+        assert!(
+            r.edge_level > r.level,
+            "the edge metric asks more on a smooth valley"
+        );
+    }
+}
+
+#[test]
+fn unseen_regions_get_min_level_and_grazing_views_no_more_than_needed() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 513, |_, _| 0.0);
+    // Looking along -z from z = 10 at low height: the row of regions at z in [16, 32] lies
+    // behind the camera.
+    let camera = json!({ "eye": [0, 2, 10], "target": [0, 1.5, 0], "fov_y_deg": 40, "far": 1e5 });
+    let mut scene = terrain_scene(64.0, [4, 4], camera);
+    scene["plan"] = json!({ "subdivision": { "min_level": 1 } });
+    let (plan, terrain) = plan_terrain(&dir, &scene);
+    let regions = &plan.objects[0].regions;
+    for r in regions {
+        let (lo, _) = terrain.region_rect(r.index);
+        if (lo.y - 0.5) * 64.0 >= 16.0 {
+            assert_eq!(
+                r.status,
+                Visibility::Unseen,
+                "region {} lies behind the camera",
+                r.index
+            );
+            assert_eq!(r.level, 1, "unseen regions get min_level");
+        }
+    }
+    // The four behind, and the four side regions of the two middle rows, outside the frustum.
+    assert_eq!(
+        regions
+            .iter()
+            .filter(|r| r.status == Visibility::Unseen)
+            .count(),
+        8
+    );
+    // A region seen at a grazing angle gets what its projected footprint needs and no more.
+    // The projection's Jacobian has largest singular value f / (Z cos a) at view depth Z and
+    // angle a off the optical axis (f the focal length in rendered pixels), so no direction on
+    // the surface spans more pixels per world unit than that: the worst pixel's world footprint
+    // is at least Z_min cos(a_max) / f, and the level at most what that footprint asks.
+    let far = regions.iter().find(|r| r.index == 1).unwrap(); // x in [-16, 0], z in [-32, -16]
+    assert_eq!(far.status, Visibility::Seen);
+    let eye = Vec3::new(0.0, 2.0, 10.0);
+    let axis = (Vec3::new(0.0, 1.5, 0.0) - eye).normalize();
+    let depth = |p: Vec3| ((p - eye).dot(axis)) as f64;
+    let z_min = depth(Vec3::new(0.0, 0.0, -16.0)).min(depth(Vec3::new(-16.0, 0.0, -16.0)));
+    let tan_half = 20f64.to_radians().tan();
+    let cos_max = 1.0 / (1.0 + (tan_half * 5.0 / 3.0).powi(2)).sqrt(); // image corner, 4:3
+    let focal = 600.0 / (2.0 * tan_half);
+    let bound = z_min * cos_max / focal;
+    let wpp = far.world_per_pixel.unwrap();
+    assert!(
+        wpp >= bound * 0.999,
+        "footprint {wpp} finer than the projection allows ({bound})"
+    );
+    assert!(far.level <= sqrt3_steps(16.0 * 2f64.sqrt() / bound));
+    // And the grazing footprint is coarser than a head-on view from the camera's own distance
+    // to the region's near edge would be: foreshortening is not mistaken for detail.
+    let head_on = Vec3::new(0.0, 0.0, -16.0).distance(eye) as f64 / focal;
+    assert!(
+        wpp < 2.0 * head_on && wpp > 0.5 * head_on,
+        "{wpp} vs {head_on}"
+    );
+}
+
+#[test]
+fn oversized_bakes_are_refused_before_allocating() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 65, |_, _| 0.0);
+    let scene = dir.write_scene(&terrain_scene(64.0, [2, 2], top_down(50.0)));
+    let out = dir.path("bake");
+    let start = std::time::Instant::now();
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args([
+            "bake",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--uniform",
+            "25",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("triangles") && stderr.contains("GB") && stderr.contains("--max-memory-gb"),
+        "{stderr}"
+    );
+    assert!(start.elapsed().as_secs() < 20, "refused only after working");
+    assert!(!out.exists(), "no partial output");
+}
+
+#[test]
+fn region_grid_larger_than_the_height_map_is_refused() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 9, |_, _| 0.0);
+    let err =
+        load_scene(&dir.write_scene(&terrain_scene(64.0, [9, 2], top_down(50.0)))).unwrap_err();
+    let err = format!("{err:#}");
+    assert!(
+        err.contains("region grid") && err.contains("8x8") && err.contains("h.exr"),
+        "{err}"
+    );
+}
