@@ -48,8 +48,11 @@ pub enum Command {
         #[command(flatten)]
         options: PlanOptions,
     },
-    /// Measure the prepass stages on both backends (medians over repeated runs).
+    /// Measure the prepass and sqrt(3) subdivision (medians over repeated runs).
     Bench {
+        /// What to measure.
+        #[arg(value_enum, default_value_t = bench::Suite::All)]
+        suite: bench::Suite,
         /// Repetitions per configuration.
         #[arg(long, default_value_t = 5)]
         runs: usize,
@@ -75,6 +78,6 @@ pub fn run(cli: Cli) -> Result<()> {
             plan::run_plan(&demo_scene_path(), Some(&output), &options)
         }
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),
-        Command::Bench { runs, json } => bench::run_bench(runs, json.as_deref()),
+        Command::Bench { suite, runs, json } => bench::run_bench(suite, runs, json.as_deref()),
     }
 }

@@ -1,7 +1,7 @@
 //! `lodplan plan` and `lodplan demo`: prepass, plan, table, JSON.
 
 use crate::atomic_file::write_atomically;
-use crate::lod::{build_plan, Plan, PrepassInfo, Stages, Visibility};
+use crate::lod::{build_plan, Plan, PrepassInfo, RegionPlan, Stages, Visibility};
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Formula, LevelMetric, Scene};
 use anyhow::{Context, Result};
@@ -161,5 +161,27 @@ fn print_plan(plan: &Plan) {
         if o.status == Visibility::Unseen {
             println!("object {:?} is not visible from any camera", o.name);
         }
+        if o.regions.is_empty() {
+            continue;
+        }
+        let levels = |f: fn(&RegionPlan) -> u32| {
+            let l: Vec<u32> = o.regions.iter().map(f).collect();
+            (*l.iter().min().unwrap_or(&0), *l.iter().max().unwrap_or(&0))
+        };
+        let unseen = o
+            .regions
+            .iter()
+            .filter(|r| r.status == Visibility::Unseen)
+            .count();
+        let capped = o.regions.iter().filter(|r| r.limited_by.is_some()).count();
+        let (lo, hi) = levels(|r| r.level);
+        let (elo, ehi) = levels(|r| r.edge_level);
+        let (rlo, rhi) = levels(|r| r.error_level);
+        println!(
+            "terrain {:?}: {} regions, levels {lo}..{hi} ({:?} metric; edge {elo}..{ehi}, error {rlo}..{rhi}), {unseen} unseen, {capped} capped",
+            o.name,
+            o.regions.len(),
+            plan.prepass.subdivision.metric
+        );
     }
 }

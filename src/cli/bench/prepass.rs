@@ -1,22 +1,20 @@
-//! `lodplan bench`: prepass stage timings on both backends, medians over repeated runs.
+//! Prepass stage timings on both backends.
 //!
 //! Scenes: the demo scene, and the demo scene plus a 1M-triangle wavy sheet (the load a dense
 //! production mesh puts on the prepass); raster long sides 512 and 1024. The device is opened
 //! once per backend and reported apart: it is a per-process cost, not a per-view one.
 
-use super::plan::plan_loaded;
-use crate::atomic_file::write_atomically;
+use super::{median, progress};
+use crate::cli::plan::plan_loaded;
 use crate::lod::Stages;
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Geometry, Object, Resolution, Scene, TriMesh};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use glam::{Vec2, Vec3};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
-use std::path::Path;
 
 #[derive(Debug, Serialize)]
-struct BenchRow {
+pub(super) struct BenchRow {
     scene: String,
     triangles: usize,
     raster: [u32; 2],
@@ -29,14 +27,13 @@ struct BenchRow {
 }
 
 #[derive(Debug, Serialize)]
-struct BenchReport {
+pub(super) struct PrepassReport {
     device_open_ms: Vec<(String, f64)>,
     rows: Vec<BenchRow>,
 }
 
-pub(super) fn run_bench(runs: usize, json: Option<&Path>) -> Result<()> {
-    let runs = runs.max(1);
-    let demo = load_scene(&super::demo_scene_path())?;
+pub(super) fn run(runs: usize) -> Result<PrepassReport> {
+    let demo = load_scene(&crate::cli::demo_scene_path())?;
     let dense = with_dense_sheet(demo.clone());
     let mut backends = Vec::new();
     let mut device_open_ms = Vec::new();
@@ -55,10 +52,7 @@ pub(super) fn run_bench(runs: usize, json: Option<&Path>) -> Result<()> {
         .flat_map(|s| [512u32, 1024].map(move |long| (*s, long)))
         .flat_map(|c| backends.iter().map(move |b| (c, b)))
         .collect();
-    let progress = ProgressBar::new((configs.len() * (runs + 1)) as u64).with_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} runs {msg}")
-            .context("progress template")?,
-    );
+    let progress = progress(configs.len() * (runs + 1))?;
     let mut rows = Vec::new();
     for (((name, scene), long), backend) in configs {
         let mut scene = scene.clone();
@@ -86,15 +80,10 @@ pub(super) fn run_bench(runs: usize, json: Option<&Path>) -> Result<()> {
     }
     progress.finish_and_clear();
     print_report(&device_open_ms, &rows);
-    if let Some(path) = json {
-        let report = BenchReport {
-            device_open_ms,
-            rows,
-        };
-        write_atomically(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
-        println!("written to {}", path.display());
-    }
-    Ok(())
+    Ok(PrepassReport {
+        device_open_ms,
+        rows,
+    })
 }
 
 fn raster_with_long_side(render: Resolution, long: u32) -> Resolution {
@@ -135,16 +124,6 @@ fn with_dense_sheet(mut scene: Scene) -> Scene {
         geometry: Geometry::Mesh(mesh),
     });
     scene
-}
-
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
 }
 
 fn median_stages(samples: &[Stages]) -> Stages {

@@ -1,0 +1,65 @@
+//! `lodplan bench`: timings that belong in a benchmark, never in a test. Medians over repeated
+//! runs, ratios against the peer measured in the same run.
+
+mod prepass;
+mod sqrt3;
+
+use anyhow::Result;
+use serde::Serialize;
+use std::path::Path;
+
+/// Which measurements to take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Suite {
+    /// Prepass stages on both backends.
+    Prepass,
+    /// Native sqrt(3) throughput on one core and on all cores.
+    Sqrt3,
+    All,
+}
+
+#[derive(Debug, Default, Serialize)]
+struct Report {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    prepass: Option<prepass::PrepassReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sqrt3: Option<Vec<sqrt3::Sqrt3Row>>,
+}
+
+pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Result<()> {
+    let runs = runs.max(1);
+    let mut report = Report::default();
+    if matches!(suite, Suite::Prepass | Suite::All) {
+        report.prepass = Some(prepass::run(runs)?);
+    }
+    if matches!(suite, Suite::Sqrt3 | Suite::All) {
+        report.sqrt3 = Some(sqrt3::run(runs)?);
+    }
+    if let Some(path) = json {
+        let mut text = serde_json::to_string_pretty(&report)?;
+        text.push('\n');
+        crate::atomic_file::write_atomically(path, text.as_bytes())?;
+        println!("written to {}", path.display());
+    }
+    Ok(())
+}
+
+/// The median of `values` (the mean of the middle two for an even count).
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+fn progress(len: usize) -> Result<indicatif::ProgressBar> {
+    Ok(
+        indicatif::ProgressBar::new(len as u64).with_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} runs {msg}")?,
+        ),
+    )
+}

@@ -1,0 +1,162 @@
+//! `lodplan bake` on the demo scene (the real DEM): outputs a user can load, and their contract.
+
+use lodplan::subdiv::EdgeTable;
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn demo_scene() -> String {
+    format!(
+        "{}/terrain_fixtures/demo/scene.json",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+fn bake(out: &Path, extra: &[&str]) -> Output {
+    let scene = demo_scene();
+    let mut args = vec![
+        "bake",
+        scene.as_str(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    args.extend_from_slice(extra);
+    Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args(&args)
+        .output()
+        .unwrap()
+}
+
+fn manifest(out: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bake");
+    let result = bake(&out, &[]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let m = manifest(&out);
+    let terrain = &m["objects"][0];
+    assert_eq!(terrain["name"], "terrain");
+    let regions = terrain["regions"].as_array().unwrap();
+    assert_eq!(regions.len(), 48, "8 x 6 regions");
+    let planned_max = regions
+        .iter()
+        .map(|r| r["level"].as_u64().unwrap())
+        .max()
+        .unwrap();
+    assert_eq!(terrain["uniform"]["level"].as_u64().unwrap(), planned_max);
+    let sum: u64 = regions
+        .iter()
+        .map(|r| r["triangles"].as_u64().unwrap())
+        .sum();
+    assert_eq!(
+        sum,
+        terrain["triangles"].as_u64().unwrap(),
+        "regions partition the triangles"
+    );
+    let totals = &m["totals"];
+    assert!(totals["triangles"].as_u64() <= totals["reference_triangles"].as_u64());
+    assert!(totals["geometry_bytes"].as_u64() <= totals["reference_geometry_bytes"].as_u64());
+
+    // The OBJ loads (tobj) with the manifest's counts, and is watertight but for the border.
+    for (obj, counts) in [
+        (&terrain["obj"], terrain),
+        (&terrain["uniform"]["obj"], &terrain["uniform"]),
+    ] {
+        let path = out.join(obj.as_str().unwrap());
+        let (models, _) = tobj::load_obj(
+            &path,
+            &tobj::LoadOptions {
+                single_index: true,
+                triangulate: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mesh = &models[0].mesh;
+        assert_eq!(
+            mesh.positions.len() / 3,
+            counts["vertices"].as_u64().unwrap() as usize
+        );
+        assert_eq!(
+            mesh.indices.len() / 3,
+            counts["triangles"].as_u64().unwrap() as usize
+        );
+        let triangles: Vec<[u32; 3]> = mesh.indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let edges = EdgeTable::new(&triangles).unwrap();
+        let (half_x, half_z) = (60.0, 45.5);
+        for (e, ends) in edges.ends.iter().enumerate() {
+            if edges.is_boundary(e as u32) {
+                let [a, b] = ends.map(|v| {
+                    [
+                        mesh.positions[3 * v as usize],
+                        mesh.positions[3 * v as usize + 2],
+                    ]
+                });
+                let border = |p: [f32; 2]| {
+                    (p[0].abs() - half_x).abs() < 1e-3 || (p[1].abs() - half_z).abs() < 1e-3
+                };
+                assert!(
+                    border(a) && border(b),
+                    "{obj}: boundary edge inside the terrain"
+                );
+            }
+        }
+    }
+    // The PLY header states the same counts.
+    let ply = std::fs::read(out.join(terrain["ply"].as_str().unwrap())).unwrap();
+    let header = String::from_utf8_lossy(&ply[..400]);
+    assert!(
+        header.contains(&format!("element vertex {}\n", terrain["vertices"])),
+        "{header}"
+    );
+    assert!(header.contains(&format!("element face {}\n", terrain["triangles"])));
+    assert!(header.contains("format binary_little_endian 1.0"));
+}
+
+#[test]
+fn existing_output_needs_force_and_bakes_are_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bake");
+    assert!(bake(&out, &["--reproducible"]).status.success());
+    let first_manifest = std::fs::read(out.join("manifest.json")).unwrap();
+    let first_obj = std::fs::read(out.join("terrain.obj")).unwrap();
+    let again = bake(&out, &["--reproducible"]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read(out.join("manifest.json")).unwrap(),
+        first_manifest,
+        "untouched"
+    );
+    let forced = bake(&out, &["--reproducible", "--force"]);
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    assert_eq!(
+        std::fs::read(out.join("manifest.json")).unwrap(),
+        first_manifest,
+        "same plan, same bytes"
+    );
+    assert_eq!(std::fs::read(out.join("terrain.obj")).unwrap(), first_obj);
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        1,
+        "no staging directories left behind: {leftovers:?}"
+    );
+}
