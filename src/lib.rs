@@ -13,3 +13,4 @@ pub mod prepass;
 pub mod scene;
 pub mod subdiv;
 pub mod terrain;
+pub mod texture;

@@ -1,22 +1,19 @@
 //! `lodplan bake` on the demo scene (the real DEM): outputs a user can load, and their contract.
 
+mod common;
+
 use lodplan::subdiv::EdgeTable;
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn demo_scene() -> String {
-    format!(
-        "{}/terrain_fixtures/demo/scene.json",
-        env!("CARGO_MANIFEST_DIR")
-    )
-}
-
+/// Bakes the demo scene into `out`, at a small render size: texture synthesis stays quick and
+/// the terrain does not change (its levels are capped by the DEM either way).
 fn bake(out: &Path, extra: &[&str]) -> Output {
-    let scene = demo_scene();
+    let scene = common::demo_with(out.parent().unwrap(), |_| {});
     let mut args = vec![
         "bake",
-        scene.as_str(),
+        scene.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--backend",
@@ -150,13 +147,14 @@ fn existing_output_needs_force_and_bakes_are_reproducible() {
         "same plan, same bytes"
     );
     assert_eq!(std::fs::read(out.join("terrain.obj")).unwrap(), first_obj);
-    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+    let mut leftovers: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
-        .map(|e| e.unwrap().file_name())
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
+    leftovers.sort();
     assert_eq!(
-        leftovers.len(),
-        1,
-        "no staging directories left behind: {leftovers:?}"
+        leftovers,
+        ["bake", "scene.json"],
+        "no staging directories left behind"
     );
 }

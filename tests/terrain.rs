@@ -347,14 +347,22 @@ fn region_grid_larger_than_the_height_map_is_refused() {
 #[test]
 fn two_cameras_give_the_region_wise_maximum() {
     let dir = SceneDir::new();
-    write_exr(&dir.path("h.exr"), 513, |u, v| 3.0 * (9.0 * u).sin() * (7.0 * v).cos());
-    let near_left = json!({ "eye": [-20, 12, 20], "target": [-10, 0, 0], "fov_y_deg": 40, "far": 1e5 });
-    let far_right = json!({ "eye": [30, 60, -30], "target": [10, 0, -10], "fov_y_deg": 40, "far": 1e5 });
+    write_exr(&dir.path("h.exr"), 513, |u, v| {
+        3.0 * (9.0 * u).sin() * (7.0 * v).cos()
+    });
+    let near_left =
+        json!({ "eye": [-20, 12, 20], "target": [-10, 0, 0], "fov_y_deg": 40, "far": 1e5 });
+    let far_right =
+        json!({ "eye": [30, 60, -30], "target": [10, 0, -10], "fov_y_deg": 40, "far": 1e5 });
     let levels = |cameras: Vec<Value>| {
         let mut scene = terrain_scene(64.0, [4, 4], json!(null));
         scene["cameras"] = json!(cameras);
         let (plan, _) = plan_terrain(&dir, &scene);
-        plan.objects[0].regions.iter().map(|r| r.level).collect::<Vec<_>>()
+        plan.objects[0]
+            .regions
+            .iter()
+            .map(|r| r.level)
+            .collect::<Vec<_>>()
     };
     let a = levels(vec![near_left.clone()]);
     let b = levels(vec![far_right.clone()]);

@@ -7,6 +7,7 @@ use crate::prepass::Backend;
 use crate::scene::{load_scene, Geometry};
 use crate::subdiv::{topology_report, TopologyReport};
 use crate::terrain::{build_terrain_mesh, estimate_triangles, Terrain, TerrainMesh};
+use crate::texture::{bake_textures, TextureBake};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::io::BufWriter;
@@ -24,6 +25,9 @@ pub struct BakeOptions {
     /// Replace an existing output directory.
     #[arg(long)]
     pub force: bool,
+    /// Print one row per texture.
+    #[arg(long)]
+    pub verbose: bool,
     /// Refuse bakes whose estimated geometry exceeds this many GB (10^9 bytes).
     #[arg(long, default_value_t = 8.0)]
     pub max_memory_gb: f64,
@@ -35,6 +39,7 @@ pub struct BakeOptions {
 pub struct Manifest {
     pub scene: String,
     pub plan: String,
+    pub textures: Vec<TextureBake>,
     pub objects: Vec<ObjectBake>,
     pub totals: Totals,
     pub bake_ms: f64,
@@ -75,6 +80,8 @@ pub struct UniformBake {
 
 #[derive(Debug, Serialize)]
 pub struct Totals {
+    pub texture_bytes: u64,
+    pub reference_texture_bytes: u64,
     pub geometry_bytes: u64,
     pub reference_geometry_bytes: u64,
     pub triangles: usize,
@@ -142,7 +149,21 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
             },
         });
     }
+    let rows: usize = plan
+        .textures
+        .iter()
+        .filter(|t| t.kind == "procedural")
+        .map(|t| t.height as usize)
+        .sum();
+    let bar = indicatif::ProgressBar::new(rows as u64).with_message("synthesizing textures");
+    let mut textures = bake_textures(&scene, &plan, out.path(), &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    if options.plan.reproducible {
+        textures.iter_mut().for_each(|t| t.millis = 0.0);
+    }
     let totals = Totals {
+        texture_bytes: textures.iter().map(|t| t.bytes).sum(),
+        reference_texture_bytes: textures.iter().map(|t| t.reference_bytes).sum(),
         geometry_bytes: objects.iter().map(|o| o.bytes).sum(),
         reference_geometry_bytes: objects.iter().map(|o| o.uniform.bytes).sum(),
         triangles: objects.iter().map(|o| o.triangles).sum(),
@@ -156,13 +177,14 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     let manifest = Manifest {
         scene: scene.path.display().to_string(),
         plan: "plan.json".to_string(),
+        textures,
         objects,
         totals,
         bake_ms,
     };
     write_json(&out.path().join("plan.json"), &plan)?;
     write_json(&out.path().join("manifest.json"), &manifest)?;
-    print_bake(&manifest);
+    print_bake(&manifest, options.verbose);
     out.publish()?;
     println!("baked into {}", options.out.display());
     Ok(())
@@ -233,7 +255,32 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
     std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn print_bake(manifest: &Manifest) {
+fn print_bake(manifest: &Manifest, verbose: bool) {
+    if verbose {
+        println!(
+            "{:<20} {:>11} {:>10} {:>10} {:>10} {:>12}",
+            "texture", "size", "MB ref", "MB plan", "ms", "Mtexel/s"
+        );
+        for t in &manifest.textures {
+            let texels = t.width as f64 * t.height as f64;
+            println!(
+                "{:<20} {:>11} {:>10.3} {:>10.3} {:>10.1} {:>12.2}",
+                t.name,
+                format!("{}x{}", t.width, t.height),
+                t.reference_bytes as f64 / 1e6,
+                t.bytes as f64 / 1e6,
+                t.millis,
+                texels / 1e6 / (t.millis / 1e3).max(1e-9)
+            );
+        }
+    }
+    let totals = &manifest.totals;
+    println!(
+        "texture memory: reference {:.3} MB, planned {:.3} MB ({:.2}x)",
+        totals.reference_texture_bytes as f64 / 1e6,
+        totals.texture_bytes as f64 / 1e6,
+        totals.reference_texture_bytes as f64 / totals.texture_bytes.max(1) as f64
+    );
     for o in &manifest.objects {
         let levels: Vec<u32> = o.regions.iter().map(|r| r.level).collect();
         let (min, max) = (

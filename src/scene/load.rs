@@ -212,6 +212,8 @@ fn resolve_texture(t: &TextureFile, dir: &Path) -> Result<Texture> {
         (None, Some(p)) => TextureSource::Procedural {
             generator: p.generator.clone(),
             params: p.params.clone(),
+            function: crate::texture::Generator::parse(&p.generator, &p.params)
+                .with_context(|| format!("texture {:?}: generator {:?}", t.name, p.generator))?,
         },
         _ => bail!(
             "texture {:?}: give exactly one of \"image\" or \"procedural\"",

@@ -45,10 +45,12 @@ pub enum TextureSource {
         width: u32,
         height: u32,
     },
-    /// A generator and its parameters, stored until the plan fixes the size to bake at.
+    /// A generator and its parameters, stored until the plan fixes the size to bake at;
+    /// `function` is the validated generator they describe.
     Procedural {
         generator: String,
         params: serde_json::Map<String, serde_json::Value>,
+        function: crate::texture::Generator,
     },
 }
 

@@ -95,6 +95,30 @@ pub fn assert_close(got: f64, want: f64, tolerance: f64, what: &str) {
     );
 }
 
-pub fn exists(p: &Path) -> bool {
-    p.exists()
+/// The demo scene at a small render size (480 x 270: quick texture bakes), with absolute
+/// paths so that it can live in `dir`, edited by `edit`.
+pub fn demo_with(dir: &Path, edit: impl Fn(&mut Value)) -> PathBuf {
+    let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/demo");
+    let mut scene: Value =
+        serde_json::from_str(&std::fs::read_to_string(demo.join("scene.json")).unwrap()).unwrap();
+    scene["render"] = serde_json::json!({ "width": 480, "height": 270 });
+    scene["textures"][0]["image"]["path"] = demo
+        .join("../bunny/TextureDouble_A.png")
+        .to_str()
+        .unwrap()
+        .into();
+    scene["objects"][0]["terrain"]["heightmap"] =
+        demo.join("../topobathy.png").to_str().unwrap().into();
+    scene["objects"][1]["mesh"]["path"] = demo
+        .join("../bunny/bunny10k_textured.obj")
+        .to_str()
+        .unwrap()
+        .into();
+    for o in [2, 3] {
+        scene["objects"][o]["mesh"]["path"] = demo.join("quad.obj").to_str().unwrap().into();
+    }
+    edit(&mut scene);
+    let path = dir.join("scene.json");
+    std::fs::write(&path, serde_json::to_string(&scene).unwrap()).unwrap();
+    path
 }

@@ -3,6 +3,7 @@
 
 mod prepass;
 mod sqrt3;
+mod synth;
 
 use anyhow::Result;
 use serde::Serialize;
@@ -15,6 +16,8 @@ pub enum Suite {
     Prepass,
     /// Native sqrt(3) throughput on one core and on all cores.
     Sqrt3,
+    /// Procedural texture synthesis throughput.
+    Synth,
     All,
 }
 
@@ -24,6 +27,8 @@ struct Report {
     prepass: Option<prepass::PrepassReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     sqrt3: Option<Vec<sqrt3::Sqrt3Row>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    synth: Option<Vec<synth::SynthRow>>,
 }
 
 pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Result<()> {
@@ -34,6 +39,9 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     }
     if matches!(suite, Suite::Sqrt3 | Suite::All) {
         report.sqrt3 = Some(sqrt3::run(runs)?);
+    }
+    if matches!(suite, Suite::Synth | Suite::All) {
+        report.synth = Some(synth::run(runs)?);
     }
     if let Some(path) = json {
         let mut text = serde_json::to_string_pretty(&report)?;

@@ -1,0 +1,487 @@
+//! Procedural texture generators: registered by name, typed and validated parameters, evaluated
+//! in the texture's (u, v) unit square so that one texture at 512 and at 2048 is one function.
+//! Values are linear RGB in [0, 1]; scalar generators return equal channels.
+
+use super::noise::{perlin, worley};
+use anyhow::{bail, Context, Result};
+use glam::{Vec2, Vec3};
+use serde::Deserialize;
+use serde_json::{Map, Value};
+
+/// Every generator name, as the scene's `procedural.generator` spells it.
+pub const GENERATORS: &[&str] = &[
+    "perlin",
+    "fbm",
+    "ridged",
+    "worley",
+    "checker",
+    "stripes",
+    "marble",
+    "wood",
+    "normal_from",
+];
+
+/// Shared by the noise-based generators: frequency, octaves, and the seed.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseParams {
+    /// Lattice periods across the unit square (an integer, so the texture tiles).
+    pub scale: u32,
+    pub octaves: u32,
+    /// Amplitude ratio between successive octaves.
+    pub gain: f32,
+    /// Frequency ratio between successive octaves (an integer, so every octave tiles).
+    pub lacunarity: u32,
+    pub seed: u32,
+}
+
+impl Default for NoiseParams {
+    fn default() -> Self {
+        Self {
+            scale: 4,
+            octaves: 6,
+            gain: 0.5,
+            lacunarity: 2,
+            seed: 0,
+        }
+    }
+}
+
+impl NoiseParams {
+    fn validate(&self) -> Result<()> {
+        check_range("scale", self.scale as f32, 1.0, 4096.0)?;
+        check_range("octaves", self.octaves as f32, 1.0, 16.0)?;
+        check_range("gain", self.gain, 0.0, 1.0)?;
+        check_range("lacunarity", self.lacunarity as f32, 2.0, 4.0)?;
+        let top = self.scale as f64 * (self.lacunarity as f64).powi(self.octaves as i32 - 1);
+        if top > (1u64 << 24) as f64 {
+            bail!("scale * lacunarity^(octaves - 1) = {top} is beyond float precision");
+        }
+        Ok(())
+    }
+}
+
+/// Two linear-RGB colours to blend between.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct Palette {
+    colors: [[f32; 3]; 2],
+}
+
+impl Default for Palette {
+    fn default() -> Self {
+        Self {
+            colors: [[0.0; 3], [1.0; 3]],
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub enum Generator {
+    /// fBm of gradient noise (`perlin` is one octave); `ridged` folds each octave to `(1 - |n|)^2`.
+    Noise {
+        noise: NoiseParams,
+        ridged: bool,
+    },
+    /// Distance to the nearest of one jittered feature point per cell.
+    Worley {
+        cells: u32,
+        seed: u32,
+    },
+    Checker {
+        squares: u32,
+        colors: [Vec3; 2],
+    },
+    /// Bands across `u` (or `v` with `axis: "v"`).
+    Stripes {
+        stripes: u32,
+        along_v: bool,
+        colors: [Vec3; 2],
+    },
+    /// Sine bands along u, perturbed by fBm.
+    Marble {
+        noise: NoiseParams,
+        stripes: u32,
+        turbulence: f32,
+        colors: [Vec3; 2],
+    },
+    /// Rings around the square's centre, perturbed by fBm.
+    Wood {
+        noise: NoiseParams,
+        rings: f32,
+        turbulence: f32,
+        colors: [Vec3; 2],
+    },
+    /// A tangent-space normal map from the slope of any scalar generator.
+    NormalFrom {
+        source: Box<Generator>,
+        strength: f32,
+    },
+}
+
+fn check_range(name: &str, value: f32, lo: f32, hi: f32) -> Result<()> {
+    if !(value >= lo && value <= hi) {
+        bail!("parameter {name} = {value} is outside [{lo}, {hi}]");
+    }
+    Ok(())
+}
+
+fn parse<T: serde::de::DeserializeOwned>(params: &Map<String, Value>) -> Result<T> {
+    serde_json::from_value(Value::Object(params.clone())).context("bad parameters")
+}
+
+fn colors(palette: Palette) -> Result<[Vec3; 2]> {
+    for c in palette.colors.iter().flatten() {
+        check_range("colors", *c, 0.0, 1.0)?;
+    }
+    Ok(palette.colors.map(Vec3::from))
+}
+
+impl Generator {
+    /// Builds a generator from its name and parameters, with a clear error naming what exists
+    /// (unknown name) or what is wrong (unknown or out-of-range parameter).
+    pub fn parse(name: &str, params: &Map<String, Value>) -> Result<Self> {
+        let with = |extra: &[&str]| -> (Map<String, Value>, Map<String, Value>) {
+            let (mine, rest) = params
+                .iter()
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .partition(|(k, _)| extra.contains(&k.as_str()));
+            (mine, rest)
+        };
+        let generator = match name {
+            "perlin" | "fbm" | "ridged" => {
+                let mut noise: NoiseParams = parse(params)?;
+                if name == "perlin" {
+                    if params.contains_key("octaves") {
+                        bail!("perlin is one octave; use fbm for more");
+                    }
+                    noise.octaves = 1;
+                }
+                noise.validate()?;
+                Generator::Noise {
+                    noise,
+                    ridged: name == "ridged",
+                }
+            }
+            "worley" => {
+                #[derive(Deserialize)]
+                #[serde(deny_unknown_fields, default)]
+                struct P {
+                    cells: u32,
+                    seed: u32,
+                }
+                impl Default for P {
+                    fn default() -> Self {
+                        Self { cells: 16, seed: 0 }
+                    }
+                }
+                let p: P = parse(params)?;
+                check_range("cells", p.cells as f32, 1.0, 65536.0)?;
+                Generator::Worley {
+                    cells: p.cells,
+                    seed: p.seed,
+                }
+            }
+            "checker" | "stripes" => {
+                let count_name = if name == "checker" {
+                    "squares"
+                } else {
+                    "stripes"
+                };
+                let (mine, rest) = with(&[count_name, "axis"]);
+                let palette: Palette = parse(&rest)?;
+                let count = match mine.get(count_name) {
+                    None => 8,
+                    Some(v) => v
+                        .as_u64()
+                        .with_context(|| format!("{count_name} must be a whole number"))?
+                        as u32,
+                };
+                check_range(count_name, count as f32, 1.0, 65536.0)?;
+                let along_v = match mine.get("axis").map(|v| v.as_str()) {
+                    None | Some(Some("u")) => false,
+                    Some(Some("v")) if name == "stripes" => true,
+                    _ => bail!("axis must be \"u\" or \"v\" (stripes only)"),
+                };
+                let colors = colors(palette)?;
+                if name == "checker" {
+                    Generator::Checker {
+                        squares: count,
+                        colors,
+                    }
+                } else {
+                    Generator::Stripes {
+                        stripes: count,
+                        along_v,
+                        colors,
+                    }
+                }
+            }
+            "marble" | "wood" => {
+                let (mine, rest) = with(&["stripes", "rings", "turbulence", "colors"]);
+                let noise: NoiseParams = parse(&rest)?;
+                noise.validate()?;
+                let get = |k: &str, default: f64| -> Result<f32> {
+                    match mine.get(k) {
+                        None => Ok(default as f32),
+                        Some(v) => Ok(v
+                            .as_f64()
+                            .with_context(|| format!("{k} must be a number"))?
+                            as f32),
+                    }
+                };
+                let turbulence = get("turbulence", if name == "marble" { 4.0 } else { 0.15 })?;
+                check_range("turbulence", turbulence, 0.0, 100.0)?;
+                let mut palette = Map::new();
+                if let Some(c) = mine.get("colors") {
+                    palette.insert("colors".into(), c.clone());
+                }
+                let colors = colors(parse(&palette)?)?;
+                if name == "marble" {
+                    let stripes = get("stripes", 4.0)?;
+                    check_range("stripes", stripes, 1.0, 4096.0)?;
+                    Generator::Marble {
+                        noise,
+                        stripes: stripes as u32,
+                        turbulence,
+                        colors,
+                    }
+                } else {
+                    let rings = get("rings", 12.0)?;
+                    check_range("rings", rings, 0.1, 4096.0)?;
+                    Generator::Wood {
+                        noise,
+                        rings,
+                        turbulence,
+                        colors,
+                    }
+                }
+            }
+            "normal_from" => {
+                let source = params.get("source").and_then(|s| s.as_object()).context(
+                    "normal_from needs \"source\": {\"generator\": ..., \"params\": {...}}",
+                )?;
+                let source_name = source
+                    .get("generator")
+                    .and_then(|g| g.as_str())
+                    .context("normal_from's source needs a \"generator\"")?;
+                let empty = Map::new();
+                let source_params = source
+                    .get("params")
+                    .and_then(|p| p.as_object())
+                    .unwrap_or(&empty);
+                let inner = Generator::parse(source_name, source_params)
+                    .with_context(|| format!("normal_from's source {source_name:?}"))?;
+                let strength = params
+                    .get("strength")
+                    .map_or(Some(1.0), |s| s.as_f64())
+                    .context("strength must be a number")? as f32;
+                check_range("strength", strength, 0.0, 1e4)?;
+                if let Some(k) = params
+                    .keys()
+                    .find(|k| !["source", "strength"].contains(&k.as_str()))
+                {
+                    bail!("unknown parameter {k:?} (normal_from takes source, strength)");
+                }
+                Generator::NormalFrom {
+                    source: Box::new(inner),
+                    strength,
+                }
+            }
+            other => bail!(
+                "unknown generator {other:?}; the generators are: {}",
+                GENERATORS.join(", ")
+            ),
+        };
+        Ok(generator)
+    }
+
+    /// Linear RGB at `uv` for samples `spacing` apart in (u, v). The spacing drives what only a
+    /// sampled bake needs: fading out fBm octaves above the samples' Nyquist limit (they would
+    /// only alias; their filtered value is their mean, 0) and the finite-difference step of
+    /// `normal_from`.
+    pub fn eval(&self, uv: Vec2, spacing: f32) -> Vec3 {
+        match self {
+            Generator::Noise { noise, ridged } => Vec3::splat(fbm(uv, noise, *ridged, spacing)),
+            Generator::Worley { cells, seed } => {
+                Vec3::splat(worley(uv * *cells as f32, *cells as i32, *seed).min(1.0))
+            }
+            Generator::Checker { squares, colors } => {
+                let c = (uv * *squares as f32).floor();
+                colors[((c.x + c.y) as i64).rem_euclid(2) as usize]
+            }
+            Generator::Stripes {
+                stripes,
+                along_v,
+                colors,
+            } => {
+                let t = if *along_v { uv.y } else { uv.x };
+                colors[((t * *stripes as f32).floor() as i64).rem_euclid(2) as usize]
+            }
+            Generator::Marble {
+                noise,
+                stripes,
+                turbulence,
+                colors,
+            } => {
+                let n = fbm(uv, noise, false, spacing) - 0.5;
+                let t = uv.x * *stripes as f32 + turbulence * n;
+                let s = 0.5 + 0.5 * (std::f32::consts::TAU * t).sin();
+                colors[0].lerp(colors[1], s)
+            }
+            Generator::Wood {
+                noise,
+                rings,
+                turbulence,
+                colors,
+            } => {
+                let n = fbm(uv, noise, false, spacing) - 0.5;
+                let r = uv.distance(Vec2::splat(0.5)) * rings + turbulence * n * rings;
+                let f = r - r.floor();
+                colors[0].lerp(colors[1], f * f * (3.0 - 2.0 * f))
+            }
+            Generator::NormalFrom { source, strength } => {
+                let h = |d: Vec2| source.eval(uv + d, spacing).x;
+                let e = spacing.max(1e-6);
+                let du = (h(Vec2::new(e, 0.0)) - h(Vec2::new(-e, 0.0))) / (2.0 * e);
+                let dv = (h(Vec2::new(0.0, e)) - h(Vec2::new(0.0, -e))) / (2.0 * e);
+                let n = Vec3::new(-strength * du, -strength * dv, 1.0).normalize();
+                n * 0.5 + 0.5
+            }
+        }
+    }
+}
+
+/// fBm in [0, 1] (about): octave k has `scale * lacunarity^k` periods across the square.
+fn fbm(uv: Vec2, p: &NoiseParams, ridged: bool, spacing: f32) -> f32 {
+    let (mut sum, mut norm, mut amplitude) = (0.0, 0.0, 1.0);
+    let mut period = p.scale;
+    for octave in 0..p.octaves {
+        // Cycles per sample: fully in below 1/4, gone at the Nyquist limit 1/2.
+        let cycles = period as f32 * spacing;
+        let weight = ((0.5 - cycles) / 0.25).clamp(0.0, 1.0);
+        let seed = p.seed.wrapping_add(octave.wrapping_mul(0x632b_e5ab));
+        if ridged {
+            // A ridged octave's filtered value is its mean; about 0.47 for gradient noise.
+            let r = if weight > 0.0 {
+                let n = perlin(uv * period as f32, period as i32, seed);
+                (1.0 - n.abs()).powi(2)
+            } else {
+                0.0
+            };
+            sum += amplitude * (weight * r + (1.0 - weight) * RIDGED_MEAN);
+        } else if weight > 0.0 {
+            sum += amplitude * weight * perlin(uv * period as f32, period as i32, seed);
+        }
+        norm += amplitude;
+        amplitude *= p.gain;
+        period = period.saturating_mul(p.lacunarity);
+    }
+    if ridged {
+        sum / norm
+    } else {
+        (0.5 + 0.5 * sum / norm).clamp(0.0, 1.0)
+    }
+}
+
+/// Mean of `(1 - |n|)^2` over this module's gradient noise `n` (measured by the unit test
+/// below): what a faded ridged octave contributes.
+const RIDGED_MEAN: f32 = 0.59;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gen(name: &str, params: &str) -> Result<Generator> {
+        Generator::parse(name, &serde_json::from_str(params).unwrap())
+    }
+
+    #[test]
+    fn ridged_mean_is_what_faded_octaves_contribute() {
+        let mut sum = 0.0f64;
+        let n = 400;
+        for y in 0..n {
+            for x in 0..n {
+                let p = Vec2::new(x as f32 * 0.173, y as f32 * 0.219);
+                sum += (1.0 - perlin(p, 1 << 20, 9).abs()).powi(2) as f64;
+            }
+        }
+        let mean = sum / (n * n) as f64;
+        assert!((mean - RIDGED_MEAN as f64).abs() < 0.02, "measured {mean}");
+    }
+
+    #[test]
+    fn noise_textures_tile_across_the_unit_square() {
+        for (name, params) in [
+            ("fbm", "{}"),
+            ("ridged", "{\"scale\": 3}"),
+            ("worley", "{}"),
+            ("perlin", "{}"),
+        ] {
+            let g = gen(name, params).unwrap();
+            for k in 0..20 {
+                let t = k as f32 / 20.0;
+                let (a, b) = (
+                    g.eval(Vec2::new(0.0, t), 1e-4),
+                    g.eval(Vec2::new(1.0, t), 1e-4),
+                );
+                assert!(
+                    (a - b).abs().max_element() < 1e-4,
+                    "{name} seams at u = 0/1"
+                );
+                let (a, b) = (
+                    g.eval(Vec2::new(t, 0.0), 1e-4),
+                    g.eval(Vec2::new(t, 1.0), 1e-4),
+                );
+                assert!(
+                    (a - b).abs().max_element() < 1e-4,
+                    "{name} seams at v = 0/1"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_generators_and_bad_parameters_are_named() {
+        let err = format!("{:#}", gen("plasma", "{}").unwrap_err());
+        assert!(
+            err.contains("plasma") && err.contains("fbm, ridged, worley"),
+            "{err}"
+        );
+        let err = format!("{:#}", gen("fbm", "{\"octaves\": 40}").unwrap_err());
+        assert!(
+            err.contains("octaves = 40") && err.contains("[1, 16]"),
+            "{err}"
+        );
+        let err = format!("{:#}", gen("fbm", "{\"octave\": 4}").unwrap_err());
+        assert!(err.contains("unknown field `octave`"), "{err}");
+        let err = format!(
+            "{:#}",
+            gen("checker", "{\"colors\": [[0, 0, 0], [2, 0, 0]]}").unwrap_err()
+        );
+        assert!(err.contains("colors = 2"), "{err}");
+        let err = format!(
+            "{:#}",
+            gen("normal_from", "{\"source\": {\"generator\": \"nope\"}}").unwrap_err()
+        );
+        assert!(err.contains("nope"), "{err}");
+        assert!(gen(
+            "normal_from",
+            "{\"source\": {\"generator\": \"fbm\", \"params\": {\"octaves\": 3}}, \"strength\": 2}"
+        )
+        .is_ok());
+        assert!(gen("stripes", "{\"stripes\": 5, \"axis\": \"v\"}").is_ok());
+    }
+
+    #[test]
+    fn checker_alternates_and_normal_maps_point_up_on_flat_input() {
+        let g = gen("checker", "{\"squares\": 2}").unwrap();
+        assert_eq!(g.eval(Vec2::new(0.25, 0.25), 0.01), Vec3::ZERO);
+        assert_eq!(g.eval(Vec2::new(0.75, 0.25), 0.01), Vec3::ONE);
+        let flat = gen("normal_from", "{\"source\": {\"generator\": \"checker\", \"params\": {\"colors\": [[0.5, 0.5, 0.5], [0.5, 0.5, 0.5]]}}}").unwrap();
+        assert_eq!(
+            flat.eval(Vec2::new(0.3, 0.6), 0.01),
+            Vec3::new(0.5, 0.5, 1.0)
+        );
+    }
+}

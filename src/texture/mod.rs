@@ -1,0 +1,14 @@
+//! Textures: procedural synthesis and image resizing at the planned size, and their files.
+
+mod bake;
+mod encode;
+mod generators;
+mod noise;
+mod resize;
+mod synth;
+
+pub use bake::{bake_textures, TextureBake};
+pub use encode::{encode_png, is_colour, linear_to_srgb, srgb_to_linear};
+pub use generators::{Generator, GENERATORS};
+pub use resize::resize_image;
+pub use synth::{synthesize, SUPERSAMPLES};

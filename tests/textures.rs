@@ -1,0 +1,246 @@
+//! The texture path: synthesis at the planned size, resizing in linear light, baking.
+
+use glam::Vec3;
+use lodplan::scene::TextureUsage;
+use lodplan::texture::{encode_png, resize_image, srgb_to_linear, synthesize, Generator};
+mod common;
+
+use common::demo_with;
+use std::path::Path;
+use std::process::Command;
+
+fn generator(name: &str, params: &str) -> Generator {
+    Generator::parse(name, &serde_json::from_str(params).unwrap()).unwrap()
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_bytes() {
+    let bake = |seed: u32| {
+        let g = generator("fbm", &format!("{{\"seed\": {seed}}}"));
+        let texels = synthesize(&g, 96, 64, &|| {}).unwrap();
+        encode_png(TextureUsage::Diffuse, 96, 64, &texels).unwrap()
+    };
+    assert_eq!(bake(5), bake(5));
+    assert_ne!(bake(5), bake(6));
+}
+
+/// Box-filters `texels` (`n x n`) down by `k` per axis.
+fn box_down(texels: &[Vec3], n: usize, k: usize) -> Vec<Vec3> {
+    let m = n / k;
+    let mut out = vec![Vec3::ZERO; m * m];
+    for y in 0..n {
+        for x in 0..n {
+            out[(y / k) * m + x / k] += texels[y * n + x] / (k * k) as f32;
+        }
+    }
+    out
+}
+
+#[test]
+fn a_small_bake_is_the_large_bake_filtered_down() {
+    // Tolerance, measured: the 256 bake differs from the 1024 bake box-filtered to 256 by at
+    // most 1 % RMS and 4 % anywhere (of the [0, 1] range) for every noise generator (the same
+    // holds for 512 against 2048, which takes half a minute).
+    for (name, params) in [
+        ("fbm", "{\"octaves\": 8}"),
+        ("ridged", "{\"octaves\": 6}"),
+        ("worley", "{\"cells\": 32}"),
+        ("marble", "{}"),
+    ] {
+        let g = generator(name, params);
+        let small = synthesize(&g, 256, 256, &|| {}).unwrap();
+        let large = synthesize(&g, 1024, 1024, &|| {}).unwrap();
+        let filtered = box_down(&large, 1024, 4);
+        let (mut sq, mut worst) = (0.0f64, 0.0f32);
+        for (a, b) in small.iter().zip(&filtered) {
+            let d = (*a - *b).abs().max_element();
+            sq += (d as f64).powi(2);
+            worst = worst.max(d);
+        }
+        let rms = (sq / small.len() as f64).sqrt();
+        assert!(rms < 0.01 && worst < 0.04, "{name}: rms {rms}, max {worst}");
+    }
+}
+
+fn checker_png(dir: &Path, n: u32) -> std::path::PathBuf {
+    let img = image::GrayImage::from_fn(n, n, |x, y| {
+        image::Luma([if (x + y) % 2 == 0 { 0 } else { 255 }])
+    });
+    let path = dir.join("checker.png");
+    img.save(&path).unwrap();
+    path
+}
+
+#[test]
+fn downscaling_averages_in_linear_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = checker_png(dir.path(), 64);
+    // 2:1, colour: every output texel is half black, half white in light: linear 0.5, which
+    // sRGB encodes as 188, not the 128 an sRGB-space average would give.
+    // (Lanczos3 is renormalized where it is cut by the image border, so the outer two texels
+    // are checked by the mean only.)
+    let (w, h, texels) = resize_image(&path, TextureUsage::Diffuse, 32, 32).unwrap();
+    assert_eq!((w, h), (32, 32));
+    let interior = |i: usize| (2..30).contains(&(i % 32)) && (2..30).contains(&(i / 32));
+    for (i, t) in texels.iter().enumerate().filter(|(i, _)| interior(*i)) {
+        assert!((t.x - 0.5).abs() < 2e-3, "linear {} at {i}", t.x);
+    }
+    let mean = texels.iter().map(|t| t.x).sum::<f32>() / texels.len() as f32;
+    assert!((mean - 0.5).abs() < 5e-3, "mean {mean}");
+    let png = encode_png(TextureUsage::Diffuse, w, h, &texels).unwrap();
+    let decoded = image::load_from_memory(&png).unwrap().to_rgb8();
+    assert!(
+        (2..30).all(|y| (2..30).all(|x| decoded.get_pixel(x, y).0[0].abs_diff(188) <= 1)),
+        "sRGB {:?}",
+        decoded.get_pixel(8, 8)
+    );
+    // Data maps are averaged as stored: 0.5 of the stored value.
+    let (_, _, data) = resize_image(&path, TextureUsage::Roughness, 32, 32).unwrap();
+    assert!(data
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| interior(*i))
+        .all(|(_, t)| (t.x - 0.5).abs() < 2e-3));
+    // Non-power-of-two, anisotropic target: still mid grey on average, per axis sizes kept.
+    let (w, h, odd) = resize_image(&path, TextureUsage::Diffuse, 25, 9).unwrap();
+    assert_eq!((w, h), (25, 9));
+    let mean = odd.iter().map(|t| t.x).sum::<f32>() / odd.len() as f32;
+    assert!((mean - 0.5).abs() < 0.03, "mean {mean}");
+    assert!((srgb_to_linear(188.0 / 255.0) - 0.5).abs() < 3e-3);
+}
+
+#[test]
+fn images_are_never_upscaled() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = checker_png(dir.path(), 16);
+    let (w, h, texels) = resize_image(&path, TextureUsage::Diffuse, 64, 8).unwrap();
+    assert_eq!((w, h), (16, 8), "each axis clamped to the source");
+    assert_eq!(texels.len(), 16 * 8);
+}
+
+#[test]
+fn zero_sized_entries_and_broken_images_are_errors() {
+    let g = generator("checker", "{}");
+    assert!(synthesize(&g, 0, 16, &|| {})
+        .unwrap_err()
+        .to_string()
+        .contains("0x16"));
+    let dir = tempfile::tempdir().unwrap();
+    let good = checker_png(dir.path(), 16);
+    let bytes = std::fs::read(&good).unwrap();
+    let truncated = dir.path().join("truncated.png");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let err = format!(
+        "{:#}",
+        resize_image(&truncated, TextureUsage::Diffuse, 8, 8).unwrap_err()
+    );
+    assert!(err.contains("truncated.png"), "{err}");
+}
+
+fn bake(scene: &Path, out: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args([
+            "bake",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn bake_writes_every_texture_at_its_planned_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = demo_with(dir.path(), |_| {});
+    let out = dir.path().join("bake");
+    let result = bake(&scene, &out);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    assert!(String::from_utf8_lossy(&result.stdout).contains("texture memory: reference"));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let textures = manifest["textures"].as_array().unwrap();
+    assert_eq!(textures.len(), 5);
+    for (t, p) in textures.iter().zip(plan["textures"].as_array().unwrap()) {
+        assert_eq!(
+            (&t["width"], &t["height"]),
+            (&p["width"], &p["height"]),
+            "{}",
+            t["name"]
+        );
+        let (w, h) = image::image_dimensions(out.join(t["path"].as_str().unwrap())).unwrap();
+        assert_eq!(
+            (w as u64, h as u64),
+            (t["width"].as_u64().unwrap(), t["height"].as_u64().unwrap())
+        );
+    }
+    let totals = &manifest["totals"];
+    assert_eq!(totals["texture_bytes"], plan["totals"]["texture_bytes"]);
+    assert!(totals["texture_bytes"].as_u64() < totals["reference_texture_bytes"].as_u64());
+}
+
+#[test]
+fn bad_texture_inputs_fail_cleanly_without_output() {
+    let dir = tempfile::tempdir().unwrap();
+    // A truncated image: its header reads (the scene loads), its pixels do not.
+    let bytes = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/bunny/TextureDouble_A.png"),
+    )
+    .unwrap();
+    let truncated = dir.path().join("truncated.png");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 3]).unwrap();
+    let scene = demo_with(dir.path(), |s| {
+        s["textures"][0]["image"]["path"] = truncated.to_str().unwrap().into()
+    });
+    let out = dir.path().join("bake");
+    let result = bake(&scene, &out);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        !result.status.success() && stderr.contains("truncated.png"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing half-written");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert!(
+        leftovers.iter().all(|n| !n.contains("partial")),
+        "{leftovers:?}"
+    );
+
+    // Unknown generator and out-of-range parameter: refused when the scene loads.
+    for (generator, params, needle) in [
+        ("plasma", "{}", "unknown generator"),
+        ("fbm", "{\"gain\": 3}", "gain = 3"),
+    ] {
+        let scene = demo_with(dir.path(), |s| {
+            s["textures"][1]["procedural"] = serde_json::json!({ "generator": generator, "params": serde_json::from_str::<serde_json::Value>(params).unwrap() });
+        });
+        let result = bake(&scene, &out);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert!(
+            !result.status.success() && stderr.contains(needle) && stderr.contains("ground_albedo"),
+            "{stderr}"
+        );
+    }
+
+    // An output directory that cannot be created (its parent is a file).
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let scene = demo_with(dir.path(), |_| {});
+    let result = bake(&scene, &blocker.join("bake"));
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        !result.status.success() && stderr.contains("cannot create directory"),
+        "{stderr}"
+    );
+}
