@@ -29,7 +29,9 @@ const GRADIENTS: [Vec2; 16] = {
     const H: f32 = std::f32::consts::FRAC_1_SQRT_2;
     const C: f32 = 0.923_879_5; // cos 22.5 degrees
     const S: f32 = 0.382_683_43; // sin 22.5 degrees
-    const COS: [f32; 16] = [1.0, C, H, S, 0.0, -S, -H, -C, -1.0, -C, -H, -S, 0.0, S, H, C];
+    const COS: [f32; 16] = [
+        1.0, C, H, S, 0.0, -S, -H, -C, -1.0, -C, -H, -S, 0.0, S, H, C,
+    ];
     let mut g = [Vec2::ZERO; 16];
     let mut k = 0;
     while k < 16 {
