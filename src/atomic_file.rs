@@ -4,15 +4,22 @@ use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;
 
-/// Writes `bytes` to `path` through a temporary sibling file and a rename, so readers see either
-/// the old file or the complete new one, never a truncated write.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+/// The folder `path` lies in (`.` for a bare name), created if missing: temporary siblings go
+/// there, so the final rename never crosses file systems.
+fn created_parent(path: &Path) -> Result<&Path> {
     let parent = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or_else(|| Path::new("."));
     std::fs::create_dir_all(parent)
         .with_context(|| format!("cannot create directory {}", parent.display()))?;
+    Ok(parent)
+}
+
+/// Writes `bytes` to `path` through a temporary sibling file and a rename, so readers see either
+/// the old file or the complete new one, never a truncated write.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let parent = created_parent(path)?;
     let file_name = path
         .file_name()
         .with_context(|| format!("{} is not a file path", path.display()))?;
@@ -51,12 +58,7 @@ impl StagedDir {
             .with_context(|| format!("{} is not a directory path", target.display()))?
             .to_string_lossy()
             .into_owned();
-        let parent = target
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or_else(|| Path::new("."));
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("cannot create directory {}", parent.display()))?;
+        let parent = created_parent(target)?;
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&staging);
         std::fs::create_dir(&staging)

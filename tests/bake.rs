@@ -5,25 +5,13 @@ mod common;
 use lodplan::subdiv::EdgeTable;
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// Bakes the demo scene into `out`, at a small render size: texture synthesis stays quick and
 /// the terrain does not change (its levels are capped by the DEM either way).
 fn bake(out: &Path, extra: &[&str]) -> Output {
     let scene = common::demo_with(out.parent().unwrap(), |_| {});
-    let mut args = vec![
-        "bake",
-        scene.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ];
-    args.extend_from_slice(extra);
-    Command::new(env!("CARGO_BIN_EXE_lodplan"))
-        .args(&args)
-        .output()
-        .unwrap()
+    common::bake_cpu(&scene, out, extra)
 }
 
 fn manifest(out: &Path) -> Value {

@@ -308,19 +308,7 @@ fn oversized_bakes_are_refused_before_allocating() {
     let scene = dir.write_scene(&terrain_scene(64.0, [2, 2], top_down(50.0)));
     let out = dir.path("bake");
     let start = std::time::Instant::now();
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
-        .args([
-            "bake",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--uniform",
-            "25",
-        ])
-        .output()
-        .unwrap();
+    let output = bake_cpu(&scene, &out, &["--uniform", "25"]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success());
     assert!(

@@ -7,7 +7,6 @@ mod common;
 
 use common::demo_with;
 use std::path::Path;
-use std::process::Command;
 
 fn generator(name: &str, params: &str) -> Generator {
     Generator::parse(name, &serde_json::from_str(params).unwrap()).unwrap()
@@ -138,17 +137,7 @@ fn zero_sized_entries_and_broken_images_are_errors() {
 }
 
 fn bake(scene: &Path, out: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_lodplan"))
-        .args([
-            "bake",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-        ])
-        .output()
-        .unwrap()
+    common::bake_cpu(scene, out, &[])
 }
 
 #[test]

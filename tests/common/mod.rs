@@ -122,3 +122,20 @@ pub fn demo_with(dir: &Path, edit: impl Fn(&mut Value)) -> PathBuf {
     std::fs::write(&path, serde_json::to_string(&scene).unwrap()).unwrap();
     path
 }
+
+/// Runs `lodplan bake SCENE --out OUT --backend cpu EXTRA...`.
+pub fn bake_cpu(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "bake",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    args.extend_from_slice(extra);
+    std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args(&args)
+        .output()
+        .unwrap()
+}
