@@ -83,15 +83,3 @@ pub enum Geometry {
     Mesh(TriMesh),
     Terrain(Terrain),
 }
-
-impl Scene {
-    /// Indices of the materials that reference texture `texture` in any slot.
-    pub fn materials_using(&self, texture: usize) -> Vec<usize> {
-        self.materials
-            .iter()
-            .enumerate()
-            .filter(|(_, m)| m.slots.values().any(|&t| t == texture))
-            .map(|(i, _)| i)
-            .collect()
-    }
-}

@@ -176,22 +176,16 @@ pub fn build_terrain_mesh(terrain: &Terrain, levels: &[u32]) -> Result<TerrainMe
             };
             match split_sides.as_slice() {
                 [] => emit(tri.map(|v| global[v as usize])),
-                // Points on one side: a fan from the opposite corner.
+                // Points on one side: a fan from the opposite corner over the outline's pieces
+                // (the two sides at the apex are the fan's own edges).
                 [k] => {
                     let apex = global[tri[(k + 2) % 3] as usize];
-                    let start = outline
-                        .iter()
-                        .position(|&v| v == global[tri[*k] as usize])
-                        .unwrap();
-                    let end = outline
-                        .iter()
-                        .position(|&v| v == global[tri[(k + 1) % 3] as usize])
-                        .unwrap();
                     let n = outline.len();
-                    let mut i = start;
-                    while i != end {
-                        emit([outline[i], outline[(i + 1) % n], apex]);
-                        i = (i + 1) % n;
+                    for i in 0..n {
+                        let (a, b) = (outline[i], outline[(i + 1) % n]);
+                        if a != apex && b != apex {
+                            emit([a, b, apex]);
+                        }
                     }
                 }
                 // Points on several sides (a one-triangle-wide region corner): a fan from the
