@@ -126,11 +126,7 @@ fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32
             module: &shader,
             entry_point: Some("vs_main"),
             compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2],
-            })],
+            buffers: &[Some(Vertex::buffer_layout())],
         },
         primitive: Default::default(),
         depth_stencil: None,

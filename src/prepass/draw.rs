@@ -20,6 +20,21 @@ pub struct Vertex {
     pub region: u32,
 }
 
+impl Vertex {
+    const ATTRIBUTES: [wgpu::VertexAttribute; 4] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2, 2 => Uint32, 3 => Uint32];
+
+    /// The GPU layout of this struct: locations 0-3 are position, uv, object, region. Every
+    /// pipeline that draws a [`DrawList`] uses it (shaders may ignore the trailing ids).
+    pub fn buffer_layout() -> wgpu::VertexBufferLayout<'static> {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &Self::ATTRIBUTES,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct DrawList {
     /// Three per triangle.
