@@ -7,6 +7,7 @@
 
 pub mod atomic_file;
 pub mod cli;
+pub mod eval;
 pub mod lod;
 pub mod meshio;
 pub mod prepass;

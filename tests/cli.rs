@@ -252,7 +252,18 @@ fn demo_plans_agree_between_gpu_and_cpu() {
     let dir = SceneDir::new();
     let run = |backend: &str| {
         let out = dir.path(&format!("{backend}.json"));
-        let output = lodplan(&["demo", "--backend", backend, "-o", out.to_str().unwrap()]);
+        let demo = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/terrain_fixtures/demo/scene.json"
+        );
+        let output = lodplan(&[
+            "plan",
+            demo,
+            "--backend",
+            backend,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
         assert!(
             output.status.success(),
             "{}",

@@ -2,6 +2,7 @@
 
 mod bake;
 mod bench;
+mod compare;
 mod plan;
 
 use anyhow::Result;
@@ -40,13 +41,25 @@ pub enum Command {
         #[command(flatten)]
         options: bake::BakeOptions,
     },
-    /// Plan the bundled demo scene (terrain_fixtures/demo/scene.json).
-    Demo {
-        /// Where to write the plan JSON.
-        #[arg(short, long, default_value = "out/demo/plan.json")]
-        output: PathBuf,
+    /// Bake, render and measure uniform subdivision and the plan at several targets against a
+    /// reference: compare.json, compare.md, charts (PNG + SVG) and images.
+    Compare {
+        /// Scene description (JSON).
+        scene: PathBuf,
         #[command(flatten)]
-        options: PlanOptions,
+        options: compare::CompareOptions,
+    },
+    /// Plan, bake and compare the bundled scene (terrain_fixtures/demo/scene.json), small by
+    /// default (640x360, 1024 reference textures); `--full` uses the scene's own sizes.
+    Demo {
+        /// Output directory (replaced if it exists).
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+        /// The scene's own render size (1920x1080) and 4096 reference textures: minutes more.
+        #[arg(long)]
+        full: bool,
+        #[arg(long, value_enum, default_value_t = crate::prepass::BackendChoice::Auto)]
+        backend: crate::prepass::BackendChoice,
     },
     /// Measure the prepass and sqrt(3) subdivision (medians over repeated runs).
     Bench {
@@ -74,9 +87,8 @@ pub fn run(cli: Cli) -> Result<()> {
             output,
             options,
         } => plan::run_plan(&scene, output.as_deref(), &options),
-        Command::Demo { output, options } => {
-            plan::run_plan(&demo_scene_path(), Some(&output), &options)
-        }
+        Command::Compare { scene, options } => compare::run_compare(&scene, &options).map(|_| ()),
+        Command::Demo { out, full, backend } => compare::run_demo(out, full, backend),
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),
         Command::Bench { suite, runs, json } => bench::run_bench(suite, runs, json.as_deref()),
     }

@@ -12,8 +12,10 @@
 //!   surface whose second derivatives are at most `K` (measured on the height map per region):
 //!   flat regions need nothing, cliffs need much.
 //!
-//! Both are capped by `max_level` and by the height map: never a vertex spacing (the shortest
-//! base edge over sqrt(3)^L) finer than one texel, since that detail does not exist. Regions no
+//! Both are capped by `max_level` and by the height map: no level beyond the first whose vertex
+//! spacing (the shortest base edge over sqrt(3)^L) is at most one texel, since finer detail does
+//! not exist. (Stopping one level short, above a texel, undersamples the map: on the demo DEM
+//! that level still differs from the next by an MSE of 289 in the rendered image.) Regions no
 //! pixel sees get `min_level`.
 
 use crate::prepass::Frame;
@@ -90,7 +92,7 @@ pub fn region_levels(
     let local_texel = (terrain.size.x as f64 / (terrain.heightmap.width - 1) as f64)
         .min(terrain.size.y as f64 / (terrain.heightmap.height - 1) as f64);
     let height_scale = terrain.height_scale.abs() as f64;
-    let heightmap_cap = levels_within(cell_w.min(cell_h) / texel);
+    let heightmap_cap = levels_until(cell_w.min(cell_h) / texel);
     let cap = settings.max_level.min(heightmap_cap);
     let pixel_error = settings.pixel_error as f64;
     footprints
@@ -154,27 +156,9 @@ fn levels_until(ratio: f64) -> u32 {
     steps.min(64.0) as u32
 }
 
-/// The largest number of sqrt(3) steps that keeps a length of `ratio` at or above 1:
-/// `floor(log_sqrt3(ratio))`, 0 below 1.
-fn levels_within(ratio: f64) -> u32 {
-    if ratio.is_nan() || ratio < 1.0 {
-        return 0;
-    }
-    (ratio.ln() / SQRT3_SHRINK.ln() + 1e-9).floor().min(64.0) as u32
-}
-
 #[cfg(test)]
 mod tests {
-    use super::{levels_until, levels_within};
-
-    #[test]
-    fn levels_within_keeps_spacing_above_a_texel() {
-        assert_eq!(levels_within(0.9), 0);
-        assert_eq!(levels_within(1.0), 0);
-        assert_eq!(levels_within(1.8), 1);
-        assert_eq!(levels_within(3.0), 2);
-        assert_eq!(levels_within(2.99), 1);
-    }
+    use super::levels_until;
 
     #[test]
     fn levels_until_counts_sqrt3_steps() {

@@ -1,0 +1,274 @@
+//! `lodplan compare` and `lodplan demo`: the cost-against-error sweep, written as JSON, a
+//! Markdown table, charts and images.
+
+use super::plan::plan_loaded;
+use crate::atomic_file::StagedDir;
+use crate::eval::chart::{Chart, Series};
+use crate::eval::compare::{compare, CompareSettings, Comparison, Point, SeriesKind};
+use crate::prepass::{Backend, BackendChoice};
+use crate::scene::{load_scene, Resolution, Scene};
+use anyhow::{bail, Context, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct CompareOptions {
+    /// Output directory (compare.json, compare.md, charts, images).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Highest uniform level, also the reference's (default: one above the largest planned level).
+    #[arg(long)]
+    pub levels: Option<u32>,
+    /// The plan's targets, each run with both level metrics.
+    #[arg(long, value_delimiter = ',', default_values_t = [4.0, 2.0, 1.0, 0.5])]
+    pub pixel_errors: Vec<f32>,
+    /// Render (and plan for) this size, WIDTHxHEIGHT, instead of the scene's.
+    #[arg(long, value_parser = parse_resolution)]
+    pub render: Option<Resolution>,
+    /// Side of the reference (and unplanned) procedural textures; overrides
+    /// `plan.procedural_reference_size`.
+    #[arg(long)]
+    pub reference_size: Option<u32>,
+    /// Surface samples per mesh for the Hausdorff distance.
+    #[arg(long, default_value_t = 200_000)]
+    pub hausdorff_samples: usize,
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+}
+
+pub fn parse_resolution(s: &str) -> Result<Resolution, String> {
+    let parsed = s
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
+    match parsed {
+        Some((width, height)) if width > 0 && height > 0 => Ok(Resolution { width, height }),
+        _ => Err(format!("expected WIDTHxHEIGHT, like 640x360, got {s:?}")),
+    }
+}
+
+/// Loads the scene with the size overrides applied.
+fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
+    let mut scene = load_scene(scene_path)?;
+    if let Some(render) = options.render {
+        scene.render = render;
+    }
+    if let Some(size) = options.reference_size {
+        if size == 0 {
+            bail!("--reference-size must be positive");
+        }
+        scene.plan.procedural_reference_size = size;
+    }
+    Ok(scene)
+}
+
+pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result<Comparison> {
+    let out = StagedDir::new(&options.out, options.force)?;
+    let scene = load(scene_path, options)?;
+    let (backend, fallback, device_ms) = Backend::open(options.backend)?;
+    if let Some(reason) = &fallback {
+        eprintln!("prepass on the CPU: {reason}");
+    }
+    // The plan at the scene's own settings, as `lodplan plan` would write it.
+    let plan = plan_loaded(&scene, &backend, fallback, device_ms, false)?;
+    write_json(&out.path().join("plan.json"), &plan)?;
+    let images = out.path().join("images");
+    std::fs::create_dir_all(&images)
+        .with_context(|| format!("cannot create {}", images.display()))?;
+    let settings = CompareSettings {
+        levels: options.levels,
+        pixel_errors: options.pixel_errors.clone(),
+        hausdorff_samples: options.hausdorff_samples,
+    };
+    let work = out.path().join("work");
+    let progress = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} points  {msg}")
+            .expect("a valid template"),
+    );
+    let mut save = |stem: &str, image: &image::RgbImage| -> Result<()> {
+        let path = images.join(format!("{stem}.png"));
+        image
+            .save(&path)
+            .with_context(|| format!("cannot write {}", path.display()))
+    };
+    let comparison = compare(&scene, &backend, &settings, &work, &mut save, &progress)?;
+    progress.finish_and_clear();
+    std::fs::remove_dir_all(&work).with_context(|| format!("cannot remove {}", work.display()))?;
+    write_json(&out.path().join("compare.json"), &comparison)?;
+    let report = markdown(&comparison);
+    std::fs::write(out.path().join("compare.md"), &report).context("cannot write compare.md")?;
+    write_charts(&comparison, out.path())?;
+    out.publish()?;
+    print!("{report}");
+    println!("report: {}", options.out.join("compare.md").display());
+    Ok(comparison)
+}
+
+/// Default sizes of `lodplan demo`: small enough for a few minutes on two cores.
+const DEMO_RENDER: Resolution = Resolution {
+    width: 640,
+    height: 360,
+};
+const DEMO_REFERENCE_SIZE: u32 = 1024;
+/// Wider than `compare`'s default: the demo DEM (120x91 texels) is coarser than the screen, so
+/// targets of 4 px and below all reach its texel-spacing cap; 16 and 8 px show the curve.
+const DEMO_PIXEL_ERRORS: [f32; 6] = [16.0, 8.0, 4.0, 2.0, 1.0, 0.5];
+
+pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Result<()> {
+    let options = CompareOptions {
+        out,
+        force: true,
+        levels: None,
+        pixel_errors: DEMO_PIXEL_ERRORS.to_vec(),
+        render: (!full).then_some(DEMO_RENDER),
+        reference_size: (!full).then_some(DEMO_REFERENCE_SIZE),
+        hausdorff_samples: 200_000,
+        backend,
+    };
+    let c = run_compare(&super::demo_scene_path(), &options)?;
+    let reference = c.points.iter().find(|p| p.level == Some(c.reference.level));
+    let planned = c
+        .points
+        .iter()
+        .find(|p| p.series == SeriesKind::PlannedEdge && p.pixel_error == Some(1.0));
+    if let (Some(r), Some(p)) = (reference, planned) {
+        println!(
+            "summary: textures {:.2} MB -> {:.2} MB ({:.1}x), terrain {} -> {} triangles ({:.2}x), plan at 1 px: MSE {:.3}, FLIP {:.4} against the reference",
+            megabytes(r.texture_bytes),
+            megabytes(p.texture_bytes),
+            r.texture_bytes as f64 / p.texture_bytes.max(1) as f64,
+            r.triangles,
+            p.triangles,
+            r.triangles as f64 / p.triangles.max(1) as f64,
+            p.mse,
+            p.flip
+        );
+    }
+    if !full {
+        println!(
+            "(small sizes; `lodplan demo --full` runs the scene's 1920x1080 with 4096 references)"
+        );
+    }
+    Ok(())
+}
+
+fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    let mut json = serde_json::to_string_pretty(value)?;
+    json.push('\n');
+    std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn megabytes(bytes: u64) -> f64 {
+    bytes as f64 / 1e6
+}
+
+fn setting(p: &Point) -> String {
+    match (p.level, p.pixel_error) {
+        (Some(level), _) => format!("level {level}"),
+        (_, Some(pe)) => format!("{pe} px"),
+        _ => String::new(),
+    }
+}
+
+/// The report: what the reference is, the table of points, memory at equal error.
+pub fn markdown(c: &Comparison) -> String {
+    let mut s = String::new();
+    let r = &c.reference;
+    let textures: Vec<String> = r
+        .textures
+        .iter()
+        .map(|t| format!("{} {}x{}", t.name, t.size[0], t.size[1]))
+        .collect();
+    let _ = writeln!(s, "# lodplan compare: {}\n", c.scene);
+    let _ = writeln!(
+        s,
+        "Reference: uniform level {} with every texture at its reference size ({}), rendered at {}x{} from camera {}.\n",
+        r.level,
+        textures.join(", "),
+        r.render[0],
+        r.render[1],
+        r.camera
+    );
+    let _ = writeln!(
+        s,
+        "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px |"
+    );
+    let _ = writeln!(
+        s,
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for p in &c.points {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} |",
+            p.series.name(),
+            setting(p),
+            p.triangles,
+            megabytes(p.geometry_bytes),
+            megabytes(p.texture_bytes),
+            p.prepass_ms,
+            p.bake_ms,
+            p.render_ms,
+            p.mse,
+            p.psnr.map_or("inf".to_string(), |v| format!("{v:.2}")),
+            p.flip,
+            p.hausdorff,
+            p.terrain.max_vertical,
+            p.terrain.max_screen_px
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nMemory at equal error: the cheapest uniform point whose MSE is no larger than the plan's.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| planned | uniform at equal error | memory ratio | geometry ratio |"
+    );
+    let _ = writeln!(s, "|---|---|---:|---:|");
+    for e in &c.equal_error {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2}x | {:.2}x |",
+            e.planned, e.uniform, e.memory_ratio, e.geometry_ratio
+        );
+    }
+    s
+}
+
+fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
+    let series_of = |cost: fn(&Point) -> f64| -> Vec<Series<'static>> {
+        [
+            SeriesKind::Uniform,
+            SeriesKind::PlannedEdge,
+            SeriesKind::PlannedError,
+        ]
+        .into_iter()
+        .map(|kind| Series {
+            name: kind.name(),
+            points: c
+                .points
+                .iter()
+                .filter(|p| p.series == kind)
+                .map(|p| (p.mse, cost(p)))
+                .collect(),
+        })
+        .collect()
+    };
+    Chart {
+        title: "Memory against image error",
+        x_label: "image error (MSE on 0-255, log; the reference, MSE 0, is off the axis)",
+        y_label: "geometry + texture memory (MB, log)",
+        series: series_of(|p| megabytes(p.memory_bytes())),
+    }
+    .write(dir, "memory_vs_error")?;
+    Chart {
+        title: "Time against image error",
+        x_label: "image error (MSE on 0-255, log; the reference, MSE 0, is off the axis)",
+        y_label: "prepass + bake + render time (ms, log)",
+        series: series_of(Point::total_ms),
+    }
+    .write(dir, "time_vs_error")
+}

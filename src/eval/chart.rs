@@ -1,0 +1,184 @@
+//! Cost-against-error charts, PNG and SVG, drawn with plotters and the bundled DejaVu Sans
+//! (ab_glyph: no system fonts, so a chart looks the same on every machine).
+
+use anyhow::{anyhow, Context, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+const FONT: &str = "sans-serif";
+const SIZE: (u32, u32) = (900, 600);
+
+/// One named series of (error, cost) points.
+pub struct Series<'a> {
+    pub name: &'a str,
+    pub points: Vec<(f64, f64)>,
+}
+
+pub struct Chart<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub series: Vec<Series<'a>>,
+}
+
+fn register_font() -> Result<()> {
+    static ONCE: Once = Once::new();
+    let mut result = Ok(());
+    ONCE.call_once(|| {
+        let bytes = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+        result = plotters::style::register_font(FONT, FontStyle::Normal, bytes)
+            .map_err(|_| anyhow!("the bundled font does not load"));
+    });
+    result
+}
+
+/// The points no other point beats in both coordinates (lower is better in both), by x.
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut sorted: Vec<(f64, f64)> = points.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut front: Vec<(f64, f64)> = Vec::new();
+    for p in sorted {
+        if front.last().is_none_or(|last| p.1 < last.1) {
+            front.push(p);
+        }
+    }
+    front
+}
+
+impl Chart<'_> {
+    /// Writes `<stem>.png` and `<stem>.svg` into `dir`.
+    pub fn write(&self, dir: &Path, stem: &str) -> Result<()> {
+        register_font()?;
+        let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+            self.draw(&root)?;
+            root.present().map_err(|e| anyhow!("{e}"))?;
+        }
+        let png = dir.join(format!("{stem}.png"));
+        image::RgbImage::from_raw(SIZE.0, SIZE.1, rgb)
+            .context("chart buffer")?
+            .save(&png)
+            .with_context(|| format!("cannot write {}", png.display()))?;
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+            self.draw(&root)?;
+            root.present().map_err(|e| anyhow!("{e}"))?;
+        }
+        let path = dir.join(format!("{stem}.svg"));
+        std::fs::write(&path, svg).with_context(|| format!("cannot write {}", path.display()))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("chart: {e:?}");
+        root.fill(&WHITE).map_err(fail)?;
+        // Both axes are logarithmic, so points of zero error or cost (the reference itself)
+        // cannot be placed and are left out.
+        let drawable = |p: &(f64, f64)| p.0 > 0.0 && p.1 > 0.0;
+        let all: Vec<(f64, f64)> = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().copied().filter(drawable))
+            .collect();
+        let range = |values: Vec<f64>| {
+            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = values.iter().copied().fold(0.0, f64::max);
+            if lo.is_finite() {
+                (lo / 1.5)..(hi * 1.5)
+            } else {
+                0.1..1.0
+            }
+        };
+        let x_range = range(all.iter().map(|p| p.0).collect());
+        let y_range = range(all.iter().map(|p| p.1).collect());
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, (FONT, 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(72)
+            .build_cartesian_2d(x_range.log_scale(), y_range.log_scale())
+            .map_err(fail)?;
+        chart
+            .configure_mesh()
+            .x_labels(6)
+            .y_labels(6)
+            .x_label_formatter(&|v| format_tick(*v))
+            .y_label_formatter(&|v| format_tick(*v))
+            .x_desc(self.x_label)
+            .y_desc(self.y_label)
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 18))
+            .draw()
+            .map_err(fail)?;
+        for (i, series) in self.series.iter().enumerate() {
+            let colour = Palette99::pick(i).to_rgba();
+            let mut line: Vec<(f64, f64)> =
+                series.points.iter().copied().filter(drawable).collect();
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
+                .map_err(fail)?
+                .label(series.name)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+            chart
+                .draw_series(line.iter().map(|&p| Circle::new(p, 5, colour.filled())))
+                .map_err(fail)?;
+        }
+        let front = pareto_front(&all);
+        chart
+            .draw_series(DashedLineSeries::new(
+                front.clone(),
+                6,
+                4,
+                BLACK.stroke_width(1),
+            ))
+            .map_err(fail)?
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+        chart
+            .draw_series(
+                front
+                    .iter()
+                    .map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))),
+            )
+            .map_err(fail)?;
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(fail)?;
+        Ok(())
+    }
+}
+
+/// Tick labels without trailing zeros: 0.5, 20, 1500.
+fn format_tick(v: f64) -> String {
+    if v >= 10.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.2}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_front_keeps_only_undominated_points() {
+        let front = pareto_front(&[(1.0, 5.0), (2.0, 3.0), (2.5, 4.0), (0.5, 9.0), (3.0, 1.0)]);
+        assert_eq!(front, vec![(0.5, 9.0), (1.0, 5.0), (2.0, 3.0), (3.0, 1.0)]);
+    }
+}

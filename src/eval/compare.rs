@@ -1,0 +1,381 @@
+//! The cost-against-error sweep: uniform subdivision at every level 0..=N with reference-size
+//! textures (what one bakes without a plan), and lodplan's plan at several `pixel_error` targets
+//! under both level metrics, each baked, rendered and measured against one reference: uniform
+//! level N with reference textures, rendered from the scene's first camera.
+
+use super::{
+    bake_texture_set, hausdorff, image_error, reference_texture_plan, terrain_error, MipTexture,
+    Renderer, SceneGeometry, TerrainError,
+};
+use crate::cli::plan_loaded;
+use crate::lod::Plan;
+use crate::meshio::geometry_bytes;
+use crate::prepass::Backend;
+use crate::scene::{Geometry, LevelMetric, Scene};
+use crate::terrain::{build_terrain_mesh, TerrainMesh};
+use anyhow::{bail, Context, Result};
+use image::RgbImage;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Debug, Clone)]
+pub struct CompareSettings {
+    /// Highest uniform level, the reference's; default: one above the largest planned level,
+    /// at most the scene's `max_level`.
+    pub levels: Option<u32>,
+    /// The plan's targets, run under both metrics.
+    pub pixel_errors: Vec<f32>,
+    /// Surface samples per mesh for the Hausdorff distance.
+    pub hausdorff_samples: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SeriesKind {
+    Uniform,
+    PlannedEdge,
+    PlannedError,
+}
+
+impl SeriesKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Uniform => "uniform",
+            Self::PlannedEdge => "planned-edge",
+            Self::PlannedError => "planned-error",
+        }
+    }
+}
+
+/// One baked, rendered and measured configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    pub series: SeriesKind,
+    /// The uniform level (uniform series).
+    pub level: Option<u32>,
+    /// The plan's target (planned series).
+    pub pixel_error: Option<f32>,
+    /// File stem of this point's images.
+    pub label: String,
+    pub geometry_bytes: u64,
+    pub texture_bytes: u64,
+    pub triangles: usize,
+    pub prepass_ms: f64,
+    /// Terrain meshes plus every texture.
+    pub bake_ms: f64,
+    pub render_ms: f64,
+    pub mse: f64,
+    pub psnr: Option<f64>,
+    pub flip: f64,
+    /// Symmetric Hausdorff distance to the reference terrain (largest over terrains), world units.
+    pub hausdorff: f64,
+    /// Height-field error of the terrain (largest over terrains).
+    pub terrain: TerrainError,
+}
+
+impl Point {
+    pub fn memory_bytes(&self) -> u64 {
+        self.geometry_bytes + self.texture_bytes
+    }
+
+    pub fn total_ms(&self) -> f64 {
+        self.prepass_ms + self.bake_ms + self.render_ms
+    }
+}
+
+/// What the reference is, stated in the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reference {
+    pub level: u32,
+    pub render: [u32; 2],
+    pub camera: String,
+    pub textures: Vec<ReferenceTexture>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceTexture {
+    pub name: String,
+    pub size: [u32; 2],
+}
+
+/// For a planned point: the cheapest uniform point that is at least as accurate (MSE).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EqualError {
+    pub planned: String,
+    pub uniform: String,
+    /// Uniform memory over planned memory (geometry + textures).
+    pub memory_ratio: f64,
+    /// The same for geometry alone.
+    pub geometry_ratio: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    pub scene: String,
+    pub reference: Reference,
+    pub points: Vec<Point>,
+    pub equal_error: Vec<EqualError>,
+}
+
+/// Where the sweep puts its images: called with a file stem and the image.
+pub type ImageSink<'a> = dyn FnMut(&str, &RgbImage) -> Result<()> + 'a;
+
+/// Runs the sweep. Textures are baked under `work` (reference and planned sets); `save` gets the
+/// reference image, every point's image, and its FLIP difference map (`<label>.diff`).
+pub fn compare(
+    scene: &Scene,
+    backend: &Backend,
+    settings: &CompareSettings,
+    work: &Path,
+    save: &mut ImageSink,
+    progress: &indicatif::ProgressBar,
+) -> Result<Comparison> {
+    let Some(camera) = scene.cameras.first() else {
+        bail!("the scene has no camera to render from");
+    };
+    if settings.pixel_errors.is_empty() {
+        bail!("no pixel-error targets to plan for");
+    }
+    let mut plans = Vec::new();
+    for metric in [LevelMetric::Edge, LevelMetric::Error] {
+        for &pe in &settings.pixel_errors {
+            if !(pe.is_finite() && pe > 0.0) {
+                bail!("pixel-error targets must be positive, got {pe}");
+            }
+            let mut s = scene.clone();
+            s.plan.subdivision.metric = metric;
+            s.plan.subdivision.pixel_error = pe;
+            let plan = plan_loaded(&s, backend, None, 0.0, false)
+                .with_context(|| format!("plan at pixel error {pe} ({metric:?} metric)"))?;
+            plans.push((metric, pe, plan));
+        }
+    }
+    let largest_planned = plans
+        .iter()
+        .flat_map(|(_, _, p)| {
+            p.objects
+                .iter()
+                .flat_map(|o| o.regions.iter().map(|r| r.level))
+        })
+        .max()
+        .unwrap_or(0);
+    let max_level = scene.plan.subdivision.max_level;
+    let top = settings
+        .levels
+        .unwrap_or((largest_planned + 1).min(max_level));
+    progress.set_length(((top + 1) as usize + plans.len()) as u64);
+
+    let texel_rows = |p: &Plan| -> u64 {
+        p.textures
+            .iter()
+            .filter(|t| t.kind == "procedural")
+            .map(|t| t.height as u64)
+            .sum()
+    };
+    let reference_plan = reference_texture_plan(&plans[0].2);
+    progress.set_message(format!(
+        "baking reference textures ({} texel rows)",
+        texel_rows(&reference_plan)
+    ));
+    let (reference_set, reference_ms) =
+        timed(|| bake_texture_set(scene, &reference_plan, &work.join("reference"), &|| {}));
+    let (reference_bakes, reference_textures) = reference_set?;
+    progress.set_message("baking planned textures");
+    let (planned_set, planned_ms) =
+        timed(|| bake_texture_set(scene, &plans[0].2, &work.join("planned"), &|| {}));
+    let (planned_bakes, planned_textures) = planned_set?;
+    let texture_bytes = |bakes: &[crate::texture::TextureBake]| bakes.iter().map(|b| b.bytes).sum();
+
+    progress.set_message(format!("rendering the reference (uniform level {top})"));
+    let reference_meshes = terrain_meshes(scene, |_, regions| vec![top; regions])?;
+    let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;
+    let reference_image =
+        Renderer::new(scene, &reference_geometry, &reference_textures).render(camera, scene.render);
+    save("reference", &reference_image)?;
+    let judge = Judge {
+        scene,
+        camera,
+        reference_image: &reference_image,
+        reference_meshes: &reference_meshes,
+        samples: settings.hausdorff_samples,
+    };
+
+    let mut points = Vec::new();
+    for level in 0..=top {
+        progress.set_message(format!("uniform level {level}"));
+        let label = format!("uniform-{level}");
+        let (meshes, mesh_ms) = timed(|| terrain_meshes(scene, |_, regions| vec![level; regions]));
+        let mut point = judge.measure(&label, meshes?, &reference_textures, save)?;
+        point.series = SeriesKind::Uniform;
+        point.level = Some(level);
+        point.texture_bytes = texture_bytes(&reference_bakes);
+        point.bake_ms = mesh_ms + reference_ms;
+        points.push(point);
+        progress.inc(1);
+    }
+    for (metric, pe, plan) in &plans {
+        let series = match metric {
+            LevelMetric::Edge => SeriesKind::PlannedEdge,
+            LevelMetric::Error => SeriesKind::PlannedError,
+        };
+        let label = format!("{}-{pe}", series.name());
+        progress.set_message(label.clone());
+        let (meshes, mesh_ms) = timed(|| {
+            terrain_meshes(scene, |object, _| {
+                plan.objects[object]
+                    .regions
+                    .iter()
+                    .map(|r| r.level)
+                    .collect()
+            })
+        });
+        let mut point = judge.measure(&label, meshes?, &planned_textures, save)?;
+        point.series = series;
+        point.pixel_error = Some(*pe);
+        point.texture_bytes = texture_bytes(&planned_bakes);
+        point.prepass_ms = plan.prepass.millis;
+        point.bake_ms = mesh_ms + planned_ms;
+        points.push(point);
+        progress.inc(1);
+    }
+    Ok(Comparison {
+        scene: scene.path.display().to_string(),
+        reference: Reference {
+            level: top,
+            render: [scene.render.width, scene.render.height],
+            camera: format!("{:?} -> {:?}", camera.eye, camera.target),
+            textures: reference_bakes
+                .iter()
+                .map(|b| ReferenceTexture {
+                    name: b.name.clone(),
+                    size: [b.width, b.height],
+                })
+                .collect(),
+        },
+        equal_error: equal_error(&points),
+        points,
+    })
+}
+
+/// The cheapest uniform point with MSE no larger than each planned point's.
+pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
+    let uniform: Vec<&Point> = points
+        .iter()
+        .filter(|p| p.series == SeriesKind::Uniform)
+        .collect();
+    points
+        .iter()
+        .filter(|p| p.series != SeriesKind::Uniform)
+        .filter_map(|planned| {
+            let u = uniform
+                .iter()
+                .filter(|u| u.mse <= planned.mse)
+                .min_by_key(|u| u.memory_bytes())?;
+            Some(EqualError {
+                planned: planned.label.clone(),
+                uniform: u.label.clone(),
+                memory_ratio: u.memory_bytes() as f64 / planned.memory_bytes().max(1) as f64,
+                geometry_ratio: u.geometry_bytes as f64 / planned.geometry_bytes.max(1) as f64,
+            })
+        })
+        .collect()
+}
+
+/// Measures configurations against the reference.
+struct Judge<'a> {
+    scene: &'a Scene,
+    camera: &'a crate::scene::Camera,
+    reference_image: &'a RgbImage,
+    reference_meshes: &'a [Option<TerrainMesh>],
+    samples: usize,
+}
+
+impl Judge<'_> {
+    /// Renders and measures one configuration; the caller fills in series, sizes and times
+    /// other than rendering.
+    fn measure(
+        &self,
+        label: &str,
+        meshes: Vec<Option<TerrainMesh>>,
+        textures: &[MipTexture],
+        save: &mut ImageSink,
+    ) -> Result<Point> {
+        let geometry = SceneGeometry::build(self.scene, &as_refs(&meshes))?;
+        let (image, render_ms) = timed(|| {
+            Renderer::new(self.scene, &geometry, textures).render(self.camera, self.scene.render)
+        });
+        let (error, difference) = image_error(self.reference_image, &image)?;
+        save(label, &image)?;
+        save(&format!("{label}.diff"), &difference)?;
+        let mut point = Point {
+            series: SeriesKind::Uniform,
+            level: None,
+            pixel_error: None,
+            label: label.to_string(),
+            geometry_bytes: 0,
+            texture_bytes: 0,
+            triangles: 0,
+            prepass_ms: 0.0,
+            bake_ms: 0.0,
+            render_ms,
+            mse: error.mse,
+            psnr: error.psnr,
+            flip: error.flip,
+            hausdorff: 0.0,
+            terrain: TerrainError::default(),
+        };
+        for (index, mesh) in meshes.iter().enumerate() {
+            let (Some(mesh), Some(Some(reference)), Geometry::Terrain(terrain)) = (
+                mesh,
+                self.reference_meshes.get(index),
+                &self.scene.objects[index].geometry,
+            ) else {
+                continue;
+            };
+            let (vertices, triangles) = (mesh.mesh.positions.len(), mesh.mesh.triangles.len());
+            point.geometry_bytes += geometry_bytes(vertices, triangles);
+            point.triangles += triangles;
+            point.hausdorff =
+                point
+                    .hausdorff
+                    .max(hausdorff(&mesh.mesh, &reference.mesh, self.samples));
+            let e = terrain_error(terrain, &mesh.mesh, &self.scene.cameras, self.scene.render);
+            point.terrain.max_vertical = point.terrain.max_vertical.max(e.max_vertical);
+            point.terrain.rms_vertical = point.terrain.rms_vertical.max(e.rms_vertical);
+            point.terrain.max_screen_px = point.terrain.max_screen_px.max(e.max_screen_px);
+        }
+        Ok(point)
+    }
+}
+
+/// The baked mesh of every terrain object at the levels `levels(object, region count)` gives.
+fn terrain_meshes(
+    scene: &Scene,
+    levels: impl Fn(usize, usize) -> Vec<u32>,
+) -> Result<Vec<Option<TerrainMesh>>> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(index, object)| match &object.geometry {
+            Geometry::Terrain(t) => {
+                let regions = (t.regions[0] * t.regions[1]) as usize;
+                build_terrain_mesh(t, &levels(index, regions))
+                    .with_context(|| format!("terrain {:?}", object.name))
+                    .map(Some)
+            }
+            Geometry::Mesh(_) => Ok(None),
+        })
+        .collect()
+}
+
+fn as_refs(meshes: &[Option<TerrainMesh>]) -> Vec<Option<&TerrainMesh>> {
+    meshes.iter().map(Option::as_ref).collect()
+}
+
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let start = Instant::now();
+    let value = f();
+    (value, start.elapsed().as_secs_f64() * 1e3)
+}

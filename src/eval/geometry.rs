@@ -1,0 +1,199 @@
+//! The scene as the evaluation renderer sees it: every object's triangles in world space (terrain
+//! as a baked mesh), their shading attributes, and an `obvhs` CWBVH over all of them.
+
+use crate::prepass::uv_mapper;
+use crate::scene::{Geometry, Scene, TriMesh};
+use crate::terrain::TerrainMesh;
+use anyhow::{bail, Result};
+use glam::{Vec2, Vec3};
+use obvhs::cwbvh::{builder::build_cwbvh_from_tris, CwBvh};
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+
+/// Per-triangle data the shader needs, computed once.
+#[derive(Debug, Clone, Copy)]
+pub struct TriangleShading {
+    pub object: u32,
+    /// Unit geometric normal (counter-clockwise winding).
+    pub normal: Vec3,
+    pub corner_normals: [Vec3; 3],
+    /// UVs after the material's transform.
+    pub uvs: [Vec2; 3],
+    /// `0.5 log2(uv area / world area)`: the ray-cone LOD of a unit-size texture at unit
+    /// footprint (Akenine-Moller et al. 2019); `-inf` for degenerate UVs (finest level).
+    pub lod_bias: f32,
+    /// World-space gradients of u and v in the triangle's plane, for bump mapping.
+    pub grad_u: Vec3,
+    pub grad_v: Vec3,
+}
+
+pub struct SceneGeometry {
+    triangles: Vec<Triangle>,
+    shading: Vec<TriangleShading>,
+    bvh: CwBvh,
+}
+
+/// A ray's closest hit: distance, triangle, and barycentrics of corners 1 and 2.
+#[derive(Debug, Clone, Copy)]
+pub struct Hit {
+    pub t: f32,
+    pub triangle: usize,
+    pub barycentric: Vec2,
+}
+
+impl Hit {
+    /// Interpolates a per-corner attribute at the hit.
+    pub fn interpolate<T>(&self, corners: [T; 3]) -> T
+    where
+        T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+    {
+        let [a, b, c] = corners;
+        let Vec2 { x: u, y: v } = self.barycentric;
+        a * (1.0 - u - v) + b * u + c * v
+    }
+}
+
+impl SceneGeometry {
+    /// Flattens `scene`; terrain objects take their mesh from `terrain_meshes[object]`, which
+    /// must be `Some` for each of them (the compare loop bakes one per point).
+    pub fn build(scene: &Scene, terrain_meshes: &[Option<&TerrainMesh>]) -> Result<Self> {
+        let mut triangles = Vec::new();
+        let mut shading = Vec::new();
+        for (index, object) in scene.objects.iter().enumerate() {
+            let uv_of = uv_mapper(scene.materials[object.material].uv_transform);
+            let (mesh, normals) = match (&object.geometry, terrain_meshes.get(index)) {
+                (Geometry::Mesh(mesh), _) => (mesh, vertex_normals(mesh)),
+                (Geometry::Terrain(_), Some(Some(baked))) => (&baked.mesh, baked.normals.clone()),
+                (Geometry::Terrain(_), _) => {
+                    bail!("terrain {:?} has no baked mesh to render", object.name)
+                }
+            };
+            for tri in &mesh.triangles {
+                let p = tri.map(|v| mesh.positions[v as usize]);
+                let uvs = tri.map(|v| {
+                    mesh.uvs
+                        .as_ref()
+                        .map_or(Vec2::ZERO, |uvs| uv_of(uvs[v as usize]))
+                });
+                triangles.push(Triangle {
+                    v0: p[0].into(),
+                    v1: p[1].into(),
+                    v2: p[2].into(),
+                });
+                shading.push(triangle_shading(
+                    index as u32,
+                    p,
+                    uvs,
+                    tri.map(|v| normals[v as usize]),
+                ));
+            }
+        }
+        let bvh = build_cwbvh_from_tris(
+            &triangles,
+            BvhBuildParams::medium_build(),
+            &mut Default::default(),
+        );
+        Ok(Self {
+            triangles,
+            shading,
+            bvh,
+        })
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    pub fn shading(&self, triangle: usize) -> &TriangleShading {
+        &self.shading[triangle]
+    }
+
+    /// The closest hit along `direction` (unit) from `origin`, beyond `t_min`.
+    pub fn intersect(&self, origin: Vec3, direction: Vec3, t_min: f32) -> Option<Hit> {
+        let ray = Ray::new(origin.into(), direction.into(), t_min, f32::INFINITY);
+        let mut hit = RayHit::none();
+        if !self.bvh.ray_traverse(ray, &mut hit, |ray, id| {
+            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
+        }) {
+            return None;
+        }
+        let triangle = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
+        let barycentric = self.triangles[triangle].compute_barycentric(&ray);
+        Some(Hit {
+            t: hit.t,
+            triangle,
+            barycentric,
+        })
+    }
+
+    /// Whether anything lies along `direction` from `origin` beyond `t_min` (shadow rays).
+    pub fn occluded(&self, origin: Vec3, direction: Vec3, t_min: f32) -> bool {
+        let ray = Ray::new(origin.into(), direction.into(), t_min, f32::INFINITY);
+        !self.bvh.ray_traverse_miss(ray, |ray, id| {
+            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
+        })
+    }
+}
+
+fn triangle_shading(
+    object: u32,
+    p: [Vec3; 3],
+    uvs: [Vec2; 3],
+    corner_normals: [Vec3; 3],
+) -> TriangleShading {
+    let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+    let cross = e1.cross(e2);
+    let world_area = 0.5 * cross.length();
+    let normal = cross.normalize_or_zero();
+    let (d1, d2) = (uvs[1] - uvs[0], uvs[2] - uvs[0]);
+    let uv_area = 0.5 * d1.perp_dot(d2).abs();
+    let lod_bias = if uv_area > 0.0 && world_area > 0.0 {
+        0.5 * (uv_area / world_area).log2()
+    } else {
+        f32::NEG_INFINITY
+    };
+    // In-plane gradient g of a linear function f with f(e1) = a, f(e2) = b: g = x e1 + y e2 with
+    // the Gram system [e1.e1 e1.e2; e1.e2 e2.e2] (x, y) = (a, b).
+    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = g11 * g22 - g12 * g12;
+    let gradient = |a: f32, b: f32| {
+        if det > f32::EPSILON * g11 * g22 {
+            let x = (a * g22 - b * g12) / det;
+            let y = (b * g11 - a * g12) / det;
+            e1 * x + e2 * y
+        } else {
+            Vec3::ZERO
+        }
+    };
+    let corner_normals = corner_normals.map(|n| {
+        let n = n.normalize_or_zero();
+        if n == Vec3::ZERO {
+            normal
+        } else {
+            n
+        }
+    });
+    TriangleShading {
+        object,
+        normal,
+        corner_normals,
+        uvs,
+        lod_bias,
+        grad_u: gradient(d1.x, d2.x),
+        grad_v: gradient(d1.y, d2.y),
+    }
+}
+
+/// Area-weighted vertex normals (unnormalized sums of face cross products).
+pub fn vertex_normals(mesh: &TriMesh) -> Vec<Vec3> {
+    let mut normals = vec![Vec3::ZERO; mesh.positions.len()];
+    for tri in &mesh.triangles {
+        let [a, b, c] = tri.map(|v| mesh.positions[v as usize]);
+        let n = (b - a).cross(c - a);
+        for &v in tri {
+            normals[v as usize] += n;
+        }
+    }
+    normals
+}

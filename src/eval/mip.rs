@@ -1,0 +1,185 @@
+//! Mip-mapped textures for the evaluation renderer: a box-filtered chain in linear values,
+//! sampled trilinearly with repeat addressing, as a GPU would with the same LOD.
+
+use crate::scene::TextureUsage;
+use crate::texture::{is_colour, srgb_to_linear};
+use anyhow::{Context, Result};
+use glam::{Vec2, Vec3};
+use std::path::Path;
+
+/// One level: linear RGB, row-major from the top row (v = 1), like the baked PNGs.
+#[derive(Debug, Clone)]
+struct Level {
+    width: u32,
+    height: u32,
+    texels: Vec<Vec3>,
+}
+
+#[derive(Debug, Clone)]
+pub struct MipTexture {
+    levels: Vec<Level>,
+}
+
+impl MipTexture {
+    /// Decodes a texture file as `usage` stores it (colour sRGB-decoded, data as is).
+    pub fn load(path: &Path, usage: TextureUsage) -> Result<Self> {
+        let img =
+            image::open(path).with_context(|| format!("cannot decode image {}", path.display()))?;
+        let decode = |c: f32| {
+            if is_colour(usage) {
+                srgb_to_linear(c)
+            } else {
+                c
+            }
+        };
+        let texels = img
+            .to_rgb32f()
+            .into_raw()
+            .chunks_exact(3)
+            .map(|c| Vec3::new(decode(c[0]), decode(c[1]), decode(c[2])))
+            .collect();
+        Ok(Self::new(img.width(), img.height(), texels))
+    }
+
+    /// Builds the chain down to 1x1. Each level halves each axis (rounding down, at least 1) and
+    /// every texel is the exact area average of the finer texels it covers, odd sizes included.
+    pub fn new(width: u32, height: u32, texels: Vec<Vec3>) -> Self {
+        assert_eq!(texels.len(), width as usize * height as usize);
+        let mut levels = vec![Level {
+            width,
+            height,
+            texels,
+        }];
+        while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
+            levels.push(last.halved());
+        }
+        Self { levels }
+    }
+
+    pub fn width(&self) -> u32 {
+        self.levels[0].width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.levels[0].height
+    }
+
+    /// Trilinear lookup at `uv` (repeat addressing) with level of detail `lod` (log2 of the
+    /// texels per pixel on level 0), clamped to the chain.
+    pub fn sample(&self, uv: Vec2, lod: f32) -> Vec3 {
+        let top = (self.levels.len() - 1) as f32;
+        let lod = if lod.is_finite() {
+            lod.clamp(0.0, top)
+        } else {
+            top
+        };
+        let fine = lod.floor() as usize;
+        let t = lod - fine as f32;
+        let a = self.levels[fine].bilinear(uv);
+        if t == 0.0 {
+            return a;
+        }
+        a.lerp(self.levels[fine + 1].bilinear(uv), t)
+    }
+
+    /// Size of a texel of the level `lod` selects, in uv units: the step for finite differences.
+    pub fn texel_step(&self, lod: f32) -> Vec2 {
+        let level = &self.levels[(lod.max(0.0).round() as usize).min(self.levels.len() - 1)];
+        Vec2::new(1.0 / level.width as f32, 1.0 / level.height as f32)
+    }
+}
+
+impl Level {
+    fn texel(&self, x: i64, y: i64) -> Vec3 {
+        let x = x.rem_euclid(self.width as i64) as usize;
+        let y = y.rem_euclid(self.height as i64) as usize;
+        self.texels[y * self.width as usize + x]
+    }
+
+    fn bilinear(&self, uv: Vec2) -> Vec3 {
+        let x = uv.x * self.width as f32 - 0.5;
+        let y = (1.0 - uv.y) * self.height as f32 - 0.5;
+        if !(x.is_finite() && y.is_finite()) {
+            return self.texels[0];
+        }
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let top = self.texel(x0, y0).lerp(self.texel(x0 + 1, y0), fx);
+        let bottom = self.texel(x0, y0 + 1).lerp(self.texel(x0 + 1, y0 + 1), fx);
+        top.lerp(bottom, fy)
+    }
+
+    fn halved(&self) -> Level {
+        let width = (self.width / 2).max(1);
+        let height = (self.height / 2).max(1);
+        let columns = box_weights(self.width, width);
+        let rows = box_weights(self.height, height);
+        let mut texels = Vec::with_capacity(width as usize * height as usize);
+        for row in &rows {
+            for column in &columns {
+                let mut sum = Vec3::ZERO;
+                for &(y, wy) in row {
+                    for &(x, wx) in column {
+                        sum += self.texels[y * self.width as usize + x] * (wx * wy);
+                    }
+                }
+                texels.push(sum);
+            }
+        }
+        Level {
+            width,
+            height,
+            texels,
+        }
+    }
+}
+
+/// For each of `to` target cells, the source cells it overlaps and their weights (summing to 1):
+/// an exact box filter from `from` cells onto `to`.
+fn box_weights(from: u32, to: u32) -> Vec<Vec<(usize, f32)>> {
+    let ratio = from as f64 / to as f64;
+    (0..to)
+        .map(|i| {
+            let (lo, hi) = (i as f64 * ratio, (i + 1) as f64 * ratio);
+            (lo.floor() as usize..(hi.ceil() as usize).min(from as usize))
+                .map(|s| {
+                    let overlap = (hi.min(s as f64 + 1.0) - lo.max(s as f64)).max(0.0);
+                    (s, (overlap / ratio) as f32)
+                })
+                .filter(|&(_, w)| w > 0.0)
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn odd_levels_keep_the_mean() {
+        let texels: Vec<Vec3> = (0..15).map(|i| Vec3::splat(i as f32)).collect();
+        let tex = MipTexture::new(5, 3, texels);
+        let mean = 7.0;
+        for level in &tex.levels {
+            let m: f32 = level.texels.iter().map(|t| t.x).sum::<f32>() / level.texels.len() as f32;
+            assert!((m - mean).abs() < 1e-4, "{m}");
+        }
+        assert_eq!(tex.levels.last().map(|l| (l.width, l.height)), Some((1, 1)));
+    }
+
+    #[test]
+    fn texel_centres_sample_exactly_and_lod_clamps() {
+        let texels: Vec<Vec3> = (0..4).map(|i| Vec3::splat(i as f32)).collect();
+        let tex = MipTexture::new(2, 2, texels);
+        // Top-left texel (row 0 is v = 1) at its centre.
+        assert_eq!(tex.sample(Vec2::new(0.25, 0.75), 0.0), Vec3::splat(0.0));
+        assert_eq!(tex.sample(Vec2::new(0.75, 0.25), -3.0), Vec3::splat(3.0));
+        assert_eq!(tex.sample(Vec2::new(0.1, 0.9), 9.0), Vec3::splat(1.5));
+        assert_eq!(
+            tex.sample(Vec2::new(0.25, 0.75), f32::NAN),
+            Vec3::splat(1.5)
+        );
+    }
+}

@@ -1,0 +1,56 @@
+//! Evaluation: how good a plan is. A deterministic reference renderer on `obvhs` turns a scene
+//! plus baked content into an image; image metrics (MSE, PSNR, FLIP) and geometric ones (height
+//! error, Hausdorff distance) measure it against a reference; `compare` runs the whole sweep of
+//! uniform levels and planned targets that `lodplan compare` and `lodplan demo` report, and
+//! `chart` draws it.
+
+pub mod chart;
+pub mod compare;
+mod geometry;
+mod metrics;
+mod mip;
+mod render;
+mod surface;
+
+pub use geometry::{Hit, SceneGeometry};
+pub use metrics::{image_error, mse, ImageError};
+pub use mip::MipTexture;
+pub use render::{sky, tone_map, Renderer, DEFAULT_ALBEDO, LIGHTING};
+pub use surface::{hausdorff, terrain_error, TerrainError};
+
+use crate::lod::Plan;
+use crate::scene::Scene;
+use crate::texture::{bake_textures, TextureBake};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// Bakes every texture of `plan` into `dir` and loads the results as mip chains, in the order
+/// of `scene.textures`.
+pub fn bake_texture_set(
+    scene: &Scene,
+    plan: &Plan,
+    dir: &Path,
+    on_texel_row: &(dyn Fn() + Sync),
+) -> Result<(Vec<TextureBake>, Vec<MipTexture>)> {
+    let baked = bake_textures(scene, plan, dir, on_texel_row)?;
+    let textures = baked
+        .iter()
+        .zip(&scene.textures)
+        .map(|(bake, texture)| {
+            MipTexture::load(&dir.join(&bake.path), texture.usage)
+                .with_context(|| format!("texture {:?}", texture.name))
+        })
+        .collect::<Result<_>>()?;
+    Ok((baked, textures))
+}
+
+/// `plan` with every texture at its reference size: what one bakes without lodplan.
+pub fn reference_texture_plan(plan: &Plan) -> Plan {
+    let mut reference = plan.clone();
+    for t in &mut reference.textures {
+        [t.width, t.height] = t.reference;
+        t.bytes = t.reference_bytes;
+    }
+    reference.totals.texture_bytes = reference.totals.reference_texture_bytes;
+    reference
+}

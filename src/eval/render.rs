@@ -1,0 +1,248 @@
+//! The evaluation renderer: a deterministic ray tracer that turns a scene and a set of baked
+//! textures into the 8-bit sRGB image the metrics compare.
+//!
+//! One primary ray per pixel centre; Lambert shading under one sun (with a shadow ray) plus a
+//! uniform sky ambient; textures sampled trilinearly at the LOD of a ray cone, which is what a
+//! production renderer's filtering does with a texture of a given size, so a texture baked
+//! smaller than needed shows as blur and one baked larger changes nothing. Reflective materials
+//! get one mirror bounce per level of `MAX_DEPTH`, transparent ones alpha-blend what lies behind.
+//! No random numbers anywhere: the same inputs give the same image, bit for bit.
+
+use super::geometry::{Hit, SceneGeometry};
+use super::mip::MipTexture;
+use crate::scene::{Camera, Resolution, Scene, TextureUsage};
+use crate::texture::linear_to_srgb;
+use glam::{Vec2, Vec3};
+use image::RgbImage;
+use rayon::prelude::*;
+
+/// The fixed light rig. Documented in the README; tests derive expected pixels from it.
+#[derive(Debug, Clone, Copy)]
+pub struct Lighting {
+    /// Unit vector towards the sun.
+    pub sun_direction: Vec3,
+    /// Sun irradiance on a surface facing it (linear RGB).
+    pub sun: Vec3,
+    /// Uniform sky irradiance (no occlusion): the ambient term.
+    pub ambient: Vec3,
+    /// Radiance of rays that miss everything, at the horizon and straight up.
+    pub sky_horizon: Vec3,
+    pub sky_zenith: Vec3,
+}
+
+pub const LIGHTING: Lighting = Lighting {
+    sun_direction: Vec3::new(-0.408_248_3, 0.816_496_6, 0.408_248_3),
+    sun: Vec3::new(1.0, 0.96, 0.9),
+    ambient: Vec3::new(0.25, 0.28, 0.33),
+    sky_horizon: Vec3::new(0.75, 0.8, 0.88),
+    sky_zenith: Vec3::new(0.3, 0.45, 0.75),
+};
+
+/// Albedo of materials without a diffuse texture.
+pub const DEFAULT_ALBEDO: Vec3 = Vec3::splat(0.6);
+/// Opacity of transparent materials without an opacity texture.
+pub const DEFAULT_OPACITY: f32 = 0.35;
+/// Reflectance of a mirror of zero roughness; roughness r scales it by `1 - r / 2`.
+pub const MIRROR_REFLECTANCE: f32 = 0.9;
+/// World height of a bump map's full range (0 to 1).
+pub const BUMP_HEIGHT: f32 = 0.25;
+/// Mirror bounces plus transparent layers a primary ray may take.
+pub const MAX_DEPTH: u32 = 4;
+
+/// The fixed tone map: exposure 1 with an exponential shoulder, then sRGB, rounded to 8 bits.
+pub fn tone_map(c: Vec3) -> [u8; 3] {
+    c.to_array()
+        .map(|x| (linear_to_srgb(1.0 - (-x.max(0.0)).exp()) * 255.0).round() as u8)
+}
+
+/// Which texture of a material feeds which shading input.
+#[derive(Debug, Clone, Copy, Default)]
+struct MaterialTextures {
+    diffuse: Option<usize>,
+    bump: Option<usize>,
+    roughness: Option<usize>,
+    opacity: Option<usize>,
+}
+
+pub struct Renderer<'a> {
+    scene: &'a Scene,
+    geometry: &'a SceneGeometry,
+    textures: &'a [MipTexture],
+    materials: Vec<MaterialTextures>,
+}
+
+/// A ray with its cone: width at the origin and spread angle per unit distance.
+#[derive(Debug, Clone, Copy)]
+struct ConeRay {
+    origin: Vec3,
+    direction: Vec3,
+    width: f32,
+    spread: f32,
+}
+
+impl<'a> Renderer<'a> {
+    /// `textures` is indexed like `scene.textures` (reference or baked sizes).
+    pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, textures: &'a [MipTexture]) -> Self {
+        assert_eq!(textures.len(), scene.textures.len());
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| {
+                let mut slots = MaterialTextures::default();
+                for &t in m.slots.values() {
+                    let slot = match scene.textures[t].usage {
+                        TextureUsage::Diffuse => &mut slots.diffuse,
+                        TextureUsage::Bump => &mut slots.bump,
+                        TextureUsage::Roughness => &mut slots.roughness,
+                        TextureUsage::Opacity => &mut slots.opacity,
+                        _ => continue,
+                    };
+                    slot.get_or_insert(t);
+                }
+                slots
+            })
+            .collect();
+        Self {
+            scene,
+            geometry,
+            textures,
+            materials,
+        }
+    }
+
+    /// Renders `camera` at `resolution`, rows in parallel.
+    pub fn render(&self, camera: &Camera, resolution: Resolution) -> RgbImage {
+        let Resolution { width, height } = resolution;
+        let forward = (camera.target - camera.eye).normalize();
+        let right = forward.cross(camera.up).normalize();
+        let up = right.cross(forward);
+        let tan_half = (camera.fov_y_deg.to_radians() * 0.5).tan();
+        let aspect = width as f32 / height as f32;
+        // Angle one pixel subtends at the centre: the cone's spread.
+        let spread = 2.0 * tan_half / height as f32;
+        let mut image = RgbImage::new(width, height);
+        image
+            .par_chunks_mut(width as usize * 3)
+            .enumerate()
+            .for_each(|(y, row)| {
+                for (x, pixel) in row.chunks_exact_mut(3).enumerate() {
+                    let sx = (2.0 * (x as f32 + 0.5) / width as f32 - 1.0) * tan_half * aspect;
+                    let sy = (1.0 - 2.0 * (y as f32 + 0.5) / height as f32) * tan_half;
+                    let direction = (forward + right * sx + up * sy).normalize();
+                    // The cone through an off-centre pixel spreads by the same solid angle
+                    // per distance along the ray to first order; the cos^2 factor is dropped.
+                    let ray = ConeRay {
+                        origin: camera.eye,
+                        direction,
+                        width: 0.0,
+                        spread,
+                    };
+                    pixel.copy_from_slice(&tone_map(self.radiance(ray, camera.near, 0)));
+                }
+            });
+        image
+    }
+
+    fn radiance(&self, ray: ConeRay, t_min: f32, depth: u32) -> Vec3 {
+        let Some(hit) = self.geometry.intersect(ray.origin, ray.direction, t_min) else {
+            return sky(ray.direction);
+        };
+        let shading = self.geometry.shading(hit.triangle);
+        let object = &self.scene.objects[shading.object as usize];
+        let material = &self.scene.materials[object.material];
+        let slots = self.materials[object.material];
+        let position = ray.origin + ray.direction * hit.t;
+        // Two-sided: shade the side the ray arrives on.
+        let facing = if shading.normal.dot(ray.direction) > 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let geometric_normal = shading.normal * facing;
+        let cosine = shading.normal.dot(ray.direction).abs().max(1e-4);
+        let width = ray.width + hit.t * ray.spread;
+        let uv = hit.interpolate(shading.uvs);
+        let lod_of = |t: &MipTexture| {
+            shading.lod_bias
+                + 0.5 * (t.width() as f32 * t.height() as f32).log2()
+                + (width / cosine).log2()
+        };
+        let sample = |index: Option<usize>| {
+            index.map(|i| {
+                let t = &self.textures[i];
+                t.sample(uv, lod_of(t))
+            })
+        };
+        let albedo = sample(slots.diffuse).unwrap_or(DEFAULT_ALBEDO);
+        let mut normal = (hit.interpolate(shading.corner_normals) * facing).normalize_or_zero();
+        if normal == Vec3::ZERO {
+            normal = geometric_normal;
+        }
+        if let Some(b) = slots.bump {
+            normal = self.bumped(
+                normal,
+                &hit,
+                uv,
+                &self.textures[b],
+                lod_of(&self.textures[b]),
+            );
+        }
+        let offset = geometric_normal * (1e-4 * (1.0 + position.abs().max_element()));
+        let mut colour = self.direct(position + offset, normal, albedo);
+        let next = |origin: Vec3, direction: Vec3| ConeRay {
+            origin,
+            direction,
+            width,
+            spread: ray.spread,
+        };
+        if material.reflective && depth < MAX_DEPTH {
+            let roughness = sample(slots.roughness).map_or(0.0, |r| r.x);
+            let reflectance = MIRROR_REFLECTANCE * (1.0 - 0.5 * roughness);
+            let mirrored =
+                ray.direction - 2.0 * ray.direction.dot(geometric_normal) * geometric_normal;
+            let reflected = self.radiance(next(position + offset, mirrored), 0.0, depth + 1);
+            colour = colour.lerp(reflected, reflectance);
+        }
+        if material.transparent && depth < MAX_DEPTH {
+            let opacity = sample(slots.opacity).map_or(DEFAULT_OPACITY, |o| o.x);
+            let behind = self.radiance(next(position - offset, ray.direction), 0.0, depth + 1);
+            colour = behind.lerp(colour, opacity);
+        }
+        colour
+    }
+
+    /// Lambert under the sun (shadowed) and the ambient sky.
+    fn direct(&self, origin: Vec3, normal: Vec3, albedo: Vec3) -> Vec3 {
+        let l = LIGHTING.sun_direction;
+        let cos = normal.dot(l);
+        let sun = if cos > 0.0 && !self.geometry.occluded(origin, l, 0.0) {
+            LIGHTING.sun * cos
+        } else {
+            Vec3::ZERO
+        };
+        albedo * (sun + LIGHTING.ambient)
+    }
+
+    /// The normal of the surface displaced by `BUMP_HEIGHT * h(u, v)`, to first order:
+    /// `n - BUMP_HEIGHT * (h_u grad u + h_v grad v)`, with h's derivatives by central differences
+    /// one texel apart on the level being sampled.
+    fn bumped(&self, normal: Vec3, hit: &Hit, uv: Vec2, bump: &MipTexture, lod: f32) -> Vec3 {
+        let shading = self.geometry.shading(hit.triangle);
+        let step = bump.texel_step(lod);
+        let h = |d: Vec2| bump.sample(uv + d, lod).x;
+        let h_u = (h(Vec2::new(step.x, 0.0)) - h(Vec2::new(-step.x, 0.0))) / (2.0 * step.x);
+        let h_v = (h(Vec2::new(0.0, step.y)) - h(Vec2::new(0.0, -step.y))) / (2.0 * step.y);
+        let perturbed = normal - BUMP_HEIGHT * (h_u * shading.grad_u + h_v * shading.grad_v);
+        let n = perturbed.normalize_or_zero();
+        if n.is_finite() && n != Vec3::ZERO {
+            n
+        } else {
+            normal
+        }
+    }
+}
+
+/// Radiance of the sky in direction `d`: horizon to zenith, and the horizon colour below it.
+pub fn sky(d: Vec3) -> Vec3 {
+    LIGHTING.sky_horizon.lerp(LIGHTING.sky_zenith, d.y.max(0.0))
+}

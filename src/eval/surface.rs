@@ -1,0 +1,273 @@
+//! Geometric error: how far a baked terrain lies from its height field (in world units and in
+//! rendered pixels), and the symmetric Hausdorff distance between two meshes by surface sampling.
+
+use crate::scene::{Camera, Resolution, TriMesh};
+use crate::terrain::Terrain;
+use glam::{Vec2, Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::{builder::build_bvh2_from_tris, Bvh2};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Most samples along a triangle edge; keeps huge coarse triangles from costing minutes.
+const MAX_SAMPLES_PER_EDGE: u32 = 64;
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct TerrainError {
+    /// Largest distance between the mesh and the height field at the same (u, v): vertical in
+    /// the terrain's frame.
+    pub max_vertical: f64,
+    /// Root mean square of that distance over the surface (area-weighted).
+    pub rms_vertical: f64,
+    /// Largest on-screen length of that distance, in rendered pixels, over points inside any
+    /// camera's frustum (occlusion ignored: a bound, not a visibility-weighted measure).
+    pub max_screen_px: f64,
+}
+
+/// Barycentric sample points of a triangle: the regular grid with `k` segments per edge.
+fn barycentric_grid(k: u32) -> impl Iterator<Item = (f32, f32)> {
+    (0..=k).flat_map(move |i| (0..=k - i).map(move |j| (i as f32 / k as f32, j as f32 / k as f32)))
+}
+
+/// Compares a baked terrain mesh (whose UVs are the terrain's (u, v)) against the height field
+/// it approximates. Each triangle is sampled at about two points per height-map texel.
+pub fn terrain_error(
+    terrain: &Terrain,
+    mesh: &TriMesh,
+    cameras: &[Camera],
+    render: Resolution,
+) -> TerrainError {
+    let Some(uvs) = mesh.uvs.as_ref() else {
+        return TerrainError::default();
+    };
+    let texels = terrain.heightmap.width.max(terrain.heightmap.height) as f32;
+    let aspect = render.width as f32 / render.height as f32;
+    let projections: Vec<_> = cameras.iter().map(|c| c.view_proj(aspect)).collect();
+    let half = Vec2::new(render.width as f32, render.height as f32) * 0.5;
+    let to_pixels = |clip: glam::Vec4| {
+        let ndc = clip.truncate() / clip.w;
+        (clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z))
+            .then(|| Vec2::new(ndc.x, ndc.y) * half)
+    };
+    let per_triangle: Vec<(f64, f64, f64, f64)> = mesh
+        .triangles
+        .par_iter()
+        .map(|tri| {
+            let p = tri.map(|v| mesh.positions[v as usize]);
+            let t = tri.map(|v| uvs[v as usize]);
+            let longest = [t[1] - t[0], t[2] - t[1], t[0] - t[2]]
+                .iter()
+                .map(|e| e.length())
+                .fold(0.0f32, f32::max);
+            let k = ((2.0 * longest * texels).ceil() as u32).clamp(1, MAX_SAMPLES_PER_EDGE);
+            let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
+            let (mut max, mut sum_sq, mut max_px, mut count) = (0.0f64, 0.0f64, 0.0f64, 0u32);
+            for (a, b) in barycentric_grid(k) {
+                let w = 1.0 - a - b;
+                let on_mesh = p[0] * w + p[1] * a + p[2] * b;
+                let truth = terrain.position(t[0] * w + t[1] * a + t[2] * b);
+                let d = on_mesh.distance(truth) as f64;
+                max = max.max(d);
+                sum_sq += d * d;
+                count += 1;
+                for m in &projections {
+                    let points = (
+                        to_pixels(*m * on_mesh.extend(1.0)),
+                        to_pixels(*m * truth.extend(1.0)),
+                    );
+                    if let (Some(x), Some(y)) = points {
+                        max_px = max_px.max(x.distance(y) as f64);
+                    }
+                }
+            }
+            (max, sum_sq / count as f64 * area, area, max_px)
+        })
+        .collect();
+    let area: f64 = per_triangle.iter().map(|r| r.2).sum();
+    TerrainError {
+        max_vertical: per_triangle.iter().map(|r| r.0).fold(0.0, f64::max),
+        rms_vertical: (per_triangle.iter().map(|r| r.1).sum::<f64>() / area.max(f64::MIN_POSITIVE))
+            .sqrt(),
+        max_screen_px: per_triangle.iter().map(|r| r.3).fold(0.0, f64::max),
+    }
+}
+
+/// Closest-point queries against one mesh.
+struct PointQuery {
+    triangles: Vec<Triangle>,
+    bvh: Bvh2,
+}
+
+impl PointQuery {
+    fn new(mesh: &TriMesh) -> Self {
+        let triangles: Vec<Triangle> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let [v0, v1, v2] = t.map(|v| Vec3A::from(mesh.positions[v as usize]));
+                Triangle { v0, v1, v2 }
+            })
+            .collect();
+        let bvh = build_bvh2_from_tris(
+            &triangles,
+            BvhBuildParams::fast_build(),
+            &mut Default::default(),
+        );
+        Self { triangles, bvh }
+    }
+
+    /// Distance from `p` to the mesh: boxes of growing radius until the best distance found lies
+    /// within the box searched (then no triangle outside it can be closer).
+    fn distance(&self, p: Vec3, mut radius: f32) -> f32 {
+        loop {
+            let r = Vec3A::splat(radius);
+            let pa = Vec3A::from(p);
+            let mut best = f32::INFINITY;
+            self.bvh
+                .aabb_traverse(Aabb::new(pa - r, pa + r), |bvh, node| {
+                    let node = &bvh.nodes[node as usize];
+                    for i in node.first_index..node.first_index + node.prim_count {
+                        let t = &self.triangles[bvh.primitive_indices[i as usize] as usize];
+                        best = best.min(point_triangle_distance(p, t));
+                    }
+                    true
+                });
+            if best <= radius || !radius.is_finite() {
+                return best;
+            }
+            radius *= 4.0;
+        }
+    }
+}
+
+/// Sample points on a mesh's surface, about `budget` in all, spread by area; every vertex and
+/// every triangle's centroid are among them.
+fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
+    let area = |t: &[u32; 3]| {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+        0.5 * (b - a).cross(c - a).length()
+    };
+    let total: f32 = mesh.triangles.iter().map(area).sum();
+    let density = budget as f32 / total.max(f32::MIN_POSITIVE);
+    let mut samples = mesh.positions.clone();
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+        samples.push((a + b + c) / 3.0);
+        let k = ((2.0 * area(t) * density).sqrt().ceil() as u32).clamp(1, MAX_SAMPLES_PER_EDGE);
+        if k > 1 {
+            samples.extend(barycentric_grid(k).map(|(u, v)| a * (1.0 - u - v) + b * u + c * v));
+        }
+    }
+    samples
+}
+
+/// Symmetric Hausdorff distance between two meshes, from about `samples` surface samples on
+/// each (so a lower bound that converges from below as `samples` grows).
+pub fn hausdorff(a: &TriMesh, b: &TriMesh, samples: usize) -> f64 {
+    let one_sided = |from: &TriMesh, to: &TriMesh| {
+        let query = PointQuery::new(to);
+        let start = to
+            .positions
+            .iter()
+            .fold(Aabb::empty(), |mut bb, p| *bb.extend(Vec3A::from(*p)))
+            .diagonal()
+            .length()
+            * 1e-3;
+        surface_samples(from, samples)
+            .par_iter()
+            .map(|&p| query.distance(p, start.max(f32::MIN_POSITIVE)))
+            .reduce(|| 0.0, f32::max)
+    };
+    if a.triangles.is_empty() || b.triangles.is_empty() {
+        return 0.0;
+    }
+    one_sided(a, b).max(one_sided(b, a)) as f64
+}
+
+/// Euclidean distance from `p` to triangle `t` (Ericson, Real-Time Collision Detection, 5.1.5).
+fn point_triangle_distance(p: Vec3, t: &Triangle) -> f32 {
+    let (a, b, c) = (Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2));
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return p.distance(a);
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return p.distance(b);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return p.distance(a + ab * (d1 / (d1 - d3)));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return p.distance(c);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return p.distance(a + ac * (d2 / (d2 - d6)));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return p.distance(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    if !denom.is_finite() {
+        // Degenerate triangle: the nearest of its corners is close enough.
+        return p.distance(a).min(p.distance(b)).min(p.distance(c));
+    }
+    p.distance(a + ab * (vb * denom) + ac * (vc * denom))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(z: f32, cells: u32) -> TriMesh {
+        let mut positions = Vec::new();
+        for j in 0..=cells {
+            for i in 0..=cells {
+                positions.push(Vec3::new(
+                    i as f32 / cells as f32,
+                    j as f32 / cells as f32,
+                    z,
+                ));
+            }
+        }
+        let n = cells + 1;
+        let mut triangles = Vec::new();
+        for j in 0..cells {
+            for i in 0..cells {
+                let v = j * n + i;
+                triangles.push([v, v + 1, v + n + 1]);
+                triangles.push([v, v + n + 1, v + n]);
+            }
+        }
+        TriMesh {
+            positions,
+            uvs: None,
+            triangles,
+        }
+    }
+
+    #[test]
+    fn parallel_squares_are_their_offset_apart() {
+        let d = hausdorff(&square(0.0, 4), &square(0.3, 7), 2000);
+        assert!((d - 0.3).abs() < 1e-5, "{d}");
+        assert_eq!(hausdorff(&square(0.0, 3), &square(0.0, 3), 500), 0.0);
+    }
+
+    #[test]
+    fn a_bump_is_found_from_the_flat_side_too() {
+        let flat = square(0.0, 8);
+        let mut bumped = flat.clone();
+        bumped.positions[4 * 9 + 4].z = 0.5;
+        let d = hausdorff(&flat, &bumped, 5000);
+        assert!((d - 0.5).abs() < 1e-5, "{d}");
+    }
+}

@@ -1,0 +1,188 @@
+//! `lodplan compare` on the demo scene (real DEM, bunny, mirror) at a small size: the plan must
+//! beat uniform subdivision on memory at equal image error, and the report must be complete.
+
+mod common;
+
+use serde_json::Value;
+use std::path::Path;
+
+fn run_compare(out: &Path) -> Value {
+    let scene = common::demo_with(out.parent().unwrap(), |_| {});
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args([
+            "compare",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args([
+            "--render",
+            "320x180",
+            "--reference-size",
+            "256",
+            "--pixel-errors",
+            "16,4,1",
+        ])
+        .args(["--backend", "cpu", "--hausdorff-samples", "50000"])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap()
+}
+
+fn memory(p: &Value) -> u64 {
+    p["geometry_bytes"].as_u64().unwrap() + p["texture_bytes"].as_u64().unwrap()
+}
+
+#[test]
+fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let c = run_compare(&out);
+    let points = c["points"].as_array().unwrap();
+    let top = c["reference"]["level"].as_u64().unwrap();
+    let uniform: Vec<&Value> = points.iter().filter(|p| p["series"] == "uniform").collect();
+    let planned: Vec<&Value> = points.iter().filter(|p| p["series"] != "uniform").collect();
+    assert_eq!(uniform.len() as u64, top + 1, "uniform levels 0..={top}");
+    for series in ["planned-edge", "planned-error"] {
+        let pes: Vec<f64> = planned
+            .iter()
+            .filter(|p| p["series"] == series)
+            .map(|p| p["pixel_error"].as_f64().unwrap())
+            .collect();
+        assert_eq!(pes, [16.0, 4.0, 1.0], "{series}");
+    }
+    let reference = uniform.last().unwrap();
+    assert_eq!(
+        reference["mse"], 0.0,
+        "the reference is uniform level {top}"
+    );
+    assert_eq!(reference["flip"], 0.0);
+
+    for p in &planned {
+        let label = p["label"].as_str().unwrap();
+        // Less geometry and texture memory than the reference level...
+        assert!(
+            p["geometry_bytes"].as_u64() < reference["geometry_bytes"].as_u64(),
+            "{label}"
+        );
+        assert!(
+            p["texture_bytes"].as_u64() < reference["texture_bytes"].as_u64(),
+            "{label}"
+        );
+        // ...and on or below the uniform series: no uniform point is both cheaper and better.
+        for u in &uniform {
+            let dominates = memory(u) <= memory(p) && u["mse"].as_f64() <= p["mse"].as_f64();
+            assert!(!dominates, "{} dominates {label}", u["label"]);
+        }
+        // Every metric is finite (PSNR is null only for the reference itself).
+        for key in [
+            "mse",
+            "psnr",
+            "flip",
+            "hausdorff",
+            "render_ms",
+            "bake_ms",
+            "prepass_ms",
+        ] {
+            assert!(
+                p[key].as_f64().is_some_and(f64::is_finite),
+                "{label}: {key} = {}",
+                p[key]
+            );
+        }
+    }
+    // At equal or lower error, uniform needs more memory than every plan, and more geometry
+    // than the plan at 1 px (whose regions all sample the DEM fully where seen).
+    let equal = c["equal_error"].as_array().unwrap();
+    assert_eq!(equal.len(), planned.len());
+    for e in equal {
+        assert!(e["memory_ratio"].as_f64().unwrap() > 1.0, "{e}");
+        if e["planned"].as_str().unwrap().ends_with("-1") {
+            assert!(e["geometry_ratio"].as_f64().unwrap() > 1.0, "{e}");
+        }
+    }
+    // A coarser target never costs more geometry.
+    for series in ["planned-edge", "planned-error"] {
+        let bytes: Vec<u64> = planned
+            .iter()
+            .filter(|p| p["series"] == series)
+            .map(|p| p["geometry_bytes"].as_u64().unwrap())
+            .collect();
+        assert!(
+            bytes.windows(2).all(|w| w[0] <= w[1]),
+            "{series}: {bytes:?}"
+        );
+    }
+
+    for stem in ["memory_vs_error", "time_vs_error"] {
+        let png = image::open(out.join(format!("{stem}.png"))).unwrap();
+        assert_eq!((png.width(), png.height()), (900, 600));
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"), "{stem}.svg");
+        for label in [
+            "image error (MSE",
+            "uniform",
+            "planned-edge",
+            "planned-error",
+            "Pareto front",
+        ] {
+            assert!(svg.contains(label), "{stem}.svg lacks {label:?}");
+        }
+        assert!(svg.contains(if stem == "time_vs_error" {
+            "time (ms"
+        } else {
+            "memory (MB"
+        }));
+    }
+    for image in [
+        "reference",
+        "planned-edge-1",
+        "planned-edge-1.diff",
+        "uniform-0",
+    ] {
+        let img = image::open(out.join("images").join(format!("{image}.png"))).unwrap();
+        assert_eq!((img.width(), img.height()), (320, 180), "{image}");
+    }
+    let report = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(
+        report.contains(&format!("Reference: uniform level {top}")),
+        "{report}"
+    );
+    assert!(
+        !out.join("work").exists(),
+        "intermediate textures are removed"
+    );
+}
+
+#[test]
+fn bad_compare_arguments_fail_before_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let out = dir.path().join("cmp");
+    for args in [
+        &["--render", "640by360"][..],
+        &["--pixel-errors", "1,-2"],
+        &["--reference-size", "0"],
+    ] {
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+            .args([
+                "compare",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--backend", "cpu"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(!output.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!stderr.is_empty(), "{args:?}");
+        assert!(!out.exists(), "{args:?} left {}", out.display());
+    }
+}
