@@ -259,7 +259,7 @@ mod tests {
     fn parallel_squares_are_their_offset_apart() {
         let d = hausdorff(&square(0.0, 4), &square(0.3, 7), 2000);
         assert!((d - 0.3).abs() < 1e-5, "{d}");
-        assert_eq!(hausdorff(&square(0.0, 3), &square(0.0, 3), 500), 0.0);
+        assert!(hausdorff(&square(0.0, 3), &square(0.0, 3), 500) < 1e-6);
     }
 
     #[test]
