@@ -9,6 +9,7 @@ use lodplan::eval::{
     LIGHTING,
 };
 use lodplan::scene::{load_scene, Geometry, Scene};
+use lodplan::subdiv::Scheme;
 use lodplan::terrain::build_terrain_mesh;
 use serde_json::json;
 
@@ -150,7 +151,7 @@ fn small_demo() -> (
         .objects
         .iter()
         .map(|o| match &o.geometry {
-            Geometry::Terrain(t) => Some(build_terrain_mesh(t, &[2; 48]).unwrap()),
+            Geometry::Terrain(t) => Some(build_terrain_mesh(t, &[2; 48], Scheme::Sqrt3).unwrap()),
             Geometry::Mesh(_) => None,
         })
         .collect();
@@ -206,7 +207,7 @@ fn a_ramp_is_exact_and_the_dem_error_shrinks_with_level() {
         unreachable!()
     };
     for level in 0..4 {
-        let mesh = build_terrain_mesh(terrain, &[level; 4]).unwrap();
+        let mesh = build_terrain_mesh(terrain, &[level; 4], Scheme::Sqrt3).unwrap();
         let e = terrain_error(terrain, &mesh.mesh, &scene.cameras, scene.render);
         assert!(e.max_vertical < 1e-4, "level {level}: {e:?}");
     }
@@ -216,7 +217,7 @@ fn a_ramp_is_exact_and_the_dem_error_shrinks_with_level() {
         unreachable!()
     };
     let error = |level| {
-        let mesh = build_terrain_mesh(dem, &[level; 48]).unwrap();
+        let mesh = build_terrain_mesh(dem, &[level; 48], Scheme::Sqrt3).unwrap();
         terrain_error(dem, &mesh.mesh, &demo.cameras, demo.render)
     };
     let (coarse, fine) = (error(0), error(6));

@@ -9,6 +9,7 @@ use lodplan::lod::{Plan, Visibility};
 use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};
 use lodplan::subdiv::EdgeTable;
+use lodplan::subdiv::Scheme;
 use lodplan::terrain::{build_terrain_mesh, Terrain, TerrainMesh};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -105,6 +106,16 @@ fn vertical_ray_hits(mesh: &TerrainMesh, terrain: &Terrain, uv: Vec2) -> bool {
     })
 }
 
+/// Every scheme this build has for terrains (OpenSubdiv's only with its feature; OpenMesh's
+/// moves region borders, see `openmesh_cannot_build_terrains`).
+fn schemes() -> Vec<Scheme> {
+    let mut all = vec![Scheme::Sqrt3];
+    if cfg!(feature = "opensubdiv") {
+        all.extend([Scheme::Loop, Scheme::CatmullClark]);
+    }
+    all
+}
+
 #[test]
 fn neighbouring_regions_at_different_levels_are_watertight() {
     let dir = SceneDir::new();
@@ -120,8 +131,9 @@ fn neighbouring_regions_at_different_levels_are_watertight() {
         ("4 apart, even", [0, 4, 0, 4, 0, 4, 0, 4, 0]),
         ("mixed", [0, 1, 2, 3, 4, 5, 6, 3, 0]),
     ];
-    for (what, levels) in layouts {
-        let mesh = build_terrain_mesh(&terrain, &levels).unwrap();
+    for (scheme, (what, levels)) in schemes().into_iter().flat_map(|s| layouts.map(|l| (s, l))) {
+        let what = &format!("{}, {what}", scheme.name());
+        let mesh = build_terrain_mesh(&terrain, &levels, scheme).unwrap();
         assert_watertight(&mesh, what);
         // Displacement: every vertex is exactly the shared height function of its (u, v).
         let uvs = mesh.mesh.uvs.as_ref().unwrap();
@@ -147,17 +159,26 @@ fn neighbouring_regions_at_different_levels_are_watertight() {
 }
 
 #[test]
+fn openmesh_cannot_build_terrains() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 65, |u, _| u);
+    let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [2, 1], top_down(50.0)));
+    let err = build_terrain_mesh(&terrain, &[1, 1], Scheme::Sqrt3Openmesh).unwrap_err();
+    assert!(format!("{err}").contains("use sqrt3"), "{err}");
+}
+
+#[test]
 fn regions_are_subdivided_to_their_own_level() {
     let dir = SceneDir::new();
     write_exr(&dir.path("h.exr"), 65, |u, _| u);
     let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [2, 1], top_down(50.0)));
-    let uniform = build_terrain_mesh(&terrain, &[3, 3]).unwrap();
+    let uniform = build_terrain_mesh(&terrain, &[3, 3], Scheme::Sqrt3).unwrap();
     assert_eq!(
         uniform.mesh.triangles.len(),
         2 * 2 * 27,
         "two cells of two triangles, 3^3 each"
     );
-    let mixed = build_terrain_mesh(&terrain, &[1, 3]).unwrap();
+    let mixed = build_terrain_mesh(&terrain, &[1, 3], Scheme::Sqrt3).unwrap();
     let coarse = mixed.triangle_region.iter().filter(|&&r| r == 0).count();
     // Level 1 has 2 * 3 triangles; its border triangle next to level 3 becomes a fan of 3
     // (level 3 trisects the shared edge once more than level 1 does).

@@ -5,7 +5,7 @@ use crate::atomic_file::StagedDir;
 use crate::meshio::{geometry_bytes, write_obj, write_ply};
 use crate::prepass::Backend;
 use crate::scene::{load_scene, Geometry};
-use crate::subdiv::{topology_report, TopologyReport};
+use crate::subdiv::{topology_report, Scheme, TopologyReport};
 use crate::terrain::{build_terrain_mesh, estimate_triangles, Terrain, TerrainMesh};
 use crate::texture::{bake_textures, TextureBake};
 use anyhow::{bail, Context, Result};
@@ -116,11 +116,17 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
             .unwrap_or_else(|| levels.iter().copied().max().unwrap_or(0));
         let uniform_levels = vec![uniform; levels.len()];
         for (what, levels) in [("planned", &levels), ("uniform", &uniform_levels)] {
-            check_memory(terrain, levels, options.max_memory_gb)
-                .with_context(|| format!("{what} bake of terrain {:?}", object.name))?;
+            check_memory(
+                terrain,
+                levels,
+                scene.plan.subdivision.scheme,
+                options.max_memory_gb,
+            )
+            .with_context(|| format!("{what} bake of terrain {:?}", object.name))?;
         }
-        let planned = build_terrain_mesh(terrain, &levels)?;
-        let reference = build_terrain_mesh(terrain, &uniform_levels)?;
+        let scheme = scene.plan.subdivision.scheme;
+        let planned = build_terrain_mesh(terrain, &levels, scheme)?;
+        let reference = build_terrain_mesh(terrain, &uniform_levels, scheme)?;
         let name = &object.name;
         let files = |suffix: &str| (format!("{name}{suffix}.obj"), format!("{name}{suffix}.ply"));
         let (obj, ply) = files("");
@@ -191,8 +197,8 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
 }
 
 /// Refuses a bake whose geometry estimate passes the limit, before allocating any of it.
-fn check_memory(terrain: &Terrain, levels: &[u32], max_gb: f64) -> Result<()> {
-    let triangles = estimate_triangles(terrain, levels);
+fn check_memory(terrain: &Terrain, levels: &[u32], scheme: Scheme, max_gb: f64) -> Result<()> {
+    let triangles = estimate_triangles(terrain, levels, scheme);
     // Vertices are about half the triangles; subdivision holds two generations at once.
     let bytes = 2.0 * geometry_bytes((triangles / 2) as usize, triangles as usize) as f64;
     if bytes > max_gb * 1e9 {

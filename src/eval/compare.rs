@@ -361,7 +361,7 @@ fn terrain_meshes(
         .map(|(index, object)| match &object.geometry {
             Geometry::Terrain(t) => {
                 let regions = (t.regions[0] * t.regions[1]) as usize;
-                build_terrain_mesh(t, &levels(index, regions))
+                build_terrain_mesh(t, &levels(index, regions), scene.plan.subdivision.scheme)
                     .with_context(|| format!("terrain {:?}", object.name))
                     .map(Some)
             }

@@ -2,7 +2,8 @@
 //!
 //! Per pixel the prepass stores `sigma_min`, the world length that one rendered pixel spans in
 //! its finest screen direction; per region lodplan keeps the smallest over all pixels and views
-//! (the worst pixel). A sqrt(3) step shrinks edges by sqrt(3), so:
+//! (the worst pixel). A step of the plan's scheme shrinks edges by `s` (sqrt(3) for sqrt(3), 2 for
+//! Loop and Catmull-Clark; written sqrt(3) below), so:
 //!
 //! - `edge` (the paper's): the smallest `L` with `e0 * stretch / sqrt(3)^L <= pixel_error * sigma`,
 //!   `e0` the longest base edge (the cell diagonal) and `stretch = sqrt(1 + slope^2)` for the
@@ -22,9 +23,6 @@ use crate::prepass::Frame;
 use crate::scene::{LevelMetric, SubdivisionSettings};
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
-
-/// Edge shrink per sqrt(3) step.
-const SQRT3_SHRINK: f64 = 1.732_050_807_568_877_2;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -92,7 +90,8 @@ pub fn region_levels(
     let local_texel = (terrain.size.x as f64 / (terrain.heightmap.width - 1) as f64)
         .min(terrain.size.y as f64 / (terrain.heightmap.height - 1) as f64);
     let height_scale = terrain.height_scale.abs() as f64;
-    let heightmap_cap = levels_until(cell_w.min(cell_h) / texel);
+    let shrink = settings.scheme.edge_shrink();
+    let heightmap_cap = levels_until(cell_w.min(cell_h) / texel, shrink);
     let cap = settings.max_level.min(heightmap_cap);
     let pixel_error = settings.pixel_error as f64;
     footprints
@@ -109,9 +108,11 @@ pub fn region_levels(
                     * height_scale
                     / (local_texel * local_texel)
                     * (local_texel / texel); // per world unit: undo the transform's scale
-                let edge = levels_until(diagonal * slope.hypot(1.0) / (pixel_error * sigma));
+                let edge =
+                    levels_until(diagonal * slope.hypot(1.0) / (pixel_error * sigma), shrink);
                 let error = levels_until(
                     (curvature * diagonal * diagonal / (8.0 * pixel_error * sigma)).sqrt(),
+                    shrink,
                 );
                 (edge, error)
             } else {
@@ -146,13 +147,14 @@ pub fn region_levels(
         .collect()
 }
 
-/// The smallest number of sqrt(3) steps that shrinks a length by at least `ratio`:
-/// `ceil(log_sqrt3(ratio))`, 0 for ratios up to 1 (with a little slack for float noise).
-fn levels_until(ratio: f64) -> u32 {
+/// The smallest number of steps, each shrinking edges by `shrink`, that shrinks a length by at
+/// least `ratio`: `ceil(log_shrink(ratio))`, 0 for ratios up to 1 (with a little slack for
+/// float noise).
+fn levels_until(ratio: f64, shrink: f64) -> u32 {
     if ratio.is_nan() || ratio <= 1.0 {
         return 0;
     }
-    let steps = (ratio.ln() / SQRT3_SHRINK.ln() - 1e-9).ceil();
+    let steps = (ratio.ln() / shrink.ln() - 1e-9).ceil();
     steps.min(64.0) as u32
 }
 
@@ -162,12 +164,19 @@ mod tests {
 
     #[test]
     fn levels_until_counts_sqrt3_steps() {
-        assert_eq!(levels_until(0.5), 0);
-        assert_eq!(levels_until(1.0), 0);
-        assert_eq!(levels_until(1.7), 1);
-        assert_eq!(levels_until(3.0), 2);
-        assert_eq!(levels_until(3.0001), 3);
-        assert_eq!(levels_until(f64::NAN), 0);
-        assert_eq!(levels_until(f64::INFINITY), 64);
+        assert_eq!(levels_until(0.5, 3f64.sqrt()), 0);
+        assert_eq!(levels_until(1.0, 3f64.sqrt()), 0);
+        assert_eq!(levels_until(1.7, 3f64.sqrt()), 1);
+        assert_eq!(levels_until(3.0, 3f64.sqrt()), 2);
+        assert_eq!(levels_until(3.0001, 3f64.sqrt()), 3);
+        assert_eq!(levels_until(f64::NAN, 3f64.sqrt()), 0);
+        assert_eq!(levels_until(f64::INFINITY, 3f64.sqrt()), 64);
+    }
+
+    #[test]
+    fn levels_until_counts_halving_steps() {
+        assert_eq!(levels_until(2.0, 2.0), 1);
+        assert_eq!(levels_until(2.01, 2.0), 2);
+        assert_eq!(levels_until(16.0, 2.0), 4);
     }
 }

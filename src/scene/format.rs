@@ -278,6 +278,8 @@ pub enum LevelMetric {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SubdivisionSettings {
+    /// How terrain regions are refined; levels count this scheme's steps.
+    pub scheme: crate::subdiv::Scheme,
     pub metric: LevelMetric,
     /// Rendered pixels an edge (metric `edge`) or a deviation (metric `error`) may span.
     pub pixel_error: f32,
@@ -289,6 +291,7 @@ pub struct SubdivisionSettings {
 impl Default for SubdivisionSettings {
     fn default() -> Self {
         Self {
+            scheme: crate::subdiv::Scheme::Sqrt3,
             metric: LevelMetric::Edge,
             pixel_error: 1.0,
             min_level: 0,

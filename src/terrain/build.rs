@@ -12,8 +12,8 @@
 
 use super::Terrain;
 use crate::scene::TriMesh;
-use crate::subdiv::{sqrt3, EdgeTable, Smoothing};
-use anyhow::Result;
+use crate::subdiv::{subdivide, Base, EdgeTable, Scheme, Smoothing};
+use anyhow::{bail, Result};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -28,17 +28,12 @@ pub struct TerrainMesh {
 
 /// Triangles the terrain will have at `levels` (one per region), before stitching adds its fans:
 /// for refusing oversized requests before allocating anything.
-pub fn estimate_triangles(terrain: &Terrain, levels: &[u32]) -> u64 {
+pub fn estimate_triangles(terrain: &Terrain, levels: &[u32], scheme: Scheme) -> u64 {
     let per_region = 2 * terrain.cells_per_region[0] as u64 * terrain.cells_per_region[1] as u64;
     levels
         .iter()
-        .map(|&l| per_region.saturating_mul(3u64.saturating_pow(l)))
+        .map(|&l| per_region.saturating_mul(scheme.triangles_per_base_triangle(l)))
         .fold(0u64, u64::saturating_add)
-}
-
-/// Border segments per base edge after `level` sqrt(3) steps.
-fn border_segments(level: u32) -> i64 {
-    3i64.pow(level / 2)
 }
 
 /// One region after subdivision, in the flat domain.
@@ -49,15 +44,33 @@ struct RegionMesh {
     border: Vec<[u32; 2]>,
 }
 
-/// Builds the terrain at one level per region (`levels[r]` for region `r`).
-pub fn build_terrain_mesh(terrain: &Terrain, levels: &[u32]) -> Result<TerrainMesh> {
+/// Builds the terrain at one level per region (`levels[r]` for region `r`) of `scheme`.
+pub fn build_terrain_mesh(
+    terrain: &Terrain,
+    levels: &[u32],
+    scheme: Scheme,
+) -> Result<TerrainMesh> {
+    if scheme == Scheme::Sqrt3Openmesh {
+        // Seen on a flat unit square: after two steps no boundary vertex is left on y = 0.
+        bail!(
+            "scheme sqrt3-openmesh cannot build terrains: OpenMesh's Sqrt3T relaxes boundary \
+             vertices, so region borders leave their lines and cannot be stitched; use sqrt3 \
+             (the same scheme, native) for terrains and sqrt3-openmesh for `lodplan subdivide`"
+        );
+    }
+    let border_segments = |level: u32| scheme.border_segments(level);
     let region_count = (terrain.regions[0] * terrain.regions[1]) as usize;
     assert_eq!(levels.len(), region_count, "one level per region");
     let regions: Vec<RegionMesh> = (0..region_count as u32)
         .into_par_iter()
         .map(|r| {
-            let (p, t) = terrain.base_region(r);
-            let (uv, triangles) = sqrt3(&p, &t, levels[r as usize], Smoothing::Flat)?;
+            let (p, t, corners) = terrain.base_region(r);
+            let base = Base {
+                positions: &p,
+                triangles: &t,
+                sharp_corners: &corners,
+            };
+            let (uv, triangles) = subdivide(scheme, &base, levels[r as usize], Smoothing::Flat)?;
             let edges = EdgeTable::new(&triangles)?;
             let border = (0..edges.ends.len())
                 .filter(|&e| edges.is_boundary(e as u32))

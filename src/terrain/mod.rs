@@ -75,8 +75,9 @@ impl Terrain {
     }
 
     /// Region `r`'s part of the base mesh in the flat (u, v, 0) domain: a grid of
-    /// `cells_per_region` cells, split along the same diagonal as [`Terrain::proxy_mesh`].
-    pub fn base_region(&self, r: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    /// `cells_per_region` cells, split along the same diagonal as [`Terrain::proxy_mesh`], and
+    /// the indices of its four corners (which subdivision must not move).
+    pub fn base_region(&self, r: u32) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<u32>) {
         let [cx, cz] = self.cells_per_region;
         let [nx, nz] = self.base_cells();
         let (i0, j0) = ((r % self.regions[0]) * cx, (r / self.regions[0]) * cz);
@@ -90,7 +91,8 @@ impl Terrain {
                 ));
             }
         }
-        (positions, grid_triangles(cx, cz))
+        let corners = vec![0, cx, cz * (cx + 1), cz * (cx + 1) + cx];
+        (positions, grid_triangles(cx, cz), corners)
     }
 
     /// A displaced grid at the height map's resolution (capped by [`MAX_PROXY_CELLS`], and a

@@ -1,0 +1,66 @@
+//! Loop and Catmull-Clark through Pixar's OpenSubdiv (`opensubdiv-petite`, feature
+//! `opensubdiv`): uniform refinement with boundary edges and corners interpolated, so open
+//! borders stay where they are.
+
+use super::scheme::{Base, Scheme};
+use anyhow::{anyhow, Result};
+use glam::DVec3;
+use opensubdiv_petite::far;
+
+/// Sharpness OpenSubdiv treats as infinite (a corner that never moves).
+const INFINITELY_SHARP: f32 = 10.0;
+
+pub fn refine(scheme: Scheme, base: &Base, steps: u32) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
+    let scheme = match scheme {
+        Scheme::Loop => far::Scheme::Loop,
+        _ => far::Scheme::CatmullClark,
+    };
+    let sizes = vec![3u32; base.triangles.len()];
+    let indices: Vec<u32> = base.triangles.iter().flatten().copied().collect();
+    let sharpness = vec![INFINITELY_SHARP; base.sharp_corners.len()];
+    let mut descriptor = far::TopologyDescriptor::new(base.positions.len(), &sizes, &indices)
+        .map_err(|e| anyhow!("OpenSubdiv refused the mesh: {e}"))?;
+    descriptor.corners(base.sharp_corners, &sharpness);
+    let mut refiner = far::TopologyRefiner::new(
+        descriptor,
+        far::TopologyRefinerOptions {
+            scheme,
+            boundary_interpolation: Some(far::BoundaryInterpolation::EdgeAndCorner),
+            ..Default::default()
+        },
+    )
+    .map_err(|e| anyhow!("OpenSubdiv refused the mesh: {e}"))?;
+    refiner.refine_uniform(far::topology_refiner::UniformRefinementOptions {
+        refinement_level: steps as usize,
+        ..Default::default()
+    });
+    let primvars = far::PrimvarRefiner::new(&refiner).map_err(|e| anyhow!("OpenSubdiv: {e}"))?;
+    // OpenSubdiv's primvar interpolation is f32: fine for meshes up to ~10^6 across.
+    let mut points: Vec<f32> = base
+        .positions
+        .iter()
+        .flat_map(|p| p.as_vec3().to_array())
+        .collect();
+    for level in 1..=steps as usize {
+        points = primvars
+            .interpolate(level, 3, &points)
+            .ok_or_else(|| anyhow!("OpenSubdiv: no refinement level {level}"))?;
+    }
+    let last = refiner
+        .level(steps as usize)
+        .ok_or_else(|| anyhow!("OpenSubdiv: no refinement level {steps}"))?;
+    let mut triangles = Vec::with_capacity(last.face_count() * 2);
+    for face in last.face_vertices_iter() {
+        let v: Vec<u32> = face.iter().map(|i| i.0).collect();
+        match v.as_slice() {
+            &[a, b, c] => triangles.push([a, b, c]),
+            &[a, b, c, d] => triangles.extend([[a, b, c], [a, c, d]]),
+            other => return Err(anyhow!("OpenSubdiv produced a {}-gon", other.len())),
+        }
+    }
+    let positions = points
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64))
+        .collect();
+    Ok((positions, triangles))
+}
