@@ -10,6 +10,20 @@ pub fn geometry_bytes(vertices: usize, triangles: usize) -> u64 {
     vertices as u64 * (12 + 12 + 8) + triangles as u64 * 12
 }
 
+/// Vertex normals as the area-weighted sum of face normals (the unnormalized cross product
+/// already weighs by area), unit length; `+Y` where the faces around a vertex cancel.
+pub fn area_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut sum = vec![Vec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|v| positions[v as usize]);
+        let n = (b - a).cross(c - a);
+        for &v in t {
+            sum[v as usize] += n;
+        }
+    }
+    sum.into_iter().map(|n| n.normalize_or(Vec3::Y)).collect()
+}
+
 /// OBJ with positions, UVs and normals; faces reference all three with the same index.
 pub fn write_obj(out: &mut impl Write, mesh: &TriMesh, normals: &[Vec3]) -> std::io::Result<()> {
     writeln!(out, "# written by lodplan")?;

@@ -4,6 +4,7 @@ mod bake;
 mod bench;
 mod compare;
 mod plan;
+mod subdivide;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -61,6 +62,19 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = crate::prepass::BackendChoice::Auto)]
         backend: crate::prepass::BackendChoice,
     },
+    /// Subdivide any OBJ with any scheme and write the result (OBJ with normals, UVs when the
+    /// mesh has no UV seams).
+    Subdivide {
+        /// Input mesh (OBJ).
+        input: PathBuf,
+        #[arg(long, value_enum, default_value_t = crate::subdiv::Scheme::Sqrt3)]
+        scheme: crate::subdiv::Scheme,
+        #[arg(long)]
+        steps: u32,
+        /// Output mesh (OBJ).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Measure the prepass and sqrt(3) subdivision (medians over repeated runs).
     Bench {
         /// What to measure.
@@ -90,6 +104,12 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare { scene, options } => compare::run_compare(&scene, &options).map(|_| ()),
         Command::Demo { out, full, backend } => compare::run_demo(out, full, backend),
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),
+        Command::Subdivide {
+            input,
+            scheme,
+            steps,
+            output,
+        } => subdivide::run_subdivide(&input, scheme, steps, &output),
         Command::Bench { suite, runs, json } => bench::run_bench(suite, runs, json.as_deref()),
     }
 }

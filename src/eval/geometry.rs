@@ -1,8 +1,9 @@
 //! The scene as the evaluation renderer sees it: every object's triangles in world space (terrain
 //! as a baked mesh), their shading attributes, and an `obvhs` CWBVH over all of them.
 
+use crate::meshio::area_weighted_normals;
 use crate::prepass::uv_mapper;
-use crate::scene::{Geometry, Scene, TriMesh};
+use crate::scene::{Geometry, Scene};
 use crate::terrain::TerrainMesh;
 use anyhow::{bail, Result};
 use glam::{Vec2, Vec3};
@@ -63,7 +64,10 @@ impl SceneGeometry {
         for (index, object) in scene.objects.iter().enumerate() {
             let uv_of = uv_mapper(scene.materials[object.material].uv_transform);
             let (mesh, normals) = match (&object.geometry, terrain_meshes.get(index)) {
-                (Geometry::Mesh(mesh), _) => (mesh, vertex_normals(mesh)),
+                (Geometry::Mesh(mesh), _) => (
+                    mesh,
+                    area_weighted_normals(&mesh.positions, &mesh.triangles),
+                ),
                 (Geometry::Terrain(_), Some(Some(baked))) => (&baked.mesh, baked.normals.clone()),
                 (Geometry::Terrain(_), _) => {
                     bail!("terrain {:?} has no baked mesh to render", object.name)
@@ -183,17 +187,4 @@ fn triangle_shading(
         grad_u: gradient(d1.x, d2.x),
         grad_v: gradient(d1.y, d2.y),
     }
-}
-
-/// Area-weighted vertex normals (unnormalized sums of face cross products).
-pub fn vertex_normals(mesh: &TriMesh) -> Vec<Vec3> {
-    let mut normals = vec![Vec3::ZERO; mesh.positions.len()];
-    for tri in &mesh.triangles {
-        let [a, b, c] = tri.map(|v| mesh.positions[v as usize]);
-        let n = (b - a).cross(c - a);
-        for &v in tri {
-            normals[v as usize] += n;
-        }
-    }
-    normals
 }

@@ -1,7 +1,7 @@
 //! Indexed triangle meshes and OBJ loading.
 
 use anyhow::{bail, Context, Result};
-use glam::{Mat4, Vec2, Vec3};
+use glam::{DVec3, Mat4, Vec2, Vec3};
 use std::path::Path;
 
 /// An indexed triangle mesh. UVs, when present, are per vertex (OBJ corners are de-duplicated
@@ -88,6 +88,40 @@ impl TriMesh {
             );
         }
         Ok(())
+    }
+
+    /// Positions merged where bit-identical, and the triangles over them: the mesh's own
+    /// topology, without the splits that per-corner UVs put at texture seams (OBJ corners are
+    /// de-duplicated by position and UV on load). With it, for each merged vertex, the UV of its
+    /// first corner, or `None` when some position carries two different UVs (a seam).
+    pub fn welded(&self) -> (Vec<DVec3>, Vec<[u32; 3]>, Option<Vec<Vec2>>) {
+        let mut index = std::collections::HashMap::new();
+        let mut positions = Vec::new();
+        let mut uvs = Vec::new();
+        let mut seamless = self.uvs.is_some();
+        let remap: Vec<u32> = self
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(v, p)| {
+                let key = p.to_array().map(f32::to_bits);
+                let uv = self.uvs.as_ref().map(|t| t[v]);
+                *index.entry(key).or_insert_with(|| {
+                    positions.push(p.as_dvec3());
+                    uvs.push(uv.unwrap_or_default());
+                    positions.len() as u32 - 1
+                })
+            })
+            .collect();
+        if let Some(own) = &self.uvs {
+            seamless &= own.iter().zip(&remap).all(|(t, &w)| uvs[w as usize] == *t);
+        }
+        let triangles = self
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| remap[v as usize]))
+            .collect();
+        (positions, triangles, seamless.then_some(uvs))
     }
 
     /// Applies an object-to-world transform to every position.

@@ -11,6 +11,7 @@
 //! `Terrain::position`, so shared vertices are one vertex: no cracks, no T-junctions.
 
 use super::Terrain;
+use crate::meshio::area_weighted_normals;
 use crate::scene::TriMesh;
 use crate::subdiv::{subdivide, Base, EdgeTable, Scheme, Smoothing};
 use anyhow::{bail, Result};
@@ -227,18 +228,4 @@ pub fn build_terrain_mesh(
         normals,
         triangle_region,
     })
-}
-
-/// Vertex normals as the area-weighted sum of face normals (the unnormalized cross product
-/// already weighs by area).
-fn area_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut sum = vec![Vec3::ZERO; positions.len()];
-    for t in triangles {
-        let [a, b, c] = t.map(|v| positions[v as usize]);
-        let n = (b - a).cross(c - a);
-        for &v in t {
-            sum[v as usize] += n;
-        }
-    }
-    sum.into_iter().map(|n| n.normalize_or(Vec3::Y)).collect()
 }

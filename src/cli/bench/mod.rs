@@ -1,6 +1,7 @@
 //! `lodplan bench`: timings that belong in a benchmark, never in a test. Medians over repeated
 //! runs, ratios against the peer measured in the same run.
 
+mod peers;
 mod prepass;
 mod sqrt3;
 mod synth;
@@ -18,6 +19,8 @@ pub enum Suite {
     Sqrt3,
     /// Procedural texture synthesis throughput.
     Synth,
+    /// Native sqrt(3) against OpenMesh's Sqrt3T and OpenSubdiv's Loop, one core.
+    Subdiv,
     All,
 }
 
@@ -29,6 +32,8 @@ struct Report {
     sqrt3: Option<Vec<sqrt3::Sqrt3Row>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     synth: Option<Vec<synth::SynthRow>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    subdiv: Option<Vec<peers::PeerRow>>,
 }
 
 pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Result<()> {
@@ -42,6 +47,9 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     }
     if matches!(suite, Suite::Synth | Suite::All) {
         report.synth = Some(synth::run(runs)?);
+    }
+    if matches!(suite, Suite::Subdiv | Suite::All) {
+        report.subdiv = Some(peers::run(runs)?);
     }
     if let Some(path) = json {
         let mut text = serde_json::to_string_pretty(&report)?;

@@ -24,7 +24,8 @@ pub(super) struct Sqrt3Row {
     speedup: f64,
 }
 
-fn grid(n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+/// An `n x n` grid of unit cells, two triangles each.
+pub(super) fn grid(n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     let positions = (0..=n)
         .flat_map(|j| (0..=n).map(move |i| DVec3::new(i as f64, j as f64, 0.0)))
         .collect();
