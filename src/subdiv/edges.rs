@@ -22,18 +22,7 @@ impl EdgeTable {
     /// Builds the table; fails on non-manifold edges (three or more faces) and on edges that two
     /// faces traverse in the same direction (inconsistent winding), naming the first one.
     pub fn new(triangles: &[[u32; 3]]) -> Result<Self> {
-        let mut half: Vec<(u64, u32)> = triangles
-            .par_iter()
-            .enumerate()
-            .flat_map_iter(|(f, t)| {
-                (0..3).map(move |k| {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    let key = (a.min(b) as u64) << 32 | a.max(b) as u64;
-                    (key, (f * 3 + k) as u32)
-                })
-            })
-            .collect();
-        half.par_sort_unstable();
+        let half = sorted_half_edges(triangles);
         let mut ends = Vec::with_capacity(half.len() / 2 + 1);
         let mut faces = Vec::with_capacity(half.len() / 2 + 1);
         let mut face_edges = vec![[0u32; 3]; triangles.len()];
@@ -94,4 +83,50 @@ impl EdgeTable {
     pub fn is_boundary(&self, edge: u32) -> bool {
         self.faces[edge as usize][1] == NO_FACE
     }
+}
+
+/// Every half-edge as `(min << 32 | max, 3 * face + corner)`, sorted. A counting sort by the
+/// smaller vertex (linear, one pass to count and one to scatter) and then a sort of each
+/// vertex's few half-edges: the comparison sort of all `3F` half-edges this replaces was most
+/// of a sqrt(3) step's time (`perf`: 60 % at 2.2M triangles).
+fn sorted_half_edges(triangles: &[[u32; 3]]) -> Vec<(u64, u32)> {
+    let vertices = triangles
+        .iter()
+        .flatten()
+        .max()
+        .map_or(0, |&m| m as usize + 1);
+    let mut start = vec![0u32; vertices + 1];
+    for t in triangles {
+        for k in 0..3 {
+            start[t[k].min(t[(k + 1) % 3]) as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertices {
+        start[v + 1] += start[v];
+    }
+    let mut next = start.clone();
+    let mut half = vec![(0u64, 0u32); 3 * triangles.len()];
+    for (f, t) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let slot = &mut next[a.min(b) as usize];
+            half[*slot as usize] = (
+                (a.min(b) as u64) << 32 | a.max(b) as u64,
+                (f * 3 + k) as u32,
+            );
+            *slot += 1;
+        }
+    }
+    // Each vertex's run is short (about three half-edges): sort the runs in parallel chunks.
+    let mut runs: Vec<&mut [(u64, u32)]> = Vec::with_capacity(vertices);
+    let mut rest = half.as_mut_slice();
+    for v in 0..vertices {
+        let (run, tail) = rest.split_at_mut((start[v + 1] - start[v]) as usize);
+        runs.push(run);
+        rest = tail;
+    }
+    runs.par_iter_mut()
+        .with_min_len(4096)
+        .for_each(|run| run.sort_unstable());
+    half
 }

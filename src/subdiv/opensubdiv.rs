@@ -51,11 +51,10 @@ pub fn refine(scheme: Scheme, base: &Base, steps: u32) -> Result<(Vec<DVec3>, Ve
         .ok_or_else(|| anyhow!("OpenSubdiv: no refinement level {steps}"))?;
     let mut triangles = Vec::with_capacity(last.face_count() * 2);
     for face in last.face_vertices_iter() {
-        let v: Vec<u32> = face.iter().map(|i| i.0).collect();
-        match v.as_slice() {
-            &[a, b, c] => triangles.push([a, b, c]),
-            &[a, b, c, d] => triangles.extend([[a, b, c], [a, c, d]]),
-            other => return Err(anyhow!("OpenSubdiv produced a {}-gon", other.len())),
+        match *face {
+            [a, b, c] => triangles.push([a.0, b.0, c.0]),
+            [a, b, c, d] => triangles.extend([[a.0, b.0, c.0], [a.0, c.0, d.0]]),
+            ref other => return Err(anyhow!("OpenSubdiv produced a {}-gon", other.len())),
         }
     }
     let positions = points
