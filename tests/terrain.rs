@@ -209,13 +209,22 @@ fn flat_terrain_seen_from_above_gets_the_analytic_levels() {
     write_exr(&dir.path("h.exr"), 513, |_, _| 0.0);
     for height in [400.0f32, 900.0] {
         let mut scene = terrain_scene(64.0, [4, 4], top_down(height));
-        for (metric, pixel_error) in [("edge", 1.0), ("edge", 3.0), ("error", 1.0)] {
-            scene["plan"] =
-                json!({ "subdivision": { "metric": metric, "pixel_error": pixel_error } });
+        for (metric, pixel_error, scheme) in [
+            ("edge", 1.0, "sqrt3"),
+            ("edge", 3.0, "sqrt3"),
+            ("error", 1.0, "sqrt3"),
+            // Loop and Catmull-Clark halve edges: levels count halvings.
+            ("edge", 1.0, "loop"),
+            ("edge", 3.0, "catmull-clark"),
+        ] {
+            scene["plan"] = json!({ "subdivision":
+                { "metric": metric, "pixel_error": pixel_error, "scheme": scheme } });
             let (plan, _) = plan_terrain(&dir, &scene);
             let wpp = 2.0 * height as f64 * 20f64.to_radians().tan() / 600.0;
-            let want = match metric {
-                "edge" => sqrt3_steps(16.0 * 2f64.sqrt() / (pixel_error * wpp)),
+            let ratio = 16.0 * 2f64.sqrt() / (pixel_error * wpp);
+            let want = match (metric, scheme) {
+                ("edge", "sqrt3") => sqrt3_steps(ratio),
+                ("edge", _) => ratio.log2().ceil() as u32,
                 _ => 0, // flat: a linear interpolant is exact
             };
             let regions = &plan.objects[0].regions;
@@ -228,7 +237,7 @@ fn flat_terrain_seen_from_above_gets_the_analytic_levels() {
                 assert_close(r.world_per_pixel.unwrap(), wpp, 1e-3, "footprint");
                 assert_eq!(
                     r.level, want,
-                    "{metric} at height {height}, pixel error {pixel_error}, region {}",
+                    "{metric} ({scheme}) at height {height}, pixel error {pixel_error}, region {}",
                     r.index
                 );
             }
