@@ -6,26 +6,37 @@ mod common;
 use serde_json::Value;
 use std::path::Path;
 
-fn run_compare(out: &Path) -> Value {
-    let scene = common::demo_with(out.parent().unwrap(), |_| {});
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+/// `lodplan compare SCENE --out OUT --backend cpu EXTRA...`.
+fn compare(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
         .args([
             "compare",
             scene.to_str().unwrap(),
             "--out",
             out.to_str().unwrap(),
         ])
-        .args([
+        .args(["--backend", "cpu"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn run_compare(out: &Path) -> Value {
+    let scene = common::demo_with(out.parent().unwrap(), |_| {});
+    let output = compare(
+        &scene,
+        out,
+        &[
             "--render",
             "320x180",
             "--reference-size",
             "256",
             "--pixel-errors",
             "16,4,1",
-        ])
-        .args(["--backend", "cpu", "--hausdorff-samples", "50000"])
-        .output()
-        .unwrap();
+            "--hausdorff-samples",
+            "50000",
+        ],
+    );
     assert!(
         output.status.success(),
         "{}",
@@ -169,17 +180,7 @@ fn bad_compare_arguments_fail_before_writing() {
         &["--pixel-errors", "1,-2"],
         &["--reference-size", "0"],
     ] {
-        let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
-            .args([
-                "compare",
-                scene.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .args(["--backend", "cpu"])
-            .args(args)
-            .output()
-            .unwrap();
+        let output = compare(&scene, &out, args);
         assert!(!output.status.success(), "{args:?}");
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(!stderr.is_empty(), "{args:?}");

@@ -6,7 +6,7 @@ mod common;
 
 use glam::DVec3;
 use lodplan::scene::TriMesh;
-use lodplan::subdiv::{subdivide, Base, Scheme, Smoothing};
+use lodplan::subdiv::{regular_grid, subdivide, Base, Scheme, Smoothing};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -19,24 +19,7 @@ fn bunny() -> (Vec<DVec3>, Vec<[u32; 3]>) {
 
 /// A regular `n x n` triangle grid (valence 6 inside) with heights from a fixed hash.
 fn bumpy_grid(n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let positions = (0..=n)
-        .flat_map(|j| (0..=n).map(move |i| (i, j)))
-        .map(|(i, j)| {
-            let h = ((i * 7919 + j * 104_729) % 1000) as f64 / 1000.0;
-            DVec3::new(i as f64, j as f64, h)
-        })
-        .collect();
-    let node = |i: u32, j: u32| j * (n + 1) + i;
-    let triangles = (0..n)
-        .flat_map(|j| (0..n).map(move |i| (i, j)))
-        .flat_map(|(i, j)| {
-            [
-                [node(i, j), node(i + 1, j), node(i, j + 1)],
-                [node(i + 1, j), node(i + 1, j + 1), node(i, j + 1)],
-            ]
-        })
-        .collect();
-    (positions, triangles)
+    regular_grid(n, |i, j| ((i * 7919 + j * 104_729) % 1000) as f64 / 1000.0)
 }
 
 /// For every point of `a`, the distance to the nearest point of `b` (a hash grid of cell `h`;

@@ -6,7 +6,7 @@
 
 use super::{median, progress};
 use crate::scene::TriMesh;
-use crate::subdiv::{subdivide, Base, Scheme, Smoothing};
+use crate::subdiv::{regular_grid, subdivide, Base, Scheme, Smoothing};
 use anyhow::{Context, Result};
 use glam::DVec3;
 use serde::Serialize;
@@ -27,6 +27,11 @@ pub(super) struct PeerRow {
     /// Native sqrt(3)'s output triangles per second over this row's (for sqrt(3), the same
     /// steps; for Loop, native sqrt(3) at the steps with the nearest output size).
     native_ratio: f64,
+}
+
+/// Heights from a fixed hash, so smoothing has something to do.
+fn grid_height(i: u32, j: u32) -> f64 {
+    ((i * 7919 + j * 104_729) % 1000) as f64 / 1000.0
 }
 
 fn built(scheme: Scheme) -> bool {
@@ -62,7 +67,7 @@ pub(super) fn run(runs: usize) -> Result<Vec<PeerRow>> {
         .join("terrain_fixtures/bunny/bunny10k_textured.obj");
     let (bunny_positions, bunny_triangles, _) = TriMesh::load_obj(&bunny_path)?.welded();
     let cases = [
-        ("grid 200x200", super::sqrt3::grid(200)),
+        ("grid 200x200", regular_grid(200, grid_height)),
         ("bunny", (bunny_positions, bunny_triangles)),
     ];
     let plan: Vec<(Scheme, u32)> = [

@@ -5,9 +5,8 @@
 
 use super::{median, progress};
 use crate::scene::TriMesh;
-use crate::subdiv::{sqrt3, Smoothing};
+use crate::subdiv::{regular_grid, sqrt3, Smoothing};
 use anyhow::{Context, Result};
-use glam::DVec3;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -24,24 +23,6 @@ pub(super) struct Sqrt3Row {
     speedup: f64,
 }
 
-/// An `n x n` grid of unit cells, two triangles each.
-pub(super) fn grid(n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let positions = (0..=n)
-        .flat_map(|j| (0..=n).map(move |i| DVec3::new(i as f64, j as f64, 0.0)))
-        .collect();
-    let node = |i: u32, j: u32| j * (n + 1) + i;
-    let triangles = (0..n)
-        .flat_map(|j| (0..n).map(move |i| (i, j)))
-        .flat_map(|(i, j)| {
-            [
-                [node(i, j), node(i + 1, j), node(i, j + 1)],
-                [node(i + 1, j), node(i + 1, j + 1), node(i, j + 1)],
-            ]
-        })
-        .collect();
-    (positions, triangles)
-}
-
 pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
     let bunny_path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("terrain_fixtures/bunny/bunny10k_textured.obj");
@@ -55,7 +36,11 @@ pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
         bunny.triangles,
     );
     let cases = [
-        ("grid 200x200", grid(200), Smoothing::Flat),
+        (
+            "grid 200x200",
+            regular_grid(200, |_, _| 0.0),
+            Smoothing::Flat,
+        ),
         ("bunny", bunny, Smoothing::Smooth),
     ];
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
