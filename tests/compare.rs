@@ -187,3 +187,47 @@ fn bad_compare_arguments_fail_before_writing() {
         assert!(!out.exists(), "{args:?} left {}", out.display());
     }
 }
+
+#[test]
+fn render_draws_a_bake_and_names_what_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let bake = dir.path().join("bake");
+    let output = common::bake_cpu(&scene, &bake, &[]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let render = |bake: &Path, png: &Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+            .args([
+                "render",
+                scene.to_str().unwrap(),
+                "--bake",
+                bake.to_str().unwrap(),
+            ])
+            .args(["--render", "160x90", "-o", png.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let png = dir.path().join("render.png");
+    let output = render(&bake, &png);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let image = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(image.dimensions(), (160, 90));
+    let colours: std::collections::BTreeSet<[u8; 3]> = image.pixels().map(|p| p.0).collect();
+    assert!(colours.len() > 100, "a real picture, not a flat fill");
+
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let missing = dir.path().join("missing.png");
+    let output = render(&empty, &missing);
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("manifest.json"));
+    assert!(!missing.exists());
+}

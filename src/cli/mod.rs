@@ -4,6 +4,7 @@ mod bake;
 mod bench;
 mod compare;
 mod plan;
+mod render;
 mod subdivide;
 
 use anyhow::Result;
@@ -41,6 +42,21 @@ pub enum Command {
         scene: PathBuf,
         #[command(flatten)]
         options: bake::BakeOptions,
+    },
+    /// Render a scene with the textures and terrain of a `bake` directory (the evaluation
+    /// renderer, from the first camera) to a PNG.
+    Render {
+        /// Scene description (JSON).
+        scene: PathBuf,
+        /// A directory written by `lodplan bake`.
+        #[arg(long)]
+        bake: PathBuf,
+        /// Render this size, WIDTHxHEIGHT, instead of the scene's.
+        #[arg(long, value_parser = compare::parse_resolution)]
+        render: Option<crate::scene::Resolution>,
+        /// The image (PNG).
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Bake, render and measure uniform subdivision and the plan at several targets against a
     /// reference: compare.json, compare.md, charts (PNG + SVG) and images.
@@ -101,6 +117,12 @@ pub fn run(cli: Cli) -> Result<()> {
             output,
             options,
         } => plan::run_plan(&scene, output.as_deref(), &options),
+        Command::Render {
+            scene,
+            bake,
+            render: size,
+            output,
+        } => render::run_render(&scene, &bake, size, &output),
         Command::Compare { scene, options } => compare::run_compare(&scene, &options).map(|_| ()),
         Command::Demo { out, full, backend } => compare::run_demo(out, full, backend),
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),
