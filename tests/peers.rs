@@ -140,17 +140,18 @@ fn subdivide_cli(input: &Path, scheme: &str, steps: u32, output: &Path) -> std::
 fn subdivide_writes_every_available_scheme_and_refuses_the_missing_ones() {
     let dir = common::SceneDir::new();
     let quad = dir.path("quad.obj");
-    let mut schemes = vec![("sqrt3", 2 * 9usize)];
+    let mut schemes = Vec::new();
     let mut missing = Vec::new();
-    for (scheme, triangles, built) in [
-        ("sqrt3-openmesh", 2 * 9, cfg!(feature = "openmesh")),
-        ("loop", 2 * 16, cfg!(feature = "opensubdiv")),
-        ("catmull-clark", 2 * 3 * 4 * 2, cfg!(feature = "opensubdiv")),
+    for (scheme, triangles) in [
+        (Scheme::Sqrt3, 2 * 9usize),
+        (Scheme::Sqrt3Openmesh, 2 * 9),
+        (Scheme::Loop, 2 * 16),
+        (Scheme::CatmullClark, 2 * 3 * 4 * 2),
     ] {
-        if built {
-            schemes.push((scheme, triangles));
+        if scheme.is_built() {
+            schemes.push((scheme.name(), triangles));
         } else {
-            missing.push(scheme);
+            missing.push(scheme.name());
         }
     }
     for (scheme, triangles) in schemes {

@@ -109,11 +109,10 @@ fn vertical_ray_hits(mesh: &TerrainMesh, terrain: &Terrain, uv: Vec2) -> bool {
 /// Every scheme this build has for terrains (OpenSubdiv's only with its feature; OpenMesh's
 /// moves region borders, see `openmesh_cannot_build_terrains`).
 fn schemes() -> Vec<Scheme> {
-    let mut all = vec![Scheme::Sqrt3];
-    if cfg!(feature = "opensubdiv") {
-        all.extend([Scheme::Loop, Scheme::CatmullClark]);
-    }
-    all
+    [Scheme::Sqrt3, Scheme::Loop, Scheme::CatmullClark]
+        .into_iter()
+        .filter(|s| s.is_built())
+        .collect()
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! `lodplan bake`: plan, then write the planned terrain meshes (and their uniform reference).
 
 use super::plan::{plan_loaded, PlanOptions};
+use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::meshio::{geometry_bytes, write_obj, write_ply};
 use crate::prepass::Backend;
@@ -155,13 +156,8 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
             },
         });
     }
-    let rows: usize = plan
-        .textures
-        .iter()
-        .filter(|t| t.kind == "procedural")
-        .map(|t| t.height as usize)
-        .sum();
-    let bar = indicatif::ProgressBar::new(rows as u64).with_message("synthesizing textures");
+    let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows())
+        .with_message("synthesizing textures");
     let mut textures = bake_textures(&scene, &plan, out.path(), &|| bar.inc(1))?;
     bar.finish_and_clear();
     if options.plan.reproducible {
@@ -255,12 +251,6 @@ fn write_mesh(dir: &Path, obj: &str, ply: &str, mesh: &TerrainMesh) -> Result<()
     Ok(())
 }
 
-fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
-    let mut json = serde_json::to_string_pretty(value)?;
-    json.push('\n');
-    std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))
-}
-
 fn print_bake(manifest: &Manifest, verbose: bool) {
     if verbose {
         println!(
@@ -273,8 +263,8 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
                 "{:<20} {:>11} {:>10.3} {:>10.3} {:>10.1} {:>12.2}",
                 t.name,
                 format!("{}x{}", t.width, t.height),
-                t.reference_bytes as f64 / 1e6,
-                t.bytes as f64 / 1e6,
+                megabytes(t.reference_bytes),
+                megabytes(t.bytes),
                 t.millis,
                 texels / 1e6 / (t.millis / 1e3).max(1e-9)
             );
@@ -283,8 +273,8 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
     let totals = &manifest.totals;
     println!(
         "texture memory: reference {:.3} MB, planned {:.3} MB ({:.2}x)",
-        totals.reference_texture_bytes as f64 / 1e6,
-        totals.texture_bytes as f64 / 1e6,
+        megabytes(totals.reference_texture_bytes),
+        megabytes(totals.texture_bytes),
         totals.reference_texture_bytes as f64 / totals.texture_bytes.max(1) as f64
     );
     for o in &manifest.objects {
@@ -298,10 +288,10 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
             o.name,
             o.regions.len(),
             o.triangles,
-            o.bytes as f64 / 1e6,
+            megabytes(o.bytes),
             o.uniform.level,
             o.uniform.triangles,
-            o.uniform.bytes as f64 / 1e6,
+            megabytes(o.uniform.bytes),
             o.uniform.bytes as f64 / o.bytes.max(1) as f64
         );
     }

@@ -2,6 +2,7 @@
 //! Markdown table, charts and images.
 
 use super::plan::plan_loaded;
+use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::eval::chart::{Chart, Series};
 use crate::eval::compare::{compare, CompareSettings, Comparison, Point, SeriesKind};
@@ -152,16 +153,6 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         );
     }
     Ok(())
-}
-
-fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
-    let mut json = serde_json::to_string_pretty(value)?;
-    json.push('\n');
-    std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))
-}
-
-fn megabytes(bytes: u64) -> f64 {
-    bytes as f64 / 1e6
 }
 
 fn setting(p: &Point) -> String {

@@ -105,6 +105,18 @@ pub enum Command {
     },
 }
 
+/// Writes `value` as pretty JSON with a final newline, atomically (temporary file + rename).
+fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Result<()> {
+    let mut json = serde_json::to_string_pretty(value)?;
+    json.push('\n');
+    crate::atomic_file::write_atomically(path, json.as_bytes())
+}
+
+/// MB as every report prints it: 10^6 bytes.
+fn megabytes(bytes: u64) -> f64 {
+    bytes as f64 / 1e6
+}
+
 /// The bundled default scene.
 pub fn demo_scene_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/demo/scene.json")

@@ -1,6 +1,6 @@
 //! `lodplan plan` and `lodplan demo`: prepass, plan, table, JSON.
 
-use crate::atomic_file::write_atomically;
+use super::megabytes;
 use crate::lod::{build_plan, Plan, PrepassInfo, RegionPlan, Stages, Visibility};
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Formula, LevelMetric, Scene};
@@ -95,16 +95,10 @@ pub(super) fn run_plan(scene: &Path, output: Option<&Path>, options: &PlanOption
     let plan = plan_scene(scene, options)?;
     print_plan(&plan);
     if let Some(path) = output {
-        let mut json = serde_json::to_string_pretty(&plan)?;
-        json.push('\n');
-        write_atomically(path, json.as_bytes())?;
+        super::write_json(path, &plan)?;
         println!("plan written to {}", path.display());
     }
     Ok(())
-}
-
-fn megabytes(bytes: u64) -> f64 {
-    bytes as f64 / 1e6
 }
 
 fn print_plan(plan: &Plan) {

@@ -8,7 +8,6 @@ use super::{
     Renderer, SceneGeometry, TerrainError,
 };
 use crate::cli::plan_loaded;
-use crate::lod::Plan;
 use crate::meshio::geometry_bytes;
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, Scene};
@@ -166,17 +165,10 @@ pub fn compare(
         .unwrap_or((largest_planned + 1).min(max_level));
     progress.set_length(((top + 1) as usize + plans.len()) as u64);
 
-    let texel_rows = |p: &Plan| -> u64 {
-        p.textures
-            .iter()
-            .filter(|t| t.kind == "procedural")
-            .map(|t| t.height as u64)
-            .sum()
-    };
     let reference_plan = reference_texture_plan(&plans[0].2);
     progress.set_message(format!(
         "baking reference textures ({} texel rows)",
-        texel_rows(&reference_plan)
+        reference_plan.procedural_texel_rows()
     ));
     let (reference_set, reference_ms) =
         timed(|| bake_texture_set(scene, &reference_plan, &work.join("reference"), &|| {}));

@@ -112,6 +112,17 @@ pub struct Totals {
     pub reference_texture_bytes: u64,
 }
 
+impl Plan {
+    /// Rows of texels that baking this plan synthesizes (the unit of its progress bar).
+    pub fn procedural_texel_rows(&self) -> u64 {
+        self.textures
+            .iter()
+            .filter(|t| t.kind == "procedural")
+            .map(|t| t.height as u64)
+            .sum()
+    }
+}
+
 /// Turns prepass frames into a plan. `info.stages.reduce_ms` is filled in here.
 pub fn build_plan(scene: &Scene, output: &PrepassOutput, mut info: PrepassInfo) -> Plan {
     let start = std::time::Instant::now();

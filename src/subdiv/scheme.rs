@@ -31,6 +31,15 @@ impl Scheme {
         }
     }
 
+    /// Whether this build has the scheme's library (its cargo feature).
+    pub fn is_built(self) -> bool {
+        match self {
+            Self::Sqrt3 => true,
+            Self::Sqrt3Openmesh => cfg!(feature = "openmesh"),
+            Self::Loop | Self::CatmullClark => cfg!(feature = "opensubdiv"),
+        }
+    }
+
     /// How much one step shrinks edges: what the level selection divides by.
     pub fn edge_shrink(self) -> f64 {
         match self {

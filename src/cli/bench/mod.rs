@@ -52,9 +52,7 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
         report.subdiv = Some(peers::run(runs)?);
     }
     if let Some(path) = json {
-        let mut text = serde_json::to_string_pretty(&report)?;
-        text.push('\n');
-        crate::atomic_file::write_atomically(path, text.as_bytes())?;
+        super::write_json(path, &report)?;
         println!("written to {}", path.display());
     }
     Ok(())

@@ -34,14 +34,6 @@ fn grid_height(i: u32, j: u32) -> f64 {
     ((i * 7919 + j * 104_729) % 1000) as f64 / 1000.0
 }
 
-fn built(scheme: Scheme) -> bool {
-    match scheme {
-        Scheme::Sqrt3 => true,
-        Scheme::Sqrt3Openmesh => cfg!(feature = "openmesh"),
-        Scheme::Loop | Scheme::CatmullClark => cfg!(feature = "opensubdiv"),
-    }
-}
-
 /// Kilobytes of one `/proc/self/status` field.
 fn status_kb(field: &str) -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -77,7 +69,7 @@ pub(super) fn run(runs: usize) -> Result<Vec<PeerRow>> {
     ]
     .into_iter()
     .filter(|&(s, _)| {
-        let ok = built(s);
+        let ok = s.is_built();
         if !ok {
             eprintln!(
                 "bench subdiv: {} skipped (not built in; see README)",
