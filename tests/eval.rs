@@ -5,10 +5,9 @@ mod common;
 use common::SceneDir;
 use glam::Vec3;
 use lodplan::eval::{
-    image_error, sky, terrain_error, tone_map, MipTexture, Renderer, SceneGeometry, DEFAULT_ALBEDO,
-    LIGHTING,
+    image_error, sky, terrain_error, tone_map, MipTexture, Renderer, DEFAULT_ALBEDO, LIGHTING,
 };
-use lodplan::scene::{load_scene, Geometry, Scene};
+use lodplan::scene::{load_scene, Geometry, Scene, SceneGeometry};
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::build_terrain_mesh;
 use serde_json::json;

@@ -15,7 +15,7 @@ mod common;
 
 use bytemuck::{Pod, Zeroable};
 use common::*;
-use lodplan::cli::plan_loaded;
+use lodplan::cli::{plan_loaded, PlanRun};
 use lodplan::prepass::{Backend, DrawList, Vertex};
 use lodplan::scene::{load_scene, Scene};
 use serde_json::json;
@@ -45,7 +45,9 @@ fn tilted_ground() -> serde_json::Value {
         "materials": [{ "name": "m", "textures": { "diffuse": "t" },
                         "uv_transform": { "scale": [3, 5], "rotation_deg": 20 } }],
         "objects": [{ "name": "ground", "material": "m", "mesh": { "path": "quad.obj" },
-                      "transform": { "rotate_deg": [-90, 0, 0], "scale": [16, 16, 1] } }]
+                      "transform": { "rotate_deg": [-90, 0, 0], "scale": [16, 16, 1] } }],
+        // The driver draws the screen only; a guard band would plan the ground beyond it.
+        "plan": { "guard_band": 0 }
     })
 }
 
@@ -224,7 +226,7 @@ fn driver_mip_selection_confirms_the_plan() {
     let dir = SceneDir::new();
     let scene = load_scene(&dir.write_scene(&tilted_ground())).unwrap();
     for planner in [&Backend::Cpu, &backend] {
-        let plan = plan_loaded(&scene, planner, None, 0.0, true).unwrap();
+        let plan = plan_loaded(&scene, planner, &PlanRun::reproducible()).unwrap();
         let t = &plan.textures[0];
         assert_eq!(t.limited_by, None, "the oracle needs an unclamped plan");
         assert_ne!(

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use glam::{Vec2, Vec3};
-use lodplan::cli::plan_loaded;
+use lodplan::cli::{plan_loaded, PlanRun};
 use lodplan::lod::{Plan, Visibility};
 use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};
@@ -188,7 +188,7 @@ fn regions_are_subdivided_to_their_own_level() {
 fn plan_terrain(dir: &SceneDir, scene: &Value) -> (Plan, Terrain) {
     let (scene, terrain) = load_terrain(dir, scene);
     (
-        plan_loaded(&scene, &Backend::Cpu, None, 0.0, true).unwrap(),
+        plan_loaded(&scene, &Backend::Cpu, &PlanRun::reproducible()).unwrap(),
         terrain,
     )
 }

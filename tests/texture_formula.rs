@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use lodplan::cli::plan_loaded;
+use lodplan::cli::{plan_loaded, PlanRun};
 use lodplan::lod::{Plan, TextureLimit};
 use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Formula};
@@ -16,7 +16,7 @@ fn plan_with(backend: &Backend, scene: &Value, formula: Formula) -> Plan {
     let dir = SceneDir::new();
     let mut scene = load_scene(&dir.write_scene(scene)).unwrap();
     scene.plan.formula = formula;
-    plan_loaded(&scene, backend, None, 0.0, true).unwrap()
+    plan_loaded(&scene, backend, &PlanRun::reproducible()).unwrap()
 }
 
 /// Texels that one repetition of the UV square needs on a fronto-parallel quad of side `size`.
@@ -179,7 +179,7 @@ fn bias_rounding_and_clamps_apply_after_the_requirement() {
     scene["textures"][0]["usage"] = json!("bump");
     scene["plan"] = json!({ "power_of_two": true, "max_size": 512 });
     let loaded = load_scene(&dir.write_scene(&scene)).unwrap();
-    let plan = plan_loaded(&loaded, &Backend::Cpu, None, 0.0, true).unwrap();
+    let plan = plan_loaded(&loaded, &Backend::Cpu, &PlanRun::reproducible()).unwrap();
     let t = &plan.textures[0];
     // About 422 texels; bump adds a level (844), rounding up gives 1024, over max_size.
     let base = facing_requirement(4.0);
@@ -190,7 +190,7 @@ fn bias_rounding_and_clamps_apply_after_the_requirement() {
 
     scene["objects"][0]["transform"]["scale"] = json!([0.5, 0.5, 1]);
     let loaded = load_scene(&dir.write_scene(&scene)).unwrap();
-    let plan = plan_loaded(&loaded, &Backend::Cpu, None, 0.0, true).unwrap();
+    let plan = plan_loaded(&loaded, &Backend::Cpu, &PlanRun::reproducible()).unwrap();
     let want = (facing_requirement(0.5) * 2.0).ceil() as u32;
     assert_eq!(plan.textures[0].width, want.next_power_of_two());
     assert_eq!(plan.textures[0].limited_by, None);

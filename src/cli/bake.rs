@@ -1,6 +1,6 @@
 //! `lodplan bake`: plan, then write the planned terrain meshes (and their uniform reference).
 
-use super::plan::{plan_loaded, PlanOptions};
+use super::plan::{plan_loaded, PlanOptions, PlanRun};
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::meshio::{geometry_bytes, write_obj, write_ply};
@@ -94,13 +94,13 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     let mut scene = load_scene(scene_path)?;
     options.plan.apply(&mut scene)?;
     let (backend, fallback, device_ms) = Backend::open(options.plan.backend)?;
-    let plan = plan_loaded(
-        &scene,
-        &backend,
-        fallback,
+    let run = PlanRun {
+        fallback_reason: fallback,
         device_ms,
-        options.plan.reproducible,
-    )?;
+        reproducible: options.plan.reproducible,
+        per_view: options.plan.per_view,
+    };
+    let plan = plan_loaded(&scene, &backend, &run)?;
     let start = Instant::now();
     let mut objects = Vec::new();
     for (index, object) in scene.objects.iter().enumerate() {

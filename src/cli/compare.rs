@@ -1,7 +1,7 @@
 //! `lodplan compare` and `lodplan demo`: the cost-against-error sweep, written as JSON, a
 //! Markdown table, charts and images.
 
-use super::plan::plan_loaded;
+use super::plan::{plan_loaded, PlanRun};
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::eval::chart::{Chart, Series};
@@ -73,7 +73,12 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
         eprintln!("prepass on the CPU: {reason}");
     }
     // The plan at the scene's own settings, as `lodplan plan` would write it.
-    let plan = plan_loaded(&scene, &backend, fallback, device_ms, false)?;
+    let run = PlanRun {
+        fallback_reason: fallback,
+        device_ms,
+        ..PlanRun::default()
+    };
+    let plan = plan_loaded(&scene, &backend, &run)?;
     write_json(&out.path().join("plan.json"), &plan)?;
     let images = out.path().join("images");
     std::fs::create_dir_all(&images)

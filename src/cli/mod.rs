@@ -11,7 +11,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-pub use plan::{plan_loaded, plan_scene, PlanOptions};
+pub use plan::{plan_loaded, plan_scene, PlanOptions, PlanRun};
 
 #[derive(Debug, Parser)]
 #[command(

@@ -3,7 +3,7 @@
 use super::megabytes;
 use crate::lod::{build_plan, Plan, PrepassInfo, RegionPlan, Stages, Visibility};
 use crate::prepass::{Backend, BackendChoice};
-use crate::scene::{load_scene, Formula, LevelMetric, Scene};
+use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -21,9 +21,15 @@ pub struct PlanOptions {
     /// Rendered pixels an edge or a deviation may span; overrides `plan.subdivision.pixel_error`.
     #[arg(long)]
     pub pixel_error: Option<f32>,
+    /// How objects seen only in mirrors are planned; overrides `plan.reflections.policy`.
+    #[arg(long, value_enum)]
+    pub reflections: Option<ReflectionPolicy>,
     /// Write zeros for timings, so that the same scene gives a byte-identical plan file.
     #[arg(long)]
     pub reproducible: bool,
+    /// Also report each view's own requirement (the plan is their maximum).
+    #[arg(long)]
+    pub per_view: bool,
 }
 
 impl PlanOptions {
@@ -34,6 +40,9 @@ impl PlanOptions {
         }
         if let Some(metric) = self.metric {
             scene.plan.subdivision.metric = metric;
+        }
+        if let Some(policy) = self.reflections {
+            scene.plan.reflections.policy = policy;
         }
         if let Some(pe) = self.pixel_error {
             if !(pe.is_finite() && pe > 0.0) {
@@ -50,41 +59,61 @@ pub fn plan_scene(path: &Path, options: &PlanOptions) -> Result<Plan> {
     let mut scene = load_scene(path)?;
     options.apply(&mut scene)?;
     let (backend, fallback_reason, device_ms) = Backend::open(options.backend)?;
-    plan_loaded(
-        &scene,
-        &backend,
+    let run = PlanRun {
         fallback_reason,
         device_ms,
-        options.reproducible,
-    )
+        reproducible: options.reproducible,
+        per_view: options.per_view,
+    };
+    plan_loaded(&scene, &backend, &run)
+}
+
+/// How a plan is run and reported, beyond the scene itself.
+#[derive(Debug, Clone, Default)]
+pub struct PlanRun {
+    /// Why `--backend auto` fell back to the CPU, when it did.
+    pub fallback_reason: Option<String>,
+    /// Time it took to open the backend, counted into the prepass.
+    pub device_ms: f64,
+    /// Zero every timing (byte-identical plans).
+    pub reproducible: bool,
+    /// Keep each view's own plan.
+    pub per_view: bool,
+}
+
+impl PlanRun {
+    pub fn reproducible() -> Self {
+        Self {
+            reproducible: true,
+            ..Self::default()
+        }
+    }
 }
 
 /// Plans an already loaded scene on an opened backend.
-pub fn plan_loaded(
-    scene: &Scene,
-    backend: &Backend,
-    fallback_reason: Option<String>,
-    device_ms: f64,
-    reproducible: bool,
-) -> Result<Plan> {
+pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Plan> {
     let mut output = backend
         .run(scene)
         .with_context(|| format!("prepass of {}", scene.path.display()))?;
-    output.timings.device_ms += device_ms;
+    output.timings.device_ms += run.device_ms;
     let info = PrepassInfo {
         backend: backend.name().to_string(),
         adapter: backend.adapter(),
-        fallback_reason,
+        fallback_reason: run.fallback_reason.clone(),
         raster: [scene.raster.width, scene.raster.height],
         render: [scene.render.width, scene.render.height],
         cameras: scene.cameras.len(),
         formula: scene.plan.formula,
         subdivision: scene.plan.subdivision,
+        reflections: scene.plan.reflections,
+        transparency: scene.plan.transparency,
+        guard_band: scene.plan.guard_band,
+        traced_rays: output.traced_rays,
         millis: 0.0,
         stages: Stages::new(output.timings, 0.0),
     };
-    let mut plan = build_plan(scene, &output, info);
-    if reproducible {
+    let mut plan = build_plan(scene, &output, info, run.per_view);
+    if run.reproducible {
         plan.prepass.millis = 0.0;
         plan.prepass.stages = Stages::default();
     }

@@ -1,8 +1,9 @@
 //! `lodplan render`: the evaluation renderer on a scene plus a `lodplan bake` directory.
 
 use crate::atomic_file::write_atomically;
-use crate::eval::{MipTexture, Renderer, SceneGeometry};
+use crate::eval::{MipTexture, Renderer};
 use crate::meshio::area_weighted_normals;
+use crate::scene::SceneGeometry;
 use crate::scene::{load_scene, Geometry, Resolution, TriMesh};
 use crate::terrain::TerrainMesh;
 use anyhow::{bail, Context, Result};

@@ -5,12 +5,12 @@
 
 use super::{
     bake_texture_set, hausdorff, image_error, reference_texture_plan, terrain_error, MipTexture,
-    Renderer, SceneGeometry, TerrainError,
+    Renderer, TerrainError,
 };
-use crate::cli::plan_loaded;
+use crate::cli::{plan_loaded, PlanRun};
 use crate::meshio::geometry_bytes;
 use crate::prepass::Backend;
-use crate::scene::{Geometry, LevelMetric, Scene};
+use crate::scene::{Geometry, LevelMetric, Scene, SceneGeometry};
 use crate::terrain::{build_terrain_mesh, TerrainMesh};
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
@@ -145,7 +145,7 @@ pub fn compare(
             let mut s = scene.clone();
             s.plan.subdivision.metric = metric;
             s.plan.subdivision.pixel_error = pe;
-            let plan = plan_loaded(&s, backend, None, 0.0, false)
+            let plan = plan_loaded(&s, backend, &PlanRun::default())
                 .with_context(|| format!("plan at pixel error {pe} ({metric:?} metric)"))?;
             plans.push((metric, pe, plan));
         }

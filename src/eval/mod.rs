@@ -6,13 +6,11 @@
 
 pub mod chart;
 pub mod compare;
-mod geometry;
 mod metrics;
 mod mip;
 mod render;
 mod surface;
 
-pub use geometry::{Hit, SceneGeometry};
 pub use metrics::{image_error, mse, ImageError};
 pub use mip::MipTexture;
 pub use render::{sky, tone_map, Renderer, DEFAULT_ALBEDO, LIGHTING};

@@ -8,9 +8,9 @@
 //! get one mirror bounce per level of `MAX_DEPTH`, transparent ones alpha-blend what lies behind.
 //! No random numbers anywhere: the same inputs give the same image, bit for bit.
 
-use super::geometry::{Hit, SceneGeometry};
 use super::mip::MipTexture;
 use crate::scene::{Camera, Resolution, Scene, TextureUsage};
+use crate::scene::{Hit, SceneGeometry};
 use crate::texture::linear_to_srgb;
 use glam::{Vec2, Vec3};
 use image::RgbImage;
@@ -178,6 +178,9 @@ impl<'a> Renderer<'a> {
         if normal == Vec3::ZERO {
             normal = geometric_normal;
         }
+        // Mirrors reflect about the interpolated normal, as the prepass traces them: a curved
+        // mirror's facets do not show.
+        let smooth_normal = normal;
         if let Some(b) = slots.bump {
             normal = self.bumped(
                 normal,
@@ -198,8 +201,7 @@ impl<'a> Renderer<'a> {
         if material.reflective && depth < MAX_DEPTH {
             let roughness = sample(slots.roughness).map_or(0.0, |r| r.x);
             let reflectance = MIRROR_REFLECTANCE * (1.0 - 0.5 * roughness);
-            let mirrored =
-                ray.direction - 2.0 * ray.direction.dot(geometric_normal) * geometric_normal;
+            let mirrored = ray.direction - 2.0 * ray.direction.dot(smooth_normal) * smooth_normal;
             let reflected = self.radiance(next(position + offset, mirrored), 0.0, depth + 1);
             colour = colour.lerp(reflected, reflectance);
         }

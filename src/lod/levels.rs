@@ -1,8 +1,8 @@
 //! Per-region subdivision levels from the prepass's world-position footprint.
 //!
-//! Per pixel the prepass stores `sigma_min`, the world length that one rendered pixel spans in
-//! its finest screen direction; per region lodplan keeps the smallest over all pixels and views
-//! (the worst pixel). A step of the plan's scheme shrinks edges by `s` (sqrt(3) for sqrt(3), 2 for
+//! Per footprint the prepass stores `sigma_min`, the world length that one rendered pixel spans
+//! in its finest screen direction; per region lodplan keeps the smallest over all footprints
+//! (direct, through glass, reflected) and views: the worst pixel. A step of the plan's scheme shrinks edges by `s` (sqrt(3) for sqrt(3), 2 for
 //! Loop and Catmull-Clark; written sqrt(3) below), so:
 //!
 //! - `edge` (the paper's): the smallest `L` with `e0 * stretch / sqrt(3)^L <= pixel_error * sigma`,
@@ -19,8 +19,8 @@
 //! that level still differs from the next by an MSE of 289 in the rendered image.) Regions no
 //! pixel sees get `min_level`.
 
-use crate::prepass::Frame;
-use crate::scene::{LevelMetric, SubdivisionSettings};
+use crate::prepass::{Footprints, Source};
+use crate::scene::{Geometry, LevelMetric, Scene, SubdivisionSettings};
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +41,8 @@ pub struct RegionPlan {
     pub pixels: u64,
     /// The worst pixel's world units per rendered pixel; `null` when unseen.
     pub world_per_pixel: Option<f64>,
+    /// Where that pixel was observed.
+    pub source: Source,
     /// The level under each metric, after the caps.
     pub edge_level: u32,
     pub error_level: u32,
@@ -48,34 +50,82 @@ pub struct RegionPlan {
     pub limited_by: Option<LevelLimit>,
 }
 
-/// The worst (smallest) world-per-pixel footprint and the pixel count, per region of the
-/// terrain drawn as object `object`.
-pub fn region_footprints(terrain: &Terrain, object: usize, frames: &[Frame]) -> Vec<(f64, u64)> {
-    let regions = (terrain.regions[0] * terrain.regions[1]) as usize;
-    let mut worst = vec![(f64::INFINITY, 0u64); regions];
-    let id = object as u32 + 1;
-    for frame in frames {
-        for (ids, footprint) in frame.ids.iter().zip(&frame.world_footprint) {
-            if ids[0] != id {
-                continue;
-            }
-            let Some(slot) = worst.get_mut(ids[1] as usize) else {
+/// The finest footprint seen of one region (of a terrain; a mesh is one region).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegionFootprint {
+    /// Smallest world length per rendered pixel; infinite when no footprint had a finite one.
+    pub sigma: f64,
+    /// Footprints of the region.
+    pub pixels: u64,
+    /// Where the smallest was observed (the earliest source seen when none was finite).
+    pub source: Source,
+}
+
+impl RegionFootprint {
+    pub const UNSEEN: Self = Self {
+        sigma: f64::INFINITY,
+        pixels: 0,
+        source: Source::Unseen,
+    };
+
+    fn add(&mut self, sigma: f64, source: Source) {
+        let sigma = if sigma.is_finite() && sigma > 0.0 {
+            sigma
+        } else {
+            f64::INFINITY
+        };
+        *self = self.merge(Self {
+            sigma,
+            pixels: 1,
+            source,
+        });
+    }
+
+    /// Both footprints together: the finer of the two (on a tie the earlier source, so that
+    /// the order of views does not matter), their counts summed.
+    pub fn merge(self, other: Self) -> Self {
+        let finer = if (other.sigma, other.source) < (self.sigma, self.source) {
+            other
+        } else {
+            self
+        };
+        Self {
+            pixels: self.pixels + other.pixels,
+            ..finer
+        }
+    }
+}
+
+/// Per object (scene order), per region (one for a mesh), the finest footprint of one view.
+pub fn object_footprints(scene: &Scene, view: &[Footprints]) -> Vec<Vec<RegionFootprint>> {
+    let mut out: Vec<Vec<RegionFootprint>> = scene
+        .objects
+        .iter()
+        .map(|o| {
+            let regions = match &o.geometry {
+                Geometry::Terrain(t) => (t.regions[0] * t.regions[1]) as usize,
+                Geometry::Mesh(_) => 1,
+            };
+            vec![RegionFootprint::UNSEEN; regions]
+        })
+        .collect();
+    for set in view {
+        for (ids, footprint) in set.ids.iter().zip(&set.world_footprint) {
+            let Some(object) = (ids[0] as usize).checked_sub(1) else {
                 continue;
             };
-            slot.1 += 1;
-            let sigma = footprint[0] as f64;
-            if sigma.is_finite() && sigma > 0.0 {
-                slot.0 = slot.0.min(sigma);
+            if let Some(slot) = out.get_mut(object).and_then(|r| r.get_mut(ids[1] as usize)) {
+                slot.add(footprint[0] as f64, set.source);
             }
         }
     }
-    worst
+    out
 }
 
 /// Levels for every region of a terrain.
 pub fn region_levels(
     terrain: &Terrain,
-    footprints: &[(f64, u64)],
+    footprints: &[RegionFootprint],
     settings: &SubdivisionSettings,
 ) -> Vec<RegionPlan> {
     let [nx, nz] = terrain.base_cells();
@@ -97,7 +147,12 @@ pub fn region_levels(
     footprints
         .iter()
         .enumerate()
-        .map(|(r, &(sigma, pixels))| {
+        .map(|(r, footprint)| {
+            let RegionFootprint {
+                sigma,
+                pixels,
+                source,
+            } = *footprint;
             let seen = pixels > 0 && sigma.is_finite();
             let (lo, hi) = terrain.region_rect(r as u32);
             let clamp = |level: u32| level.clamp(settings.min_level, cap.max(settings.min_level));
@@ -139,6 +194,7 @@ pub fn region_levels(
                 },
                 pixels,
                 world_per_pixel: seen.then_some(sigma),
+                source: if seen { source } else { Source::Unseen },
                 edge_level: clamp(edge),
                 error_level: clamp(error),
                 limited_by,

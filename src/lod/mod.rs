@@ -1,11 +1,12 @@
-//! Level of detail: from prepass frames to a plan (texture sizes now, subdivision levels later).
+//! Level of detail: from the prepass's footprints to a plan (texture sizes, subdivision levels).
 
 mod levels;
 mod plan;
 mod texture;
 
-pub use levels::{region_footprints, region_levels, LevelLimit, RegionPlan};
+pub use levels::{object_footprints, region_levels, LevelLimit, RegionFootprint, RegionPlan};
 pub use plan::{
-    build_plan, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan, Visibility,
+    build_plan, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan, ViewObject,
+    ViewPlan, Visibility,
 };
 pub use texture::{texture_requirements, Requirement};

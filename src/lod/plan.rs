@@ -1,9 +1,12 @@
 //! The plan: what lodplan decided, as written to `plan.json`.
 
-use super::levels::{region_footprints, region_levels, RegionPlan};
+use super::levels::{object_footprints, region_levels, RegionFootprint, RegionPlan};
 use super::texture::{texture_requirements, Requirement};
-use crate::prepass::{PrepassOutput, StageTimings};
-use crate::scene::{Geometry, PlanSettings, Scene, TextureSource, TextureUsage, UnseenPolicy};
+use crate::prepass::{Footprints, PrepassOutput, Source, StageTimings};
+use crate::scene::{
+    Geometry, PlanSettings, ReflectionSettings, Scene, TextureSource, TextureUsage,
+    TransparencySettings, UnseenPolicy,
+};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -13,6 +16,26 @@ pub struct Plan {
     pub textures: Vec<TexturePlan>,
     pub objects: Vec<ObjectPlan>,
     pub totals: Totals,
+    /// Each view's own requirement (`lodplan plan --per-view`); the plan above is their
+    /// element-wise maximum.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub views: Option<Vec<ViewPlan>>,
+}
+
+/// What one view alone asks for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewPlan {
+    pub camera: String,
+    /// Planned `[width, height]` per texture, in the order of `Plan::textures`.
+    pub textures: Vec<[u32; 2]>,
+    /// Per object, in the order of `Plan::objects`: its source and its regions' levels.
+    pub objects: Vec<ViewObject>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewObject {
+    pub source: Source,
+    pub levels: Vec<u32>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,6 +51,11 @@ pub struct PrepassInfo {
     pub cameras: usize,
     pub formula: crate::scene::Formula,
     pub subdivision: crate::scene::SubdivisionSettings,
+    pub reflections: ReflectionSettings,
+    pub transparency: TransparencySettings,
+    pub guard_band: f32,
+    /// Rays cast against the scene's BVH to plan reflections.
+    pub traced_rays: u64,
     /// Total prepass time: device, setup, raster, readback and reduction.
     pub millis: f64,
     pub stages: Stages,
@@ -39,6 +67,8 @@ pub struct Stages {
     pub setup_ms: f64,
     pub raster_ms: f64,
     pub readback_ms: f64,
+    /// Glass sorting and reflections (BVH build and tracing, or the heuristics).
+    pub trace_ms: f64,
     pub reduce_ms: f64,
 }
 
@@ -49,12 +79,18 @@ impl Stages {
             setup_ms: t.setup_ms,
             raster_ms: t.raster_ms,
             readback_ms: t.readback_ms,
+            trace_ms: t.trace_ms,
             reduce_ms,
         }
     }
 
     pub fn total_ms(&self) -> f64 {
-        self.device_ms + self.setup_ms + self.raster_ms + self.readback_ms + self.reduce_ms
+        self.device_ms
+            + self.setup_ms
+            + self.raster_ms
+            + self.readback_ms
+            + self.trace_ms
+            + self.reduce_ms
     }
 }
 
@@ -86,6 +122,8 @@ pub struct TexturePlan {
     pub width: u32,
     pub height: u32,
     pub status: Visibility,
+    /// Where the most demanding footprint was observed.
+    pub source: Source,
     /// The continuous requirement before bias, rounding and clamping; `null` when infinite.
     pub required: Option<[f64; 2]>,
     pub bias: i32,
@@ -101,6 +139,9 @@ pub struct TexturePlan {
 pub struct ObjectPlan {
     pub name: String,
     pub status: Visibility,
+    /// Where its finest footprint was observed: what its level and texture detail rest on.
+    pub source: Source,
+    /// Footprints of the object: raster pixels plus traced or heuristic reflection samples.
     pub pixels: u64,
     /// Per-region subdivision levels (terrain); empty for meshes.
     pub regions: Vec<RegionPlan>,
@@ -123,18 +164,106 @@ impl Plan {
     }
 }
 
-/// Turns prepass frames into a plan. `info.stages.reduce_ms` is filled in here.
-pub fn build_plan(scene: &Scene, output: &PrepassOutput, mut info: PrepassInfo) -> Plan {
+/// What one view (or several, merged) asks of every texture and every object's regions.
+#[derive(Debug, Clone)]
+struct Requirements {
+    textures: Vec<Option<Requirement>>,
+    objects: Vec<Vec<RegionFootprint>>,
+}
+
+impl Requirements {
+    fn of_view(scene: &Scene, view: &[Footprints]) -> Self {
+        Self {
+            textures: texture_requirements(scene, view, scene.plan.formula),
+            objects: object_footprints(scene, view),
+        }
+    }
+
+    /// The element-wise maximum: every texture's larger size, every region's finer footprint.
+    fn max(self, other: &Self) -> Self {
+        Self {
+            textures: (self.textures.iter().zip(&other.textures))
+                .map(|(&a, &b)| Requirement::max(a, b))
+                .collect(),
+            objects: (self.objects.iter().zip(&other.objects))
+                .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.merge(*y)).collect())
+                .collect(),
+        }
+    }
+
+    fn textures(&self, scene: &Scene) -> Vec<TexturePlan> {
+        scene
+            .textures
+            .iter()
+            .zip(&self.textures)
+            .map(|(texture, &req)| plan_texture(texture, req, &scene.plan))
+            .collect()
+    }
+
+    fn objects(&self, scene: &Scene) -> Vec<ObjectPlan> {
+        scene
+            .objects
+            .iter()
+            .zip(&self.objects)
+            .map(|(o, regions)| {
+                let whole = regions
+                    .iter()
+                    .fold(RegionFootprint::UNSEEN, |a, b| a.merge(*b));
+                ObjectPlan {
+                    name: o.name.clone(),
+                    status: visibility(whole.pixels),
+                    source: whole.source,
+                    pixels: whole.pixels,
+                    regions: match &o.geometry {
+                        Geometry::Terrain(t) => region_levels(t, regions, &scene.plan.subdivision),
+                        Geometry::Mesh(_) => Vec::new(),
+                    },
+                }
+            })
+            .collect()
+    }
+}
+
+/// Turns the prepass's footprints into a plan: per view its requirements, then their maximum.
+/// `per_view` keeps each view's own plan too. `info.stages.reduce_ms` is filled in here.
+pub fn build_plan(
+    scene: &Scene,
+    output: &PrepassOutput,
+    mut info: PrepassInfo,
+    per_view: bool,
+) -> Plan {
     let start = std::time::Instant::now();
-    let settings = &scene.plan;
-    let requirements = texture_requirements(scene, &output.frames, settings.formula);
-    let textures: Vec<TexturePlan> = scene
-        .textures
+    let views: Vec<Requirements> = output
+        .views
         .iter()
-        .zip(requirements)
-        .map(|(texture, req)| plan_texture(texture, req, settings))
+        .map(|view| Requirements::of_view(scene, view))
         .collect();
-    let objects = object_visibility(scene, output);
+    let all = views
+        .iter()
+        .skip(1)
+        .fold(views[0].clone(), |acc, v| acc.max(v));
+    let textures = all.textures(scene);
+    let objects = all.objects(scene);
+    let views = per_view.then(|| {
+        views
+            .iter()
+            .zip(&scene.camera_names)
+            .map(|(v, camera)| ViewPlan {
+                camera: camera.clone(),
+                textures: v
+                    .textures(scene)
+                    .iter()
+                    .map(|t| [t.width, t.height])
+                    .collect(),
+                objects: (v.objects(scene).into_iter())
+                    .map(|o| ViewObject {
+                        source: o.source,
+                        levels: o.regions.iter().map(|r| r.level).collect(),
+                    })
+                    .collect(),
+            })
+            .collect()
+    });
     info.stages.reduce_ms = crate::prepass::gpu::elapsed_ms(start);
     info.millis = info.stages.total_ms();
     let totals = Totals {
@@ -147,36 +276,8 @@ pub fn build_plan(scene: &Scene, output: &PrepassOutput, mut info: PrepassInfo) 
         textures,
         objects,
         totals,
+        views,
     }
-}
-
-fn object_visibility(scene: &Scene, output: &PrepassOutput) -> Vec<ObjectPlan> {
-    let mut pixels = vec![0u64; scene.objects.len() + 1];
-    for frame in &output.frames {
-        for id in &frame.ids {
-            if let Some(p) = pixels.get_mut(id[0] as usize) {
-                *p += 1;
-            }
-        }
-    }
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(i, o)| ObjectPlan {
-            name: o.name.clone(),
-            status: visibility(pixels[i + 1]),
-            pixels: pixels[i + 1],
-            regions: match &o.geometry {
-                Geometry::Terrain(t) => region_levels(
-                    t,
-                    &region_footprints(t, i, &output.frames),
-                    &scene.plan.subdivision,
-                ),
-                Geometry::Mesh(_) => Vec::new(),
-            },
-        })
-        .collect()
 }
 
 fn visibility(pixels: u64) -> Visibility {
@@ -236,6 +337,7 @@ fn plan_texture(
         width: size[0],
         height: size[1],
         status: visibility(requirement.map_or(0, |r| r.pixels)),
+        source: requirement.map_or(Source::Unseen, |r| r.source),
         required: requirement
             .map(|r| [r.width, r.height])
             .filter(|r| r.iter().all(|v| v.is_finite())),

@@ -13,8 +13,11 @@
 //! Pixels whose footprint is exactly zero along an axis (degenerate UVs: the triangle samples
 //! one texel, or one line of texels) impose nothing on that axis. Non-finite derivatives (helper
 //! pixels extrapolated past the horizon) are skipped.
+//!
+//! This runs per view, over every footprint of the view (direct, through glass, reflected); the
+//! plan is the element-wise maximum over views ([`Requirement::max`]).
 
-use crate::prepass::Frame;
+use crate::prepass::{Footprints, Source};
 use crate::scene::{Formula, Scene};
 use rayon::prelude::*;
 
@@ -24,12 +27,48 @@ use rayon::prelude::*;
 pub struct Requirement {
     pub width: f64,
     pub height: f64,
-    /// Pixels (over all views) where a material using the texture is visible.
+    /// Footprints (pixels, and rays seen in mirrors) where a material using the texture shows.
     pub pixels: u64,
+    /// Where the most demanding footprint was observed.
+    pub source: Source,
 }
 
-/// Per texture (scene order), its requirement over every frame and every material slot it
-/// fills; `None` when no pixel shows it.
+impl Requirement {
+    /// The element-wise maximum of two views' requirements; the source is the one of the
+    /// larger (by area) requirement.
+    pub fn max(a: Option<Self>, b: Option<Self>) -> Option<Self> {
+        match (a, b) {
+            (Some(a), Some(b)) => {
+                let area = |r: &Self| r.width * r.height;
+                let source = if area(&b) > area(&a) {
+                    b.source
+                } else {
+                    a.source
+                };
+                Some(Self {
+                    width: a.width.max(b.width),
+                    height: a.height.max(b.height),
+                    pixels: a.pixels + b.pixels,
+                    source,
+                })
+            }
+            (a, b) => a.or(b),
+        }
+    }
+}
+
+/// The larger of two `(value, source)` pairs; on a tie the earlier source (direct first), so
+/// that the answer does not depend on the order of a parallel reduction.
+fn larger(a: (f64, Source), b: (f64, Source)) -> (f64, Source) {
+    if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+        b
+    } else {
+        a
+    }
+}
+
+/// Per texture (scene order), its requirement over the footprints of one view and every
+/// material slot it fills; `None` when no footprint shows it.
 ///
 /// Two parallel passes over the pixels: the first gathers per-material statistics (pixel count
 /// and per-axis requirement), from which each texture's aspect follows; the second finds, per
@@ -37,10 +76,10 @@ pub struct Requirement {
 /// order, so the result does not depend on scheduling.
 pub fn texture_requirements(
     scene: &Scene,
-    frames: &[Frame],
+    view: &[Footprints],
     formula: Formula,
 ) -> Vec<Option<Requirement>> {
-    let pixels = VisiblePixels::new(scene, frames);
+    let pixels = VisiblePixels::new(scene, view);
     let textures_of: Vec<Vec<usize>> = scene
         .materials
         .iter()
@@ -53,7 +92,7 @@ pub fn texture_requirements(
         .collect();
     let materials = pixels.fold(
         || vec![MaterialStats::default(); scene.materials.len()],
-        |acc, m, d| acc[m].add(d),
+        |acc, m, d, source| acc[m].add(d, source),
         |mut a, b| {
             a.iter_mut().zip(b).for_each(|(x, y)| x.merge(&y));
             a
@@ -68,18 +107,18 @@ pub fn texture_requirements(
     let scale = match formula {
         Formula::Paper => Vec::new(),
         Formula::Isotropic => pixels.fold(
-            || vec![0.0f64; scene.textures.len()],
-            |acc, m, d| {
+            || vec![(0.0f64, Source::Unseen); scene.textures.len()],
+            |acc, m, d, source| {
                 if let Some(d) = finite(d) {
                     for &t in &textures_of[m] {
                         let rho = footprint_in_texels(d, per_texture[t].axis);
                         if rho > 0.0 {
-                            acc[t] = acc[t].max(1.0 / rho);
+                            acc[t] = larger(acc[t], (1.0 / rho, source));
                         }
                     }
                 }
             },
-            |a, b| a.into_iter().zip(b).map(|(x, y)| x.max(y)).collect(),
+            |a, b| a.into_iter().zip(b).map(|(x, y)| larger(x, y)).collect(),
         ),
     };
     per_texture
@@ -87,14 +126,21 @@ pub fn texture_requirements(
         .enumerate()
         .map(|(t, stats)| {
             (stats.count > 0).then(|| {
-                let [width, height] = match formula {
-                    Formula::Paper => [stats.paper; 2],
-                    Formula::Isotropic => stats.axis.map(|a| a * scale[t]),
+                let ([width, height], source) = match formula {
+                    Formula::Paper => ([stats.paper.0; 2], stats.paper.1),
+                    Formula::Isotropic => (stats.axis.map(|a| a * scale[t].0), scale[t].1),
                 };
                 Requirement {
                     width,
                     height,
                     pixels: stats.count,
+                    // A texture seen only where it imposes nothing (zero footprint) still
+                    // counts as seen where it was.
+                    source: if source == Source::Unseen {
+                        stats.first_source
+                    } else {
+                        source
+                    },
                 }
             })
         })
@@ -114,18 +160,32 @@ fn finite(d: &[f32; 4]) -> Option<[f64; 4]> {
 }
 
 /// What the first pass keeps per material (and, merged, per texture).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct MaterialStats {
     count: u64,
+    /// The earliest source with any footprint.
+    first_source: Source,
     /// Per-axis requirement `max 1 / max(|du/dx|, |du/dy|)`, likewise for v.
     axis: [f64; 2],
-    /// The paper's `max 1 / max(|du/dx|, |dv/dy|)` (infinite where both vanish).
-    paper: f64,
+    /// The paper's `max 1 / max(|du/dx|, |dv/dy|)` (infinite where both vanish), and its source.
+    paper: (f64, Source),
+}
+
+impl Default for MaterialStats {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            first_source: Source::Unseen,
+            axis: [0.0; 2],
+            paper: (0.0, Source::Unseen),
+        }
+    }
 }
 
 impl MaterialStats {
-    fn add(&mut self, d: &[f32; 4]) {
+    fn add(&mut self, d: &[f32; 4], source: Source) {
         self.count += 1;
+        self.first_source = self.first_source.min(source);
         let Some([dudx, dvdx, dudy, dvdy]) = finite(d) else {
             return;
         };
@@ -138,55 +198,55 @@ impl MaterialStats {
                 *axis = axis.max(1.0 / m);
             }
         }
-        self.paper = self.paper.max(1.0 / dudx.abs().max(dvdy.abs()));
+        self.paper = larger(self.paper, (1.0 / dudx.abs().max(dvdy.abs()), source));
     }
 
     fn merge(&mut self, other: &Self) {
         self.count += other.count;
+        self.first_source = self.first_source.min(other.first_source);
         self.axis = [0, 1].map(|k| self.axis[k].max(other.axis[k]));
-        self.paper = self.paper.max(other.paper);
+        self.paper = larger(self.paper, other.paper);
     }
 }
 
-/// The pixels of all frames that show an object, with that object's material.
+/// The footprints of one view that show an object, with that object's material.
 struct VisiblePixels<'a> {
-    frames: &'a [Frame],
+    view: &'a [Footprints],
     /// Indexed by the id target's value: object index + 1, 0 for background.
     material_of: Vec<Option<usize>>,
 }
 
-/// Pixels per parallel work item.
+/// Footprints per parallel work item.
 const CHUNK: usize = 1 << 14;
 
 impl<'a> VisiblePixels<'a> {
-    fn new(scene: &Scene, frames: &'a [Frame]) -> Self {
+    fn new(scene: &Scene, view: &'a [Footprints]) -> Self {
         let material_of = std::iter::once(None)
             .chain(scene.objects.iter().map(|o| Some(o.material)))
             .collect();
-        Self {
-            frames,
-            material_of,
-        }
+        Self { view, material_of }
     }
 
-    /// Folds `step(acc, material, derivatives)` over every visible pixel, in parallel chunks.
+    /// Folds `step(acc, material, derivatives, source)` over every footprint, in parallel
+    /// chunks.
     fn fold<A: Send>(
         &self,
         init: impl Fn() -> A + Sync + Send,
-        step: impl Fn(&mut A, usize, &[f32; 4]) + Sync + Send,
+        step: impl Fn(&mut A, usize, &[f32; 4], Source) + Sync + Send,
         merge: impl Fn(A, A) -> A + Sync + Send,
     ) -> A {
-        self.frames
+        self.view
             .par_iter()
             .flat_map(|f| {
                 f.ids
                     .par_chunks(CHUNK)
                     .zip(f.uv_derivatives.par_chunks(CHUNK))
+                    .map(move |chunk| (chunk, f.source))
             })
-            .fold(&init, |mut acc, (ids, derivatives)| {
+            .fold(&init, |mut acc, ((ids, derivatives), source)| {
                 for (id, d) in ids.iter().zip(derivatives) {
                     if let Some(&Some(m)) = self.material_of.get(id[0] as usize) {
-                        step(&mut acc, m, d);
+                        step(&mut acc, m, d, source);
                     }
                 }
                 acc

@@ -6,7 +6,7 @@
 //! *fine* differences inside each 2x2 pixel quad (`dpdxFine`/`dpdyFine`), with the quad's helper
 //! pixels extrapolating the triangle's plane equations exactly as GPU helper invocations do.
 
-use super::draw::{DrawList, Vertex};
+use super::draw::Vertex;
 use super::frame::{jacobian_singular_values, Frame};
 use glam::{Mat4, Vec2, Vec4};
 use rayon::prelude::*;
@@ -27,23 +27,28 @@ struct ScreenTriangle {
     /// Attributes divided by w per corner (perspective-correct interpolation).
     attr_over_w: [[f32; ATTRS]; 3],
     /// 1 / (twice the signed area), orientation normalized to positive.
-    inv_area: f32,
+    inv_area: f64,
     ids: [u32; 2],
     rows: (u32, u32),
     cols: (u32, u32),
 }
 
-/// Rasterizes `list` as seen through `view_proj` into a `width x height` frame.
+/// A depth buffer as the rasterizer keeps it: `width * height` values of z/w, 1 farthest.
+pub fn clear_depth(width: u32, height: u32) -> Vec<f32> {
+    vec![1.0; (width * height) as usize]
+}
+
+/// Rasterizes the triangles of `vertices` as seen through `view_proj` into a `width x height`
+/// frame, depth-tested against (and updating) `depth`, which a second pass reuses.
 /// `pixel_scale` is `R_rast / R_rend` per axis (see [`Frame`]).
 pub fn rasterize(
-    list: &DrawList,
+    vertices: &[Vertex],
     view_proj: Mat4,
-    width: u32,
-    height: u32,
+    [width, height]: [u32; 2],
     pixel_scale: Vec2,
+    depth: &mut [f32],
 ) -> Frame {
-    let triangles: Vec<ScreenTriangle> = list
-        .vertices
+    let triangles: Vec<ScreenTriangle> = vertices
         .par_chunks_exact(3)
         .flat_map_iter(|tri| setup_triangle(tri, view_proj, width, height))
         .collect();
@@ -61,10 +66,10 @@ pub fn rasterize(
         .par_chunks_mut(band_len)
         .zip(frame.uv_derivatives.par_chunks_mut(band_len))
         .zip(frame.world_footprint.par_chunks_mut(band_len))
+        .zip(depth.par_chunks_mut(band_len))
         .zip(bins.par_iter())
         .enumerate()
-        .for_each(|(band, (((ids, duv), dpos), bin))| {
-            let mut depth = vec![f32::INFINITY; ids.len()];
+        .for_each(|(band, ((((ids, duv), dpos), depth), bin))| {
             let first_row = band as u32 * BAND_ROWS;
             let last_row = (first_row + BAND_ROWS).min(height) - 1;
             for &t in bin {
@@ -168,7 +173,7 @@ fn screen_triangle(
             (0.5 - ndc.y * 0.5) * height as f32,
         )
     };
-    let mut xy = [to_screen(&c[0]), to_screen(&c[1]), to_screen(&c[2])];
+    let mut xy = [to_screen(&c[0]), to_screen(&c[1]), to_screen(&c[2])].map(snap);
     let mut area = edge(xy[0], xy[1], xy[2]);
     if !(area.is_finite() && area != 0.0) {
         return None;
@@ -202,9 +207,21 @@ fn screen_triangle(
     })
 }
 
+/// Sub-pixel precision of screen positions, as on GPUs (8 bits, lavapipe's): vertices snap to
+/// multiples of 1/256 pixel.
+const SUBPIXEL: f32 = 256.0;
+
+fn snap(p: Vec2) -> Vec2 {
+    (p * SUBPIXEL).round() / SUBPIXEL
+}
+
 /// Twice the signed area of (a, b, p); positive when p is left of a->b in y-down pixels.
-fn edge(a: Vec2, b: Vec2, p: Vec2) -> f32 {
-    (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)
+/// On snapped positions within 2^17 pixels of the origin this is exact in f64, so `edge(a, b, p)`
+/// is exactly `-edge(b, a, p)` and a pixel centre on an edge shared by two triangles is
+/// decided the same way for both (f32 left cracks along diagonals).
+fn edge(a: Vec2, b: Vec2, p: Vec2) -> f64 {
+    let [ax, ay, bx, by, px, py] = [a.x, a.y, b.x, b.y, p.x, p.y].map(f64::from);
+    (bx - ax) * (py - ay) - (by - ay) * (px - ax)
 }
 
 /// Whether an edge function of exactly zero counts as inside: true for one of the two
@@ -219,9 +236,9 @@ impl ScreenTriangle {
     fn barycentric(&self, p: Vec2) -> [f32; 3] {
         let [a, b, c] = self.xy;
         [
-            edge(b, c, p) * self.inv_area,
-            edge(c, a, p) * self.inv_area,
-            edge(a, b, p) * self.inv_area,
+            (edge(b, c, p) * self.inv_area) as f32,
+            (edge(c, a, p) * self.inv_area) as f32,
+            (edge(a, b, p) * self.inv_area) as f32,
         ]
     }
 

@@ -35,49 +35,72 @@ impl Vertex {
     }
 }
 
+/// Opaque objects come first and transparent ones after them, so that the two passes (see
+/// [`super::Backend::run`]) draw two contiguous ranges.
 #[derive(Debug, Clone, Default)]
 pub struct DrawList {
     /// Three per triangle.
     pub vertices: Vec<Vertex>,
+    /// Vertices of opaque objects: `vertices[..opaque]`; the rest are transparent.
+    pub opaque: usize,
 }
 
 impl DrawList {
     pub fn from_scene(scene: &Scene) -> Self {
-        let mut vertices = Vec::new();
-        for (index, object) in scene.objects.iter().enumerate() {
-            let material = &scene.materials[object.material];
-            let uv_of = uv_mapper(material.uv_transform);
-            let id = index as u32 + 1;
-            let proxy;
-            let (mesh, regions) = match &object.geometry {
-                Geometry::Mesh(m) => (m, None),
-                Geometry::Terrain(t) => {
-                    proxy = t.proxy_mesh();
-                    (&proxy.0, Some(&proxy.1))
-                }
-            };
-            vertices.reserve(mesh.triangles.len() * 3);
-            for (t, tri) in mesh.triangles.iter().enumerate() {
-                let region = regions.map_or(0, |r| r[t]);
-                for &v in tri {
-                    let uv = mesh
-                        .uvs
-                        .as_ref()
-                        .map_or(Vec2::ZERO, |uvs| uv_of(uvs[v as usize]));
-                    vertices.push(Vertex {
-                        position: mesh.positions[v as usize].to_array(),
-                        uv: uv.to_array(),
-                        object: id,
-                        region,
-                    });
+        let mut list = Self::default();
+        for transparent in [false, true] {
+            for (index, object) in scene.objects.iter().enumerate() {
+                if scene.materials[object.material].transparent == transparent {
+                    list.push_object(scene, index);
                 }
             }
+            if !transparent {
+                list.opaque = list.vertices.len();
+            }
         }
-        Self { vertices }
+        list
+    }
+
+    fn push_object(&mut self, scene: &Scene, index: usize) {
+        let object = &scene.objects[index];
+        let uv_of = uv_mapper(scene.materials[object.material].uv_transform);
+        let id = index as u32 + 1;
+        let proxy;
+        let (mesh, regions) = match &object.geometry {
+            Geometry::Mesh(m) => (m, None),
+            Geometry::Terrain(t) => {
+                proxy = t.proxy_mesh();
+                (&proxy.0, Some(&proxy.1))
+            }
+        };
+        self.vertices.reserve(mesh.triangles.len() * 3);
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            let region = regions.map_or(0, |r| r[t]);
+            for &v in tri {
+                let uv = mesh
+                    .uvs
+                    .as_ref()
+                    .map_or(Vec2::ZERO, |uvs| uv_of(uvs[v as usize]));
+                self.vertices.push(Vertex {
+                    position: mesh.positions[v as usize].to_array(),
+                    uv: uv.to_array(),
+                    object: id,
+                    region,
+                });
+            }
+        }
     }
 
     pub fn triangle_count(&self) -> usize {
         self.vertices.len() / 3
+    }
+
+    pub fn opaque_vertices(&self) -> &[Vertex] {
+        &self.vertices[..self.opaque]
+    }
+
+    pub fn transparent_vertices(&self) -> &[Vertex] {
+        &self.vertices[self.opaque..]
     }
 }
 

@@ -1,4 +1,5 @@
-//! The wgpu prepass: headless, one render pass into three colour targets plus depth.
+//! The wgpu prepass: headless, one render pass into three colour targets plus depth, and a
+//! second one for transparent objects into three more against the same depth.
 //!
 //! Target budget: Rg32Uint (8 B) + Rgba32Float (16 B) + Rg32Float (8 B) = 32 B per sample, exactly
 //! wgpu's default `max_color_attachment_bytes_per_sample`, so the pass runs on any adapter without
@@ -211,16 +212,17 @@ impl GpuPrepass {
         })
     }
 
-    /// Draws `list` through `view_proj` at `width x height`, timing upload, raster and readback.
+    /// Draws `list` through `view_proj` at `size`, timing upload, raster and readback: the
+    /// opaque range into one frame, then, when there is one, the transparent range into a
+    /// second frame against the opaque pass's depth (see [`super::Backend::run`]).
     pub fn rasterize(
         &self,
         list: &DrawList,
         view_proj: Mat4,
-        width: u32,
-        height: u32,
+        size: [u32; 2],
         pixel_scale: Vec2,
         timings: &mut StageTimings,
-    ) -> Result<Frame> {
+    ) -> Result<(Frame, Option<Frame>)> {
         let device = &self.context.device;
         let start = Instant::now();
         let max_buffer = device.limits().max_buffer_size;
@@ -256,34 +258,23 @@ impl GpuPrepass {
                 usage: wgpu::BufferUsages::VERTEX,
             })
         });
-        let target = |format, label| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
-        };
-        let ids = target(ID_FORMAT, "ids");
-        let uvs = target(UV_FORMAT, "uv derivatives");
-        let world = target(WORLD_FORMAT, "world footprint");
-        let depth = target(DEPTH_FORMAT, "depth");
-        let views = [&ids, &uvs, &world].map(|t| t.create_view(&Default::default()));
+        let has_transparent = list.vertices.len() > list.opaque;
+        let opaque = Targets::new(device, size);
+        let transparent = has_transparent.then(|| Targets::new(device, size));
+        let depth = target_texture(device, size, DEPTH_FORMAT, "depth");
         let depth_view = depth.create_view(&Default::default());
         timings.setup_ms += elapsed_ms(start);
 
         let start = Instant::now();
         let mut encoder = device.create_command_encoder(&Default::default());
-        {
-            let attachment = |view| {
+        let passes = [
+            Some((&opaque, 0..list.opaque, wgpu::LoadOp::Clear(1.0))),
+            transparent
+                .as_ref()
+                .map(|t| (t, list.opaque..list.vertices.len(), wgpu::LoadOp::Load)),
+        ];
+        for (targets, range, depth_load) in passes.into_iter().flatten() {
+            let attachments = targets.views.each_ref().map(|view| {
                 Some(wgpu::RenderPassColorAttachment {
                     view,
                     depth_slice: None,
@@ -293,19 +284,15 @@ impl GpuPrepass {
                         store: wgpu::StoreOp::Store,
                     },
                 })
-            };
+            });
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("prepass"),
-                color_attachments: &[
-                    attachment(&views[0]),
-                    attachment(&views[1]),
-                    attachment(&views[2]),
-                ],
+                color_attachments: &attachments,
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &depth_view,
                     depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
+                        load: depth_load,
+                        store: wgpu::StoreOp::Store,
                     }),
                     stencil_ops: None,
                 }),
@@ -313,11 +300,11 @@ impl GpuPrepass {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let Some(vertices) = &vertices {
+            if let (Some(vertices), false) = (&vertices, range.is_empty()) {
                 pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &bind_group, &[]);
                 pass.set_vertex_buffer(0, vertices.slice(..));
-                pass.draw(0..list.vertices.len() as u32, 0..1);
+                pass.draw(range.start as u32..range.end as u32, 0..1);
             }
         }
         self.context.queue.submit([encoder.finish()]);
@@ -327,16 +314,66 @@ impl GpuPrepass {
         timings.raster_ms += elapsed_ms(start);
 
         let start = Instant::now();
-        let frame = Frame {
+        let opaque = opaque.read(&self.context, size)?;
+        let transparent = transparent
+            .map(|t| t.read(&self.context, size))
+            .transpose()?;
+        timings.readback_ms += elapsed_ms(start);
+        Ok((opaque, transparent))
+    }
+}
+
+/// The three colour targets of one pass: ids, UV derivatives, world footprint.
+struct Targets {
+    textures: [wgpu::Texture; 3],
+    views: [wgpu::TextureView; 3],
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, size: [u32; 2]) -> Self {
+        let textures = [
+            (ID_FORMAT, "ids"),
+            (UV_FORMAT, "uv derivatives"),
+            (WORLD_FORMAT, "world footprint"),
+        ]
+        .map(|(format, label)| target_texture(device, size, format, label));
+        let views = textures
+            .each_ref()
+            .map(|t| t.create_view(&Default::default()));
+        Self { textures, views }
+    }
+
+    fn read(&self, context: &GpuContext, [width, height]: [u32; 2]) -> Result<Frame> {
+        Ok(Frame {
             width,
             height,
-            ids: self.context.read_texture(&ids, 0)?,
-            uv_derivatives: self.context.read_texture(&uvs, 0)?,
-            world_footprint: self.context.read_texture(&world, 0)?,
-        };
-        timings.readback_ms += elapsed_ms(start);
-        Ok(frame)
+            ids: context.read_texture(&self.textures[0], 0)?,
+            uv_derivatives: context.read_texture(&self.textures[1], 0)?,
+            world_footprint: context.read_texture(&self.textures[2], 0)?,
+        })
     }
+}
+
+fn target_texture(
+    device: &wgpu::Device,
+    [width, height]: [u32; 2],
+    format: wgpu::TextureFormat,
+    label: &str,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
 }
 
 pub(crate) fn elapsed_ms(start: Instant) -> f64 {

@@ -1,18 +1,25 @@
-//! The rasterization prepass: draw the scene once per camera at the raster resolution and keep,
-//! per pixel, what is visible and its screen-space derivatives.
+//! The rasterization prepass: draw the scene once per camera at the raster resolution (plus a
+//! guard band) and keep, per pixel, what is visible and its screen-space derivatives; opaque
+//! objects first, transparent ones in a second pass against the opaque depth; then trace or
+//! estimate what the view's mirrors show. Everything ends as [`Footprints`].
 
 pub mod cpu;
 mod draw;
+mod footprints;
 mod frame;
 pub mod gpu;
+mod reflect;
 
 pub use draw::{uv_mapper, DrawList, Vertex};
+pub use footprints::{split_by_glass, Footprints, Source};
 pub use frame::{jacobian_singular_values, Frame};
+pub use reflect::{object_extents, ObjectExtent};
 
-use crate::scene::Scene;
+use crate::scene::{Resolution, Scene};
 use anyhow::Result;
 use glam::Vec2;
 use gpu::{elapsed_ms, GpuPrepass};
+use reflect::{Reflections, ViewRays};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -43,18 +50,50 @@ pub struct StageTimings {
     pub raster_ms: f64,
     /// Copying the targets back to the host (GPU only).
     pub readback_ms: f64,
+    /// Sorting pixels by glass and planning reflections (building the BVH, tracing rays).
+    pub trace_ms: f64,
 }
 
 impl StageTimings {
     pub fn total_ms(&self) -> f64 {
-        self.device_ms + self.setup_ms + self.raster_ms + self.readback_ms
+        self.device_ms + self.setup_ms + self.raster_ms + self.readback_ms + self.trace_ms
     }
 }
 
-/// One frame per camera, in scene order.
+/// Per view, in scene camera order, the footprints it observed (direct, through glass,
+/// reflected).
 pub struct PrepassOutput {
-    pub frames: Vec<Frame>,
+    pub views: Vec<Vec<Footprints>>,
     pub timings: StageTimings,
+    /// Rays cast against the scene's BVH to plan reflections.
+    pub traced_rays: u64,
+}
+
+/// The raster with its guard band: `size` pixels at the angle per pixel of the unpadded
+/// raster, `widen` times the image per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuardBand {
+    pub size: [u32; 2],
+    pub widen: Vec2,
+}
+
+impl GuardBand {
+    /// `fraction` of the raster's width (height) added on the left and right (top and bottom),
+    /// rounded to whole pixels.
+    pub fn new(raster: Resolution, fraction: f32) -> Self {
+        let pad = |n: u32| (fraction as f64 * n as f64).round() as u32;
+        let size = [
+            raster.width + 2 * pad(raster.width),
+            raster.height + 2 * pad(raster.height),
+        ];
+        Self {
+            size,
+            widen: Vec2::new(
+                size[0] as f32 / raster.width as f32,
+                size[1] as f32 / raster.height as f32,
+            ),
+        }
+    }
 }
 
 impl Backend {
@@ -92,40 +131,64 @@ impl Backend {
         }
     }
 
-    /// Runs the prepass of `scene`: one frame per camera.
+    /// Runs the prepass of `scene`: per camera, both raster passes and the reflections.
     pub fn run(&self, scene: &Scene) -> Result<PrepassOutput> {
         let mut timings = StageTimings::default();
         let start = Instant::now();
         let list = DrawList::from_scene(scene);
         timings.setup_ms += elapsed_ms(start);
         let (raster, render) = (scene.raster, scene.render);
+        let band = GuardBand::new(raster, scene.plan.guard_band);
         let pixel_scale = Vec2::new(
             raster.width as f32 / render.width as f32,
             raster.height as f32 / render.height as f32,
         );
         let aspect = render.width as f32 / render.height as f32;
-        let mut frames = Vec::with_capacity(scene.cameras.len());
+        let mut reflections = Reflections::new(scene);
+        let mut views = Vec::with_capacity(scene.cameras.len());
         for camera in &scene.cameras {
-            let view_proj = camera.view_proj(aspect);
-            let frame = match self {
-                Backend::Gpu(gpu) => gpu.rasterize(
-                    &list,
-                    view_proj,
-                    raster.width,
-                    raster.height,
-                    pixel_scale,
-                    &mut timings,
-                )?,
+            let view_proj = camera.widened_view_proj(aspect, band.widen);
+            let (opaque, transparent) = match self {
+                Backend::Gpu(gpu) => {
+                    gpu.rasterize(&list, view_proj, band.size, pixel_scale, &mut timings)?
+                }
                 Backend::Cpu => {
                     let start = Instant::now();
-                    let frame =
-                        cpu::rasterize(&list, view_proj, raster.width, raster.height, pixel_scale);
+                    let [w, h] = band.size;
+                    let mut depth = cpu::clear_depth(w, h);
+                    let draw = |vertices, depth: &mut [f32]| {
+                        cpu::rasterize(vertices, view_proj, band.size, pixel_scale, depth)
+                    };
+                    let opaque = draw(list.opaque_vertices(), &mut depth);
+                    let transparent = (!list.transparent_vertices().is_empty())
+                        .then(|| draw(list.transparent_vertices(), &mut depth));
                     timings.raster_ms += elapsed_ms(start);
-                    frame
+                    (opaque, transparent)
                 }
             };
-            frames.push(frame);
+            let start = Instant::now();
+            let blur = scene.plan.transparency.refraction_blur;
+            let mut footprints = Vec::from(split_by_glass(&opaque, transparent.as_ref(), blur));
+            let frames: Vec<&Frame> = std::iter::once(&opaque).chain(&transparent).collect();
+            let rays = ViewRays {
+                eye: camera.eye,
+                near: camera.near,
+                inverse_view_proj: view_proj.inverse(),
+                size: band.size,
+                rendered_pixel_ndc: Vec2::new(
+                    2.0 * pixel_scale.x / band.size[0] as f32,
+                    2.0 * pixel_scale.y / band.size[1] as f32,
+                ),
+            };
+            let reflected = reflections.footprints(&frames, &footprints, &rays);
+            footprints.push(reflected);
+            timings.trace_ms += elapsed_ms(start);
+            views.push(footprints);
         }
-        Ok(PrepassOutput { frames, timings })
+        Ok(PrepassOutput {
+            views,
+            timings,
+            traced_rays: reflections.rays,
+        })
     }
 }

@@ -1,7 +1,7 @@
 //! Pinhole cameras and their wgpu-convention projection (clip z in [0, 1]).
 
 use anyhow::{bail, Result};
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
@@ -50,11 +50,18 @@ impl Camera {
 
     /// World to clip space for an image of the given aspect (width / height).
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        self.widened_view_proj(aspect, Vec2::ONE)
+    }
+
+    /// World to clip space for the image widened by `widen` per axis (the ratio of the widened
+    /// to the original image size, at the same angle per pixel): the guard band's projection.
+    pub fn widened_view_proj(&self, aspect: f32, widen: Vec2) -> Mat4 {
         // wgpu's NDC is y-up with z in [0, 1]: the DirectX convention.
         let view = glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up);
+        let tan_half = (self.fov_y_deg.to_radians() * 0.5).tan() * widen.y;
         let proj = glam::camera::rh::proj::directx::perspective(
-            self.fov_y_deg.to_radians(),
-            aspect,
+            2.0 * tan_half.atan(),
+            aspect * widen.x / widen.y,
             self.near,
             self.far,
         );

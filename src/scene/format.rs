@@ -13,7 +13,11 @@ pub struct SceneFile {
     /// Resolution of the prepass; default: `render` scaled so its long side is 512.
     #[serde(default)]
     pub raster: Option<Resolution>,
+    #[serde(default)]
     pub cameras: Vec<CameraFile>,
+    /// An animated camera, sampled into views after `cameras`.
+    #[serde(default)]
+    pub camera_path: Option<CameraPathFile>,
     #[serde(default)]
     pub textures: Vec<TextureFile>,
     pub materials: Vec<MaterialFile>,
@@ -39,6 +43,32 @@ pub struct CameraFile {
     #[serde(default = "default_up")]
     pub up: [f32; 3],
     /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+    #[serde(default = "default_near")]
+    pub near: f32,
+    #[serde(default = "default_far")]
+    pub far: f32,
+}
+
+/// Keyframes at increasing times, sampled at `samples` evenly spaced times from the first
+/// keyframe's to the last's (both included); eye, target, up, field of view and clip planes
+/// interpolate linearly between the keyframes around each time.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraPathFile {
+    pub keyframes: Vec<KeyframeFile>,
+    pub samples: u32,
+}
+
+/// A camera at a time on a [`CameraPathFile`] (the fields of a camera, plus `time`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct KeyframeFile {
+    pub time: f32,
+    pub eye: [f32; 3],
+    pub target: [f32; 3],
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
     pub fov_y_deg: f32,
     #[serde(default = "default_near")]
     pub near: f32,
@@ -262,6 +292,60 @@ pub struct PlanSettings {
     /// Side of the square that a procedural texture is baked at without a plan (the reference).
     pub procedural_reference_size: u32,
     pub subdivision: SubdivisionSettings,
+    pub reflections: ReflectionSettings,
+    pub transparency: TransparencySettings,
+    /// Margin drawn around every view's frustum, as a fraction of the image's width and height
+    /// added on each side: geometry that far off-screen is planned as if it were on screen (like
+    /// Arnold's frustum padding). Default 0.05.
+    pub guard_band: f32,
+}
+
+/// How objects seen only in mirrors are planned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReflectionPolicy {
+    /// The paper's: an object no view sees directly, while some mirror is visible, gets the
+    /// detail it would need if it filled the screen.
+    ScreenCap,
+    /// The paper's: such an object gets the detail of the largest visible mirror's finest pixel.
+    LargestMirror,
+    /// Trace reflected rays from the prepass pixels of reflective materials (default).
+    #[default]
+    Traced,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReflectionSettings {
+    pub policy: ReflectionPolicy,
+    /// Mirror bounces a traced ray may take (policy `traced`), at least 1.
+    pub max_bounces: u32,
+}
+
+impl Default for ReflectionSettings {
+    fn default() -> Self {
+        Self {
+            policy: ReflectionPolicy::default(),
+            max_bounces: 4,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TransparencySettings {
+    /// How much a transparent surface blurs what is seen through it, as a footprint factor of at
+    /// least 1: 1 is clear glass (what lies behind needs its full detail), 2 halves the
+    /// resolution textures behind it need.
+    pub refraction_blur: f32,
+}
+
+impl Default for TransparencySettings {
+    fn default() -> Self {
+        Self {
+            refraction_blur: 1.0,
+        }
+    }
 }
 
 /// How a region's subdivision level is chosen.
@@ -311,6 +395,9 @@ impl Default for PlanSettings {
             unseen: UnseenPolicy::default(),
             procedural_reference_size: 4096,
             subdivision: SubdivisionSettings::default(),
+            reflections: ReflectionSettings::default(),
+            transparency: TransparencySettings::default(),
+            guard_band: 0.05,
         }
     }
 }

@@ -1,6 +1,9 @@
 //! Reading a scene file: parse, resolve paths against the scene's folder, validate references.
 
-use super::format::{ObjectFile, SceneFile, TextureFile, TransformFile};
+use super::format::{
+    CameraPathFile, KeyframeFile, ObjectFile, ReflectionPolicy, SceneFile, TextureFile,
+    TransformFile,
+};
 use super::{
     Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
 };
@@ -33,29 +36,7 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
         }
         None => default_raster(file.render),
     };
-    if file.cameras.is_empty() {
-        bail!("no cameras: a plan needs at least one view");
-    }
-    let cameras = file
-        .cameras
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let camera = Camera {
-                eye: c.eye.into(),
-                target: c.target.into(),
-                up: c.up.into(),
-                fov_y_deg: c.fov_y_deg,
-                near: c.near,
-                far: c.far,
-            };
-            let what = match &c.name {
-                Some(n) => format!("camera {n:?}"),
-                None => format!("camera {}", i + 1),
-            };
-            camera.validate(&what).map(|_| camera)
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let (cameras, camera_names) = resolve_cameras(&file)?;
     let textures = file
         .textures
         .iter()
@@ -119,11 +100,105 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
         render: file.render,
         raster,
         cameras,
+        camera_names,
         textures,
         materials,
         objects,
         plan: file.plan,
     })
+}
+
+/// Every view of the scene with its name: the listed cameras, then the path's samples.
+fn resolve_cameras(file: &SceneFile) -> Result<(Vec<Camera>, Vec<String>)> {
+    let mut views = Vec::new();
+    for (i, c) in file.cameras.iter().enumerate() {
+        let camera = Camera {
+            eye: c.eye.into(),
+            target: c.target.into(),
+            up: c.up.into(),
+            fov_y_deg: c.fov_y_deg,
+            near: c.near,
+            far: c.far,
+        };
+        let name = match &c.name {
+            Some(n) => n.clone(),
+            None => format!("camera {}", i + 1),
+        };
+        camera.validate(&format!("camera {name:?}"))?;
+        views.push((camera, name));
+    }
+    if let Some(path) = &file.camera_path {
+        views.extend(sample_camera_path(path)?);
+    }
+    if views.is_empty() {
+        bail!("no cameras: a plan needs at least one view (\"cameras\" or \"camera_path\")");
+    }
+    Ok(views.into_iter().unzip())
+}
+
+/// The path's `samples` views, evenly spaced in time over its keyframes.
+fn sample_camera_path(path: &CameraPathFile) -> Result<Vec<(Camera, String)>> {
+    let keys = &path.keyframes;
+    if keys.is_empty() {
+        bail!("camera_path: needs at least one keyframe");
+    }
+    if path.samples == 0 || path.samples > 10_000 {
+        bail!(
+            "camera_path: samples must be between 1 and 10000, got {}",
+            path.samples
+        );
+    }
+    let camera_of = |k: &KeyframeFile| Camera {
+        eye: k.eye.into(),
+        target: k.target.into(),
+        up: k.up.into(),
+        fov_y_deg: k.fov_y_deg,
+        near: k.near,
+        far: k.far,
+    };
+    for (i, k) in keys.iter().enumerate() {
+        if !k.time.is_finite() || (i > 0 && k.time <= keys[i - 1].time) {
+            bail!(
+                "camera_path: keyframe {} time {} must be finite and later than the one before",
+                i + 1,
+                k.time
+            );
+        }
+        camera_of(k).validate(&format!("camera_path keyframe {}", i + 1))?;
+    }
+    let (first, last) = (keys[0].time, keys[keys.len() - 1].time);
+    (0..path.samples)
+        .map(|s| {
+            let f = if path.samples == 1 {
+                0.0
+            } else {
+                s as f32 / (path.samples - 1) as f32
+            };
+            let time = first + (last - first) * f;
+            let next = keys
+                .partition_point(|k| k.time <= time)
+                .clamp(1, keys.len());
+            let (a, b) = (&keys[next - 1], &keys[next.min(keys.len() - 1)]);
+            let w = if b.time > a.time {
+                ((time - a.time) / (b.time - a.time)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (ca, cb) = (camera_of(a), camera_of(b));
+            let lerp = |x: f32, y: f32| x + (y - x) * w;
+            let camera = Camera {
+                eye: ca.eye.lerp(cb.eye, w),
+                target: ca.target.lerp(cb.target, w),
+                up: ca.up.lerp(cb.up, w),
+                fov_y_deg: lerp(ca.fov_y_deg, cb.fov_y_deg),
+                near: lerp(ca.near, cb.near),
+                far: lerp(ca.far, cb.far),
+            };
+            let name = format!("path {time:.3} s");
+            camera.validate(&format!("camera_path at {time} s"))?;
+            Ok((camera, name))
+        })
+        .collect()
 }
 
 fn check_resolution(r: Resolution, what: &str) -> Result<()> {
@@ -175,6 +250,28 @@ fn check_plan_settings(file: &SceneFile) -> Result<()> {
             "plan.subdivision: need min_level <= max_level <= 30, got {} and {}",
             sub.min_level,
             sub.max_level
+        );
+    }
+    let r = &p.reflections;
+    if r.policy == ReflectionPolicy::Traced && r.max_bounces == 0 {
+        bail!("plan.reflections.max_bounces is 0, but policy \"traced\" needs at least one bounce (use policy \"screen-cap\" to plan reflections without tracing)");
+    }
+    if r.max_bounces > 64 {
+        bail!(
+            "plan.reflections.max_bounces must be at most 64, got {}",
+            r.max_bounces
+        );
+    }
+    let blur = p.transparency.refraction_blur;
+    if !(blur.is_finite() && blur >= 1.0) {
+        bail!(
+            "plan.transparency.refraction_blur must be a finite factor of at least 1, got {blur}"
+        );
+    }
+    if !(p.guard_band.is_finite() && (0.0..=1.0).contains(&p.guard_band)) {
+        bail!(
+            "plan.guard_band must be between 0 and 1 (a fraction of the image per side), got {}",
+            p.guard_band
         );
     }
     if let Some((usage, bias)) = p.usage_bias.iter().find(|(_, b)| b.abs() > 16) {

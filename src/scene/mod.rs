@@ -2,15 +2,17 @@
 
 mod camera;
 mod format;
+mod geometry;
 mod load;
 mod mesh;
 
 pub use crate::terrain::{HeightMap, Terrain};
 pub use camera::Camera;
 pub use format::{
-    Formula, LevelMetric, PlanSettings, Resolution, SceneFile, SubdivisionSettings, TextureUsage,
-    UnseenPolicy, UvTransform,
+    Formula, LevelMetric, PlanSettings, ReflectionPolicy, ReflectionSettings, Resolution,
+    SceneFile, SubdivisionSettings, TextureUsage, TransparencySettings, UnseenPolicy, UvTransform,
 };
+pub use geometry::{Hit, SceneGeometry, TriangleShading};
 pub use load::load_scene;
 pub use mesh::TriMesh;
 
@@ -23,7 +25,10 @@ pub struct Scene {
     pub path: PathBuf,
     pub render: Resolution,
     pub raster: Resolution,
+    /// Every view: the scene's cameras, then the samples of its camera path.
     pub cameras: Vec<Camera>,
+    /// One per camera, for reports ("camera 1", "path 0.50 s", or the camera's own name).
+    pub camera_names: Vec<String>,
     pub textures: Vec<Texture>,
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,

@@ -5,7 +5,7 @@
 //! once per backend and reported apart: it is a per-process cost, not a per-view one.
 
 use super::{median, progress};
-use crate::cli::plan::plan_loaded;
+use crate::cli::plan::{plan_loaded, PlanRun};
 use crate::lod::Stages;
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Geometry, Object, Resolution, Scene, TriMesh};
@@ -60,7 +60,7 @@ pub(super) fn run(runs: usize) -> Result<PrepassReport> {
         progress.set_message(format!("{name}, {long}, {}", backend.name()));
         let mut samples = Vec::with_capacity(runs);
         for run in 0..=runs {
-            let plan = plan_loaded(&scene, backend, None, 0.0, false)?;
+            let plan = plan_loaded(&scene, backend, &PlanRun::default())?;
             progress.inc(1);
             if run > 0 {
                 samples.push(plan.prepass.stages); // run 0 warms caches and shader compilers
@@ -133,6 +133,7 @@ fn median_stages(samples: &[Stages]) -> Stages {
         setup_ms: of(|s| s.setup_ms),
         raster_ms: of(|s| s.raster_ms),
         readback_ms: of(|s| s.readback_ms),
+        trace_ms: of(|s| s.trace_ms),
         reduce_ms: of(|s| s.reduce_ms),
     }
 }

@@ -1,9 +1,10 @@
-//! The scene as the evaluation renderer sees it: every object's triangles in world space (terrain
-//! as a baked mesh), their shading attributes, and an `obvhs` CWBVH over all of them.
+//! The scene as ray tracers see it: every object's triangles in world space, their shading
+//! attributes, and an `obvhs` CWBVH over all of them. The evaluation renderer builds it with
+//! baked terrain meshes; the prepass's reflection tracing with the terrain proxies it rasterizes.
 
+use super::{Geometry, Scene, TriMesh};
 use crate::meshio::area_weighted_normals;
 use crate::prepass::uv_mapper;
-use crate::scene::{Geometry, Scene};
 use crate::terrain::TerrainMesh;
 use anyhow::{bail, Result};
 use glam::{Vec2, Vec3};
@@ -16,6 +17,8 @@ use obvhs::BvhBuildParams;
 #[derive(Debug, Clone, Copy)]
 pub struct TriangleShading {
     pub object: u32,
+    /// Terrain region (0 for meshes and for baked terrain, whose regions nobody asks for).
+    pub region: u32,
     /// Unit geometric normal (counter-clockwise winding).
     pub normal: Vec3,
     pub corner_normals: [Vec3; 3],
@@ -59,21 +62,53 @@ impl SceneGeometry {
     /// Flattens `scene`; terrain objects take their mesh from `terrain_meshes[object]`, which
     /// must be `Some` for each of them (the compare loop bakes one per point).
     pub fn build(scene: &Scene, terrain_meshes: &[Option<&TerrainMesh>]) -> Result<Self> {
+        Self::flatten(scene, |index, object| {
+            match (&object.geometry, terrain_meshes.get(index)) {
+                (Geometry::Mesh(mesh), _) => Ok(ObjectTriangles::mesh(mesh)),
+                (Geometry::Terrain(_), Some(Some(baked))) => Ok(ObjectTriangles {
+                    mesh: std::borrow::Cow::Borrowed(&baked.mesh),
+                    normals: baked.normals.clone(),
+                    regions: None,
+                }),
+                (Geometry::Terrain(_), _) => {
+                    bail!("terrain {:?} has no baked mesh to render", object.name)
+                }
+            }
+        })
+    }
+
+    /// Flattens `scene` as the prepass draws it: terrain as its proxy mesh, with regions.
+    pub fn prepass_proxy(scene: &Scene) -> Self {
+        Self::flatten(scene, |_, object| {
+            Ok(match &object.geometry {
+                Geometry::Mesh(mesh) => ObjectTriangles::mesh(mesh),
+                Geometry::Terrain(terrain) => {
+                    let (mesh, regions) = terrain.proxy_mesh();
+                    ObjectTriangles {
+                        normals: area_weighted_normals(&mesh.positions, &mesh.triangles),
+                        mesh: std::borrow::Cow::Owned(mesh),
+                        regions: Some(regions),
+                    }
+                }
+            })
+        })
+        .expect("proxies always exist")
+    }
+
+    fn flatten<'s>(
+        scene: &'s Scene,
+        triangles_of: impl Fn(usize, &'s super::Object) -> Result<ObjectTriangles<'s>>,
+    ) -> Result<Self> {
         let mut triangles = Vec::new();
         let mut shading = Vec::new();
         for (index, object) in scene.objects.iter().enumerate() {
             let uv_of = uv_mapper(scene.materials[object.material].uv_transform);
-            let (mesh, normals) = match (&object.geometry, terrain_meshes.get(index)) {
-                (Geometry::Mesh(mesh), _) => (
-                    mesh,
-                    area_weighted_normals(&mesh.positions, &mesh.triangles),
-                ),
-                (Geometry::Terrain(_), Some(Some(baked))) => (&baked.mesh, baked.normals.clone()),
-                (Geometry::Terrain(_), _) => {
-                    bail!("terrain {:?} has no baked mesh to render", object.name)
-                }
-            };
-            for tri in &mesh.triangles {
+            let ObjectTriangles {
+                mesh,
+                normals,
+                regions,
+            } = triangles_of(index, object)?;
+            for (t, tri) in mesh.triangles.iter().enumerate() {
                 let p = tri.map(|v| mesh.positions[v as usize]);
                 let uvs = tri.map(|v| {
                     mesh.uvs
@@ -85,12 +120,10 @@ impl SceneGeometry {
                     v1: p[1].into(),
                     v2: p[2].into(),
                 });
-                shading.push(triangle_shading(
-                    index as u32,
-                    p,
-                    uvs,
-                    tri.map(|v| normals[v as usize]),
-                ));
+                let mut s =
+                    triangle_shading(index as u32, p, uvs, tri.map(|v| normals[v as usize]));
+                s.region = regions.as_ref().map_or(0, |r| r[t]);
+                shading.push(s);
             }
         }
         let bvh = build_cwbvh_from_tris(
@@ -107,6 +140,12 @@ impl SceneGeometry {
 
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
+    }
+
+    /// The corners of a triangle, world space.
+    pub fn triangle(&self, triangle: usize) -> [Vec3; 3] {
+        let t = &self.triangles[triangle];
+        [t.v0.into(), t.v1.into(), t.v2.into()]
     }
 
     pub fn shading(&self, triangle: usize) -> &TriangleShading {
@@ -137,6 +176,23 @@ impl SceneGeometry {
         !self.bvh.ray_traverse_miss(ray, |ray, id| {
             self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
         })
+    }
+}
+
+/// One object's triangles as [`SceneGeometry::flatten`] takes them.
+struct ObjectTriangles<'a> {
+    mesh: std::borrow::Cow<'a, TriMesh>,
+    normals: Vec<Vec3>,
+    regions: Option<Vec<u32>>,
+}
+
+impl<'a> ObjectTriangles<'a> {
+    fn mesh(mesh: &'a TriMesh) -> Self {
+        Self {
+            normals: area_weighted_normals(&mesh.positions, &mesh.triangles),
+            mesh: std::borrow::Cow::Borrowed(mesh),
+            regions: None,
+        }
     }
 }
 
@@ -180,6 +236,7 @@ fn triangle_shading(
     });
     TriangleShading {
         object,
+        region: 0,
         normal,
         corner_normals,
         uvs,

@@ -1,0 +1,95 @@
+//! Footprints: what every planning decision is made from. One footprint is one observation of a
+//! surface point: which object and region, the screen-space derivatives of its UV and the world
+//! length one rendered pixel spans there. Raster pixels are footprints; so are the hit points of
+//! rays traced through mirrors, so that both feed the same per-texture and per-region maxima.
+
+use super::Frame;
+use serde::{Deserialize, Serialize};
+
+/// Where the footprint that decided something was observed.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// Seen by a camera, with nothing transparent in front.
+    Direct,
+    /// Seen by a camera through a transparent surface.
+    Transparent,
+    /// Seen in a mirror: traced, or given by a reflection heuristic.
+    Reflection,
+    /// Not seen at all (only plans report this; no footprint has it).
+    #[default]
+    Unseen,
+}
+
+/// Footprints of one source, as parallel arrays (the layout the prepass targets read back in).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Footprints {
+    pub source: Source,
+    /// `[object index + 1, region]`; object 0 is background and is skipped by every consumer.
+    pub ids: Vec<[u32; 2]>,
+    /// `[du/dx, dv/dx, du/dy, dv/dy]` per rendered pixel, of the material-transformed UV.
+    pub uv_derivatives: Vec<[f32; 4]>,
+    /// `[min, max]` world length per rendered pixel (see [`Frame::world_footprint`]).
+    pub world_footprint: Vec<[f32; 2]>,
+}
+
+impl Footprints {
+    pub fn new(source: Source) -> Self {
+        Self {
+            source,
+            ..Self::default()
+        }
+    }
+
+    pub fn push(&mut self, ids: [u32; 2], uv_derivatives: [f32; 4], world_footprint: [f32; 2]) {
+        self.ids.push(ids);
+        self.uv_derivatives.push(uv_derivatives);
+        self.world_footprint.push(world_footprint);
+    }
+
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+}
+
+/// The footprints of one view's two raster passes. The transparent pass's pixels are the panes
+/// themselves, seen directly; opaque pixels with a pane in front are seen through glass, their
+/// footprints widened by `refraction_blur` (1: clear glass); the rest are direct.
+pub fn split_by_glass(
+    opaque: &Frame,
+    transparent: Option<&Frame>,
+    refraction_blur: f32,
+) -> [Footprints; 2] {
+    let mut direct = Footprints::new(Source::Direct);
+    let mut behind = Footprints::new(Source::Transparent);
+    for i in 0..opaque.ids.len() {
+        if opaque.ids[i][0] == 0 {
+            continue;
+        }
+        let covered = transparent.is_some_and(|t| t.ids[i][0] != 0);
+        let (set, widen) = if covered {
+            (&mut behind, refraction_blur)
+        } else {
+            (&mut direct, 1.0)
+        };
+        set.push(
+            opaque.ids[i],
+            opaque.uv_derivatives[i].map(|d| d * widen),
+            opaque.world_footprint[i].map(|w| w * widen),
+        );
+    }
+    if let Some(t) = transparent {
+        for i in 0..t.ids.len() {
+            if t.ids[i][0] != 0 {
+                direct.push(t.ids[i], t.uv_derivatives[i], t.world_footprint[i]);
+            }
+        }
+    }
+    [direct, behind]
+}

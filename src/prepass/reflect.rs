@@ -1,0 +1,355 @@
+//! Objects seen in mirrors: footprints for what a raster pass cannot see.
+//!
+//! Under `traced`, every prepass pixel of a reflective material sends a ray from the camera
+//! through its centre with four neighbours half a *rendered* pixel to each side (a finite-difference
+//! ray differential, Igehy 1999). The centre ray is traced against the scene's BVH (`obvhs`); the
+//! neighbours are carried to the plane of the triangle it hits and reflected about the normal
+//! interpolated there, so a curved mirror spreads them and a flat one does not. At every hit
+//! after a bounce the neighbours' UV and position differences are the footprint's derivatives,
+//! exactly what a raster pixel stores, and the next mirror bounces again, up to `max_bounces`.
+//! Mirrors are two-sided, as in the evaluation renderer: flipped normals reflect the same way.
+//!
+//! `screen-cap` and `largest-mirror` are the paper's heuristics: when a view shows a mirror, each
+//! object the view does not otherwise show gets one synthetic footprint per region, of the world
+//! size one rendered pixel would have if the object filled the screen (`screen-cap`), or of the
+//! largest visible mirror's finest pixel (`largest-mirror`).
+
+use super::footprints::{Footprints, Source};
+use super::{jacobian_singular_values, Frame};
+use crate::scene::{Geometry, Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use rayon::prelude::*;
+
+/// How one view's raster pixels become rays.
+#[derive(Debug, Clone, Copy)]
+pub struct ViewRays {
+    pub eye: Vec3,
+    pub near: f32,
+    /// Inverse of the (guard-band widened) projection the raster used.
+    pub inverse_view_proj: Mat4,
+    /// Raster size (with the guard band).
+    pub size: [u32; 2],
+    /// One rendered pixel in normalized device coordinates, per axis.
+    pub rendered_pixel_ndc: Vec2,
+}
+
+/// Centre ray and its four neighbours: +x, -x, +y, -y half a rendered pixel away.
+type Bundle = [(Vec3, Vec3); 5];
+
+/// Traced footprints of every reflective pixel of `frames` (one view's passes), and the number
+/// of rays cast against the BVH.
+pub fn traced(
+    scene: &Scene,
+    geometry: &SceneGeometry,
+    frames: &[&Frame],
+    view: &ViewRays,
+    max_bounces: u32,
+) -> (Footprints, u64) {
+    let reflective =
+        |id: u32| id != 0 && scene.materials[scene.objects[id as usize - 1].material].reflective;
+    let pixels: Vec<(u32, u32)> = frames
+        .iter()
+        .flat_map(|f| {
+            (0..f.ids.len() as u32)
+                .filter(|&i| reflective(f.ids[i as usize][0]))
+                .map(|i| (i, f.ids[i as usize][0]))
+        })
+        .collect();
+    let chunks: Vec<(Footprints, u64)> = pixels
+        .par_chunks(256)
+        .map(|chunk| {
+            let mut out = Footprints::new(Source::Reflection);
+            let mut rays = 0;
+            for &(i, object) in chunk {
+                let (x, y) = (i % view.size[0], i / view.size[0]);
+                rays += trace_pixel(scene, geometry, view, [x, y], object, max_bounces, &mut out);
+            }
+            (out, rays)
+        })
+        .collect();
+    let mut all = Footprints::new(Source::Reflection);
+    let mut rays = 0;
+    for (part, n) in chunks {
+        all.ids.extend(part.ids);
+        all.uv_derivatives.extend(part.uv_derivatives);
+        all.world_footprint.extend(part.world_footprint);
+        rays += n;
+    }
+    (all, rays)
+}
+
+/// Follows one pixel's bundle through up to `max_bounces` mirrors; returns the rays cast.
+fn trace_pixel(
+    scene: &Scene,
+    geometry: &SceneGeometry,
+    view: &ViewRays,
+    [x, y]: [u32; 2],
+    pixel_object: u32,
+    max_bounces: u32,
+    out: &mut Footprints,
+) -> u64 {
+    let ndc = Vec2::new(
+        2.0 * (x as f32 + 0.5) / view.size[0] as f32 - 1.0,
+        1.0 - 2.0 * (y as f32 + 0.5) / view.size[1] as f32,
+    );
+    let half = 0.5 * view.rendered_pixel_ndc;
+    let offsets = [
+        Vec2::ZERO,
+        Vec2::new(half.x, 0.0),
+        Vec2::new(-half.x, 0.0),
+        Vec2::new(0.0, half.y),
+        Vec2::new(0.0, -half.y),
+    ];
+    let mut bundle: Bundle = offsets.map(|o| {
+        let p = view.inverse_view_proj * Vec4::new(ndc.x + o.x, ndc.y + o.y, 0.0, 1.0);
+        (view.eye, (p.truncate() / p.w - view.eye).normalize())
+    });
+    let mut rays = 0;
+    let mut t_min = view.near;
+    let mut bounces = 0;
+    loop {
+        // The raster pixel showed a mirror; the primary ray may first meet glass in front of it.
+        let mut hit = None;
+        for _ in 0..8 {
+            rays += 1;
+            let Some(h) = geometry.intersect(bundle[0].0, bundle[0].1, t_min) else {
+                break;
+            };
+            let object = geometry.shading(h.triangle).object;
+            let glass = scene.materials[scene.objects[object as usize].material].transparent;
+            if bounces == 0 && object + 1 != pixel_object && glass {
+                t_min = h.t * (1.0 + 1e-5) + 1e-6;
+                continue;
+            }
+            hit = Some(h);
+            break;
+        }
+        let Some(hit) = hit else { return rays };
+        let shading = geometry.shading(hit.triangle);
+        if bounces == 0 && shading.object + 1 != pixel_object {
+            return rays; // a silhouette pixel: the ray found another object
+        }
+        let Some(points) = on_plane(geometry, &hit, &bundle) else {
+            return rays;
+        };
+        if bounces > 0 {
+            record(shading, &points, out);
+        }
+        let material = &scene.materials[scene.objects[shading.object as usize].material];
+        if !material.reflective || bounces >= max_bounces {
+            return rays;
+        }
+        let facing = if shading.normal.dot(bundle[0].1) > 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        for (k, (origin, direction)) in bundle.iter_mut().enumerate() {
+            let (p, bary) = points[k];
+            let n = (interpolate(bary, shading.corner_normals) * facing).normalize_or_zero();
+            let n = if n == Vec3::ZERO {
+                shading.normal * facing
+            } else {
+                n
+            };
+            *direction = (*direction - 2.0 * direction.dot(n) * n).normalize_or_zero();
+            *origin = p;
+        }
+        let scale = 1.0 + bundle[0].0.abs().max_element();
+        bundle[0].0 += shading.normal * facing * (1e-4 * scale);
+        t_min = 0.0;
+        bounces += 1;
+    }
+}
+
+/// Where each ray of the bundle meets the plane of the hit triangle, with its barycentrics
+/// (corners 1 and 2); `None` when one runs parallel to it.
+fn on_plane(geometry: &SceneGeometry, hit: &Hit, bundle: &Bundle) -> Option<[(Vec3, Vec2); 5]> {
+    let [a, b, c] = geometry.triangle(hit.triangle);
+    let n = (b - a).cross(c - a);
+    let (e1, e2) = (b - a, c - a);
+    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = g11 * g22 - g12 * g12;
+    if !(det > 0.0) {
+        return None;
+    }
+    let mut out = [(Vec3::ZERO, Vec2::ZERO); 5];
+    for (k, &(origin, direction)) in bundle.iter().enumerate() {
+        let p = if k == 0 {
+            origin + direction * hit.t
+        } else {
+            let t = (a - origin).dot(n) / direction.dot(n);
+            origin + direction * t
+        };
+        let (d1, d2) = (e1.dot(p - a), e2.dot(p - a));
+        let bary = Vec2::new((d1 * g22 - d2 * g12) / det, (d2 * g11 - d1 * g12) / det);
+        if !(p.is_finite() && bary.is_finite()) {
+            return None;
+        }
+        out[k] = (p, bary);
+    }
+    Some(out)
+}
+
+fn interpolate<T>(bary: Vec2, [a, b, c]: [T; 3]) -> T
+where
+    T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y
+}
+
+/// The footprint of a hit from its bundle: central differences one rendered pixel wide.
+fn record(
+    shading: &crate::scene::TriangleShading,
+    points: &[(Vec3, Vec2); 5],
+    out: &mut Footprints,
+) {
+    let uv = |k: usize| interpolate(points[k].1, shading.uvs);
+    let (du_dx, du_dy) = (uv(1) - uv(2), uv(3) - uv(4));
+    let (dp_dx, dp_dy) = (points[1].0 - points[2].0, points[3].0 - points[4].0);
+    let derivatives = [du_dx.x, du_dx.y, du_dy.x, du_dy.y];
+    let world = jacobian_singular_values(dp_dx.to_array(), dp_dy.to_array());
+    if derivatives.iter().chain(&world).all(|v| v.is_finite()) {
+        out.push([shading.object + 1, shading.region], derivatives, world);
+    }
+}
+
+/// Per object, what the heuristics need: the longest side of its bounding box and the largest
+/// in-plane gradient of u and of v (UV units per world unit) over its triangles.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ObjectExtent {
+    pub size: f32,
+    pub uv_density: Vec2,
+}
+
+pub fn object_extents(scene: &Scene, geometry: &SceneGeometry) -> Vec<ObjectExtent> {
+    let mut bounds = vec![(Vec3::INFINITY, Vec3::NEG_INFINITY); scene.objects.len()];
+    let mut density = vec![Vec2::ZERO; scene.objects.len()];
+    for t in 0..geometry.triangle_count() {
+        let s = geometry.shading(t);
+        let o = s.object as usize;
+        for p in geometry.triangle(t) {
+            bounds[o] = (bounds[o].0.min(p), bounds[o].1.max(p));
+        }
+        density[o] = density[o].max(Vec2::new(s.grad_u.length(), s.grad_v.length()));
+    }
+    bounds
+        .iter()
+        .zip(density)
+        .map(|(&(lo, hi), uv_density)| ObjectExtent {
+            size: (hi - lo).max_element().max(0.0),
+            uv_density,
+        })
+        .collect()
+}
+
+/// The paper's two reflection policies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Heuristic {
+    ScreenCap,
+    LargestMirror,
+}
+
+/// The heuristic footprints of one view under `policy`, from
+/// the footprints its passes saw; empty when the view shows no mirror.
+pub fn heuristic(
+    scene: &Scene,
+    extents: &[ObjectExtent],
+    policy: Heuristic,
+    seen: &[Footprints],
+    render: Resolution,
+) -> Footprints {
+    let mut out = Footprints::new(Source::Reflection);
+    let n = scene.objects.len();
+    let mut samples = vec![0u64; n];
+    let mut finest = vec![f32::INFINITY; n];
+    for set in seen {
+        for (id, w) in set.ids.iter().zip(&set.world_footprint) {
+            if let Some(o) = (id[0] as usize).checked_sub(1) {
+                samples[o] += 1;
+                if w[0].is_finite() && w[0] > 0.0 {
+                    finest[o] = finest[o].min(w[0]);
+                }
+            }
+        }
+    }
+    let is_mirror = |o: usize| scene.materials[scene.objects[o].material].reflective;
+    let largest = (0..n)
+        .filter(|&o| is_mirror(o) && samples[o] > 0)
+        .max_by_key(|&o| (samples[o], std::cmp::Reverse(o)));
+    let Some(largest) = largest else { return out };
+    let long_side = render.width.max(render.height) as f32;
+    for o in (0..n).filter(|&o| samples[o] == 0) {
+        let sigma = match policy {
+            Heuristic::ScreenCap => extents[o].size / long_side,
+            Heuristic::LargestMirror => finest[largest],
+        };
+        if !(sigma.is_finite() && sigma > 0.0) {
+            continue;
+        }
+        let d = extents[o].uv_density * sigma;
+        let regions = match &scene.objects[o].geometry {
+            Geometry::Terrain(t) => t.regions[0] * t.regions[1],
+            Geometry::Mesh(_) => 1,
+        };
+        for r in 0..regions {
+            out.push([o as u32 + 1, r], [d.x, 0.0, 0.0, d.y], [sigma, sigma]);
+        }
+    }
+    out
+}
+
+/// Reflection planning over one prepass run: the scene's BVH is built once, on the first view
+/// that shows a mirror, and never for scenes without one.
+pub struct Reflections<'a> {
+    scene: &'a Scene,
+    geometry: Option<(SceneGeometry, Vec<ObjectExtent>)>,
+    /// Rays cast against the BVH so far.
+    pub rays: u64,
+}
+
+impl<'a> Reflections<'a> {
+    pub fn new(scene: &'a Scene) -> Self {
+        Self {
+            scene,
+            geometry: None,
+            rays: 0,
+        }
+    }
+
+    /// The reflection footprints of one view, from its raster `frames` and the footprints
+    /// `seen` in them.
+    pub fn footprints(
+        &mut self,
+        frames: &[&Frame],
+        seen: &[Footprints],
+        view: &ViewRays,
+    ) -> Footprints {
+        let scene = self.scene;
+        let shows_mirror = frames.iter().any(|f| {
+            f.ids.iter().any(|id| {
+                id[0] != 0 && scene.materials[scene.objects[id[0] as usize - 1].material].reflective
+            })
+        });
+        if !shows_mirror {
+            return Footprints::new(Source::Reflection);
+        }
+        let (geometry, extents) = self.geometry.get_or_insert_with(|| {
+            let geometry = SceneGeometry::prepass_proxy(scene);
+            let extents = object_extents(scene, &geometry);
+            (geometry, extents)
+        });
+        let settings = scene.plan.reflections;
+        let heuristic = |h| self::heuristic(scene, extents, h, seen, scene.render);
+        match settings.policy {
+            ReflectionPolicy::Traced => {
+                let (footprints, rays) =
+                    traced(scene, geometry, frames, view, settings.max_bounces);
+                self.rays += rays;
+                footprints
+            }
+            ReflectionPolicy::ScreenCap => heuristic(Heuristic::ScreenCap),
+            ReflectionPolicy::LargestMirror => heuristic(Heuristic::LargestMirror),
+        }
+    }
+}
