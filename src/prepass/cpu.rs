@@ -20,7 +20,10 @@ const ATTRS: usize = 5;
 
 /// A clipped, screen-mapped triangle ready to scan.
 struct ScreenTriangle {
-    /// Screen position in pixels (y down), depth z/w, and 1/w per corner.
+    /// Screen position in pixels (y down), depth z/w, and 1/w per corner. Coverage uses the
+    /// positions snapped to the sub-pixel grid (as GPUs do), interpolation the exact ones, so
+    /// that snapping a sub-pixel triangle does not bend its derivatives.
+    snapped: [Vec2; 3],
     xy: [Vec2; 3],
     depth: [f32; 3],
     inv_w: [f32; 3],
@@ -173,18 +176,25 @@ fn screen_triangle(
             (0.5 - ndc.y * 0.5) * height as f32,
         )
     };
-    let mut xy = [to_screen(&c[0]), to_screen(&c[1]), to_screen(&c[2])].map(snap);
-    let mut area = edge(xy[0], xy[1], xy[2]);
-    if !(area.is_finite() && area != 0.0) {
+    let mut xy = [to_screen(&c[0]), to_screen(&c[1]), to_screen(&c[2])];
+    let mut snapped = xy.map(snap);
+    let covered_area = edge(snapped[0], snapped[1], snapped[2]);
+    if !(covered_area.is_finite() && covered_area != 0.0) {
         return None;
     }
-    if area < 0.0 {
+    if covered_area < 0.0 {
         xy.swap(1, 2);
+        snapped.swap(1, 2);
         c.swap(1, 2);
-        area = -area;
     }
-    let lo = xy[0].min(xy[1]).min(xy[2]);
-    let hi = xy[0].max(xy[1]).max(xy[2]);
+    let mut area = edge(xy[0], xy[1], xy[2]);
+    if !(area > 0.0) {
+        // A sliver that snapping turned around: interpolate on the snapped corners.
+        xy = snapped;
+        area = edge(xy[0], xy[1], xy[2]);
+    }
+    let lo = snapped[0].min(snapped[1]).min(snapped[2]);
+    let hi = snapped[0].max(snapped[1]).max(snapped[2]);
     // Pixel (x, y) has its centre at (x + 0.5, y + 0.5).
     let first = |v: f32| (v - 0.5).ceil().max(0.0);
     let last = |v: f32, n: u32| (v - 0.5).floor().min(n as f32 - 1.0);
@@ -196,6 +206,7 @@ fn screen_triangle(
     let inv_w = c.map(|v| 1.0 / v.clip.w);
     let attr_over_w = std::array::from_fn(|k| c[k].attr.map(|a| a * inv_w[k]));
     Some(ScreenTriangle {
+        snapped,
         xy,
         depth: c.map(|v| v.clip.z / v.clip.w),
         inv_w,
@@ -245,7 +256,7 @@ impl ScreenTriangle {
     /// Depth when pixel (x, y)'s centre is covered, `None` otherwise.
     fn cover(&self, x: u32, y: u32) -> Option<f32> {
         let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-        let [a, b, c] = self.xy;
+        let [a, b, c] = self.snapped;
         let edges = [(b, c), (c, a), (a, b)];
         for (from, to) in edges {
             let e = edge(from, to, p);
