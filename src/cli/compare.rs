@@ -236,13 +236,10 @@ pub fn markdown(c: &Comparison) -> String {
 
 fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
     let series_of = |cost: fn(&Point) -> f64| -> Vec<Series<'static>> {
-        [
-            SeriesKind::Uniform,
-            SeriesKind::PlannedEdge,
-            SeriesKind::PlannedError,
-        ]
-        .into_iter()
-        .map(|kind| Series {
+        SeriesKind::ALL
+            .into_iter()
+            .filter(|&kind| c.points.iter().any(|p| p.series == kind))
+            .map(|kind| Series {
             name: kind.name(),
             points: c
                 .points

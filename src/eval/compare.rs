@@ -10,7 +10,7 @@ use super::{
 use crate::cli::{plan_loaded, PlanRun};
 use crate::meshio::geometry_bytes;
 use crate::prepass::Backend;
-use crate::scene::{Geometry, LevelMetric, Scene, SceneGeometry};
+use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene, SceneGeometry};
 use crate::terrain::{build_terrain_mesh, TerrainMesh};
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
@@ -35,14 +35,38 @@ pub enum SeriesKind {
     Uniform,
     PlannedEdge,
     PlannedError,
+    /// The scene's own plan under each reflection policy (scenes with a mirror only).
+    ReflectionsScreenCap,
+    ReflectionsLargestMirror,
+    ReflectionsTraced,
 }
 
 impl SeriesKind {
+    pub const ALL: [Self; 6] = [
+        Self::Uniform,
+        Self::PlannedEdge,
+        Self::PlannedError,
+        Self::ReflectionsScreenCap,
+        Self::ReflectionsLargestMirror,
+        Self::ReflectionsTraced,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             Self::Uniform => "uniform",
             Self::PlannedEdge => "planned-edge",
             Self::PlannedError => "planned-error",
+            Self::ReflectionsScreenCap => "reflections-screen-cap",
+            Self::ReflectionsLargestMirror => "reflections-largest-mirror",
+            Self::ReflectionsTraced => "reflections-traced",
+        }
+    }
+
+    fn of_policy(policy: ReflectionPolicy) -> Self {
+        match policy {
+            ReflectionPolicy::ScreenCap => Self::ReflectionsScreenCap,
+            ReflectionPolicy::LargestMirror => Self::ReflectionsLargestMirror,
+            ReflectionPolicy::Traced => Self::ReflectionsTraced,
         }
     }
 }
@@ -147,7 +171,25 @@ pub fn compare(
             s.plan.subdivision.pixel_error = pe;
             let plan = plan_loaded(&s, backend, &PlanRun::default())
                 .with_context(|| format!("plan at pixel error {pe} ({metric:?} metric)"))?;
-            plans.push((metric, pe, plan));
+            let series = match metric {
+                LevelMetric::Edge => SeriesKind::PlannedEdge,
+                LevelMetric::Error => SeriesKind::PlannedError,
+            };
+            plans.push((series, Some(pe), plan));
+        }
+    }
+    // With a mirror in the scene, its own settings under each reflection policy.
+    if scene.materials.iter().any(|m| m.reflective) {
+        for policy in [
+            ReflectionPolicy::ScreenCap,
+            ReflectionPolicy::LargestMirror,
+            ReflectionPolicy::Traced,
+        ] {
+            let mut s = scene.clone();
+            s.plan.reflections.policy = policy;
+            let plan = plan_loaded(&s, backend, &PlanRun::default())
+                .with_context(|| format!("plan under reflection policy {policy:?}"))?;
+            plans.push((SeriesKind::of_policy(policy), None, plan));
         }
     }
     let largest_planned = plans
@@ -173,10 +215,6 @@ pub fn compare(
     let (reference_set, reference_ms) =
         timed(|| bake_texture_set(scene, &reference_plan, &work.join("reference"), &|| {}));
     let (reference_bakes, reference_textures) = reference_set?;
-    progress.set_message("baking planned textures");
-    let (planned_set, planned_ms) =
-        timed(|| bake_texture_set(scene, &plans[0].2, &work.join("planned"), &|| {}));
-    let (planned_bakes, planned_textures) = planned_set?;
     let texture_bytes = |bakes: &[crate::texture::TextureBake]| bakes.iter().map(|b| b.bytes).sum();
 
     progress.set_message(format!("rendering the reference (uniform level {top})"));
@@ -206,13 +244,27 @@ pub fn compare(
         points.push(point);
         progress.inc(1);
     }
-    for (metric, pe, plan) in &plans {
-        let series = match metric {
-            LevelMetric::Edge => SeriesKind::PlannedEdge,
-            LevelMetric::Error => SeriesKind::PlannedError,
+    // Plans with the same texture sizes share one bake.
+    let mut baked: Vec<(Vec<[u32; 2]>, Vec<crate::texture::TextureBake>, Vec<MipTexture>, f64)> =
+        Vec::new();
+    for (series, pe, plan) in &plans {
+        let label = match pe {
+            Some(pe) => format!("{}-{pe}", series.name()),
+            None => series.name().to_string(),
         };
-        let label = format!("{}-{pe}", series.name());
         progress.set_message(label.clone());
+        let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
+        let set = match baked.iter().position(|b| b.0 == sizes) {
+            Some(i) => i,
+            None => {
+                let dir = work.join(format!("planned-{}", baked.len()));
+                let (set, ms) = timed(|| bake_texture_set(scene, plan, &dir, &|| {}));
+                let (bakes, textures) = set?;
+                baked.push((sizes, bakes, textures, ms));
+                baked.len() - 1
+            }
+        };
+        let (_, bakes, textures, textures_ms) = &baked[set];
         let (meshes, mesh_ms) = timed(|| {
             terrain_meshes(scene, |object, _| {
                 plan.objects[object]
@@ -222,12 +274,12 @@ pub fn compare(
                     .collect()
             })
         });
-        let mut point = judge.measure(&label, meshes?, &planned_textures, save)?;
-        point.series = series;
-        point.pixel_error = Some(*pe);
-        point.texture_bytes = texture_bytes(&planned_bakes);
+        let mut point = judge.measure(&label, meshes?, textures, save)?;
+        point.series = *series;
+        point.pixel_error = *pe;
+        point.texture_bytes = texture_bytes(bakes);
         point.prepass_ms = plan.prepass.millis;
-        point.bake_ms = mesh_ms + planned_ms;
+        point.bake_ms = mesh_ms + textures_ms;
         points.push(point);
         progress.inc(1);
     }

@@ -1,0 +1,320 @@
+//! Where one raster pass fails: objects seen only in mirrors (three policies), objects behind
+//! glass, several views. Analytic expectations throughout: a facing quad of side `s` at distance
+//! `d` needs `s * H / (2 d tan(fov / 2))` texels, wherever the path to it bends.
+
+mod common;
+
+use common::{assert_close, backends, pixels_per_unit, SceneDir};
+use lodplan::cli::{plan_loaded, PlanRun};
+use lodplan::lod::Plan;
+use lodplan::prepass::{Backend, Source};
+use lodplan::scene::load_scene;
+use serde_json::{json, Value};
+use std::path::Path;
+
+const H: f32 = 768.0;
+const FOV: f32 = 40.0;
+
+/// The camera at the origin looks down -z at a mirror (side 8, reflective, untextured) `a`
+/// units away; a textured unit quad "b" hangs `c` units behind the camera, facing the mirror:
+/// no view sees it directly, and its reflection is `2 a + c` units away along the ray.
+fn mirror_scene(a: f32, c: f32, policy: &str) -> Value {
+    json!({
+        "render": { "width": 1024, "height": 768 },
+        "raster": { "width": 256, "height": 192 },
+        "cameras": [{ "eye": [0, 0, 0], "target": [0, 0, -1], "fov_y_deg": FOV }],
+        "textures": [{ "name": "tb", "usage": "diffuse", "procedural": { "generator": "checker" } }],
+        "materials": [{ "name": "mirror", "reflective": true },
+                      { "name": "b", "textures": { "diffuse": "tb" } }],
+        "objects": [
+            { "name": "mirror", "material": "mirror", "mesh": { "path": "quad.obj" },
+              "transform": { "translate": [0, 0, -a], "scale": [8, 8, 1] } },
+            { "name": "b", "material": "b", "mesh": { "path": "quad.obj" },
+              "transform": { "translate": [0, 0, c] } }
+        ],
+        "plan": { "reflections": { "policy": policy } }
+    })
+}
+
+fn plan_on(dir: &SceneDir, scene: &Value, backend: &Backend) -> Plan {
+    let scene = load_scene(&dir.write_scene(scene)).unwrap();
+    plan_loaded(&scene, backend, &PlanRun::reproducible()).unwrap()
+}
+
+fn plan_cpu(dir: &SceneDir, scene: &Value) -> Plan {
+    plan_on(dir, scene, &Backend::Cpu)
+}
+
+fn required(plan: &Plan, texture: usize) -> [f64; 2] {
+    plan.textures[texture].required.expect("a finite requirement")
+}
+
+#[test]
+fn an_object_seen_only_in_a_flat_mirror_gets_its_mirrored_distance_under_traced() {
+    let dir = SceneDir::new();
+    for (a, c) in [(4.0, 2.0), (3.0, 6.0)] {
+        for backend in backends() {
+            let plan = plan_on(&dir, &mirror_scene(a, c, "traced"), &backend);
+            let want = pixels_per_unit(H, 2.0 * a + c, FOV) as f64;
+            let [w, h] = required(&plan, 0);
+            let who = format!("a {a}, c {c}, {}", backend.name());
+            assert_close(w, want, 2e-3, &format!("{who}: width"));
+            assert_close(h, want, 2e-3, &format!("{who}: height"));
+            assert_eq!(plan.textures[0].source, Source::Reflection, "{who}");
+            assert_eq!(plan.objects[1].source, Source::Reflection, "{who}");
+            assert_eq!(plan.objects[0].source, Source::Direct, "{who}");
+            assert!(plan.prepass.traced_rays > 0, "{who}");
+        }
+    }
+}
+
+#[test]
+fn the_paper_heuristics_give_the_screen_and_the_mirror_sizes() {
+    let dir = SceneDir::new();
+    // screen-cap: a unit quad with unit UVs filling the screen's long side (1024 pixels).
+    let plan = plan_cpu(&dir, &mirror_scene(4.0, 2.0, "screen-cap"));
+    for r in required(&plan, 0) {
+        assert_close(r, 1024.0, 1e-4, "screen-cap");
+    }
+    assert_eq!(plan.textures[0].source, Source::Reflection);
+    assert_eq!(plan.prepass.traced_rays, 0);
+    // largest-mirror: the mirror's own finest pixel, 4 units away.
+    let plan = plan_cpu(&dir, &mirror_scene(4.0, 2.0, "largest-mirror"));
+    for r in required(&plan, 0) {
+        assert_close(r, pixels_per_unit(H, 4.0, FOV) as f64, 2e-3, "largest-mirror");
+    }
+}
+
+#[test]
+fn a_mirror_reflects_the_same_with_flipped_normals() {
+    let dir = SceneDir::new();
+    let straight = plan_cpu(&dir, &mirror_scene(4.0, 2.0, "traced"));
+    let mut flipped = mirror_scene(4.0, 2.0, "traced");
+    flipped["objects"][0]["transform"]["rotate_deg"] = json!([0, 180, 0]);
+    let flipped = plan_cpu(&dir, &flipped);
+    let [a, b] = [required(&straight, 0), required(&flipped, 0)];
+    assert_close(b[0], a[0], 1e-4, "width");
+    assert_close(b[1], a[1], 1e-4, "height");
+}
+
+#[test]
+fn an_object_behind_a_mirror_is_not_in_it() {
+    // The quad hangs behind the mirror: the mirror hides it and reflects the other way.
+    let dir = SceneDir::new();
+    let mut scene = mirror_scene(4.0, 2.0, "traced");
+    scene["objects"][1]["transform"]["translate"] = json!([0, 0, -6]);
+    let plan = plan_cpu(&dir, &scene);
+    assert_eq!(plan.objects[1].source, Source::Unseen);
+    assert_eq!(plan.textures[0].source, Source::Unseen);
+    assert_eq!([plan.textures[0].width, plan.textures[0].height], [1, 1]);
+    // The heuristic cannot tell, and plans it as if reflected.
+    scene["plan"]["reflections"]["policy"] = json!("screen-cap");
+    assert_eq!(plan_cpu(&dir, &scene).textures[0].width, 1024);
+}
+
+#[test]
+fn parallel_mirrors_stop_at_the_bounce_limit() {
+    let dir = SceneDir::new();
+    let mut scene = mirror_scene(4.0, 2.0, "traced");
+    scene["raster"] = json!({ "width": 64, "height": 48 });
+    // A second mirror 4 units behind the camera faces the first; the quad sits between.
+    scene["objects"].as_array_mut().unwrap().push(json!({
+        "name": "back mirror", "material": "mirror", "mesh": { "path": "quad.obj" },
+        "transform": { "translate": [0, 0, 4], "scale": [8, 8, 1] } }));
+    for bounces in [1u64, 2, 40] {
+        scene["plan"]["reflections"]["max_bounces"] = json!(bounces);
+        let plan = plan_cpu(&dir, &scene);
+        let [w, h] = plan.prepass.raster.map(|n| n as u64 + 2 * (n as f64 * 0.05).round() as u64);
+        let pixels = w * h;
+        // Every pixel sees the front mirror; each bounce is one ray (plus the primary).
+        assert!(
+            plan.prepass.traced_rays <= pixels * (bounces + 1),
+            "{bounces} bounces: {} rays for {pixels} pixels",
+            plan.prepass.traced_rays
+        );
+        let text = serde_json::to_string(&plan).unwrap();
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+        // One bounce reaches the quad 2a + c = 10 units away; more find it closer in the
+        // mirror-of-mirror images only farther away, so the size stays the one-bounce size.
+        let want = pixels_per_unit(H, 10.0, FOV) as f64;
+        assert_close(required(&plan, 0)[0], want, 5e-3, &format!("{bounces} bounces"));
+    }
+}
+
+#[test]
+fn a_bounce_limit_of_zero_is_refused() {
+    let dir = SceneDir::new();
+    let mut scene = mirror_scene(4.0, 2.0, "traced");
+    scene["plan"]["reflections"]["max_bounces"] = json!(0);
+    let path = dir.write_scene(&scene);
+    let err = load_scene(&path).unwrap_err();
+    let text = format!("{err:#}");
+    assert!(text.contains("scene.json") && text.contains("max_bounces"), "{text}");
+}
+
+/// An opaque textured quad "a" (side 2) 10 units ahead, behind a textured glass pane "pane"
+/// (side 4) 5 units ahead.
+fn glass_scene(refraction_blur: f32) -> Value {
+    json!({
+        "render": { "width": 1024, "height": 768 },
+        "raster": { "width": 512, "height": 384 },
+        "cameras": [{ "eye": [0, 0, 0], "target": [0, 0, -1], "fov_y_deg": FOV }],
+        "textures": [
+            { "name": "ta", "usage": "diffuse", "procedural": { "generator": "checker" } },
+            { "name": "tp", "usage": "diffuse", "procedural": { "generator": "fbm" } }
+        ],
+        "materials": [{ "name": "a", "textures": { "diffuse": "ta" } },
+                      { "name": "glass", "textures": { "diffuse": "tp" }, "transparent": true }],
+        "objects": [
+            { "name": "pane", "material": "glass", "mesh": { "path": "quad.obj" },
+              "transform": { "translate": [0, 0, -5], "scale": [4, 4, 1] } },
+            { "name": "a", "material": "a", "mesh": { "path": "quad.obj" },
+              "transform": { "translate": [0, 0, -10], "scale": [2, 2, 1] } }
+        ],
+        "plan": { "transparency": { "refraction_blur": refraction_blur } }
+    })
+}
+
+#[test]
+fn glass_neither_hides_what_is_behind_it_nor_is_ignored() {
+    let dir = SceneDir::new();
+    for backend in backends() {
+        for blur in [1.0f32, 2.0] {
+            let plan = plan_on(&dir, &glass_scene(blur), &backend);
+            let who = format!("{}, blur {blur}", backend.name());
+            let behind = 2.0 * pixels_per_unit(H, 10.0, FOV) as f64 / blur as f64;
+            let pane = 4.0 * pixels_per_unit(H, 5.0, FOV) as f64;
+            for (texture, want, source) in
+                [(0, behind, Source::Transparent), (1, pane, Source::Direct)]
+            {
+                let [w, h] = required(&plan, texture);
+                assert_close(w, want, 1e-3, &format!("{who}: texture {texture} width"));
+                assert_close(h, want, 1e-3, &format!("{who}: texture {texture} height"));
+                assert_eq!(plan.textures[texture].source, source, "{who}");
+            }
+            assert_eq!(plan.objects[1].source, Source::Transparent, "{who}");
+        }
+    }
+}
+
+/// A flat 64 x 64 terrain (4 x 4 regions, a 513-texel map: the texel cap stays out of the way)
+/// seen obliquely, so that regions need different levels, and a glass pane halfway along the
+/// view covering its left half.
+fn terrain_behind_glass(dir: &SceneDir, pane: bool) -> Value {
+    let mut img = image::Rgb32FImage::new(513, 513);
+    for p in img.pixels_mut() {
+        *p = image::Rgb([0.0; 3]);
+    }
+    img.save(dir.path("h.exr")).unwrap();
+    let mut objects = vec![json!({ "name": "terrain", "material": "ground",
+        "terrain": { "heightmap": "h.exr", "size": [64, 64], "height_scale": 1,
+                     "regions": [4, 4] } })];
+    if pane {
+        objects.push(json!({ "name": "pane", "material": "glass", "mesh": { "path": "quad.obj" },
+            "transform": { "translate": [-10, 20, 35], "rotate_deg": [-30, 0, 0],
+                           "scale": [20, 40, 1] } }));
+    }
+    json!({
+        "render": { "width": 800, "height": 600 },
+        "raster": { "width": 400, "height": 300 },
+        "cameras": [{ "eye": [0, 40, 70], "target": [0, 0, 0], "fov_y_deg": 40 }],
+        "materials": [{ "name": "ground" }, { "name": "glass", "transparent": true }],
+        "objects": objects,
+        "plan": { "subdivision": { "pixel_error": 4 } }
+    })
+}
+
+#[test]
+fn regions_behind_glass_keep_their_levels() {
+    let dir = SceneDir::new();
+    for backend in backends() {
+        let clear = plan_on(&dir, &terrain_behind_glass(&dir, false), &backend);
+        let glazed = plan_on(&dir, &terrain_behind_glass(&dir, true), &backend);
+        let (a, b) = (&clear.objects[0].regions, &glazed.objects[0].regions);
+        let levels = |r: &[lodplan::lod::RegionPlan]| r.iter().map(|r| r.level).collect::<Vec<_>>();
+        assert_eq!(levels(a), levels(b), "{}", backend.name());
+        let distinct: std::collections::BTreeSet<u32> = levels(a).into_iter().collect();
+        assert!(distinct.len() > 1, "the view must ask for several levels");
+        let behind = b.iter().filter(|r| r.source == Source::Transparent).count();
+        let direct = b.iter().filter(|r| r.source == Source::Direct).count();
+        assert!(behind > 0 && direct > 0, "{behind} regions behind glass, {direct} not");
+        assert!(a.iter().all(|r| r.source != Source::Transparent));
+        assert_eq!(glazed.objects[1].source, Source::Direct);
+    }
+}
+
+/// The demo scene with its cameras replaced by `cameras`.
+fn demo_views(dir: &Path, cameras: Value) -> std::path::PathBuf {
+    common::demo_with(dir, |scene| scene["cameras"] = cameras.clone())
+}
+
+fn overview() -> Value {
+    json!({ "name": "overview", "eye": [0, 22, 62], "target": [0, 0, 5], "fov_y_deg": 45, "near": 0.1, "far": 1000 })
+}
+
+fn closeup() -> Value {
+    json!({ "name": "closeup", "eye": [-30, 6, 10], "target": [-4, 2, 30], "fov_y_deg": 30, "near": 0.1, "far": 1000 })
+}
+
+fn plan_path(path: &Path) -> Plan {
+    plan_loaded(&load_scene(path).unwrap(), &Backend::Cpu, &PlanRun::reproducible()).unwrap()
+}
+
+#[test]
+fn two_cameras_plan_the_element_wise_maximum_of_each() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = plan_path(&demo_views(dir.path(), json!([overview()])));
+    let b = plan_path(&demo_views(dir.path(), json!([closeup()])));
+    let both = plan_path(&demo_views(dir.path(), json!([overview(), closeup()])));
+    let mut differ = 0;
+    for (t, texture) in both.textures.iter().enumerate() {
+        let (ta, tb) = (&a.textures[t], &b.textures[t]);
+        assert_eq!(texture.width, ta.width.max(tb.width), "{}", texture.name);
+        assert_eq!(texture.height, ta.height.max(tb.height), "{}", texture.name);
+        differ += usize::from(ta.width != tb.width);
+    }
+    let (ra, rb, rboth) = (&a.objects[0].regions, &b.objects[0].regions, &both.objects[0].regions);
+    for (r, region) in rboth.iter().enumerate() {
+        assert_eq!(region.level, ra[r].level.max(rb[r].level), "region {r}");
+        differ += usize::from(ra[r].level != rb[r].level);
+    }
+    assert!(differ > 3, "the two views must ask for different things");
+    assert_eq!(both.objects[1].pixels, a.objects[1].pixels + b.objects[1].pixels);
+}
+
+#[test]
+fn per_view_reports_each_view_and_a_path_samples_its_keyframes() {
+    let dir = tempfile::tempdir().unwrap();
+    let single = |camera| plan_path(&demo_views(dir.path(), json!([camera])));
+    let (a, b) = (single(overview()), single(closeup()));
+    // A path from the overview to the close-up, sampled at its two ends, is those two views.
+    let key = |c: Value, time: f32| {
+        let mut k = c;
+        k.as_object_mut().unwrap().remove("name");
+        k["time"] = json!(time);
+        k
+    };
+    let path = common::demo_with(dir.path(), |scene| {
+        scene.as_object_mut().unwrap().remove("cameras");
+        scene["camera_path"] =
+            json!({ "keyframes": [key(overview(), 0.0), key(closeup(), 2.0)], "samples": 2 });
+    });
+    let out = dir.path().join("plan.json");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args(["plan", path.to_str().unwrap(), "--backend", "cpu", "--per-view", "--reproducible"])
+        .args(["-o", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let plan: Plan = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let views = plan.views.expect("--per-view writes views");
+    assert_eq!(views.len(), 2);
+    assert_eq!(views[0].camera, "path 0.000 s");
+    assert_eq!(views[1].camera, "path 2.000 s");
+    for (view, single) in views.iter().zip([&a, &b]) {
+        let sizes: Vec<[u32; 2]> = single.textures.iter().map(|t| [t.width, t.height]).collect();
+        assert_eq!(view.textures, sizes, "{}", view.camera);
+        let levels: Vec<u32> = single.objects[0].regions.iter().map(|r| r.level).collect();
+        assert_eq!(view.objects[0].levels, levels, "{}", view.camera);
+    }
+}
