@@ -194,7 +194,10 @@ fn camera_inside_an_object_and_objects_behind_it_stay_finite() {
         // The box fills every pixel. The wall ahead, 3 units away, decides; the side walls
         // enter the 40-degree frustum only 6 units out, where they need less.
         // The default guard band adds round(5 %) of each side: 26 and 19 raster pixels.
-        assert_eq!(plan["objects"][0]["pixels"], (512 + 2 * 26) * (384 + 2 * 19));
+        assert_eq!(
+            plan["objects"][0]["pixels"],
+            (512 + 2 * 26) * (384 + 2 * 19)
+        );
         let want = 6.0 * pixels_per_unit(768.0, 3.0, 40.0) as f64;
         let walls = &plan["textures"][0]["required"];
         assert_close(walls[0].as_f64().unwrap(), want, 1e-3, "wall width");

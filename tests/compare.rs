@@ -231,3 +231,58 @@ fn render_draws_a_bake_and_names_what_is_missing() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("manifest.json"));
     assert!(!missing.exists());
 }
+
+#[test]
+fn traced_reflections_beat_the_screen_cap_at_less_memory() {
+    // A mirror in front of the camera shows a papered wall and the bunny behind it: the wall is
+    // magnified past "filling the screen" (screen-cap blurs it) while the bunny is small in the
+    // mirror (screen-cap gives it its whole image).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let scene =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/mirror_room/scene.json");
+    let output = compare(
+        &scene,
+        &out,
+        &[
+            "--render",
+            "320x180",
+            "--reference-size",
+            "512",
+            "--pixel-errors",
+            "1",
+        ],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let c: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let point = |series: &str| {
+        c["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["series"] == series)
+            .unwrap_or_else(|| panic!("no {series} point"))
+            .clone()
+    };
+    let traced = point("reflections-traced");
+    let mse = |p: &Value| p["mse"].as_f64().unwrap();
+    for heuristic in ["reflections-screen-cap", "reflections-largest-mirror"] {
+        let h = point(heuristic);
+        assert!(
+            memory(&traced) <= memory(&h),
+            "{heuristic}: {h} vs traced {traced}"
+        );
+    }
+    let cap = point("reflections-screen-cap");
+    assert!(
+        mse(&traced) < mse(&cap),
+        "screen-cap {cap} vs traced {traced}"
+    );
+    // The scene's own plan is the traced one.
+    assert_eq!(memory(&point("planned-edge")), memory(&traced));
+}

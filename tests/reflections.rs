@@ -46,7 +46,9 @@ fn plan_cpu(dir: &SceneDir, scene: &Value) -> Plan {
 }
 
 fn required(plan: &Plan, texture: usize) -> [f64; 2] {
-    plan.textures[texture].required.expect("a finite requirement")
+    plan.textures[texture]
+        .required
+        .expect("a finite requirement")
 }
 
 #[test]
@@ -81,7 +83,12 @@ fn the_paper_heuristics_give_the_screen_and_the_mirror_sizes() {
     // largest-mirror: the mirror's own finest pixel, 4 units away.
     let plan = plan_cpu(&dir, &mirror_scene(4.0, 2.0, "largest-mirror"));
     for r in required(&plan, 0) {
-        assert_close(r, pixels_per_unit(H, 4.0, FOV) as f64, 2e-3, "largest-mirror");
+        assert_close(
+            r,
+            pixels_per_unit(H, 4.0, FOV) as f64,
+            2e-3,
+            "largest-mirror",
+        );
     }
 }
 
@@ -124,7 +131,10 @@ fn parallel_mirrors_stop_at_the_bounce_limit() {
     for bounces in [1u64, 2, 40] {
         scene["plan"]["reflections"]["max_bounces"] = json!(bounces);
         let plan = plan_cpu(&dir, &scene);
-        let [w, h] = plan.prepass.raster.map(|n| n as u64 + 2 * (n as f64 * 0.05).round() as u64);
+        let [w, h] = plan
+            .prepass
+            .raster
+            .map(|n| n as u64 + 2 * (n as f64 * 0.05).round() as u64);
         let pixels = w * h;
         // Every pixel sees the front mirror; each bounce is one ray (plus the primary).
         assert!(
@@ -137,7 +147,12 @@ fn parallel_mirrors_stop_at_the_bounce_limit() {
         // One bounce reaches the quad 2a + c = 10 units away; more find it closer in the
         // mirror-of-mirror images only farther away, so the size stays the one-bounce size.
         let want = pixels_per_unit(H, 10.0, FOV) as f64;
-        assert_close(required(&plan, 0)[0], want, 5e-3, &format!("{bounces} bounces"));
+        assert_close(
+            required(&plan, 0)[0],
+            want,
+            5e-3,
+            &format!("{bounces} bounces"),
+        );
     }
 }
 
@@ -149,7 +164,10 @@ fn a_bounce_limit_of_zero_is_refused() {
     let path = dir.write_scene(&scene);
     let err = load_scene(&path).unwrap_err();
     let text = format!("{err:#}");
-    assert!(text.contains("scene.json") && text.contains("max_bounces"), "{text}");
+    assert!(
+        text.contains("scene.json") && text.contains("max_bounces"),
+        "{text}"
+    );
 }
 
 /// An opaque textured quad "a" (side 2) 10 units ahead, behind a textured glass pane "pane"
@@ -210,9 +228,11 @@ fn terrain_behind_glass(dir: &SceneDir, pane: bool) -> Value {
         "terrain": { "heightmap": "h.exr", "size": [64, 64], "height_scale": 1,
                      "regions": [4, 4] } })];
     if pane {
-        objects.push(json!({ "name": "pane", "material": "glass", "mesh": { "path": "quad.obj" },
+        objects.push(
+            json!({ "name": "pane", "material": "glass", "mesh": { "path": "quad.obj" },
             "transform": { "translate": [-10, 20, 35], "rotate_deg": [-30, 0, 0],
-                           "scale": [20, 40, 1] } }));
+                           "scale": [20, 40, 1] } }),
+        );
     }
     json!({
         "render": { "width": 800, "height": 600 },
@@ -237,7 +257,10 @@ fn regions_behind_glass_keep_their_levels() {
         assert!(distinct.len() > 1, "the view must ask for several levels");
         let behind = b.iter().filter(|r| r.source == Source::Transparent).count();
         let direct = b.iter().filter(|r| r.source == Source::Direct).count();
-        assert!(behind > 0 && direct > 0, "{behind} regions behind glass, {direct} not");
+        assert!(
+            behind > 0 && direct > 0,
+            "{behind} regions behind glass, {direct} not"
+        );
         assert!(a.iter().all(|r| r.source != Source::Transparent));
         assert_eq!(glazed.objects[1].source, Source::Direct);
     }
@@ -257,7 +280,12 @@ fn closeup() -> Value {
 }
 
 fn plan_path(path: &Path) -> Plan {
-    plan_loaded(&load_scene(path).unwrap(), &Backend::Cpu, &PlanRun::reproducible()).unwrap()
+    plan_loaded(
+        &load_scene(path).unwrap(),
+        &Backend::Cpu,
+        &PlanRun::reproducible(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -273,13 +301,20 @@ fn two_cameras_plan_the_element_wise_maximum_of_each() {
         assert_eq!(texture.height, ta.height.max(tb.height), "{}", texture.name);
         differ += usize::from(ta.width != tb.width);
     }
-    let (ra, rb, rboth) = (&a.objects[0].regions, &b.objects[0].regions, &both.objects[0].regions);
+    let (ra, rb, rboth) = (
+        &a.objects[0].regions,
+        &b.objects[0].regions,
+        &both.objects[0].regions,
+    );
     for (r, region) in rboth.iter().enumerate() {
         assert_eq!(region.level, ra[r].level.max(rb[r].level), "region {r}");
         differ += usize::from(ra[r].level != rb[r].level);
     }
     assert!(differ > 3, "the two views must ask for different things");
-    assert_eq!(both.objects[1].pixels, a.objects[1].pixels + b.objects[1].pixels);
+    assert_eq!(
+        both.objects[1].pixels,
+        a.objects[1].pixels + b.objects[1].pixels
+    );
 }
 
 #[test]
@@ -301,18 +336,33 @@ fn per_view_reports_each_view_and_a_path_samples_its_keyframes() {
     });
     let out = dir.path().join("plan.json");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
-        .args(["plan", path.to_str().unwrap(), "--backend", "cpu", "--per-view", "--reproducible"])
+        .args([
+            "plan",
+            path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--per-view",
+            "--reproducible",
+        ])
         .args(["-o", out.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let plan: Plan = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let views = plan.views.expect("--per-view writes views");
     assert_eq!(views.len(), 2);
     assert_eq!(views[0].camera, "path 0.000 s");
     assert_eq!(views[1].camera, "path 2.000 s");
     for (view, single) in views.iter().zip([&a, &b]) {
-        let sizes: Vec<[u32; 2]> = single.textures.iter().map(|t| [t.width, t.height]).collect();
+        let sizes: Vec<[u32; 2]> = single
+            .textures
+            .iter()
+            .map(|t| [t.width, t.height])
+            .collect();
         assert_eq!(view.textures, sizes, "{}", view.camera);
         let levels: Vec<u32> = single.objects[0].regions.iter().map(|r| r.level).collect();
         assert_eq!(view.objects[0].levels, levels, "{}", view.camera);

@@ -240,15 +240,15 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
             .into_iter()
             .filter(|&kind| c.points.iter().any(|p| p.series == kind))
             .map(|kind| Series {
-            name: kind.name(),
-            points: c
-                .points
-                .iter()
-                .filter(|p| p.series == kind)
-                .map(|p| (p.mse, cost(p)))
-                .collect(),
-        })
-        .collect()
+                name: kind.name(),
+                points: c
+                    .points
+                    .iter()
+                    .filter(|p| p.series == kind)
+                    .map(|p| (p.mse, cost(p)))
+                    .collect(),
+            })
+            .collect()
     };
     Chart {
         title: "Memory against image error",

@@ -245,8 +245,12 @@ pub fn compare(
         progress.inc(1);
     }
     // Plans with the same texture sizes share one bake.
-    let mut baked: Vec<(Vec<[u32; 2]>, Vec<crate::texture::TextureBake>, Vec<MipTexture>, f64)> =
-        Vec::new();
+    let mut baked: Vec<(
+        Vec<[u32; 2]>,
+        Vec<crate::texture::TextureBake>,
+        Vec<MipTexture>,
+        f64,
+    )> = Vec::new();
     for (series, pe, plan) in &plans {
         let label = match pe {
             Some(pe) => format!("{}-{pe}", series.name()),

@@ -214,8 +214,10 @@ fn record(
     }
 }
 
-/// Per object, what the heuristics need: the longest side of its bounding box and the largest
-/// in-plane gradient of u and of v (UV units per world unit) over its triangles.
+/// Per object, what the heuristics need: the longest side of its bounding box and its mean
+/// in-plane gradient of u and of v (UV units per world unit), weighted by area, over triangles
+/// with a UV mapping: the texel density of a uniform layout of its UVs. (The extreme triangle
+/// would let one sliver of an atlas decide.)
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ObjectExtent {
     pub size: f32,
@@ -223,22 +225,29 @@ pub struct ObjectExtent {
 }
 
 pub fn object_extents(scene: &Scene, geometry: &SceneGeometry) -> Vec<ObjectExtent> {
-    let mut bounds = vec![(Vec3::INFINITY, Vec3::NEG_INFINITY); scene.objects.len()];
-    let mut density = vec![Vec2::ZERO; scene.objects.len()];
+    let n = scene.objects.len();
+    let mut bounds = vec![(Vec3::INFINITY, Vec3::NEG_INFINITY); n];
+    let mut weighted = vec![(Vec2::ZERO, 0.0f32); n];
     for t in 0..geometry.triangle_count() {
         let s = geometry.shading(t);
         let o = s.object as usize;
-        for p in geometry.triangle(t) {
+        let [a, b, c] = geometry.triangle(t);
+        for p in [a, b, c] {
             bounds[o] = (bounds[o].0.min(p), bounds[o].1.max(p));
         }
-        density[o] = density[o].max(Vec2::new(s.grad_u.length(), s.grad_v.length()));
+        let gradient = Vec2::new(s.grad_u.length(), s.grad_v.length());
+        let area = 0.5 * (b - a).cross(c - a).length();
+        if gradient.x > 0.0 && gradient.y > 0.0 && area.is_finite() {
+            weighted[o].0 += gradient * area;
+            weighted[o].1 += area;
+        }
     }
     bounds
         .iter()
-        .zip(density)
-        .map(|(&(lo, hi), uv_density)| ObjectExtent {
+        .zip(weighted)
+        .map(|(&(lo, hi), (sum, area))| ObjectExtent {
             size: (hi - lo).max_element().max(0.0),
-            uv_density,
+            uv_density: if area > 0.0 { sum / area } else { Vec2::ZERO },
         })
         .collect()
 }
