@@ -65,7 +65,7 @@ fn an_object_seen_only_in_a_flat_mirror_gets_its_mirrored_distance_under_traced(
             assert_eq!(plan.textures[0].source, Source::Reflection, "{who}");
             assert_eq!(plan.objects[1].source, Source::Reflection, "{who}");
             assert_eq!(plan.objects[0].source, Source::Direct, "{who}");
-            assert!(plan.prepass.traced_rays > 0, "{who}");
+            assert!(plan.prepass.tracing.rays > 0, "{who}");
         }
     }
 }
@@ -79,7 +79,7 @@ fn the_paper_heuristics_give_the_screen_and_the_mirror_sizes() {
         assert_close(r, 1024.0, 1e-4, "screen-cap");
     }
     assert_eq!(plan.textures[0].source, Source::Reflection);
-    assert_eq!(plan.prepass.traced_rays, 0);
+    assert_eq!(plan.prepass.tracing.rays, 0);
     // largest-mirror: the mirror's own finest pixel, 4 units away.
     let plan = plan_cpu(&dir, &mirror_scene(4.0, 2.0, "largest-mirror"));
     for r in required(&plan, 0) {
@@ -138,9 +138,9 @@ fn parallel_mirrors_stop_at_the_bounce_limit() {
         let pixels = w * h;
         // Every pixel sees the front mirror; each bounce is one ray (plus the primary).
         assert!(
-            plan.prepass.traced_rays <= pixels * (bounces + 1),
+            plan.prepass.tracing.rays <= pixels * (bounces + 1),
             "{bounces} bounces: {} rays for {pixels} pixels",
-            plan.prepass.traced_rays
+            plan.prepass.tracing.rays
         );
         let text = serde_json::to_string(&plan).unwrap();
         assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");

@@ -2,9 +2,10 @@
 
 use super::megabytes;
 use crate::lod::{build_plan, Plan, PrepassInfo, RegionPlan, Stages, Visibility};
-use crate::prepass::{Backend, BackendChoice};
+use crate::prepass::{Backend, BackendChoice, Source};
 use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene};
 use anyhow::{Context, Result};
+use clap::ValueEnum;
 use std::path::Path;
 
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -108,7 +109,7 @@ pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Pl
         reflections: scene.plan.reflections,
         transparency: scene.plan.transparency,
         guard_band: scene.plan.guard_band,
-        traced_rays: output.traced_rays,
+        tracing: output.tracing,
         millis: 0.0,
         stages: Stages::new(output.timings, 0.0),
     };
@@ -116,6 +117,7 @@ pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Pl
     if run.reproducible {
         plan.prepass.millis = 0.0;
         plan.prepass.stages = Stages::default();
+        plan.prepass.tracing.bvh_ms = 0.0;
     }
     Ok(plan)
 }
@@ -128,6 +130,16 @@ pub(super) fn run_plan(scene: &Path, output: Option<&Path>, options: &PlanOption
         println!("plan written to {}", path.display());
     }
     Ok(())
+}
+
+/// How a source reads in the table: "direct", "in a mirror", ...
+fn source_name(source: Source) -> &'static str {
+    match source {
+        Source::Direct => "direct",
+        Source::Transparent => "through glass",
+        Source::Reflection => "in a mirror",
+        Source::Unseen => "unseen",
+    }
 }
 
 fn print_plan(plan: &Plan) {
@@ -146,6 +158,17 @@ fn print_plan(plan: &Plan) {
     if let Some(reason) = &p.fallback_reason {
         println!("  (no GPU: {reason})");
     }
+    println!(
+        "reflections: {}, {} rays traced ({:.1} ms with glass sorting, of which {:.1} ms BVH build); guard band {} per side",
+        p.reflections
+            .policy
+            .to_possible_value()
+            .map_or(String::new(), |v| v.get_name().to_string()),
+        p.tracing.rays,
+        p.stages.trace_ms,
+        p.tracing.bvh_ms,
+        p.guard_band
+    );
     let name_width = plan
         .textures
         .iter()
@@ -154,8 +177,8 @@ fn print_plan(plan: &Plan) {
         .unwrap_or(7)
         .max(7);
     println!(
-        "{:<name_width$}  {:<10}  {:>11}  {:>11}  {:>9}  {:>9}  status",
-        "texture", "usage", "source", "planned", "MB before", "MB after"
+        "{:<name_width$}  {:<10}  {:>11}  {:>11}  {:>9}  {:>9}  {:<11}  status",
+        "texture", "usage", "source", "planned", "MB before", "MB after", "seen"
     );
     for t in &plan.textures {
         let status = match (t.status, t.limited_by) {
@@ -164,13 +187,14 @@ fn print_plan(plan: &Plan) {
             (Visibility::Seen, Some(limit)) => format!("seen, limited by {limit:?}"),
         };
         println!(
-            "{:<name_width$}  {:<10}  {:>11}  {:>11}  {:>9.3}  {:>9.3}  {status}",
+            "{:<name_width$}  {:<10}  {:>11}  {:>11}  {:>9.3}  {:>9.3}  {:<11}  {status}",
             t.name,
             format!("{:?}", t.usage).to_lowercase(),
             format!("{}x{}", t.reference[0], t.reference[1]),
             format!("{}x{}", t.width, t.height),
             megabytes(t.reference_bytes),
             megabytes(t.bytes),
+            source_name(t.source),
         );
     }
     let totals = &plan.totals;
@@ -181,8 +205,10 @@ fn print_plan(plan: &Plan) {
         megabytes(totals.texture_bytes)
     );
     for o in &plan.objects {
-        if o.status == Visibility::Unseen {
-            println!("object {:?} is not visible from any camera", o.name);
+        match o.source {
+            Source::Unseen => println!("object {:?} is not visible from any camera", o.name),
+            Source::Direct => {}
+            other => println!("object {:?} is seen {}", o.name, source_name(other)),
         }
         if o.regions.is_empty() {
             continue;
@@ -205,6 +231,30 @@ fn print_plan(plan: &Plan) {
             o.name,
             o.regions.len(),
             plan.prepass.subdivision.metric
+        );
+    }
+    for view in plan.views.iter().flatten() {
+        let sizes: Vec<String> = view
+            .textures
+            .iter()
+            .map(|[w, h]| format!("{w}x{h}"))
+            .collect();
+        let levels: Vec<String> = (view.objects.iter())
+            .filter(|o| !o.levels.is_empty())
+            .map(|o| {
+                let (lo, hi) = (o.levels.iter().min(), o.levels.iter().max());
+                format!("{}..{}", lo.unwrap_or(&0), hi.unwrap_or(&0))
+            })
+            .collect();
+        let levels = if levels.is_empty() {
+            String::new()
+        } else {
+            format!("; terrain levels {}", levels.join(", "))
+        };
+        println!(
+            "view {:?}: textures {}{levels}",
+            view.camera,
+            sizes.join(", ")
         );
     }
 }

@@ -54,8 +54,8 @@ pub struct PrepassInfo {
     pub reflections: ReflectionSettings,
     pub transparency: TransparencySettings,
     pub guard_band: f32,
-    /// Rays cast against the scene's BVH to plan reflections.
-    pub traced_rays: u64,
+    /// Rays traced to plan reflections, and the BVH build.
+    pub tracing: crate::prepass::TraceStats,
     /// Total prepass time: device, setup, raster, readback and reduction.
     pub millis: f64,
     pub stages: Stages,

@@ -13,7 +13,7 @@ mod reflect;
 pub use draw::{uv_mapper, DrawList, Vertex};
 pub use footprints::{split_by_glass, Footprints, Source};
 pub use frame::{jacobian_singular_values, Frame};
-pub use reflect::{object_extents, ObjectExtent};
+pub use reflect::{object_extents, ObjectExtent, TraceStats};
 
 use crate::scene::{Resolution, Scene};
 use anyhow::Result;
@@ -65,8 +65,7 @@ impl StageTimings {
 pub struct PrepassOutput {
     pub views: Vec<Vec<Footprints>>,
     pub timings: StageTimings,
-    /// Rays cast against the scene's BVH to plan reflections.
-    pub traced_rays: u64,
+    pub tracing: TraceStats,
 }
 
 /// The raster with its guard band: `size` pixels at the angle per pixel of the unpadded
@@ -188,7 +187,7 @@ impl Backend {
         Ok(PrepassOutput {
             views,
             timings,
-            traced_rays: reflections.rays,
+            tracing: reflections.stats,
         })
     }
 }

@@ -19,6 +19,7 @@ use super::{jacobian_singular_values, Frame};
 use crate::scene::{Geometry, Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// How one view's raster pixels become rays.
 #[derive(Debug, Clone, Copy)]
@@ -313,8 +314,16 @@ pub fn heuristic(
 pub struct Reflections<'a> {
     scene: &'a Scene,
     geometry: Option<(SceneGeometry, Vec<ObjectExtent>)>,
-    /// Rays cast against the BVH so far.
+    pub stats: TraceStats,
+}
+
+/// The cost of reflection planning, reported in plans.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct TraceStats {
+    /// Rays cast against the BVH (`traced` only).
     pub rays: u64,
+    /// Building the BVH of the scene (part of the prepass's `trace_ms`).
+    pub bvh_ms: f64,
 }
 
 impl<'a> Reflections<'a> {
@@ -322,7 +331,7 @@ impl<'a> Reflections<'a> {
         Self {
             scene,
             geometry: None,
-            rays: 0,
+            stats: TraceStats::default(),
         }
     }
 
@@ -343,8 +352,11 @@ impl<'a> Reflections<'a> {
         if !shows_mirror {
             return Footprints::new(Source::Reflection);
         }
+        let stats = &mut self.stats;
         let (geometry, extents) = self.geometry.get_or_insert_with(|| {
+            let start = std::time::Instant::now();
             let geometry = SceneGeometry::prepass_proxy(scene);
+            stats.bvh_ms += super::gpu::elapsed_ms(start);
             let extents = object_extents(scene, &geometry);
             (geometry, extents)
         });
@@ -354,7 +366,7 @@ impl<'a> Reflections<'a> {
             ReflectionPolicy::Traced => {
                 let (footprints, rays) =
                     traced(scene, geometry, frames, view, settings.max_bounces);
-                self.rays += rays;
+                self.stats.rays += rays;
                 footprints
             }
             ReflectionPolicy::ScreenCap => heuristic(Heuristic::ScreenCap),

@@ -62,8 +62,10 @@ impl SceneGeometry {
     /// Flattens `scene`; terrain objects take their mesh from `terrain_meshes[object]`, which
     /// must be `Some` for each of them (the compare loop bakes one per point).
     pub fn build(scene: &Scene, terrain_meshes: &[Option<&TerrainMesh>]) -> Result<Self> {
-        Self::flatten(scene, |index, object| {
-            match (&object.geometry, terrain_meshes.get(index)) {
+        Self::flatten(
+            scene,
+            BvhBuildParams::medium_build(),
+            |index, object| match (&object.geometry, terrain_meshes.get(index)) {
                 (Geometry::Mesh(mesh), _) => Ok(ObjectTriangles::mesh(mesh)),
                 (Geometry::Terrain(_), Some(Some(baked))) => Ok(ObjectTriangles {
                     mesh: std::borrow::Cow::Borrowed(&baked.mesh),
@@ -73,13 +75,16 @@ impl SceneGeometry {
                 (Geometry::Terrain(_), _) => {
                     bail!("terrain {:?} has no baked mesh to render", object.name)
                 }
-            }
-        })
+            },
+        )
     }
 
-    /// Flattens `scene` as the prepass draws it: terrain as its proxy mesh, with regions.
+    /// Flattens `scene` as the prepass draws it: terrain as its proxy mesh, with regions. The
+    /// BVH is built for speed: the prepass traces far fewer rays than the renderer, and the
+    /// build dominates (on the demo, 31k triangles: medium build 22-29 ms, very fast 18 ms, for
+    /// 8 ms of tracing).
     pub fn prepass_proxy(scene: &Scene) -> Self {
-        Self::flatten(scene, |_, object| {
+        Self::flatten(scene, BvhBuildParams::very_fast_build(), |_, object| {
             Ok(match &object.geometry {
                 Geometry::Mesh(mesh) => ObjectTriangles::mesh(mesh),
                 Geometry::Terrain(terrain) => {
@@ -97,6 +102,7 @@ impl SceneGeometry {
 
     fn flatten<'s>(
         scene: &'s Scene,
+        params: BvhBuildParams,
         triangles_of: impl Fn(usize, &'s super::Object) -> Result<ObjectTriangles<'s>>,
     ) -> Result<Self> {
         let mut triangles = Vec::new();
@@ -126,11 +132,7 @@ impl SceneGeometry {
                 shading.push(s);
             }
         }
-        let bvh = build_cwbvh_from_tris(
-            &triangles,
-            BvhBuildParams::medium_build(),
-            &mut Default::default(),
-        );
+        let bvh = build_cwbvh_from_tris(&triangles, params, &mut Default::default());
         Ok(Self {
             triangles,
             shading,
