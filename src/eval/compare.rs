@@ -245,12 +245,7 @@ pub fn compare(
         progress.inc(1);
     }
     // Plans with the same texture sizes share one bake.
-    let mut baked: Vec<(
-        Vec<[u32; 2]>,
-        Vec<crate::texture::TextureBake>,
-        Vec<MipTexture>,
-        f64,
-    )> = Vec::new();
+    let mut baked: Vec<BakedSet> = Vec::new();
     for (series, pe, plan) in &plans {
         let label = match pe {
             Some(pe) => format!("{}-{pe}", series.name()),
@@ -258,17 +253,27 @@ pub fn compare(
         };
         progress.set_message(label.clone());
         let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
-        let set = match baked.iter().position(|b| b.0 == sizes) {
+        let set = match baked.iter().position(|b| b.sizes == sizes) {
             Some(i) => i,
             None => {
                 let dir = work.join(format!("planned-{}", baked.len()));
                 let (set, ms) = timed(|| bake_texture_set(scene, plan, &dir, &|| {}));
                 let (bakes, textures) = set?;
-                baked.push((sizes, bakes, textures, ms));
+                baked.push(BakedSet {
+                    sizes,
+                    bakes,
+                    textures,
+                    ms,
+                });
                 baked.len() - 1
             }
         };
-        let (_, bakes, textures, textures_ms) = &baked[set];
+        let BakedSet {
+            bakes,
+            textures,
+            ms: textures_ms,
+            ..
+        } = &baked[set];
         let (meshes, mesh_ms) = timed(|| {
             terrain_meshes(scene, |object, _| {
                 plan.objects[object]
@@ -304,6 +309,14 @@ pub fn compare(
         equal_error: equal_error(&points),
         points,
     })
+}
+
+/// One set of planned textures, baked once for every plan that asks for the same sizes.
+struct BakedSet {
+    sizes: Vec<[u32; 2]>,
+    bakes: Vec<crate::texture::TextureBake>,
+    textures: Vec<MipTexture>,
+    ms: f64,
 }
 
 /// The cheapest uniform point with MSE no larger than each planned point's.

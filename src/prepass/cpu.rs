@@ -188,7 +188,7 @@ fn screen_triangle(
         c.swap(1, 2);
     }
     let mut area = edge(xy[0], xy[1], xy[2]);
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         // A sliver that snapping turned around: interpolate on the snapped corners.
         xy = snapped;
         area = edge(xy[0], xy[1], xy[2]);

@@ -171,7 +171,7 @@ fn on_plane(geometry: &SceneGeometry, hit: &Hit, bundle: &Bundle) -> Option<[(Ve
     let (e1, e2) = (b - a, c - a);
     let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
     let det = g11 * g22 - g12 * g12;
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         return None;
     }
     let mut out = [(Vec3::ZERO, Vec2::ZERO); 5];
