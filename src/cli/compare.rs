@@ -4,7 +4,7 @@
 use super::plan::{plan_loaded, PlanRun};
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
-use crate::eval::chart::{Chart, Series};
+use crate::eval::chart::{Chart, Scale, Series};
 use crate::eval::compare::{compare, CompareSettings, Comparison, Point, SeriesKind};
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Resolution, Scene};
@@ -255,6 +255,9 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
         x_label: "image error (MSE on 0-255, log; the reference, MSE 0, is off the axis)",
         y_label: "geometry + texture memory (MB, log)",
         series: series_of(|p| megabytes(p.memory_bytes())),
+        x_scale: Scale::Log,
+        y_scale: Scale::Log,
+        pareto: true,
     }
     .write(dir, "memory_vs_error")?;
     Chart {
@@ -262,6 +265,9 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
         x_label: "image error (MSE on 0-255, log; the reference, MSE 0, is off the axis)",
         y_label: "prepass + bake + render time (ms, log)",
         series: series_of(Point::total_ms),
+        x_scale: Scale::Log,
+        y_scale: Scale::Log,
+        pareto: true,
     }
     .write(dir, "time_vs_error")
 }

@@ -1,7 +1,7 @@
 //! `lodplan plan` and `lodplan demo`: prepass, plan, table, JSON.
 
 use super::megabytes;
-use crate::lod::{build_plan, Plan, PrepassInfo, RegionPlan, Stages, Visibility};
+use crate::lod::{build_plan, ObjectCap, Plan, PrepassInfo, RegionPlan, Stages, Visibility};
 use crate::prepass::{Backend, BackendChoice, Source};
 use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene};
 use anyhow::{Context, Result};
@@ -209,6 +209,13 @@ fn print_plan(plan: &Plan) {
             Source::Unseen => println!("object {:?} is not visible from any camera", o.name),
             Source::Direct => {}
             other => println!("object {:?} is seen {}", o.name, source_name(other)),
+        }
+        if let Some(cap) = o.at_cap {
+            let what = match cap {
+                ObjectCap::MaxSize => "a texture at max_size",
+                ObjectCap::MaxLevel => "a region at max_level",
+            };
+            println!("object {:?} reaches the cap ({what}): the camera comes closer than its detail can follow", o.name);
         }
         if o.regions.is_empty() {
             continue;

@@ -1,4 +1,4 @@
-//! Cost-against-error charts, PNG and SVG, drawn with plotters and the bundled DejaVu Sans
+//! Charts, PNG and SVG (cost against error with its Pareto front; stability sweeps), drawn with plotters and the bundled DejaVu Sans
 //! (ab_glyph: no system fonts, so a chart looks the same on every machine).
 
 use anyhow::{anyhow, Context, Result};
@@ -21,6 +21,33 @@ pub struct Chart<'a> {
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub series: Vec<Series<'a>>,
+    pub x_scale: Scale,
+    pub y_scale: Scale,
+    /// Draw the Pareto front (cost-against-error charts, where lower is better in both).
+    pub pareto: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    Linear,
+    /// Base 10; values of zero or less cannot be placed and are left out.
+    Log,
+}
+
+impl Scale {
+    fn to_axis(self, v: f64) -> Option<f64> {
+        match self {
+            Scale::Linear => v.is_finite().then_some(v),
+            Scale::Log => (v > 0.0 && v.is_finite()).then(|| v.log10()),
+        }
+    }
+
+    fn from_axis(self, v: f64) -> f64 {
+        match self {
+            Scale::Linear => v,
+            Scale::Log => 10f64.powf(v),
+        }
+    }
 }
 
 fn register_font() -> Result<()> {
@@ -78,21 +105,22 @@ impl Chart<'_> {
     {
         let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("chart: {e:?}");
         root.fill(&WHITE).map_err(fail)?;
-        // Both axes are logarithmic, so points of zero error or cost (the reference itself)
-        // cannot be placed and are left out.
-        let drawable = |p: &(f64, f64)| p.0 > 0.0 && p.1 > 0.0;
+        // Points are placed in axis space (log10 of the value on a log axis), ticks show values.
+        let place =
+            |&(x, y): &(f64, f64)| Some((self.x_scale.to_axis(x)?, self.y_scale.to_axis(y)?));
         let all: Vec<(f64, f64)> = self
             .series
             .iter()
-            .flat_map(|s| s.points.iter().copied().filter(drawable))
+            .flat_map(|s| s.points.iter().filter_map(place))
             .collect();
         let range = |values: Vec<f64>| {
             let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = values.iter().copied().fold(0.0, f64::max);
-            if lo.is_finite() {
-                (lo / 1.5)..(hi * 1.5)
+            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if !lo.is_finite() {
+                0.0..1.0
             } else {
-                0.1..1.0
+                let pad = ((hi - lo) * 0.08).max(0.1);
+                (lo - pad)..(hi + pad)
             }
         };
         let x_range = range(all.iter().map(|p| p.0).collect());
@@ -102,14 +130,14 @@ impl Chart<'_> {
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(72)
-            .build_cartesian_2d(x_range.log_scale(), y_range.log_scale())
+            .build_cartesian_2d(x_range, y_range)
             .map_err(fail)?;
         chart
             .configure_mesh()
             .x_labels(6)
             .y_labels(6)
-            .x_label_formatter(&|v| format_tick(*v))
-            .y_label_formatter(&|v| format_tick(*v))
+            .x_label_formatter(&|v| format_tick(self.x_scale.from_axis(*v)))
+            .y_label_formatter(&|v| format_tick(self.y_scale.from_axis(*v)))
             .x_desc(self.x_label)
             .y_desc(self.y_label)
             .label_style((FONT, 15))
@@ -118,8 +146,7 @@ impl Chart<'_> {
             .map_err(fail)?;
         for (i, series) in self.series.iter().enumerate() {
             let colour = Palette99::pick(i).to_rgba();
-            let mut line: Vec<(f64, f64)> =
-                series.points.iter().copied().filter(drawable).collect();
+            let mut line: Vec<(f64, f64)> = series.points.iter().filter_map(place).collect();
             line.sort_by(|a, b| a.0.total_cmp(&b.0));
             chart
                 .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
@@ -130,24 +157,26 @@ impl Chart<'_> {
                 .draw_series(line.iter().map(|&p| Circle::new(p, 5, colour.filled())))
                 .map_err(fail)?;
         }
-        let front = pareto_front(&all);
-        chart
-            .draw_series(DashedLineSeries::new(
-                front.clone(),
-                6,
-                4,
-                BLACK.stroke_width(1),
-            ))
-            .map_err(fail)?
-            .label("Pareto front")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
-        chart
-            .draw_series(
-                front
-                    .iter()
-                    .map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))),
-            )
-            .map_err(fail)?;
+        if self.pareto {
+            let front = pareto_front(&all);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    front.clone(),
+                    6,
+                    4,
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(fail)?
+                .label("Pareto front")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+            chart
+                .draw_series(
+                    front
+                        .iter()
+                        .map(|&p| Circle::new(p, 9, BLACK.stroke_width(1))),
+                )
+                .map_err(fail)?;
+        }
         chart
             .configure_series_labels()
             .label_font((FONT, 16))
@@ -162,7 +191,7 @@ impl Chart<'_> {
 
 /// Tick labels without trailing zeros: 0.5, 20, 1500.
 fn format_tick(v: f64) -> String {
-    if v >= 10.0 {
+    if v.abs() >= 10.0 {
         format!("{v:.0}")
     } else {
         format!("{v:.2}")

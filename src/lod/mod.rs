@@ -6,7 +6,7 @@ mod texture;
 
 pub use levels::{object_footprints, region_levels, LevelLimit, RegionFootprint, RegionPlan};
 pub use plan::{
-    build_plan, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan, ViewObject,
-    ViewPlan, Visibility,
+    build_plan, ObjectCap, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan,
+    ViewObject, ViewPlan, Visibility,
 };
 pub use texture::{texture_requirements, Requirement};

@@ -145,6 +145,20 @@ pub struct ObjectPlan {
     pub pixels: u64,
     /// Per-region subdivision levels (terrain); empty for meshes.
     pub regions: Vec<RegionPlan>,
+    /// The documented maximum that bounded it, when one did: it comes closer than its detail
+    /// can follow (a camera at or inside it, a surface crossing the near plane).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub at_cap: Option<ObjectCap>,
+}
+
+/// Which maximum an object reached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectCap {
+    /// A texture of its material was clamped to `plan.max_size`.
+    MaxSize,
+    /// A region was clamped to `plan.subdivision.max_level`.
+    MaxLevel,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -200,7 +214,8 @@ impl Requirements {
             .collect()
     }
 
-    fn objects(&self, scene: &Scene) -> Vec<ObjectPlan> {
+    /// The objects' plans; `textures` (from [`Self::textures`]) tells which reached `max_size`.
+    fn objects(&self, scene: &Scene, textures: &[TexturePlan]) -> Vec<ObjectPlan> {
         scene
             .objects
             .iter()
@@ -209,15 +224,31 @@ impl Requirements {
                 let whole = regions
                     .iter()
                     .fold(RegionFootprint::UNSEEN, |a, b| a.merge(*b));
+                let regions = match &o.geometry {
+                    Geometry::Terrain(t) => region_levels(t, regions, &scene.plan.subdivision),
+                    Geometry::Mesh(_) => Vec::new(),
+                };
+                let slots = &scene.materials[o.material].slots;
+                let at_cap = if slots
+                    .values()
+                    .any(|&t| textures[t].limited_by == Some(TextureLimit::MaxSize))
+                {
+                    Some(ObjectCap::MaxSize)
+                } else if regions
+                    .iter()
+                    .any(|r| r.limited_by == Some(super::LevelLimit::MaxLevel))
+                {
+                    Some(ObjectCap::MaxLevel)
+                } else {
+                    None
+                };
                 ObjectPlan {
                     name: o.name.clone(),
                     status: visibility(whole.pixels),
                     source: whole.source,
                     pixels: whole.pixels,
-                    regions: match &o.geometry {
-                        Geometry::Terrain(t) => region_levels(t, regions, &scene.plan.subdivision),
-                        Geometry::Mesh(_) => Vec::new(),
-                    },
+                    regions,
+                    at_cap,
                 }
             })
             .collect()
@@ -243,19 +274,19 @@ pub fn build_plan(
         .skip(1)
         .fold(views[0].clone(), |acc, v| acc.max(v));
     let textures = all.textures(scene);
-    let objects = all.objects(scene);
+    let objects = all.objects(scene, &textures);
     let views = per_view.then(|| {
         views
             .iter()
             .zip(&scene.camera_names)
-            .map(|(v, camera)| ViewPlan {
+            .map(|(v, camera)| {
+                let textures = v.textures(scene);
+                (v, camera, textures)
+            })
+            .map(|(v, camera, textures)| ViewPlan {
                 camera: camera.clone(),
-                textures: v
-                    .textures(scene)
-                    .iter()
-                    .map(|t| [t.width, t.height])
-                    .collect(),
-                objects: (v.objects(scene).into_iter())
+                textures: textures.iter().map(|t| [t.width, t.height]).collect(),
+                objects: (v.objects(scene, &textures).into_iter())
                     .map(|o| ViewObject {
                         source: o.source,
                         levels: o.regions.iter().map(|r| r.level).collect(),

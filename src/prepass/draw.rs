@@ -95,6 +95,17 @@ impl DrawList {
         self.vertices.len() / 3
     }
 
+    /// Per object (scene order), the world-space bounding box of its drawn triangles.
+    pub fn object_bounds(&self, objects: usize) -> Vec<Option<(glam::Vec3, glam::Vec3)>> {
+        let mut bounds: Vec<Option<(glam::Vec3, glam::Vec3)>> = vec![None; objects];
+        for v in &self.vertices {
+            let p = glam::Vec3::from(v.position);
+            let b = &mut bounds[v.object as usize - 1];
+            *b = Some(b.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+        }
+        bounds
+    }
+
     pub fn opaque_vertices(&self) -> &[Vertex] {
         &self.vertices[..self.opaque]
     }

@@ -9,19 +9,24 @@ mod footprints;
 mod frame;
 pub mod gpu;
 mod reflect;
+mod subpixel;
+mod traced;
 
 pub use draw::{uv_mapper, DrawList, Vertex};
 pub use footprints::{split_by_glass, Footprints, Source};
 pub use frame::{jacobian_singular_values, Frame};
-pub use reflect::{object_extents, ObjectExtent, TraceStats};
+pub use subpixel::THIN_PIXELS;
+pub use traced::{object_extents, ObjectExtent, TraceStats};
 
 use crate::scene::{Resolution, Scene};
 use anyhow::Result;
 use glam::Vec2;
 use gpu::{elapsed_ms, GpuPrepass};
-use reflect::{Reflections, ViewRays};
+use reflect::{reflections, ViewRays};
 use serde::Serialize;
 use std::time::Instant;
+use subpixel::{subpixel_footprints, SubpixelView};
+use traced::TracedScene;
 
 /// Which rasterizer the user asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -50,7 +55,7 @@ pub struct StageTimings {
     pub raster_ms: f64,
     /// Copying the targets back to the host (GPU only).
     pub readback_ms: f64,
-    /// Sorting pixels by glass and planning reflections (building the BVH, tracing rays).
+    /// Sorting pixels by glass, sub-pixel objects and reflections (BVH build, ray tracing).
     pub trace_ms: f64,
 }
 
@@ -143,7 +148,8 @@ impl Backend {
             raster.height as f32 / render.height as f32,
         );
         let aspect = render.width as f32 / render.height as f32;
-        let mut reflections = Reflections::new(scene);
+        let mut traced = TracedScene::new(scene);
+        let bounds = list.object_bounds(scene.objects.len());
         let mut views = Vec::with_capacity(scene.cameras.len());
         for camera in &scene.cameras {
             let view_proj = camera.widened_view_proj(aspect, band.widen);
@@ -179,7 +185,16 @@ impl Backend {
                     2.0 * pixel_scale.y / band.size[1] as f32,
                 ),
             };
-            let reflected = reflections.footprints(&frames, &footprints, &rays);
+            let subpixel = SubpixelView {
+                eye: camera.eye,
+                view_proj,
+                size: band.size,
+                pixel_at_unit_depth: 2.0 * (camera.fov_y_deg.to_radians() * 0.5).tan()
+                    / render.height as f32,
+            };
+            let missed = subpixel_footprints(&mut traced, &bounds, &footprints, &subpixel);
+            footprints.push(missed);
+            let reflected = reflections(&mut traced, &frames, &footprints, &rays);
             footprints.push(reflected);
             timings.trace_ms += elapsed_ms(start);
             views.push(footprints);
@@ -187,7 +202,7 @@ impl Backend {
         Ok(PrepassOutput {
             views,
             timings,
-            tracing: reflections.stats,
+            tracing: traced.stats,
         })
     }
 }

@@ -15,11 +15,11 @@
 //! largest visible mirror's finest pixel (`largest-mirror`).
 
 use super::footprints::{Footprints, Source};
+use super::traced::{ObjectExtent, TracedScene};
 use super::{jacobian_singular_values, Frame};
 use crate::scene::{Geometry, Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// How one view's raster pixels become rays.
 #[derive(Debug, Clone, Copy)]
@@ -39,7 +39,7 @@ type Bundle = [(Vec3, Vec3); 5];
 
 /// Traced footprints of every reflective pixel of `frames` (one view's passes), and the number
 /// of rays cast against the BVH.
-pub fn traced(
+fn traced_footprints(
     scene: &Scene,
     geometry: &SceneGeometry,
     frames: &[&Frame],
@@ -215,44 +215,6 @@ fn record(
     }
 }
 
-/// Per object, what the heuristics need: the longest side of its bounding box and its mean
-/// in-plane gradient of u and of v (UV units per world unit), weighted by area, over triangles
-/// with a UV mapping: the texel density of a uniform layout of its UVs. (The extreme triangle
-/// would let one sliver of an atlas decide.)
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ObjectExtent {
-    pub size: f32,
-    pub uv_density: Vec2,
-}
-
-pub fn object_extents(scene: &Scene, geometry: &SceneGeometry) -> Vec<ObjectExtent> {
-    let n = scene.objects.len();
-    let mut bounds = vec![(Vec3::INFINITY, Vec3::NEG_INFINITY); n];
-    let mut weighted = vec![(Vec2::ZERO, 0.0f32); n];
-    for t in 0..geometry.triangle_count() {
-        let s = geometry.shading(t);
-        let o = s.object as usize;
-        let [a, b, c] = geometry.triangle(t);
-        for p in [a, b, c] {
-            bounds[o] = (bounds[o].0.min(p), bounds[o].1.max(p));
-        }
-        let gradient = Vec2::new(s.grad_u.length(), s.grad_v.length());
-        let area = 0.5 * (b - a).cross(c - a).length();
-        if gradient.x > 0.0 && gradient.y > 0.0 && area.is_finite() {
-            weighted[o].0 += gradient * area;
-            weighted[o].1 += area;
-        }
-    }
-    bounds
-        .iter()
-        .zip(weighted)
-        .map(|(&(lo, hi), (sum, area))| ObjectExtent {
-            size: (hi - lo).max_element().max(0.0),
-            uv_density: if area > 0.0 { sum / area } else { Vec2::ZERO },
-        })
-        .collect()
-}
-
 /// The paper's two reflection policies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Heuristic {
@@ -309,68 +271,34 @@ pub fn heuristic(
     out
 }
 
-/// Reflection planning over one prepass run: the scene's BVH is built once, on the first view
-/// that shows a mirror, and never for scenes without one.
-pub struct Reflections<'a> {
-    scene: &'a Scene,
-    geometry: Option<(SceneGeometry, Vec<ObjectExtent>)>,
-    pub stats: TraceStats,
-}
-
-/// The cost of reflection planning, reported in plans.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct TraceStats {
-    /// Rays cast against the BVH (`traced` only).
-    pub rays: u64,
-    /// Building the BVH of the scene (part of the prepass's `trace_ms`).
-    pub bvh_ms: f64,
-}
-
-impl<'a> Reflections<'a> {
-    pub fn new(scene: &'a Scene) -> Self {
-        Self {
-            scene,
-            geometry: None,
-            stats: TraceStats::default(),
-        }
+/// The reflection footprints of one view, from its raster `frames` and the footprints `seen` in
+/// them; the scene's BVH is built (once per run) only when the view shows a mirror.
+pub fn reflections(
+    traced: &mut TracedScene,
+    frames: &[&Frame],
+    seen: &[Footprints],
+    view: &ViewRays,
+) -> Footprints {
+    let scene = traced.scene;
+    let shows_mirror = frames.iter().any(|f| {
+        f.ids.iter().any(|id| {
+            id[0] != 0 && scene.materials[scene.objects[id[0] as usize - 1].material].reflective
+        })
+    });
+    if !shows_mirror {
+        return Footprints::new(Source::Reflection);
     }
-
-    /// The reflection footprints of one view, from its raster `frames` and the footprints
-    /// `seen` in them.
-    pub fn footprints(
-        &mut self,
-        frames: &[&Frame],
-        seen: &[Footprints],
-        view: &ViewRays,
-    ) -> Footprints {
-        let scene = self.scene;
-        let shows_mirror = frames.iter().any(|f| {
-            f.ids.iter().any(|id| {
-                id[0] != 0 && scene.materials[scene.objects[id[0] as usize - 1].material].reflective
-            })
-        });
-        if !shows_mirror {
-            return Footprints::new(Source::Reflection);
+    let settings = scene.plan.reflections;
+    let (geometry, extents) = traced.geometry();
+    let heuristic = |h| self::heuristic(scene, extents, h, seen, scene.render);
+    match settings.policy {
+        ReflectionPolicy::Traced => {
+            let (footprints, rays) =
+                traced_footprints(scene, geometry, frames, view, settings.max_bounces);
+            traced.stats.rays += rays;
+            footprints
         }
-        let stats = &mut self.stats;
-        let (geometry, extents) = self.geometry.get_or_insert_with(|| {
-            let start = std::time::Instant::now();
-            let geometry = SceneGeometry::prepass_proxy(scene);
-            stats.bvh_ms += super::gpu::elapsed_ms(start);
-            let extents = object_extents(scene, &geometry);
-            (geometry, extents)
-        });
-        let settings = scene.plan.reflections;
-        let heuristic = |h| self::heuristic(scene, extents, h, seen, scene.render);
-        match settings.policy {
-            ReflectionPolicy::Traced => {
-                let (footprints, rays) =
-                    traced(scene, geometry, frames, view, settings.max_bounces);
-                self.stats.rays += rays;
-                footprints
-            }
-            ReflectionPolicy::ScreenCap => heuristic(Heuristic::ScreenCap),
-            ReflectionPolicy::LargestMirror => heuristic(Heuristic::LargestMirror),
-        }
+        ReflectionPolicy::ScreenCap => heuristic(Heuristic::ScreenCap),
+        ReflectionPolicy::LargestMirror => heuristic(Heuristic::LargestMirror),
     }
 }

@@ -1,0 +1,111 @@
+//! Objects a raster pass misses: smaller or thinner than a pixel, they can fall between pixel
+//! centres and leave no footprint at all, though the render at full resolution shows them.
+//!
+//! Per view, every object that left no footprint, lies wholly in front of the camera, overlaps
+//! the (guard-band) frame and projects to less than [`THIN_PIXELS`] raster pixels along some
+//! screen axis is a candidate; one ray from the eye towards the centre of its bounding box
+//! tells whether something nearer hides it. A visible candidate gets one footprint per region:
+//! a rendered pixel's width at its bounding box's nearest depth, with its mean UV density. That
+//! is what a facing surface at that depth needs, so the requirement is conservative (at least
+//! what any of its pixels would ask) and an object shrinking below a pixel is never lost.
+
+use super::footprints::{Footprints, Source};
+use super::traced::TracedScene;
+use crate::scene::Geometry;
+use glam::{Mat4, Vec3, Vec4};
+
+/// Screen extent (raster pixels) below which an object may slip between pixel centres.
+pub const THIN_PIXELS: f32 = 2.0;
+
+/// What the check needs of one view.
+#[derive(Debug, Clone, Copy)]
+pub struct SubpixelView {
+    pub eye: Vec3,
+    pub view_proj: Mat4,
+    /// Raster size with the guard band.
+    pub size: [u32; 2],
+    /// World length of one rendered pixel at unit depth: `2 tan(fov / 2) / H_render`.
+    pub pixel_at_unit_depth: f32,
+}
+
+pub fn subpixel_footprints(
+    traced: &mut TracedScene,
+    bounds: &[Option<(Vec3, Vec3)>],
+    seen: &[Footprints],
+    view: &SubpixelView,
+) -> Footprints {
+    let mut out = Footprints::new(Source::Direct);
+    let scene = traced.scene;
+    let mut has_footprint = vec![false; scene.objects.len()];
+    for set in seen {
+        for id in &set.ids {
+            if let Some(o) = (id[0] as usize).checked_sub(1) {
+                has_footprint[o] = true;
+            }
+        }
+    }
+    let mut rays = 0;
+    for (o, bound) in bounds.iter().enumerate() {
+        let Some((lo, hi)) = *bound else { continue };
+        if has_footprint[o] {
+            continue;
+        }
+        let Some(nearest) = thin_in_view(lo, hi, view) else {
+            continue;
+        };
+        let (geometry, extents) = traced.geometry();
+        let centre = 0.5 * (lo + hi);
+        let to_centre = centre - view.eye;
+        let reach = to_centre.length() - 0.5 * (hi - lo).length();
+        rays += 1;
+        let hidden = geometry
+            .intersect(view.eye, to_centre.normalize_or_zero(), 0.0)
+            .is_some_and(|h| h.t < reach && geometry.shading(h.triangle).object as usize != o);
+        if hidden {
+            continue;
+        }
+        let sigma = nearest * view.pixel_at_unit_depth;
+        let d = extents[o].uv_density * sigma;
+        let regions = match &scene.objects[o].geometry {
+            Geometry::Terrain(t) => t.regions[0] * t.regions[1],
+            Geometry::Mesh(_) => 1,
+        };
+        for r in 0..regions {
+            out.push([o as u32 + 1, r], [d.x, 0.0, 0.0, d.y], [sigma, sigma]);
+        }
+    }
+    traced.stats.rays += rays;
+    out
+}
+
+/// The nearest depth of the box when it lies wholly in front of the eye, overlaps the frame,
+/// and spans less than [`THIN_PIXELS`] along x or y; `None` otherwise.
+fn thin_in_view(lo: Vec3, hi: Vec3, view: &SubpixelView) -> Option<f32> {
+    let mut screen_lo = glam::Vec2::INFINITY;
+    let mut screen_hi = glam::Vec2::NEG_INFINITY;
+    let mut nearest = f32::INFINITY;
+    for k in 0..8 {
+        let corner = Vec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        let clip = view.view_proj * Vec4::from((corner, 1.0));
+        if !(clip.w > 0.0 && clip.z >= 0.0) {
+            return None; // crosses the near plane or lies behind the eye: not sub-pixel
+        }
+        let ndc = clip.truncate() / clip.w;
+        let px = glam::Vec2::new(
+            (ndc.x * 0.5 + 0.5) * view.size[0] as f32,
+            (0.5 - ndc.y * 0.5) * view.size[1] as f32,
+        );
+        screen_lo = screen_lo.min(px);
+        screen_hi = screen_hi.max(px);
+        nearest = nearest.min(clip.w);
+    }
+    let [w, h] = view.size.map(|n| n as f32);
+    let overlaps = screen_hi.x >= 0.0 && screen_hi.y >= 0.0 && screen_lo.x <= w && screen_lo.y <= h;
+    let extent = screen_hi - screen_lo;
+    let thin = extent.x < THIN_PIXELS || extent.y < THIN_PIXELS;
+    (overlaps && thin && nearest.is_finite()).then_some(nearest)
+}
