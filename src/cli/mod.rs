@@ -5,6 +5,7 @@ mod bench;
 mod compare;
 mod plan;
 mod render;
+mod stability;
 mod subdivide;
 
 use anyhow::Result;
@@ -78,6 +79,14 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = crate::prepass::BackendChoice::Auto)]
         backend: crate::prepass::BackendChoice,
     },
+    /// Sweep camera perturbations, grazing angles, raster sizes and an animation, and measure
+    /// how much the plan moves: stability.json and charts (PNG + SVG).
+    Stability {
+        /// Scene description (JSON).
+        scene: PathBuf,
+        #[command(flatten)]
+        options: stability::StabilityOptions,
+    },
     /// Subdivide any OBJ with any scheme and write the result (OBJ with normals, UVs when the
     /// mesh has no UV seams).
     Subdivide {
@@ -90,6 +99,10 @@ pub enum Command {
         /// Output mesh (OBJ).
         #[arg(short, long)]
         output: PathBuf,
+        /// Repair what can be repaired (degenerate and duplicate faces, isolated vertices,
+        /// inconsistent winding) instead of refusing the mesh.
+        #[arg(long)]
+        repair: bool,
     },
     /// Measure the prepass and sqrt(3) subdivision (medians over repeated runs).
     Bench {
@@ -138,12 +151,14 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare { scene, options } => compare::run_compare(&scene, &options).map(|_| ()),
         Command::Demo { out, full, backend } => compare::run_demo(out, full, backend),
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),
+        Command::Stability { scene, options } => stability::run_stability(&scene, &options),
         Command::Subdivide {
             input,
             scheme,
             steps,
             output,
-        } => subdivide::run_subdivide(&input, scheme, steps, &output),
+            repair,
+        } => subdivide::run_subdivide(&input, scheme, steps, &output, repair),
         Command::Bench { suite, runs, json } => bench::run_bench(suite, runs, json.as_deref()),
     }
 }

@@ -3,7 +3,7 @@
 use crate::atomic_file::write_atomically;
 use crate::meshio::{area_weighted_normals, write_obj};
 use crate::scene::TriMesh;
-use crate::subdiv::{subdivide, topology_report, Base, Scheme, Smoothing};
+use crate::subdiv::{check_mesh, repair_mesh, subdivide, topology_report, Base, Scheme, Smoothing};
 use anyhow::{bail, Context, Result};
 use glam::{DVec3, Vec2};
 use std::path::Path;
@@ -13,11 +13,40 @@ use std::time::Instant;
 /// second vertex attribute (the refined topology is a function of the input topology alone, and
 /// is checked to be identical), when the mesh has no UV seams; with seams they are dropped, since
 /// per-vertex refinement cannot keep a seam's two sides apart.
-pub fn run_subdivide(input: &Path, scheme: Scheme, steps: u32, output: &Path) -> Result<()> {
+///
+/// The welded mesh is checked first ([`check_mesh`]); with `repair`, what can be repaired is
+/// ([`repair_mesh`]) and reported.
+pub fn run_subdivide(
+    input: &Path,
+    scheme: Scheme,
+    steps: u32,
+    output: &Path,
+    repair: bool,
+) -> Result<()> {
     let mesh = TriMesh::load_obj(input)?;
     mesh.validate()
         .with_context(|| format!("mesh {}", input.display()))?;
     let (positions, triangles, uvs) = mesh.welded();
+    let what = || format!("mesh {}", input.display());
+    let (positions, uvs, triangles) = if repair {
+        let (p, u, t, repairs) = repair_mesh(&positions, uvs.as_deref(), &triangles)
+            .with_context(|| format!("{} cannot be repaired", what()))?;
+        if repairs.any() {
+            eprintln!(
+                "{}: repaired {} degenerate and {} duplicate faces, {} isolated vertices, {} faces wound the other way",
+                input.display(),
+                repairs.degenerate_faces,
+                repairs.duplicate_faces,
+                repairs.isolated_vertices,
+                repairs.flipped_faces
+            );
+        }
+        (p, u, t)
+    } else {
+        check_mesh(&positions, &triangles)
+            .with_context(|| format!("{} (pass --repair to fix what can be fixed)", what()))?;
+        (positions, uvs, triangles)
+    };
     let start = Instant::now();
     let refine = |points: &[DVec3]| {
         let base = Base {

@@ -9,6 +9,7 @@ pub mod compare;
 mod metrics;
 mod mip;
 mod render;
+pub mod stability;
 mod surface;
 
 pub use metrics::{image_error, mse, ImageError};

@@ -9,6 +9,7 @@ mod opensubdiv;
 mod scheme;
 mod sqrt3;
 mod topology;
+mod validate;
 
 pub use edges::{EdgeTable, NO_FACE};
 pub use scheme::{subdivide, Base, Scheme};
@@ -36,3 +37,4 @@ pub fn regular_grid(n: u32, height: impl Fn(u32, u32) -> f64) -> (Vec<DVec3>, Ve
 }
 pub use sqrt3::{sqrt3, Smoothing};
 pub use topology::{topology_report, TopologyReport};
+pub use validate::{check_mesh, repair_mesh, Repairs};

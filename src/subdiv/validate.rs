@@ -1,0 +1,265 @@
+//! Meshes a subdivision scheme cannot take, found before it runs: degenerate faces (a repeated
+//! corner), duplicate faces (the same three vertices twice), isolated vertices, non-manifold
+//! edges (three or more faces) and inconsistent winding (two faces traversing their shared edge
+//! the same way). [`check_mesh`] names the first offender; [`repair_mesh`] fixes all but
+//! non-manifold edges (which have no unique fix) and non-orientable surfaces.
+//!
+//! Faces are numbered from 1 in file order; vertices are named by position, since welding
+//! coincident OBJ vertices renumbers them.
+
+use anyhow::{bail, Result};
+use glam::{DVec3, Vec2};
+use serde::Serialize;
+
+/// What [`repair_mesh`] changed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Repairs {
+    pub degenerate_faces: usize,
+    pub duplicate_faces: usize,
+    pub isolated_vertices: usize,
+    pub flipped_faces: usize,
+}
+
+impl Repairs {
+    pub fn any(&self) -> bool {
+        *self != Self::default()
+    }
+}
+
+/// Fails with the first defect, in the order of the module's list.
+pub fn check_mesh(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<()> {
+    if let Some(f) = triangles.iter().position(is_degenerate) {
+        bail!("face {} repeats a vertex (degenerate face)", f + 1);
+    }
+    if let Some((a, b)) = first_duplicate(triangles) {
+        bail!(
+            "faces {} and {} use the same three vertices (duplicate face)",
+            a + 1,
+            b + 1
+        );
+    }
+    if let Some(v) = unused(positions.len(), triangles).iter().position(|&u| u) {
+        bail!(
+            "vertex at {} is used by no face (isolated vertex)",
+            at(positions[v])
+        );
+    }
+    let flips = orientation(positions, triangles)?;
+    if let Some((f, g)) = flips.first_conflict {
+        bail!(
+            "faces {} and {} traverse their shared edge in the same direction (inconsistent winding)",
+            f + 1,
+            g + 1
+        );
+    }
+    Ok(())
+}
+
+/// Drops degenerate and duplicate faces (keeping the first of each group), makes the winding
+/// of every connected piece agree with its first face, and drops isolated vertices (with their
+/// UVs). Non-manifold edges and non-orientable pieces stay errors.
+pub fn repair_mesh(
+    positions: &[DVec3],
+    uvs: Option<&[Vec2]>,
+    triangles: &[[u32; 3]],
+) -> Result<(Vec<DVec3>, Option<Vec<Vec2>>, Vec<[u32; 3]>, Repairs)> {
+    let mut repairs = Repairs::default();
+    let mut kept: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
+    let mut seen = std::collections::HashSet::new();
+    for t in triangles {
+        if is_degenerate(t) {
+            repairs.degenerate_faces += 1;
+        } else if !seen.insert(sorted(*t)) {
+            repairs.duplicate_faces += 1;
+        } else {
+            kept.push(*t);
+        }
+    }
+    let o = orientation(positions, &kept)?;
+    if o.non_orientable {
+        bail!("a connected piece is non-orientable (like a Moebius strip): no winding fixes it");
+    }
+    for (t, flip) in kept.iter_mut().zip(&o.flip) {
+        if *flip {
+            t.swap(1, 2);
+            repairs.flipped_faces += 1;
+        }
+    }
+    let unused = unused(positions.len(), &kept);
+    repairs.isolated_vertices = unused.iter().filter(|&&u| u).count();
+    let mut remap = vec![u32::MAX; positions.len()];
+    let mut new_positions = Vec::new();
+    let mut new_uvs = Vec::new();
+    for v in (0..positions.len()).filter(|&v| !unused[v]) {
+        remap[v] = new_positions.len() as u32;
+        new_positions.push(positions[v]);
+        if let Some(uvs) = uvs {
+            new_uvs.push(uvs[v]);
+        }
+    }
+    let kept = kept.iter().map(|t| t.map(|v| remap[v as usize])).collect();
+    Ok((new_positions, uvs.map(|_| new_uvs), kept, repairs))
+}
+
+fn is_degenerate(t: &[u32; 3]) -> bool {
+    t[0] == t[1] || t[1] == t[2] || t[0] == t[2]
+}
+
+fn sorted(mut t: [u32; 3]) -> [u32; 3] {
+    t.sort_unstable();
+    t
+}
+
+fn at(p: DVec3) -> String {
+    format!("({}, {}, {})", p.x, p.y, p.z)
+}
+
+/// The first pair of faces (by the later one's index) with the same vertex set.
+fn first_duplicate(triangles: &[[u32; 3]]) -> Option<(usize, usize)> {
+    let mut first = std::collections::HashMap::new();
+    triangles
+        .iter()
+        .enumerate()
+        .find_map(|(f, t)| first.insert(sorted(*t), f).map(|g| (g, f)))
+}
+
+fn unused(vertices: usize, triangles: &[[u32; 3]]) -> Vec<bool> {
+    let mut unused = vec![true; vertices];
+    for t in triangles {
+        for &v in t {
+            unused[v as usize] = false;
+        }
+    }
+    unused
+}
+
+/// Per face, whether to flip it so that each connected piece agrees with its first face.
+struct Orientation {
+    flip: Vec<bool>,
+    /// The first two faces (in face order of the search) that disagree as given.
+    first_conflict: Option<(usize, usize)>,
+    non_orientable: bool,
+}
+
+/// Walks faces across manifold edges; fails on an edge with three or more faces.
+fn orientation(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<Orientation> {
+    // Half-edges keyed by their undirected edge: (min, max, face, forward).
+    let mut half: Vec<(u32, u32, u32, bool)> = triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(f, t)| {
+            (0..3).map(move |k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                (a.min(b), a.max(b), f as u32, a < b)
+            })
+        })
+        .collect();
+    half.sort_unstable();
+    let mut neighbours: Vec<Vec<(u32, bool)>> = vec![Vec::new(); triangles.len()];
+    for group in half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        if group.len() > 2 {
+            let faces: Vec<String> = group.iter().map(|h| (h.2 + 1).to_string()).collect();
+            bail!(
+                "the edge from {} to {} has {} faces ({}): non-manifold, and no repair picks which belong together",
+                at(positions[group[0].0 as usize]),
+                at(positions[group[0].1 as usize]),
+                group.len(),
+                faces.join(", ")
+            );
+        }
+        if let [x, y] = group {
+            // Consistent neighbours traverse the edge in opposite directions.
+            let same = x.3 == y.3;
+            neighbours[x.2 as usize].push((y.2, same));
+            neighbours[y.2 as usize].push((x.2, same));
+        }
+    }
+    let mut flip = vec![false; triangles.len()];
+    let mut visited = vec![false; triangles.len()];
+    let mut first_conflict = None;
+    let mut non_orientable = false;
+    for start in 0..triangles.len() {
+        if visited[start] {
+            continue;
+        }
+        visited[start] = true;
+        let mut stack = vec![start];
+        while let Some(f) = stack.pop() {
+            for &(g, same) in &neighbours[f] {
+                let g = g as usize;
+                if same && first_conflict.is_none() {
+                    first_conflict = Some((f.min(g), f.max(g)));
+                }
+                let wanted = flip[f] ^ same;
+                if !visited[g] {
+                    visited[g] = true;
+                    flip[g] = wanted;
+                    stack.push(g);
+                } else if flip[g] != wanted {
+                    non_orientable = true;
+                }
+            }
+        }
+    }
+    Ok(Orientation {
+        flip,
+        first_conflict,
+        non_orientable,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let p = [[0., 0.], [1., 0.], [1., 1.], [0., 1.]].map(|[x, y]| DVec3::new(x, y, 0.0));
+        (p.to_vec(), vec![[0, 1, 2], [0, 2, 3]])
+    }
+
+    #[test]
+    fn each_defect_is_named_and_repaired() {
+        let (p, t) = square();
+        check_mesh(&p, &t).unwrap();
+        let flipped = vec![[0, 1, 2], [0, 3, 2]];
+        let err = check_mesh(&p, &flipped).unwrap_err().to_string();
+        assert!(
+            err.contains("faces 1 and 2") && err.contains("inconsistent winding"),
+            "{err}"
+        );
+        let (_, _, fixed, r) = repair_mesh(&p, None, &flipped).unwrap();
+        assert_eq!((fixed, r.flipped_faces), (t.clone(), 1));
+        let twice = vec![[0, 1, 2], [0, 2, 3], [2, 0, 1]];
+        let err = check_mesh(&p, &twice).unwrap_err().to_string();
+        assert!(
+            err.contains("faces 1 and 3") && err.contains("duplicate"),
+            "{err}"
+        );
+        let mut extra = p.clone();
+        extra.push(DVec3::splat(7.0));
+        let err = check_mesh(&extra, &t).unwrap_err().to_string();
+        assert!(
+            err.contains("(7, 7, 7)") && err.contains("isolated"),
+            "{err}"
+        );
+        let (kept, _, _, r) = repair_mesh(&extra, None, &t).unwrap();
+        assert_eq!((kept.len(), r.isolated_vertices), (4, 1));
+        let degenerate = vec![[0, 1, 2], [0, 2, 2]];
+        assert!(check_mesh(&p, &degenerate)
+            .unwrap_err()
+            .to_string()
+            .contains("face 2 repeats"));
+        let mut fan = p.clone();
+        fan.push(DVec3::new(0.5, 0.5, 1.0));
+        let fin = vec![[0, 1, 2], [0, 2, 3], [0, 2, 4]];
+        for err in [
+            check_mesh(&fan, &fin).unwrap_err(),
+            repair_mesh(&fan, None, &fin).unwrap_err(),
+        ] {
+            assert!(
+                err.to_string().contains("3 faces (1, 2, 3): non-manifold"),
+                "{err}"
+            );
+        }
+    }
+}
