@@ -67,10 +67,11 @@ pub(super) fn run_stability(scene_path: &Path, options: &StabilityOptions) -> Re
     );
     let g = &report.grazing;
     println!(
-        "grazing (0..{} deg): finite {}, monotone {}, within max_size {}",
+        "grazing (0..{} deg): finite {}, monotone {} (largest width drop {:.1} %), within max_size {}",
         g.points.last().map_or(0.0, |p| p.angle_deg),
         g.all_finite,
         g.monotone,
+        100.0 * g.largest_width_drop,
         g.within_max_size
     );
     for r in &report.raster.points {

@@ -26,6 +26,13 @@ use glam::{Mat4, Quat, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// How far the grazing plane's width requirement may drop from one angle to the next. Within
+/// 2 degrees of edge-on the plane is a sliver a few raster pixels tall, and the pixel centres
+/// that sample it miss its near edge by up to half a pixel: on the 512x384 raster of the sweep
+/// that under-asks by up to 9 % (88 to 89.5 degrees); below 2 raster pixels the thin-object
+/// footprint takes over and asks for the near edge again.
+pub const GRAZING_DROP_TOLERANCE: f64 = 0.1;
+
 #[derive(Debug, Clone)]
 pub struct StabilitySettings {
     /// Long sides of the raster sweep; the largest is the reference.
@@ -110,7 +117,10 @@ pub struct GrazingSweep {
     pub points: Vec<GrazingPoint>,
     /// Every point planned the plane and the region (nothing lost, nothing infinite).
     pub all_finite: bool,
-    /// The texture width and the region level never drop as the angle grows.
+    /// The largest relative drop of the texture width from one angle to the next (0 when it
+    /// never drops).
+    pub largest_width_drop: f64,
+    /// The region level never drops, and the width drops by at most [`GRAZING_DROP_TOLERANCE`].
     pub monotone: bool,
     /// No planned size exceeds `max_size`.
     pub within_max_size: bool,
@@ -209,9 +219,10 @@ fn perturbation(
 ) -> Result<PerturbationSweep> {
     let base = plan(scene, backend)?;
     step("perturbation: base");
-    let bounds = DrawList::from_scene(scene).object_bounds(scene.objects.len());
+    let bounds = DrawList::from_scene(scene).region_bounds(scene);
     let (lo, hi) = bounds
         .iter()
+        .flatten()
         .flatten()
         .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), b| {
             (lo.min(b.0), hi.max(b.1))
@@ -400,10 +411,13 @@ fn grazing(
     let all_finite = points
         .iter()
         .all(|p| p.required.is_some() && p.world_per_pixel.is_some());
-    let monotone = points.windows(2).all(|w| {
-        let width = |p: &GrazingPoint| p.required.map_or(0.0, |r| r[0]);
-        width(&w[1]) >= width(&w[0]) * (1.0 - 1e-3) && w[1].level >= w[0].level
-    });
+    let width = |p: &GrazingPoint| p.required.map_or(0.0, |r| r[0]);
+    let largest_width_drop = points
+        .windows(2)
+        .map(|w| (1.0 - width(&w[1]) / width(&w[0])).max(0.0))
+        .fold(0.0, f64::max);
+    let monotone = largest_width_drop <= GRAZING_DROP_TOLERANCE
+        && points.windows(2).all(|w| w[1].level >= w[0].level);
     let max = like.plan.max_size;
     let within_max_size = points
         .iter()
@@ -411,6 +425,7 @@ fn grazing(
     Ok(GrazingSweep {
         points,
         all_finite,
+        largest_width_drop,
         monotone,
         within_max_size,
     })

@@ -35,6 +35,9 @@ impl Vertex {
     }
 }
 
+/// A world-space bounding box: lowest and highest corner.
+pub type Bounds = (glam::Vec3, glam::Vec3);
+
 /// Opaque objects come first and transparent ones after them, so that the two passes (see
 /// [`super::Backend::run`]) draw two contiguous ranges.
 #[derive(Debug, Clone, Default)]
@@ -95,12 +98,20 @@ impl DrawList {
         self.vertices.len() / 3
     }
 
-    /// Per object (scene order), the world-space bounding box of its drawn triangles.
-    pub fn object_bounds(&self, objects: usize) -> Vec<Option<(glam::Vec3, glam::Vec3)>> {
-        let mut bounds: Vec<Option<(glam::Vec3, glam::Vec3)>> = vec![None; objects];
+    /// Per object (scene order), per region (one for a mesh), the world-space bounding box of
+    /// its drawn triangles.
+    pub fn region_bounds(&self, scene: &Scene) -> Vec<Vec<Option<Bounds>>> {
+        let mut bounds: Vec<Vec<Option<Bounds>>> = scene
+            .objects
+            .iter()
+            .map(|o| match &o.geometry {
+                Geometry::Terrain(t) => vec![None; (t.regions[0] * t.regions[1]) as usize],
+                Geometry::Mesh(_) => vec![None],
+            })
+            .collect();
         for v in &self.vertices {
             let p = glam::Vec3::from(v.position);
-            let b = &mut bounds[v.object as usize - 1];
+            let b = &mut bounds[v.object as usize - 1][v.region as usize];
             *b = Some(b.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
         }
         bounds

@@ -149,7 +149,7 @@ impl Backend {
         );
         let aspect = render.width as f32 / render.height as f32;
         let mut traced = TracedScene::new(scene);
-        let bounds = list.object_bounds(scene.objects.len());
+        let bounds = list.region_bounds(scene);
         let mut views = Vec::with_capacity(scene.cameras.len());
         for camera in &scene.cameras {
             let view_proj = camera.widened_view_proj(aspect, band.widen);

@@ -1,17 +1,18 @@
 //! Objects a raster pass misses: smaller or thinner than a pixel, they can fall between pixel
 //! centres and leave no footprint at all, though the render at full resolution shows them.
 //!
-//! Per view, every object that left no footprint, lies wholly in front of the camera, overlaps
-//! the (guard-band) frame and projects to less than [`THIN_PIXELS`] raster pixels along some
-//! screen axis is a candidate; one ray from the eye towards the centre of its bounding box
-//! tells whether something nearer hides it. A visible candidate gets one footprint per region:
+//! Per view, every object (and every terrain region) that left no footprint, lies wholly in
+//! front of the camera, overlaps the (guard-band) frame and projects to less than
+//! [`THIN_PIXELS`] raster pixels along some screen axis is a candidate; one ray from the eye
+//! towards the centre of its bounding box tells whether another object hides it. A visible
+//! candidate gets one footprint:
 //! a rendered pixel's width at its bounding box's nearest depth, with its mean UV density. That
 //! is what a facing surface at that depth needs, so the requirement is conservative (at least
 //! what any of its pixels would ask) and an object shrinking below a pixel is never lost.
 
+use super::draw::Bounds;
 use super::footprints::{Footprints, Source};
 use super::traced::TracedScene;
-use crate::scene::Geometry;
 use glam::{Mat4, Vec3, Vec4};
 
 /// Screen extent (raster pixels) below which an object may slip between pixel centres.
@@ -30,48 +31,51 @@ pub struct SubpixelView {
 
 pub fn subpixel_footprints(
     traced: &mut TracedScene,
-    bounds: &[Option<(Vec3, Vec3)>],
+    bounds: &[Vec<Option<Bounds>>],
     seen: &[Footprints],
     view: &SubpixelView,
 ) -> Footprints {
     let mut out = Footprints::new(Source::Direct);
-    let scene = traced.scene;
-    let mut has_footprint = vec![false; scene.objects.len()];
+    let mut has_footprint: Vec<Vec<bool>> = bounds.iter().map(|b| vec![false; b.len()]).collect();
     for set in seen {
         for id in &set.ids {
             if let Some(o) = (id[0] as usize).checked_sub(1) {
-                has_footprint[o] = true;
+                if let Some(slot) = has_footprint[o].get_mut(id[1] as usize) {
+                    *slot = true;
+                }
             }
         }
     }
     let mut rays = 0;
-    for (o, bound) in bounds.iter().enumerate() {
-        let Some((lo, hi)) = *bound else { continue };
-        if has_footprint[o] {
-            continue;
-        }
-        let Some(nearest) = thin_in_view(lo, hi, view) else {
-            continue;
-        };
-        let (geometry, extents) = traced.geometry();
-        let centre = 0.5 * (lo + hi);
-        let to_centre = centre - view.eye;
-        let reach = to_centre.length() - 0.5 * (hi - lo).length();
-        rays += 1;
-        let hidden = geometry
-            .intersect(view.eye, to_centre.normalize_or_zero(), 0.0)
-            .is_some_and(|h| h.t < reach && geometry.shading(h.triangle).object as usize != o);
-        if hidden {
-            continue;
-        }
-        let sigma = nearest * view.pixel_at_unit_depth;
-        let d = extents[o].uv_density * sigma;
-        let regions = match &scene.objects[o].geometry {
-            Geometry::Terrain(t) => t.regions[0] * t.regions[1],
-            Geometry::Mesh(_) => 1,
-        };
-        for r in 0..regions {
-            out.push([o as u32 + 1, r], [d.x, 0.0, 0.0, d.y], [sigma, sigma]);
+    for (o, regions) in bounds.iter().enumerate() {
+        for (r, bound) in regions.iter().enumerate() {
+            let Some((lo, hi)) = *bound else { continue };
+            if has_footprint[o][r] {
+                continue;
+            }
+            let Some(nearest) = thin_in_view(lo, hi, view) else {
+                continue;
+            };
+            let (geometry, extents) = traced.geometry();
+            let centre = 0.5 * (lo + hi);
+            let to_centre = centre - view.eye;
+            let reach = to_centre.length() - 0.5 * (hi - lo).length();
+            rays += 1;
+            // Only other objects count as cover: a terrain region behind a hill of its own
+            // terrain is still planned (conservative).
+            let hidden = geometry
+                .intersect(view.eye, to_centre.normalize_or_zero(), 0.0)
+                .is_some_and(|h| h.t < reach && geometry.shading(h.triangle).object as usize != o);
+            if hidden {
+                continue;
+            }
+            let sigma = nearest * view.pixel_at_unit_depth;
+            let d = extents[o].uv_density * sigma;
+            out.push(
+                [o as u32 + 1, r as u32],
+                [d.x, 0.0, 0.0, d.y],
+                [sigma, sigma],
+            );
         }
     }
     traced.stats.rays += rays;

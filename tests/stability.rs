@@ -1,0 +1,259 @@
+//! Stability where a prepass is known to be fragile: the four sweeps of `lodplan stability`,
+//! objects shrinking below a pixel, the near-plane cap, and meshes subdivision cannot take.
+
+mod common;
+
+use common::{assert_close, pixels_per_unit, quad_scene, SceneDir};
+use lodplan::cli::{plan_loaded, PlanRun};
+use lodplan::lod::{ObjectCap, Plan};
+use lodplan::prepass::{Backend, Source};
+use lodplan::scene::load_scene;
+use serde_json::{json, Value};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn lodplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_four_sweeps_stay_within_their_bounds() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let out = dir.path().join("stability");
+    let o = out.to_str().unwrap();
+    let args = [
+        "stability",
+        scene.to_str().unwrap(),
+        "--out",
+        o,
+        "--backend",
+        "cpu",
+    ];
+    let output = lodplan(
+        &[
+            &args[..],
+            &["--raster-sizes", "64,128,256", "--frames", "4"],
+        ]
+        .concat(),
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap())
+            .unwrap();
+    let worst = &r["perturbation"]["worst"];
+    assert!(worst["levels"].as_u64().unwrap() <= 1, "{worst}");
+    assert!(worst["octaves"].as_f64().unwrap() <= 1.0, "{worst}");
+    assert_eq!(r["perturbation"]["cases"].as_array().unwrap().len(), 10);
+    let g = &r["grazing"];
+    assert_eq!(g["all_finite"], true, "{g}");
+    assert_eq!(g["monotone"], true, "{g}");
+    assert_eq!(g["within_max_size"], true, "{g}");
+    let last = g["points"].as_array().unwrap().last().unwrap().clone();
+    assert_eq!(last["angle_deg"].as_f64().unwrap() as f32, 89.9);
+    let raster = r["raster"]["points"].as_array().unwrap();
+    assert_eq!(raster.len(), 3);
+    assert_eq!(raster[2]["distance"]["levels"], 0);
+    assert!(r["raster"]["smallest_stable"].as_u64().is_some());
+    let a = &r["animation"];
+    let frames = a["frames"].as_array().unwrap();
+    assert_eq!((a["path"].as_str(), frames.len()), (Some("dolly"), 4));
+    for f in frames {
+        // The union plan is the element-wise maximum: never less than any frame.
+        assert!(
+            f["terrain_triangles"].as_u64() <= a["union_terrain_triangles"].as_u64(),
+            "{f}"
+        );
+        assert!(
+            f["texture_bytes"].as_u64() <= a["union_texture_bytes"].as_u64(),
+            "{f}"
+        );
+    }
+    for chart in [
+        "perturbation",
+        "grazing_texture",
+        "grazing_terrain",
+        "raster_convergence",
+        "raster_time",
+        "animation",
+    ] {
+        let png = image::open(out.join(format!("{chart}.png"))).unwrap();
+        assert!(png.width() > 100, "{chart}");
+        let svg = std::fs::read_to_string(out.join(format!("{chart}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"), "{chart}");
+    }
+}
+
+fn plan_of(dir: &SceneDir, scene: &Value) -> Plan {
+    let scene = load_scene(&dir.write_scene(scene)).unwrap();
+    plan_loaded(&scene, &Backend::Cpu, &PlanRun::reproducible()).unwrap()
+}
+
+#[test]
+fn a_quad_shrinking_from_100_to_a_tenth_of_a_pixel_is_never_lost() {
+    // A unit quad that projects to `px` rendered pixels needs `px` texels, whether the raster
+    // (half the render's size) catches it or it slips between pixel centres.
+    let dir = SceneDir::new();
+    let (h, fov) = (768.0f32, 40.0f32);
+    for px in [100.0f32, 30.0, 10.0, 3.0, 1.0, 0.3, 0.1] {
+        let distance = h / (2.0 * px * (fov.to_radians() * 0.5).tan());
+        let mut scene = quad_scene(distance, 1.0, fov, json!({}), [0.0; 3]);
+        scene["cameras"][0]["far"] = json!(1e6);
+        let plan = plan_of(&dir, &scene);
+        let t = &plan.textures[0];
+        let want = pixels_per_unit(h, distance, fov) as f64;
+        assert_eq!(t.source, Source::Direct, "{px} px");
+        let [w, hh] = t.required.unwrap_or_else(|| panic!("{px} px: lost"));
+        assert_close(w, want, 2e-3, &format!("{px} px: width"));
+        assert_close(hh, want, 2e-3, &format!("{px} px: height"));
+    }
+}
+
+#[test]
+fn a_sub_pixel_object_behind_a_wall_stays_unseen() {
+    let dir = SceneDir::new();
+    let mut scene = quad_scene(10.0, 4.0, 40.0, json!({}), [0.0; 3]);
+    // A tiny second quad 20 units behind the big one: hidden, and not planned.
+    scene["objects"].as_array_mut().unwrap().push(json!({
+        "name": "speck", "material": "m2", "mesh": { "path": "quad.obj" },
+        "transform": { "translate": [0, 0, -20], "scale": [0.001, 0.001, 1] } }));
+    scene["textures"].as_array_mut().unwrap().push(
+        json!({ "name": "t2", "usage": "diffuse", "procedural": { "generator": "checker" } }),
+    );
+    scene["materials"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "name": "m2", "textures": { "diffuse": "t2" } }));
+    let plan = plan_of(&dir, &scene);
+    assert_eq!(plan.objects[1].source, Source::Unseen);
+    // Moved beside the wall it is planned.
+    scene["objects"][1]["transform"]["translate"] = json!([8, 0, -20]);
+    assert_eq!(plan_of(&dir, &scene).objects[1].source, Source::Direct);
+}
+
+#[test]
+fn an_object_at_the_near_plane_reports_the_cap() {
+    let dir = SceneDir::new();
+    // A floor running from under the camera to the horizon crosses the near plane.
+    let mut scene = quad_scene(10.0, 4.0, 40.0, json!({}), [0.0; 3]);
+    scene["objects"][0]["transform"] =
+        json!({ "translate": [0, -1, 0], "rotate_deg": [-90, 0, 0], "scale": [100, 100, 1] });
+    scene["plan"] = json!({ "max_size": 2048 });
+    let path = dir.write_scene(&scene);
+    let output = lodplan(&["plan", path.to_str().unwrap(), "--backend", "cpu"]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("object \"quad\" reaches the cap (a texture at max_size)"),
+        "{stdout}"
+    );
+    let plan = plan_of(&dir, &scene);
+    assert_eq!(plan.objects[0].at_cap, Some(ObjectCap::MaxSize));
+    assert_eq!(
+        [plan.textures[0].width, plan.textures[0].height],
+        [2048, 2048]
+    );
+    // Far away, the same floor is not at the cap.
+    let plan = plan_of(&dir, &quad_scene(10.0, 4.0, 40.0, json!({}), [0.0; 3]));
+    assert_eq!(plan.objects[0].at_cap, None);
+}
+
+const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+
+fn subdivide(dir: &Path, obj: &str, repair: bool) -> (Output, bool) {
+    let input = dir.join("in.obj");
+    std::fs::write(&input, obj).unwrap();
+    let out = dir.join("out.obj");
+    let _ = std::fs::remove_file(&out);
+    let mut args = vec![
+        "subdivide",
+        input.to_str().unwrap(),
+        "--steps",
+        "2",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    if repair {
+        args.push("--repair");
+    }
+    let output = lodplan(&args);
+    (output, out.exists())
+}
+
+#[test]
+fn meshes_sqrt3_cannot_take_are_named_or_repaired() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "inconsistent winding",
+            format!("{SQUARE}f 1 2 3\nf 1 4 3\n"),
+            "faces 1 and 2",
+            true,
+        ),
+        (
+            "duplicate face",
+            format!("{SQUARE}f 1 2 3\nf 1 3 4\nf 2 3 1\n"),
+            "faces 1 and 3",
+            true,
+        ),
+        (
+            "non-manifold",
+            format!("{SQUARE}v 0.5 0.5 1\nf 1 2 3\nf 1 3 4\nf 1 3 5\n"),
+            "3 faces (1, 2, 3)",
+            false,
+        ),
+    ];
+    for (defect, obj, names, repairable) in cases {
+        let (output, written) = subdivide(dir.path(), &obj, false);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success() && !written, "{defect}: {stderr}");
+        assert!(
+            stderr.contains("in.obj") && stderr.contains(defect) && stderr.contains(names),
+            "{defect}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        let (output, written) = subdivide(dir.path(), &obj, true);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(
+            output.status.success() && written,
+            repairable,
+            "{defect} with --repair: {stderr}"
+        );
+        if repairable {
+            assert!(stderr.contains("repaired"), "{defect}: {stderr}");
+            // The repaired square: two triangles, 2 steps of sqrt(3) on an open mesh.
+            let text = std::fs::read_to_string(dir.path().join("out.obj")).unwrap();
+            assert!(
+                text.lines().filter(|l| l.starts_with("f ")).count() > 2,
+                "{defect}"
+            );
+        } else {
+            assert!(stderr.contains("cannot be repaired"), "{defect}: {stderr}");
+        }
+    }
+    // The OBJ reader keeps only vertices that faces use: an isolated one never reaches the
+    // scheme (the library's check names it; see subdiv::validate's tests).
+    let (output, written) = subdivide(
+        dir.path(),
+        &format!("{SQUARE}v 5 5 5\nf 1 2 3\nf 1 3 4\n"),
+        false,
+    );
+    assert!(
+        output.status.success() && written,
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("out.obj")).unwrap();
+    assert!(!text.contains("v 5 5 5"));
+}
