@@ -29,8 +29,9 @@ pub fn run_subdivide(
     let (positions, triangles, uvs) = mesh.welded();
     let what = || format!("mesh {}", input.display());
     let (positions, uvs, triangles) = if repair {
-        let (p, u, t, repairs) = repair_mesh(&positions, uvs.as_deref(), &triangles)
+        let repaired = repair_mesh(&positions, uvs.as_deref(), &triangles)
             .with_context(|| format!("{} cannot be repaired", what()))?;
+        let repairs = repaired.repairs;
         if repairs.any() {
             eprintln!(
                 "{}: repaired {} degenerate and {} duplicate faces, {} isolated vertices, {} faces wound the other way",
@@ -41,7 +42,7 @@ pub fn run_subdivide(
                 repairs.flipped_faces
             );
         }
-        (p, u, t)
+        (repaired.positions, repaired.uvs, repaired.triangles)
     } else {
         check_mesh(&positions, &triangles)
             .with_context(|| format!("{} (pass --repair to fix what can be fixed)", what()))?;

@@ -42,7 +42,7 @@ impl Scale {
         }
     }
 
-    fn from_axis(self, v: f64) -> f64 {
+    fn value_at(self, v: f64) -> f64 {
         match self {
             Scale::Linear => v,
             Scale::Log => 10f64.powf(v),
@@ -136,8 +136,8 @@ impl Chart<'_> {
             .configure_mesh()
             .x_labels(6)
             .y_labels(6)
-            .x_label_formatter(&|v| format_tick(self.x_scale.from_axis(*v)))
-            .y_label_formatter(&|v| format_tick(self.y_scale.from_axis(*v)))
+            .x_label_formatter(&|v| format_tick(self.x_scale.value_at(*v)))
+            .y_label_formatter(&|v| format_tick(self.y_scale.value_at(*v)))
             .x_desc(self.x_label)
             .y_desc(self.y_label)
             .label_style((FONT, 15))

@@ -37,4 +37,4 @@ pub fn regular_grid(n: u32, height: impl Fn(u32, u32) -> f64) -> (Vec<DVec3>, Ve
 }
 pub use sqrt3::{sqrt3, Smoothing};
 pub use topology::{topology_report, TopologyReport};
-pub use validate::{check_mesh, repair_mesh, Repairs};
+pub use validate::{check_mesh, repair_mesh, Repaired, Repairs};

@@ -55,6 +55,15 @@ pub fn check_mesh(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<()> {
     Ok(())
 }
 
+/// A repaired mesh: positions, UVs (when the input had them), triangles, and what changed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Repaired {
+    pub positions: Vec<DVec3>,
+    pub uvs: Option<Vec<Vec2>>,
+    pub triangles: Vec<[u32; 3]>,
+    pub repairs: Repairs,
+}
+
 /// Drops degenerate and duplicate faces (keeping the first of each group), makes the winding
 /// of every connected piece agree with its first face, and drops isolated vertices (with their
 /// UVs). Non-manifold edges and non-orientable pieces stay errors.
@@ -62,7 +71,7 @@ pub fn repair_mesh(
     positions: &[DVec3],
     uvs: Option<&[Vec2]>,
     triangles: &[[u32; 3]],
-) -> Result<(Vec<DVec3>, Option<Vec<Vec2>>, Vec<[u32; 3]>, Repairs)> {
+) -> Result<Repaired> {
     let mut repairs = Repairs::default();
     let mut kept: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
     let mut seen = std::collections::HashSet::new();
@@ -97,8 +106,12 @@ pub fn repair_mesh(
             new_uvs.push(uvs[v]);
         }
     }
-    let kept = kept.iter().map(|t| t.map(|v| remap[v as usize])).collect();
-    Ok((new_positions, uvs.map(|_| new_uvs), kept, repairs))
+    Ok(Repaired {
+        positions: new_positions,
+        uvs: uvs.map(|_| new_uvs),
+        triangles: kept.iter().map(|t| t.map(|v| remap[v as usize])).collect(),
+        repairs,
+    })
 }
 
 fn is_degenerate(t: &[u32; 3]) -> bool {
@@ -227,8 +240,11 @@ mod tests {
             err.contains("faces 1 and 2") && err.contains("inconsistent winding"),
             "{err}"
         );
-        let (_, _, fixed, r) = repair_mesh(&p, None, &flipped).unwrap();
-        assert_eq!((fixed, r.flipped_faces), (t.clone(), 1));
+        let fixed = repair_mesh(&p, None, &flipped).unwrap();
+        assert_eq!(
+            (fixed.triangles, fixed.repairs.flipped_faces),
+            (t.clone(), 1)
+        );
         let twice = vec![[0, 1, 2], [0, 2, 3], [2, 0, 1]];
         let err = check_mesh(&p, &twice).unwrap_err().to_string();
         assert!(
@@ -242,8 +258,11 @@ mod tests {
             err.contains("(7, 7, 7)") && err.contains("isolated"),
             "{err}"
         );
-        let (kept, _, _, r) = repair_mesh(&extra, None, &t).unwrap();
-        assert_eq!((kept.len(), r.isolated_vertices), (4, 1));
+        let kept = repair_mesh(&extra, None, &t).unwrap();
+        assert_eq!(
+            (kept.positions.len(), kept.repairs.isolated_vertices),
+            (4, 1)
+        );
         let degenerate = vec![[0, 1, 2], [0, 2, 2]];
         assert!(check_mesh(&p, &degenerate)
             .unwrap_err()

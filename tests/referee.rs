@@ -1,0 +1,150 @@
+//! pymeshlab, the independent referee: every mesh `lodplan bake` writes for the demo scene (and
+//! for the demo from a second, closer camera, one of the stability views) is loaded by pymeshlab,
+//! whose topological measures must agree with lodplan's own report (boundary edges, all on the
+//! terrain border; no non-manifold edges or vertices) and whose Hausdorff distance between the
+//! planned and the uniform mesh must agree with lodplan's within a stated tolerance.
+//!
+//! pymeshlab lives in the project-local `.venv` that `./scripts/test` creates; with
+//! `LODPLAN_REQUIRE_REFEREE=1` (set there) a missing venv fails the test instead of skipping it.
+
+mod common;
+
+use lodplan::eval::hausdorff;
+use lodplan::scene::TriMesh;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// Surface samples per mesh and direction, for both sides.
+const SAMPLES: usize = 200_000;
+/// Both Hausdorff estimates are maxima over surface samples (lower bounds that converge from
+/// below): they must agree within 5 % of the larger, plus 1e-4 of the terrain's extent.
+const RELATIVE: f64 = 0.05;
+
+fn referee_python() -> Option<PathBuf> {
+    let python = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
+    if python.exists() {
+        return Some(python);
+    }
+    if std::env::var("LODPLAN_REQUIRE_REFEREE").as_deref() == Ok("1") {
+        panic!(
+            "LODPLAN_REQUIRE_REFEREE=1 but {} is missing",
+            python.display()
+        );
+    }
+    eprintln!(
+        "referee skipped: no {} (./scripts/test creates it)",
+        python.display()
+    );
+    None
+}
+
+fn bake(scene: &Path, out: &Path) -> Value {
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args([
+            "bake",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--backend", "cpu", "--force"])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
+    let Some(python) = referee_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let closeup = json!([{ "eye": [-30, 6, 10], "target": [-4, 2, 30], "fov_y_deg": 30, "near": 0.1, "far": 1000 }]);
+    let mut meshes = Vec::new();
+    let mut expected = Vec::new();
+    let mut pairs = Vec::new();
+    for (name, cameras) in [("demo", None), ("closeup", Some(closeup))] {
+        let scene_dir = dir.path().join(name);
+        std::fs::create_dir_all(&scene_dir).unwrap();
+        let scene = common::demo_with(&scene_dir, |s| {
+            if let Some(c) = &cameras {
+                s["cameras"] = c.clone();
+            }
+        });
+        let out = scene_dir.join("bake");
+        let manifest = bake(&scene, &out);
+        for object in manifest["objects"].as_array().unwrap() {
+            let topology = &object["topology"];
+            let planned = out.join(object["obj"].as_str().unwrap());
+            let uniform = out.join(object["uniform"]["obj"].as_str().unwrap());
+            for file in ["obj", "ply"] {
+                meshes.push(out.join(object[file].as_str().unwrap()));
+                expected.push(topology.clone());
+            }
+            let load = |p: &Path| TriMesh::load_obj(p).unwrap();
+            let ours = hausdorff(&load(&planned), &load(&uniform), SAMPLES);
+            pairs.push((planned, uniform, ours));
+        }
+    }
+    assert!(meshes.len() >= 4, "both bakes have a terrain");
+    let job = dir.path().join("job.json");
+    let job_pairs: Vec<Value> = pairs
+        .iter()
+        .map(|(a, b, _)| json!([a, b, SAMPLES]))
+        .collect();
+    std::fs::write(
+        &job,
+        json!({ "meshes": meshes, "pairs": job_pairs }).to_string(),
+    )
+    .unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/referee.py");
+    let output = std::process::Command::new(python)
+        .arg(script)
+        .arg(&job)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
+    for (m, ours) in report["meshes"].as_array().unwrap().iter().zip(&expected) {
+        let what = m["path"].as_str().unwrap();
+        assert_eq!(m["faces"], ours["triangles"], "{what}");
+        assert_eq!(m["vertices"], ours["vertices"], "{what}");
+        assert_eq!(m["boundary_edges"], ours["boundary_edges"], "{what}");
+        assert_eq!(m["non_two_manifold_edges"], 0, "{what}");
+        assert_eq!(m["non_two_manifold_vertices"], 0, "{what}");
+        assert_eq!(
+            m["unreferenced_vertices"], ours["isolated_vertices"],
+            "{what}"
+        );
+        assert_eq!(
+            m["border_on_rectangle"], true,
+            "{what}: a boundary edge inside the terrain"
+        );
+        assert!(m["border_vertices"].as_u64().unwrap() > 0, "{what}");
+    }
+    for (p, (a, _, ours)) in report["pairs"].as_array().unwrap().iter().zip(&pairs) {
+        let theirs = p["a_to_b"]
+            .as_f64()
+            .unwrap()
+            .max(p["b_to_a"].as_f64().unwrap());
+        let slack = RELATIVE * theirs.max(*ours) + 1e-4 * 120.0;
+        eprintln!(
+            "{}: Hausdorff pymeshlab {theirs:.5}, lodplan {ours:.5}",
+            a.display()
+        );
+        assert!(
+            (theirs - ours).abs() <= slack,
+            "{}: pymeshlab Hausdorff {theirs}, lodplan {ours}",
+            a.display()
+        );
+        assert!(*ours > 0.0, "planned and uniform differ somewhere");
+    }
+}
