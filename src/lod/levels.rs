@@ -20,7 +20,7 @@
 //! pixel sees get `min_level`.
 
 use crate::prepass::{Footprints, Source};
-use crate::scene::{Geometry, LevelMetric, Scene, SubdivisionSettings};
+use crate::scene::{LevelMetric, Scene, SubdivisionSettings};
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 
@@ -101,13 +101,7 @@ pub fn object_footprints(scene: &Scene, view: &[Footprints]) -> Vec<Vec<RegionFo
     let mut out: Vec<Vec<RegionFootprint>> = scene
         .objects
         .iter()
-        .map(|o| {
-            let regions = match &o.geometry {
-                Geometry::Terrain(t) => (t.regions[0] * t.regions[1]) as usize,
-                Geometry::Mesh(_) => 1,
-            };
-            vec![RegionFootprint::UNSEEN; regions]
-        })
+        .map(|o| vec![RegionFootprint::UNSEEN; o.region_count()])
         .collect();
     for set in view {
         for (ids, footprint) in set.ids.iter().zip(&set.world_footprint) {

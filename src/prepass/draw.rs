@@ -104,10 +104,7 @@ impl DrawList {
         let mut bounds: Vec<Vec<Option<Bounds>>> = scene
             .objects
             .iter()
-            .map(|o| match &o.geometry {
-                Geometry::Terrain(t) => vec![None; (t.regions[0] * t.regions[1]) as usize],
-                Geometry::Mesh(_) => vec![None],
-            })
+            .map(|o| vec![None; o.region_count()])
             .collect();
         for v in &self.vertices {
             let p = glam::Vec3::from(v.position);

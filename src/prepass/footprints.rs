@@ -49,6 +49,24 @@ impl Footprints {
         self.world_footprint.push(world_footprint);
     }
 
+    /// A synthetic footprint of `object` (scene index) and `region`: one rendered pixel spans
+    /// `sigma` world units in every direction, on a surface of `uv_density` UV units per world
+    /// unit (what the heuristics and the sub-pixel check know of an unrasterized surface).
+    pub fn push_isotropic(
+        &mut self,
+        object: usize,
+        region: u32,
+        uv_density: glam::Vec2,
+        sigma: f32,
+    ) {
+        let d = uv_density * sigma;
+        self.push(
+            [object as u32 + 1, region],
+            [d.x, 0.0, 0.0, d.y],
+            [sigma, sigma],
+        );
+    }
+
     pub fn len(&self) -> usize {
         self.ids.len()
     }

@@ -17,7 +17,7 @@
 use super::footprints::{Footprints, Source};
 use super::traced::{ObjectExtent, TracedScene};
 use super::{jacobian_singular_values, Frame};
-use crate::scene::{Geometry, Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
+use crate::scene::{Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -34,6 +34,11 @@ pub struct ViewRays {
     pub rendered_pixel_ndc: Vec2,
 }
 
+/// Whether the id target's value (object index + 1, 0 for background) is a mirror.
+fn shows_a_mirror(scene: &Scene, id: u32) -> bool {
+    id != 0 && scene.materials[scene.objects[id as usize - 1].material].reflective
+}
+
 /// Centre ray and its four neighbours: +x, -x, +y, -y half a rendered pixel away.
 type Bundle = [(Vec3, Vec3); 5];
 
@@ -46,13 +51,11 @@ fn traced_footprints(
     view: &ViewRays,
     max_bounces: u32,
 ) -> (Footprints, u64) {
-    let reflective =
-        |id: u32| id != 0 && scene.materials[scene.objects[id as usize - 1].material].reflective;
     let pixels: Vec<(u32, u32)> = frames
         .iter()
         .flat_map(|f| {
             (0..f.ids.len() as u32)
-                .filter(|&i| reflective(f.ids[i as usize][0]))
+                .filter(|&i| shows_a_mirror(scene, f.ids[i as usize][0]))
                 .map(|i| (i, f.ids[i as usize][0]))
         })
         .collect();
@@ -259,13 +262,8 @@ pub fn heuristic(
         if !(sigma.is_finite() && sigma > 0.0) {
             continue;
         }
-        let d = extents[o].uv_density * sigma;
-        let regions = match &scene.objects[o].geometry {
-            Geometry::Terrain(t) => t.regions[0] * t.regions[1],
-            Geometry::Mesh(_) => 1,
-        };
-        for r in 0..regions {
-            out.push([o as u32 + 1, r], [d.x, 0.0, 0.0, d.y], [sigma, sigma]);
+        for r in 0..scene.objects[o].region_count() as u32 {
+            out.push_isotropic(o, r, extents[o].uv_density, sigma);
         }
     }
     out
@@ -280,11 +278,9 @@ pub fn reflections(
     view: &ViewRays,
 ) -> Footprints {
     let scene = traced.scene;
-    let shows_mirror = frames.iter().any(|f| {
-        f.ids.iter().any(|id| {
-            id[0] != 0 && scene.materials[scene.objects[id[0] as usize - 1].material].reflective
-        })
-    });
+    let shows_mirror = frames
+        .iter()
+        .any(|f| f.ids.iter().any(|id| shows_a_mirror(scene, id[0])));
     if !shows_mirror {
         return Footprints::new(Source::Reflection);
     }

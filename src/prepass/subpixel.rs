@@ -70,12 +70,7 @@ pub fn subpixel_footprints(
                 continue;
             }
             let sigma = nearest * view.pixel_at_unit_depth;
-            let d = extents[o].uv_density * sigma;
-            out.push(
-                [o as u32 + 1, r as u32],
-                [d.x, 0.0, 0.0, d.y],
-                [sigma, sigma],
-            );
+            out.push_isotropic(o, r as u32, extents[o].uv_density, sigma);
         }
     }
     traced.stats.rays += rays;

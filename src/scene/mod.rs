@@ -83,6 +83,16 @@ pub struct Object {
     pub geometry: Geometry,
 }
 
+impl Object {
+    /// Regions the plan has for it: a terrain's grid, one for a mesh.
+    pub fn region_count(&self) -> usize {
+        match &self.geometry {
+            Geometry::Terrain(t) => (t.regions[0] * t.regions[1]) as usize,
+            Geometry::Mesh(_) => 1,
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub enum Geometry {
     Mesh(TriMesh),
