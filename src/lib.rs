@@ -2,8 +2,10 @@
 //!
 //! Data flow (see `ARCHITECTURE.md`): a [`scene::Scene`] is loaded and validated, turned into a
 //! [`prepass::DrawList`] (a flat triangle soup with per-vertex UVs already transformed by each
-//! material), rasterized by a [`prepass::Backend`] into one [`prepass::Frame`] per camera, and
-//! reduced by [`lod`] into a [`lod::Plan`].
+//! material), rasterized by a [`prepass::Backend`] per view (opaque, then transparent, with a
+//! guard band) into [`prepass::Frame`]s, turned into [`prepass::Footprints`] (direct, through
+//! glass, sub-pixel, reflected), and reduced by [`lod`] into a [`lod::Plan`]: per view, then the
+//! element-wise maximum over views.
 
 pub mod atomic_file;
 pub mod cli;

@@ -13,15 +13,15 @@ mod subpixel;
 mod traced;
 
 pub use draw::{uv_mapper, DrawList, Vertex};
-pub use footprints::{split_by_glass, Footprints, Source};
+pub use footprints::{Footprints, Source};
 pub use frame::{jacobian_singular_values, Frame};
-pub use subpixel::THIN_PIXELS;
-pub use traced::{object_extents, ObjectExtent, TraceStats};
+pub use traced::TraceStats;
 
 use crate::scene::{Resolution, Scene};
 use anyhow::Result;
 use glam::Vec2;
 use gpu::{elapsed_ms, GpuPrepass};
+use footprints::split_by_glass;
 use reflect::{reflections, ViewRays};
 use serde::Serialize;
 use std::time::Instant;
