@@ -86,11 +86,12 @@ pub(super) fn run_stability(scene_path: &Path, options: &StabilityOptions) -> Re
     }
     let a = &report.animation;
     println!(
-        "animation ({}, {} frames): {} region-level and {} texture-size changes between frames",
+        "animation ({}, {} frames): {} region-level and {} texture-size changes between frames ({} across a power of two)",
         a.path,
         a.frames.len(),
         a.level_changes,
-        a.texture_changes
+        a.texture_changes,
+        a.texture_octave_changes
     );
     println!("report: {}", options.out.join("stability.json").display());
     Ok(())

@@ -163,6 +163,9 @@ pub struct AnimationSweep {
     pub level_changes: u64,
     /// Texture-size changes between consecutive frames, summed over textures.
     pub texture_changes: u64,
+    /// Of those, the ones that cross a power of two in width or height (a mip level a
+    /// renderer would see appear or vanish).
+    pub texture_octave_changes: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -529,7 +532,8 @@ fn animation(
     };
     let mut out = Vec::new();
     let mut previous: Option<Plan> = None;
-    let (mut level_changes, mut texture_changes) = (0, 0);
+    let (mut level_changes, mut texture_changes, mut texture_octave_changes) = (0, 0, 0);
+    let octave = |n: u32| 31 - n.max(1).leading_zeros();
     for view in &views {
         let p = plan(&with_cameras(scene, vec![view.clone()]), backend)?;
         step("animation");
@@ -541,9 +545,12 @@ fn animation(
                 .flat_map(|(a, b)| a.regions.iter().zip(&b.regions))
                 .filter(|(r, s)| r.level != s.level)
                 .count() as u64;
-            texture_changes += (q.textures.iter().zip(&p.textures))
-                .filter(|(t, u)| (t.width, t.height) != (u.width, u.height))
-                .count() as u64;
+            for (t, u) in q.textures.iter().zip(&p.textures) {
+                texture_changes += u64::from((t.width, t.height) != (u.width, u.height));
+                texture_octave_changes += u64::from(
+                    (octave(t.width), octave(t.height)) != (octave(u.width), octave(u.height)),
+                );
+            }
         }
         out.push(AnimationFrame {
             camera: view.1.clone(),
@@ -562,6 +569,7 @@ fn animation(
         union_terrain_triangles: triangles(&union),
         level_changes,
         texture_changes,
+        texture_octave_changes,
     })
 }
 

@@ -19,9 +19,9 @@ pub use traced::TraceStats;
 
 use crate::scene::{Resolution, Scene};
 use anyhow::Result;
+use footprints::split_by_glass;
 use glam::Vec2;
 use gpu::{elapsed_ms, GpuPrepass};
-use footprints::split_by_glass;
 use reflect::{reflections, ViewRays};
 use serde::Serialize;
 use std::time::Instant;
