@@ -65,7 +65,10 @@ fn the_four_sweeps_stay_within_their_bounds() {
     let a = &r["animation"];
     let frames = a["frames"].as_array().unwrap();
     assert_eq!((a["path"].as_str(), frames.len()), (Some("dolly"), 4));
-    assert!(a["texture_octave_changes"].as_u64() <= a["texture_changes"].as_u64(), "{a}");
+    assert!(
+        a["texture_octave_changes"].as_u64() <= a["texture_changes"].as_u64(),
+        "{a}"
+    );
     for f in frames {
         // The union plan is the element-wise maximum: never less than any frame.
         assert!(
