@@ -17,7 +17,7 @@
 use super::footprints::{Footprints, Source};
 use super::traced::{ObjectExtent, TracedScene};
 use super::{jacobian_singular_values, Frame};
-use crate::scene::{Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
+use crate::scene::{interpolate, Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -193,13 +193,6 @@ fn on_plane(geometry: &SceneGeometry, hit: &Hit, bundle: &Bundle) -> Option<[(Ve
         out[k] = (p, bary);
     }
     Some(out)
-}
-
-fn interpolate<T>(bary: Vec2, [a, b, c]: [T; 3]) -> T
-where
-    T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
-{
-    a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y
 }
 
 /// The footprint of a hit from its bundle: central differences one rendered pixel wide.

@@ -52,10 +52,16 @@ impl Hit {
     where
         T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
     {
-        let [a, b, c] = corners;
-        let Vec2 { x: u, y: v } = self.barycentric;
-        a * (1.0 - u - v) + b * u + c * v
+        interpolate(self.barycentric, corners)
     }
+}
+
+/// A per-corner attribute at barycentrics `(u, v)` of corners 1 and 2 (extrapolated outside).
+pub fn interpolate<T>(Vec2 { x: u, y: v }: Vec2, [a, b, c]: [T; 3]) -> T
+where
+    T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    a * (1.0 - u - v) + b * u + c * v
 }
 
 impl SceneGeometry {

@@ -12,7 +12,7 @@ pub use format::{
     Formula, LevelMetric, PlanSettings, ReflectionPolicy, ReflectionSettings, Resolution,
     SceneFile, SubdivisionSettings, TextureUsage, TransparencySettings, UnseenPolicy, UvTransform,
 };
-pub use geometry::{Hit, SceneGeometry, TriangleShading};
+pub use geometry::{interpolate, Hit, SceneGeometry, TriangleShading};
 pub use load::load_scene;
 pub use mesh::TriMesh;
 
