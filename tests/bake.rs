@@ -23,11 +23,7 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bake");
     let result = bake(&out, &[]);
-    assert!(
-        result.status.success(),
-        "{}",
-        String::from_utf8_lossy(&result.stderr)
-    );
+    common::assert_success(&result);
     let m = manifest(&out);
     let terrain = &m["objects"][0];
     assert_eq!(terrain["name"], "terrain");
@@ -124,11 +120,7 @@ fn existing_output_needs_force_and_bakes_are_reproducible() {
         "untouched"
     );
     let forced = bake(&out, &["--reproducible", "--force"]);
-    assert!(
-        forced.status.success(),
-        "{}",
-        String::from_utf8_lossy(&forced.stderr)
-    );
+    common::assert_success(&forced);
     assert_eq!(
         std::fs::read(out.join("manifest.json")).unwrap(),
         first_manifest,

@@ -140,11 +140,7 @@ fn degenerate_triangles_give_a_finite_plan() {
     scene["objects"][0]["transform"]["scale"] = json!([1, 1, 1]);
     let path = dir.write_scene(&scene);
     let output = plan(&path, &["--backend", "cpu"]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     let plan = read_plan(&path);
     let t = &plan["textures"][0];
     // The good quad (2 units wide at distance 10) decides: the degenerate ones add nothing.
@@ -169,25 +165,11 @@ fn camera_inside_an_object_and_objects_behind_it_stay_finite() {
     scene["objects"][0]["mesh"]["path"] = json!("cube.obj");
     scene["objects"][0]["transform"] = json!({ "translate": [0, 0, 10], "scale": [3, 3, 3] });
     // ... and a second textured quad sits behind the camera, outside the box.
-    scene["objects"].as_array_mut().unwrap().push(json!({
-        "name": "behind", "material": "m2", "mesh": { "path": "quad.obj" },
-        "transform": { "translate": [0, 0, 20] }
-    }));
-    scene["textures"].as_array_mut().unwrap().push(
-        json!({ "name": "t2", "usage": "diffuse", "procedural": { "generator": "checker" } }),
-    );
-    scene["materials"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!({ "name": "m2", "textures": { "diffuse": "t2" } }));
+    common::add_second_quad(&mut scene, "behind", json!({ "translate": [0, 0, 20] }));
     let path = dir.write_scene(&scene);
     for backend in ["cpu", "auto"] {
         let output = plan(&path, &["--backend", backend]);
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        common::assert_success(&output);
         let plan = read_plan(&path);
         let text = plan.to_string();
         assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
@@ -220,11 +202,7 @@ fn crossing_the_near_plane_clips_instead_of_exploding() {
         json!({ "translate": [0, -1, 0], "rotate_deg": [-90, 0, 0], "scale": [100, 100, 1] });
     let path = dir.write_scene(&scene);
     let cpu = plan(&path, &["--backend", "cpu"]);
-    assert!(
-        cpu.status.success(),
-        "{}",
-        String::from_utf8_lossy(&cpu.stderr)
-    );
+    common::assert_success(&cpu);
     let plan = read_plan(&path);
     let t = &plan["textures"][0];
     assert_eq!(t["status"], "seen");
@@ -268,11 +246,7 @@ fn demo_plans_agree_between_gpu_and_cpu() {
             "-o",
             out.to_str().unwrap(),
         ]);
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        common::assert_success(&output);
         let plan: Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
         assert_eq!(plan["prepass"]["backend"], backend);
         plan

@@ -37,11 +37,7 @@ fn run_compare(out: &Path) -> Value {
             "50000",
         ],
     );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap()
 }
 
@@ -194,11 +190,7 @@ fn render_draws_a_bake_and_names_what_is_missing() {
     let scene = common::demo_with(dir.path(), |_| {});
     let bake = dir.path().join("bake");
     let output = common::bake_cpu(&scene, &bake, &[]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     let render = |bake: &Path, png: &Path| {
         std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
             .args([
@@ -213,11 +205,7 @@ fn render_draws_a_bake_and_names_what_is_missing() {
     };
     let png = dir.path().join("render.png");
     let output = render(&bake, &png);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     let image = image::open(&png).unwrap().to_rgb8();
     assert_eq!(image.dimensions(), (160, 90));
     let colours: std::collections::BTreeSet<[u8; 3]> = image.pixels().map(|p| p.0).collect();
@@ -253,11 +241,7 @@ fn traced_reflections_beat_the_screen_cap_at_less_memory() {
             "1",
         ],
     );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     let c: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
     let point = |series: &str| {

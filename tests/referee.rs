@@ -49,11 +49,7 @@ fn bake(scene: &Path, out: &Path) -> Value {
         .args(["--backend", "cpu", "--force"])
         .output()
         .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap()
 }
 
@@ -107,11 +103,7 @@ fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
         .arg(&job)
         .output()
         .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     let report: Value = serde_json::from_slice(&output.stdout).unwrap();
     for (m, ours) in report["meshes"].as_array().unwrap().iter().zip(&expected) {
         let what = m["path"].as_str().unwrap();

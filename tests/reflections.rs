@@ -347,11 +347,7 @@ fn per_view_reports_each_view_and_a_path_samples_its_keyframes() {
         .args(["-o", out.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    common::assert_success(&status);
     let plan: Plan = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let views = plan.views.expect("--per-view writes views");
     assert_eq!(views.len(), 2);

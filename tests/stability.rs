@@ -40,11 +40,7 @@ fn the_four_sweeps_stay_within_their_bounds() {
         ]
         .concat(),
     );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     let r: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap())
             .unwrap();
@@ -125,16 +121,11 @@ fn a_sub_pixel_object_behind_a_wall_stays_unseen() {
     let dir = SceneDir::new();
     let mut scene = quad_scene(10.0, 4.0, 40.0, json!({}), [0.0; 3]);
     // A tiny second quad 20 units behind the big one: hidden, and not planned.
-    scene["objects"].as_array_mut().unwrap().push(json!({
-        "name": "speck", "material": "m2", "mesh": { "path": "quad.obj" },
-        "transform": { "translate": [0, 0, -20], "scale": [0.001, 0.001, 1] } }));
-    scene["textures"].as_array_mut().unwrap().push(
-        json!({ "name": "t2", "usage": "diffuse", "procedural": { "generator": "checker" } }),
+    common::add_second_quad(
+        &mut scene,
+        "speck",
+        json!({ "translate": [0, 0, -20], "scale": [0.001, 0.001, 1] }),
     );
-    scene["materials"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!({ "name": "m2", "textures": { "diffuse": "t2" } }));
     let plan = plan_of(&dir, &scene);
     assert_eq!(plan.objects[1].source, Source::Unseen);
     // Moved beside the wall it is planned.
@@ -152,11 +143,7 @@ fn an_object_at_the_near_plane_reports_the_cap() {
     scene["plan"] = json!({ "max_size": 2048 });
     let path = dir.write_scene(&scene);
     let output = lodplan(&["plan", path.to_str().unwrap(), "--backend", "cpu"]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    common::assert_success(&output);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         stdout.contains("object \"quad\" reaches the cap (a texture at max_size)"),

@@ -146,11 +146,7 @@ fn bake_writes_every_texture_at_its_planned_size() {
     let scene = demo_with(dir.path(), |_| {});
     let out = dir.path().join("bake");
     let result = bake(&scene, &out);
-    assert!(
-        result.status.success(),
-        "{}",
-        String::from_utf8_lossy(&result.stderr)
-    );
+    common::assert_success(&result);
     assert!(String::from_utf8_lossy(&result.stdout).contains("texture memory: reference"));
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();

@@ -84,6 +84,30 @@ pub fn backends() -> Vec<Backend> {
     all
 }
 
+/// Fails with the command's stderr unless it succeeded.
+pub fn assert_success(output: &std::process::Output) {
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// Adds a second object to `scene`: a unit quad named `name` at `transform`, with its own
+/// checker texture ("t2") and material ("m2").
+pub fn add_second_quad(scene: &mut Value, name: &str, transform: Value) {
+    scene["objects"].as_array_mut().unwrap().push(json!({
+        "name": name, "material": "m2", "mesh": { "path": "quad.obj" }, "transform": transform
+    }));
+    scene["textures"].as_array_mut().unwrap().push(
+        json!({ "name": "t2", "usage": "diffuse", "procedural": { "generator": "checker" } }),
+    );
+    scene["materials"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "name": "m2", "textures": { "diffuse": "t2" } }));
+}
+
 pub fn relative_error(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()
 }
