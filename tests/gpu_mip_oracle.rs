@@ -15,7 +15,7 @@ mod common;
 
 use bytemuck::{Pod, Zeroable};
 use common::*;
-use lodplan::cli::{plan_loaded, PlanRun};
+use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::prepass::{Backend, DrawList, Vertex};
 use lodplan::scene::{load_scene, Scene};
 use serde_json::json;

@@ -5,8 +5,8 @@
 mod common;
 
 use common::{assert_close, backends, pixels_per_unit, SceneDir};
-use lodplan::cli::{plan_loaded, PlanRun};
 use lodplan::lod::Plan;
+use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::prepass::{Backend, Source};
 use lodplan::scene::load_scene;
 use serde_json::{json, Value};

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{assert_close, pixels_per_unit, quad_scene, SceneDir};
-use lodplan::cli::{plan_loaded, PlanRun};
+use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::lod::{ObjectCap, Plan};
 use lodplan::prepass::{Backend, Source};
 use lodplan::scene::load_scene;

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use glam::{Vec2, Vec3};
-use lodplan::cli::{plan_loaded, PlanRun};
+use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::lod::{Plan, Visibility};
 use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};

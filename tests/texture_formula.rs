@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use lodplan::cli::{plan_loaded, PlanRun};
+use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::lod::{Plan, TextureLimit};
 use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Formula};

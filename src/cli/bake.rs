@@ -1,8 +1,9 @@
 //! `lodplan bake`: plan, then write the planned terrain meshes (and their uniform reference).
 
-use super::plan::{plan_loaded, PlanOptions, PlanRun};
+use super::plan::PlanOptions;
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
+use crate::lod::{plan_loaded, PlanRun};
 use crate::meshio::{geometry_bytes, write_obj, write_ply};
 use crate::prepass::Backend;
 use crate::scene::{load_scene, Geometry};

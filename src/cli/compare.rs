@@ -1,11 +1,11 @@
 //! `lodplan compare` and `lodplan demo`: the cost-against-error sweep, written as JSON, a
 //! Markdown table, charts and images.
 
-use super::plan::{plan_loaded, PlanRun};
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::eval::chart::{Chart, Scale, Series};
 use crate::eval::compare::{compare, CompareSettings, Comparison, Point, SeriesKind};
+use crate::lod::{plan_loaded, PlanRun};
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Resolution, Scene};
 use anyhow::{bail, Context, Result};

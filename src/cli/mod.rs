@@ -12,7 +12,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-pub use plan::{plan_loaded, plan_scene, PlanOptions, PlanRun};
+pub use plan::{plan_scene, PlanOptions};
 
 #[derive(Debug, Parser)]
 #[command(

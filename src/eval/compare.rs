@@ -7,7 +7,7 @@ use super::{
     bake_texture_set, hausdorff, image_error, reference_texture_plan, terrain_error, MipTexture,
     Renderer, TerrainError,
 };
-use crate::cli::{plan_loaded, PlanRun};
+use crate::lod::{plan_loaded, PlanRun};
 use crate::meshio::geometry_bytes;
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene, SceneGeometry};
@@ -218,10 +218,13 @@ pub fn compare(
     let texture_bytes = |bakes: &[crate::texture::TextureBake]| bakes.iter().map(|b| b.bytes).sum();
 
     progress.set_message(format!("rendering the reference (uniform level {top})"));
-    let reference_meshes = terrain_meshes(scene, |_, regions| vec![top; regions])?;
+    let (reference_meshes, reference_mesh_ms) =
+        timed(|| terrain_meshes(scene, |_, regions| vec![top; regions]));
+    let reference_meshes = reference_meshes?;
     let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;
-    let reference_image =
-        Renderer::new(scene, &reference_geometry, &reference_textures).render(camera, scene.render);
+    let (reference_image, reference_render_ms) = timed(|| {
+        Renderer::new(scene, &reference_geometry, &reference_textures).render(camera, scene.render)
+    });
     save("reference", &reference_image)?;
     let judge = Judge {
         scene,
@@ -235,8 +238,24 @@ pub fn compare(
     for level in 0..=top {
         progress.set_message(format!("uniform level {level}"));
         let label = format!("uniform-{level}");
-        let (meshes, mesh_ms) = timed(|| terrain_meshes(scene, |_, regions| vec![level; regions]));
-        let mut point = judge.measure(&label, meshes?, &reference_textures, save)?;
+        // The top uniform level is the reference itself: scored, not rendered again.
+        let (mut point, mesh_ms) = if level == top {
+            let point = judge.score(
+                &label,
+                &reference_meshes,
+                &reference_image,
+                reference_render_ms,
+                save,
+            )?;
+            (point, reference_mesh_ms)
+        } else {
+            let (meshes, mesh_ms) =
+                timed(|| terrain_meshes(scene, |_, regions| vec![level; regions]));
+            (
+                judge.measure(&label, &meshes?, &reference_textures, save)?,
+                mesh_ms,
+            )
+        };
         point.series = SeriesKind::Uniform;
         point.level = Some(level);
         point.texture_bytes = texture_bytes(&reference_bakes);
@@ -283,7 +302,7 @@ pub fn compare(
                     .collect()
             })
         });
-        let mut point = judge.measure(&label, meshes?, textures, save)?;
+        let mut point = judge.measure(&label, &meshes?, textures, save)?;
         point.series = *series;
         point.pixel_error = *pe;
         point.texture_bytes = texture_bytes(bakes);
@@ -358,16 +377,28 @@ impl Judge<'_> {
     fn measure(
         &self,
         label: &str,
-        meshes: Vec<Option<TerrainMesh>>,
+        meshes: &[Option<TerrainMesh>],
         textures: &[MipTexture],
         save: &mut ImageSink,
     ) -> Result<Point> {
-        let geometry = SceneGeometry::build(self.scene, &as_refs(&meshes))?;
+        let geometry = SceneGeometry::build(self.scene, &as_refs(meshes))?;
         let (image, render_ms) = timed(|| {
             Renderer::new(self.scene, &geometry, textures).render(self.camera, self.scene.render)
         });
-        let (error, difference) = image_error(self.reference_image, &image)?;
-        save(label, &image)?;
+        self.score(label, meshes, &image, render_ms, save)
+    }
+
+    /// Measures a configuration already rendered as `image`.
+    fn score(
+        &self,
+        label: &str,
+        meshes: &[Option<TerrainMesh>],
+        image: &RgbImage,
+        render_ms: f64,
+        save: &mut ImageSink,
+    ) -> Result<Point> {
+        let (error, difference) = image_error(self.reference_image, image)?;
+        save(label, image)?;
         save(&format!("{label}.diff"), &difference)?;
         let mut point = Point {
             series: SeriesKind::Uniform,
@@ -421,7 +452,7 @@ fn terrain_meshes(
         .enumerate()
         .map(|(index, object)| match &object.geometry {
             Geometry::Terrain(t) => {
-                let regions = (t.regions[0] * t.regions[1]) as usize;
+                let regions = object.region_count();
                 build_terrain_mesh(t, &levels(index, regions), scene.plan.subdivision.scheme)
                     .with_context(|| format!("terrain {:?}", object.name))
                     .map(Some)

@@ -14,8 +14,8 @@
 //!   camera), frame by frame, with the union plan and the number of changes between frames.
 
 use super::chart::{Chart, Scale, Series};
-use crate::cli::{plan_loaded, PlanRun};
 use crate::lod::Plan;
+use crate::lod::{plan_loaded, PlanRun};
 use crate::prepass::{Backend, DrawList, Source};
 use crate::scene::{
     Camera, Geometry, HeightMap, Material, Object, PlanSettings, Resolution, Scene, Terrain,

@@ -2,6 +2,7 @@
 
 mod levels;
 mod plan;
+mod run;
 mod texture;
 
 pub use levels::{object_footprints, region_levels, LevelLimit, RegionFootprint, RegionPlan};
@@ -9,4 +10,5 @@ pub use plan::{
     build_plan, ObjectCap, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan,
     ViewObject, ViewPlan, Visibility,
 };
+pub use run::{plan_loaded, PlanRun};
 pub use texture::{texture_requirements, Requirement};

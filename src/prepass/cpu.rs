@@ -6,7 +6,7 @@
 //! *fine* differences inside each 2x2 pixel quad (`dpdxFine`/`dpdyFine`), with the quad's helper
 //! pixels extrapolating the triangle's plane equations exactly as GPU helper invocations do.
 
-use super::draw::Vertex;
+use super::draw::{clip_to_pixels, Vertex};
 use super::frame::{jacobian_singular_values, Frame};
 use glam::{Mat4, Vec2, Vec4};
 use rayon::prelude::*;
@@ -169,13 +169,7 @@ fn screen_triangle(
     width: u32,
     height: u32,
 ) -> Option<ScreenTriangle> {
-    let to_screen = |v: &ClipVertex| {
-        let ndc = v.clip.truncate() / v.clip.w;
-        Vec2::new(
-            (ndc.x * 0.5 + 0.5) * width as f32,
-            (0.5 - ndc.y * 0.5) * height as f32,
-        )
-    };
+    let to_screen = |v: &ClipVertex| clip_to_pixels(v.clip, [width, height]);
     let mut xy = [to_screen(&c[0]), to_screen(&c[1]), to_screen(&c[2])];
     let mut snapped = xy.map(snap);
     let covered_area = edge(snapped[0], snapped[1], snapped[2]);

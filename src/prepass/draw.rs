@@ -38,6 +38,17 @@ impl Vertex {
 /// A world-space bounding box: lowest and highest corner.
 pub type Bounds = (glam::Vec3, glam::Vec3);
 
+/// Where a clip-space point lands on a `size` raster, in pixels: x right, y down, pixel (x, y)
+/// spanning [x, x + 1) x [y, y + 1), as wgpu's viewport transform puts it. The CPU rasterizer and
+/// the sub-pixel check both place triangles with it, so they agree on what a pixel covers.
+pub fn clip_to_pixels(clip: glam::Vec4, size: [u32; 2]) -> Vec2 {
+    let ndc = clip.truncate() / clip.w;
+    Vec2::new(
+        (ndc.x * 0.5 + 0.5) * size[0] as f32,
+        (0.5 - ndc.y * 0.5) * size[1] as f32,
+    )
+}
+
 /// Opaque objects come first and transparent ones after them, so that the two passes (see
 /// [`super::Backend::run`]) draw two contiguous ranges.
 #[derive(Debug, Clone, Default)]

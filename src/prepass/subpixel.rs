@@ -10,7 +10,7 @@
 //! is what a facing surface at that depth needs, so the requirement is conservative (at least
 //! what any of its pixels would ask) and an object shrinking below a pixel is never lost.
 
-use super::draw::Bounds;
+use super::draw::{clip_to_pixels, Bounds};
 use super::footprints::{Footprints, Source};
 use super::traced::TracedScene;
 use glam::{Mat4, Vec3, Vec4};
@@ -93,11 +93,7 @@ fn thin_in_view(lo: Vec3, hi: Vec3, view: &SubpixelView) -> Option<f32> {
         if !(clip.w > 0.0 && clip.z >= 0.0) {
             return None; // crosses the near plane or lies behind the eye: not sub-pixel
         }
-        let ndc = clip.truncate() / clip.w;
-        let px = glam::Vec2::new(
-            (ndc.x * 0.5 + 0.5) * view.size[0] as f32,
-            (0.5 - ndc.y * 0.5) * view.size[1] as f32,
-        );
+        let px = clip_to_pixels(clip, view.size);
         screen_lo = screen_lo.min(px);
         screen_hi = screen_hi.max(px);
         nearest = nearest.min(clip.w);

@@ -5,8 +5,8 @@
 //! once per backend and reported apart: it is a per-process cost, not a per-view one.
 
 use super::{median, progress};
-use crate::cli::plan::{plan_loaded, PlanRun};
 use crate::lod::Stages;
+use crate::lod::{plan_loaded, PlanRun};
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Geometry, Object, Resolution, Scene, TriMesh};
 use anyhow::Result;
