@@ -124,6 +124,47 @@ fn degenerate_cameras_are_refused() {
 }
 
 #[test]
+fn misplaced_camera_fields_and_unordered_keyframes_are_refused() {
+    let dir = SceneDir::new();
+    let mut scene = facing_quad();
+    scene["cameras"][0]["time"] = json!(1.0);
+    assert_fails(
+        &dir.write_scene(&scene),
+        &["camera 1", "`time`", "keyframes"],
+    );
+    let path_of = |keys: Vec<Value>| {
+        let mut scene = facing_quad();
+        let camera = scene["cameras"][0].clone();
+        scene["camera_path"] = json!({
+            "keyframes": keys
+                .into_iter()
+                .map(|extra| {
+                    let mut k = camera.clone();
+                    k.as_object_mut().unwrap().extend(extra.as_object().unwrap().clone());
+                    k
+                })
+                .collect::<Vec<_>>(),
+            "samples": 3,
+        });
+        scene
+    };
+    let cases = [
+        (vec![json!({})], vec!["keyframe 1", "needs a `time`"]),
+        (
+            vec![json!({ "time": 0.0, "name": "a" })],
+            vec!["keyframe 1", "no `name`"],
+        ),
+        (
+            vec![json!({ "time": 1.0 }), json!({ "time": 1.0 })],
+            vec!["keyframe 2", "later than the one before"],
+        ),
+    ];
+    for (keys, words) in cases {
+        assert_fails(&dir.write_scene(&path_of(keys)), &words);
+    }
+}
+
+#[test]
 fn degenerate_triangles_give_a_finite_plan() {
     // A zero-area triangle, a triangle whose UVs collapse to a point, one whose UVs collapse to
     // a line (u varies, v does not), and a good quad.

@@ -33,11 +33,17 @@ pub struct Resolution {
     pub height: u32,
 }
 
+/// A camera as written: in `cameras` (with an optional `name`, no `time`) or as a keyframe of a
+/// [`CameraPathFile`] (with a `time`, no `name`). One type for both keeps the fields and their
+/// defaults in one place; `load` refuses a field in the wrong place.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraFile {
     #[serde(default)]
     pub name: Option<String>,
+    /// Seconds along a camera path; keyframes only.
+    #[serde(default)]
+    pub time: Option<f32>,
     pub eye: [f32; 3],
     pub target: [f32; 3],
     #[serde(default = "default_up")]
@@ -56,24 +62,8 @@ pub struct CameraFile {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraPathFile {
-    pub keyframes: Vec<KeyframeFile>,
+    pub keyframes: Vec<CameraFile>,
     pub samples: u32,
-}
-
-/// A camera at a time on a [`CameraPathFile`] (the fields of a camera, plus `time`).
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct KeyframeFile {
-    pub time: f32,
-    pub eye: [f32; 3],
-    pub target: [f32; 3],
-    #[serde(default = "default_up")]
-    pub up: [f32; 3],
-    pub fov_y_deg: f32,
-    #[serde(default = "default_near")]
-    pub near: f32,
-    #[serde(default = "default_far")]
-    pub far: f32,
 }
 
 fn default_up() -> [f32; 3] {

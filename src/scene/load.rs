@@ -1,8 +1,7 @@
 //! Reading a scene file: parse, resolve paths against the scene's folder, validate references.
 
 use super::format::{
-    CameraPathFile, KeyframeFile, ObjectFile, ReflectionPolicy, SceneFile, TextureFile,
-    TransformFile,
+    CameraFile, CameraPathFile, ObjectFile, ReflectionPolicy, SceneFile, TextureFile, TransformFile,
 };
 use super::{
     Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
@@ -112,18 +111,14 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
 fn resolve_cameras(file: &SceneFile) -> Result<(Vec<Camera>, Vec<String>)> {
     let mut views = Vec::new();
     for (i, c) in file.cameras.iter().enumerate() {
-        let camera = Camera {
-            eye: c.eye.into(),
-            target: c.target.into(),
-            up: c.up.into(),
-            fov_y_deg: c.fov_y_deg,
-            near: c.near,
-            far: c.far,
-        };
         let name = match &c.name {
             Some(n) => n.clone(),
             None => format!("camera {}", i + 1),
         };
+        if c.time.is_some() {
+            bail!("camera {name:?}: `time` belongs to camera_path keyframes, not to cameras");
+        }
+        let camera = camera_of(c);
         camera.validate(&format!("camera {name:?}"))?;
         views.push((camera, name));
     }
@@ -134,6 +129,18 @@ fn resolve_cameras(file: &SceneFile) -> Result<(Vec<Camera>, Vec<String>)> {
         bail!("no cameras: a plan needs at least one view (\"cameras\" or \"camera_path\")");
     }
     Ok(views.into_iter().unzip())
+}
+
+/// The camera a file entry describes (before validation).
+fn camera_of(c: &CameraFile) -> Camera {
+    Camera {
+        eye: c.eye.into(),
+        target: c.target.into(),
+        up: c.up.into(),
+        fov_y_deg: c.fov_y_deg,
+        near: c.near,
+        far: c.far,
+    }
 }
 
 /// The path's `samples` views, evenly spaced in time over its keyframes.
@@ -148,25 +155,22 @@ fn sample_camera_path(path: &CameraPathFile) -> Result<Vec<(Camera, String)>> {
             path.samples
         );
     }
-    let camera_of = |k: &KeyframeFile| Camera {
-        eye: k.eye.into(),
-        target: k.target.into(),
-        up: k.up.into(),
-        fov_y_deg: k.fov_y_deg,
-        near: k.near,
-        far: k.far,
-    };
+    let mut times = Vec::with_capacity(keys.len());
     for (i, k) in keys.iter().enumerate() {
-        if !k.time.is_finite() || (i > 0 && k.time <= keys[i - 1].time) {
-            bail!(
-                "camera_path: keyframe {} time {} must be finite and later than the one before",
-                i + 1,
-                k.time
-            );
+        let what = format!("camera_path keyframe {}", i + 1);
+        if k.name.is_some() {
+            bail!("{what}: keyframes have no `name` (path views are named by their time)");
         }
-        camera_of(k).validate(&format!("camera_path keyframe {}", i + 1))?;
+        let Some(time) = k.time else {
+            bail!("{what}: needs a `time`");
+        };
+        if !time.is_finite() || times.last().is_some_and(|&before| time <= before) {
+            bail!("{what}: time {time} must be finite and later than the one before");
+        }
+        times.push(time);
+        camera_of(k).validate(&what)?;
     }
-    let (first, last) = (keys[0].time, keys[keys.len() - 1].time);
+    let (first, last) = (times[0], times[times.len() - 1]);
     (0..path.samples)
         .map(|s| {
             let f = if path.samples == 1 {
@@ -175,16 +179,14 @@ fn sample_camera_path(path: &CameraPathFile) -> Result<Vec<(Camera, String)>> {
                 s as f32 / (path.samples - 1) as f32
             };
             let time = first + (last - first) * f;
-            let next = keys
-                .partition_point(|k| k.time <= time)
-                .clamp(1, keys.len());
-            let (a, b) = (&keys[next - 1], &keys[next.min(keys.len() - 1)]);
-            let w = if b.time > a.time {
-                ((time - a.time) / (b.time - a.time)).clamp(0.0, 1.0)
+            let next = times.partition_point(|&t| t <= time).clamp(1, keys.len());
+            let (a, b) = (next - 1, next.min(keys.len() - 1));
+            let w = if times[b] > times[a] {
+                ((time - times[a]) / (times[b] - times[a])).clamp(0.0, 1.0)
             } else {
                 0.0
             };
-            let (ca, cb) = (camera_of(a), camera_of(b));
+            let (ca, cb) = (camera_of(&keys[a]), camera_of(&keys[b]));
             let lerp = |x: f32, y: f32| x + (y - x) * w;
             let camera = Camera {
                 eye: ca.eye.lerp(cb.eye, w),
