@@ -269,4 +269,13 @@ fn traced_reflections_beat_the_screen_cap_at_less_memory() {
     );
     // The scene's own plan is the traced one.
     assert_eq!(memory(&point("planned-edge")), memory(&traced));
+    // Nothing to subdivide: the uniform series is the reference alone.
+    let uniform: Vec<&Value> = c["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["series"] == "uniform")
+        .collect();
+    assert_eq!(uniform.len(), 1, "one uniform point without a terrain");
+    assert_eq!(mse(uniform[0]), 0.0, "and it is the reference");
 }

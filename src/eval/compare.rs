@@ -202,9 +202,16 @@ pub fn compare(
         .max()
         .unwrap_or(0);
     let max_level = scene.plan.subdivision.max_level;
-    let top = settings
-        .levels
-        .unwrap_or((largest_planned + 1).min(max_level));
+    // Without a terrain nothing is subdivided: every uniform level would be the same point.
+    let has_terrain = scene
+        .objects
+        .iter()
+        .any(|o| matches!(o.geometry, Geometry::Terrain(_)));
+    let top = match settings.levels {
+        _ if !has_terrain => 0,
+        Some(levels) => levels,
+        None => (largest_planned + 1).min(max_level),
+    };
     progress.set_length(((top + 1) as usize + plans.len()) as u64);
 
     let reference_plan = reference_texture_plan(&plans[0].2);
