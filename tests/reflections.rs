@@ -364,3 +364,92 @@ fn per_view_reports_each_view_and_a_path_samples_its_keyframes() {
         assert_eq!(view.objects[0].levels, levels, "{}", view.camera);
     }
 }
+
+/// A unit sphere of `rings` x `segments` quads (split in two triangles), no UVs: a convex mirror
+/// whose smooth normals come from area weighting.
+fn sphere_obj(rings: u32, segments: u32) -> String {
+    let mut obj = String::from("v 0 1 0\n");
+    for r in 1..rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..segments {
+            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+            let (x, y, z) = (
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
+            obj += &format!("v {x} {y} {z}\n");
+        }
+    }
+    obj += "v 0 -1 0\n";
+    let ring = |r: u32, s: u32| 2 + (r - 1) * segments + s % segments; // OBJ indices from 1
+    let bottom = 2 + (rings - 1) * segments;
+    for s in 0..segments {
+        obj += &format!("f 1 {} {}\n", ring(1, s + 1), ring(1, s));
+        for r in 1..rings - 1 {
+            let (a, b) = (ring(r, s), ring(r, s + 1));
+            let (c, d) = (ring(r + 1, s + 1), ring(r + 1, s));
+            obj += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+        obj += &format!(
+            "f {bottom} {} {}\n",
+            ring(rings - 1, s),
+            ring(rings - 1, s + 1)
+        );
+    }
+    obj
+}
+
+#[test]
+fn the_renderer_filters_a_convex_mirror_as_the_traced_plan_sizes_it() {
+    use lodplan::eval::{bake_texture_set, mse, Renderer};
+    use lodplan::scene::SceneGeometry;
+    // A convex mirror (radius 2, 4 units ahead) shows a checker quad behind the camera shrunk
+    // far more than a flat mirror would. The plan sizes the quad's texture from traced ray
+    // differentials; the renderer filters by ray cones that a curved mirror widens. If both
+    // agree, a texture 4x larger than planned adds nothing the render shows (the extra detail
+    // is filtered away), while one 4x smaller visibly blurs.
+    let dir = SceneDir::new();
+    dir.write("sphere.obj", &sphere_obj(48, 96));
+    let scene = json!({
+        "render": { "width": 320, "height": 240 },
+        "raster": { "width": 160, "height": 120 },
+        "cameras": [{ "eye": [0, 0, 0], "target": [0, 0, -1], "fov_y_deg": FOV }],
+        "textures": [{ "name": "tb", "usage": "diffuse",
+                       "procedural": { "generator": "checker", "params": { "squares": 16 } } }],
+        "materials": [{ "name": "mirror", "reflective": true },
+                      { "name": "b", "textures": { "diffuse": "tb" } }],
+        "objects": [
+            { "name": "mirror", "material": "mirror", "mesh": { "path": "sphere.obj" },
+              "transform": { "translate": [0, 0, -4], "scale": [2, 2, 2] } },
+            { "name": "b", "material": "b", "mesh": { "path": "quad.obj" },
+              "transform": { "translate": [0, 0, 2], "scale": [6, 6, 1] } }
+        ]
+    });
+    let scene = load_scene(&dir.write_scene(&scene)).unwrap();
+    let plan = plan_loaded(&scene, &Backend::Cpu, &PlanRun::reproducible()).unwrap();
+    assert_eq!(plan.textures[0].source, Source::Reflection);
+    let planned = [plan.textures[0].width, plan.textures[0].height];
+    let geometry = SceneGeometry::build(&scene, &[None, None]).unwrap();
+    let render_at = |scale: f32| {
+        let mut sized = plan.clone();
+        sized.textures[0].width = ((planned[0] as f32 * scale) as u32).max(1);
+        sized.textures[0].height = ((planned[1] as f32 * scale) as u32).max(1);
+        let out = dir.path(&format!("bake-{scale}"));
+        let (_, textures) = bake_texture_set(&scene, &sized, &out, &|| {}).unwrap();
+        Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render)
+    };
+    let (small, same, large) = (render_at(0.25), render_at(1.0), render_at(4.0));
+    let (larger_adds, smaller_loses) = (mse(&same, &large), mse(&small, &large));
+    eprintln!("planned {planned:?}: MSE planned vs 4x {larger_adds}, 1/4 vs 4x {smaller_loses}");
+    assert!(
+        smaller_loses > 1.0,
+        "a quarter of the plan blurs: {smaller_loses}"
+    );
+    // Measured: 1.15 against 71.9 (0.016); with cones that ignore the mirror's curvature the
+    // renderer shows the extra detail, 11.8 against 126 (0.093).
+    assert!(
+        larger_adds < 0.04 * smaller_loses,
+        "4x the plan adds detail the renderer shows: {larger_adds} vs {smaller_loses}"
+    );
+}

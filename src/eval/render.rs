@@ -160,7 +160,8 @@ impl<'a> Renderer<'a> {
         };
         let geometric_normal = shading.normal * facing;
         let cosine = shading.normal.dot(ray.direction).abs().max(1e-4);
-        let width = ray.width + hit.t * ray.spread;
+        // A cone that a concave mirror focused has passed its apex: its size is |width|.
+        let width = (ray.width + hit.t * ray.spread).abs();
         let uv = hit.interpolate(shading.uvs);
         let lod_of = |t: &MipTexture| {
             shading.lod_bias
@@ -202,7 +203,14 @@ impl<'a> Renderer<'a> {
             let roughness = sample(slots.roughness).map_or(0.0, |r| r.x);
             let reflectance = MIRROR_REFLECTANCE * (1.0 - 0.5 * roughness);
             let mirrored = ray.direction - 2.0 * ray.direction.dot(smooth_normal) * smooth_normal;
-            let reflected = self.radiance(next(position + offset, mirrored), 0.0, depth + 1);
+            // Across the footprint the normal turns by curvature x width (geometric mean of the
+            // w / cos and w extents, which the mirror turns by 2 / cos and 2 cos: the angle
+            // cancels), and the reflection by twice that: the ray-cone rule for curved reflectors.
+            let cone = ConeRay {
+                spread: ray.spread + 2.0 * shading.curvature * facing * width,
+                ..next(position + offset, mirrored)
+            };
+            let reflected = self.radiance(cone, 0.0, depth + 1);
             colour = colour.lerp(reflected, reflectance);
         }
         if material.transparent && depth < MAX_DEPTH {

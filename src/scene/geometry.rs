@@ -30,6 +30,11 @@ pub struct TriangleShading {
     /// World-space gradients of u and v in the triangle's plane, for bump mapping.
     pub grad_u: Vec3,
     pub grad_v: Vec3,
+    /// Signed curvature the corner normals describe, per world unit: the mean over the edges of
+    /// `(n_j - n_i) . (p_j - p_i) / |p_j - p_i|^2`, which is `1/R` on a sphere of radius `R`
+    /// with outward normals, 0 where the normals agree (flat mirrors), negative where they
+    /// converge. A mirror widens a ray cone by twice the normal's turn across its footprint.
+    pub curvature: f32,
 }
 
 pub struct SceneGeometry {
@@ -251,5 +256,66 @@ fn triangle_shading(
         lod_bias,
         grad_u: gradient(d1.x, d2.x),
         grad_v: gradient(d1.y, d2.y),
+        curvature: normal_curvature(p, corner_normals),
+    }
+}
+
+/// See [`TriangleShading::curvature`]; edges of zero length count as flat.
+fn normal_curvature(p: [Vec3; 3], n: [Vec3; 3]) -> f32 {
+    let edge = |i: usize, j: usize| {
+        let d = p[j] - p[i];
+        let length_squared = d.length_squared();
+        if length_squared > 0.0 {
+            (n[j] - n[i]).dot(d) / length_squared
+        } else {
+            0.0
+        }
+    };
+    let k = (edge(0, 1) + edge(1, 2) + edge(2, 0)) / 3.0;
+    if k.is_finite() {
+        k
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small triangle on a sphere of radius `r` around the origin, near the direction `d`,
+    /// with the sphere's exact outward normals.
+    fn on_sphere(r: f32, d: Vec3, size: f32) -> ([Vec3; 3], [Vec3; 3]) {
+        let d = d.normalize();
+        let (a, b) = d.any_orthonormal_pair();
+        let n = [d, (d + a * size).normalize(), (d + b * size).normalize()];
+        (n.map(|n| n * r), n)
+    }
+
+    #[test]
+    fn curvature_is_one_over_the_radius_and_zero_on_a_plane() {
+        for r in [0.5_f32, 2.0, 40.0] {
+            for d in [
+                Vec3::X,
+                Vec3::new(1.0, 2.0, -3.0),
+                Vec3::new(-0.3, -1.0, 0.2),
+            ] {
+                let (p, n) = on_sphere(r, d, 0.05);
+                let k = normal_curvature(p, n);
+                assert!(
+                    (k * r - 1.0).abs() < 1e-3,
+                    "r {r}: curvature {k}, want {}",
+                    1.0 / r
+                );
+                // Inward normals (the inside of the sphere is a concave mirror): -1/r.
+                let inward = normal_curvature(p, n.map(|n| -n));
+                assert!((inward * r + 1.0).abs() < 1e-3, "r {r}: inward {inward}");
+            }
+        }
+        let flat = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        assert_eq!(normal_curvature(flat, [Vec3::Z; 3]), 0.0);
+        // A degenerate triangle and a zero normal stay finite.
+        assert_eq!(normal_curvature([Vec3::ONE; 3], [Vec3::Z; 3]), 0.0);
+        assert!(normal_curvature(flat, [Vec3::Z, Vec3::ZERO, Vec3::Z]).is_finite());
     }
 }
