@@ -278,4 +278,7 @@ fn traced_reflections_beat_the_screen_cap_at_less_memory() {
         .collect();
     assert_eq!(uniform.len(), 1, "one uniform point without a terrain");
     assert_eq!(mse(uniform[0]), 0.0, "and it is the reference");
+    for e in c["equal_error"].as_array().unwrap() {
+        assert!(e["geometry_ratio"].is_null(), "no geometry to compare: {e}");
+    }
 }

@@ -227,8 +227,12 @@ pub fn markdown(c: &Comparison) -> String {
     for e in &c.equal_error {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2}x | {:.2}x |",
-            e.planned, e.uniform, e.memory_ratio, e.geometry_ratio
+            "| {} | {} | {:.2}x | {} |",
+            e.planned,
+            e.uniform,
+            e.memory_ratio,
+            e.geometry_ratio
+                .map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"))
         );
     }
     s

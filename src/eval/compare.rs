@@ -129,8 +129,8 @@ pub struct EqualError {
     pub uniform: String,
     /// Uniform memory over planned memory (geometry + textures).
     pub memory_ratio: f64,
-    /// The same for geometry alone.
-    pub geometry_ratio: f64,
+    /// The same for geometry alone; `null` when the planned point has none (no terrain).
+    pub geometry_ratio: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -363,7 +363,8 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
                 planned: planned.label.clone(),
                 uniform: u.label.clone(),
                 memory_ratio: u.memory_bytes() as f64 / planned.memory_bytes().max(1) as f64,
-                geometry_ratio: u.geometry_bytes as f64 / planned.geometry_bytes.max(1) as f64,
+                geometry_ratio: (planned.geometry_bytes > 0)
+                    .then(|| u.geometry_bytes as f64 / planned.geometry_bytes as f64),
             })
         })
         .collect()
