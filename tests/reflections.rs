@@ -215,6 +215,45 @@ fn glass_neither_hides_what_is_behind_it_nor_is_ignored() {
     }
 }
 
+#[test]
+fn a_pane_in_a_reflection_is_planned_and_seen_through() {
+    // The mirror scene (mirror 4 ahead, quad "b" 2 behind the camera) with a textured pane
+    // 1 behind the camera, between the mirror and "b": the traced rays record the pane at its
+    // mirrored distance 2a + 1 and pass it, so "b" keeps 2a + c, divided by the blur factor.
+    let dir = SceneDir::new();
+    let (a, c) = (4.0f32, 2.0f32);
+    for blur in [1.0f32, 2.0] {
+        let mut scene = mirror_scene(a, c, "traced");
+        scene["textures"].as_array_mut().unwrap().push(
+            json!({ "name": "tp", "usage": "diffuse", "procedural": { "generator": "fbm" } }),
+        );
+        scene["materials"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({ "name": "glass", "textures": { "diffuse": "tp" }, "transparent": true }));
+        scene["objects"].as_array_mut().unwrap().push(json!({
+            "name": "pane", "material": "glass", "mesh": { "path": "quad.obj" },
+            "transform": { "translate": [0, 0, 1], "scale": [2, 2, 1] }
+        }));
+        scene["plan"]["transparency"] = json!({ "refraction_blur": blur });
+        let plan = plan_cpu(&dir, &scene);
+        let who = format!("blur {blur}");
+        let behind = pixels_per_unit(H, 2.0 * a + c, FOV) as f64 / blur as f64;
+        let pane = 2.0 * pixels_per_unit(H, 2.0 * a + 1.0, FOV) as f64;
+        for (texture, want) in [(0, behind), (1, pane)] {
+            let [w, h] = required(&plan, texture);
+            assert_close(w, want, 2e-3, &format!("{who}: texture {texture} width"));
+            assert_close(h, want, 2e-3, &format!("{who}: texture {texture} height"));
+            assert_eq!(plan.textures[texture].source, Source::Reflection, "{who}");
+        }
+        assert_eq!(
+            plan.objects[1].source,
+            Source::Reflection,
+            "{who}: b is seen"
+        );
+    }
+}
+
 /// A flat 64 x 64 terrain (4 x 4 regions, a 513-texel map: the texel cap stays out of the way)
 /// seen obliquely, so that regions need different levels, and a glass pane halfway along the
 /// view covering its left half.

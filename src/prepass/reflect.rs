@@ -7,6 +7,8 @@
 //! interpolated there, so a curved mirror spreads them and a flat one does not. At every hit
 //! after a bounce the neighbours' UV and position differences are the footprint's derivatives,
 //! exactly what a raster pixel stores, and the next mirror bounces again, up to `max_bounces`.
+//! A glass pane in a reflection is recorded and passed (up to [`MAX_PANES`]); what lies behind
+//! it is widened by `refraction_blur` per pane, as behind glass seen directly.
 //! Mirrors are two-sided, as in the evaluation renderer: flipped normals reflect the same way.
 //!
 //! `screen-cap` and `largest-mirror` are the paper's heuristics: when a view shows a mirror, each
@@ -41,6 +43,9 @@ fn shows_a_mirror(scene: &Scene, id: u32) -> bool {
 
 /// Centre ray and its four neighbours: +x, -x, +y, -y half a rendered pixel away.
 type Bundle = [(Vec3, Vec3); 5];
+
+/// Glass panes a ray passes through, in front of the mirror and again in each reflection.
+const MAX_PANES: u32 = 8;
 
 /// Traced footprints of every reflective pixel of `frames` (one view's passes), and the number
 /// of rays cast against the BVH.
@@ -111,10 +116,12 @@ fn trace_pixel(
     let mut rays = 0;
     let mut t_min = view.near;
     let mut bounces = 0;
+    // Panes passed after a bounce, and the widening they add (as behind glass seen directly).
+    let (mut panes, mut blur) = (0, 1.0);
     loop {
         // The raster pixel showed a mirror; the primary ray may first meet glass in front of it.
         let mut hit = None;
-        for _ in 0..8 {
+        for _ in 0..MAX_PANES {
             rays += 1;
             let Some(h) = geometry.intersect(bundle[0].0, bundle[0].1, t_min) else {
                 break;
@@ -137,9 +144,20 @@ fn trace_pixel(
             return rays;
         };
         if bounces > 0 {
-            record(shading, &points, out);
+            record(shading, &points, blur, out);
         }
         let material = &scene.materials[scene.objects[shading.object as usize].material];
+        if bounces > 0 && material.transparent && !material.reflective {
+            // A pane in the reflection: what lies behind it is seen through it.
+            if panes == MAX_PANES {
+                return rays;
+            }
+            panes += 1;
+            blur *= scene.plan.transparency.refraction_blur;
+
+            t_min = hit.t * (1.0 + 1e-5) + 1e-6;
+            continue;
+        }
         if !material.reflective || bounces >= max_bounces {
             return rays;
         }
@@ -195,17 +213,19 @@ fn on_plane(geometry: &SceneGeometry, hit: &Hit, bundle: &Bundle) -> Option<[(Ve
     Some(out)
 }
 
-/// The footprint of a hit from its bundle: central differences one rendered pixel wide.
+/// The footprint of a hit from its bundle: central differences one rendered pixel wide, widened
+/// by `blur` (the panes the bundle passed).
 fn record(
     shading: &crate::scene::TriangleShading,
     points: &[(Vec3, Vec2); 5],
+    blur: f32,
     out: &mut Footprints,
 ) {
     let uv = |k: usize| interpolate(points[k].1, shading.uvs);
     let (du_dx, du_dy) = (uv(1) - uv(2), uv(3) - uv(4));
     let (dp_dx, dp_dy) = (points[1].0 - points[2].0, points[3].0 - points[4].0);
-    let derivatives = [du_dx.x, du_dx.y, du_dy.x, du_dy.y];
-    let world = jacobian_singular_values(dp_dx.to_array(), dp_dy.to_array());
+    let derivatives = [du_dx.x, du_dx.y, du_dy.x, du_dy.y].map(|d| d * blur);
+    let world = jacobian_singular_values(dp_dx.to_array(), dp_dy.to_array()).map(|w| w * blur);
     if derivatives.iter().chain(&world).all(|v| v.is_finite()) {
         out.push([shading.object + 1, shading.region], derivatives, world);
     }

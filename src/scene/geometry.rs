@@ -2,6 +2,7 @@
 //! attributes, and an `obvhs` CWBVH over all of them. The evaluation renderer builds it with
 //! baked terrain meshes; the prepass's reflection tracing with the terrain proxies it rasterizes.
 
+use super::watertight::WatertightRay;
 use super::{Geometry, Scene, TriMesh};
 use crate::meshio::area_weighted_normals;
 use crate::prepass::uv_mapper;
@@ -165,20 +166,28 @@ impl SceneGeometry {
         &self.shading[triangle]
     }
 
-    /// The closest hit along `direction` (unit) from `origin`, beyond `t_min`.
+    /// The closest hit along `direction` (unit) from `origin`, beyond `t_min`; watertight, so
+    /// no ray slips between two triangles that share an edge.
     pub fn intersect(&self, origin: Vec3, direction: Vec3, t_min: f32) -> Option<Hit> {
         let ray = Ray::new(origin.into(), direction.into(), t_min, f32::INFINITY);
+        let exact = WatertightRay::new(origin, direction);
         let mut hit = RayHit::none();
+        let mut barycentric = Vec2::ZERO;
         if !self.bvh.ray_traverse(ray, &mut hit, |ray, id| {
-            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
+            let triangle = self.bvh.primitive_indices[id] as usize;
+            match exact.intersect(self.triangle(triangle), ray.tmin, ray.tmax) {
+                Some((t, bary)) if t < ray.tmax => {
+                    barycentric = bary;
+                    t
+                }
+                _ => f32::INFINITY,
+            }
         }) {
             return None;
         }
-        let triangle = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
-        let barycentric = self.triangles[triangle].compute_barycentric(&ray);
         Some(Hit {
             t: hit.t,
-            triangle,
+            triangle: self.bvh.primitive_indices[hit.primitive_id as usize] as usize,
             barycentric,
         })
     }
@@ -186,8 +195,12 @@ impl SceneGeometry {
     /// Whether anything lies along `direction` from `origin` beyond `t_min` (shadow rays).
     pub fn occluded(&self, origin: Vec3, direction: Vec3, t_min: f32) -> bool {
         let ray = Ray::new(origin.into(), direction.into(), t_min, f32::INFINITY);
+        let exact = WatertightRay::new(origin, direction);
         !self.bvh.ray_traverse_miss(ray, |ray, id| {
-            self.triangles[self.bvh.primitive_indices[id] as usize].intersect(ray)
+            let triangle = self.bvh.primitive_indices[id] as usize;
+            exact
+                .intersect(self.triangle(triangle), ray.tmin, ray.tmax)
+                .map_or(f32::INFINITY, |(t, _)| t)
         })
     }
 }

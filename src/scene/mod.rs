@@ -5,6 +5,7 @@ mod format;
 mod geometry;
 mod load;
 mod mesh;
+mod watertight;
 
 pub use crate::terrain::{HeightMap, Terrain};
 pub use camera::Camera;
