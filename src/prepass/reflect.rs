@@ -154,7 +154,6 @@ fn trace_pixel(
             }
             panes += 1;
             blur *= scene.plan.transparency.refraction_blur;
-
             t_min = hit.t * (1.0 + 1e-5) + 1e-6;
             continue;
         }
