@@ -23,11 +23,10 @@ pub fn run_subdivide(
     output: &Path,
     repair: bool,
 ) -> Result<()> {
-    let mesh = TriMesh::load_obj(input)?;
-    mesh.validate()
-        .with_context(|| format!("mesh {}", input.display()))?;
-    let (positions, triangles, uvs) = mesh.welded();
     let what = || format!("mesh {}", input.display());
+    let mesh = TriMesh::load_obj(input)?;
+    mesh.validate().with_context(what)?;
+    let (positions, triangles, uvs) = mesh.welded();
     let (positions, uvs, triangles) = if repair {
         let repaired = repair_mesh(&positions, uvs.as_deref(), &triangles)
             .with_context(|| format!("{} cannot be repaired", what()))?;

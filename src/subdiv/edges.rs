@@ -89,7 +89,7 @@ impl EdgeTable {
 /// smaller vertex (linear, one pass to count and one to scatter) and then a sort of each
 /// vertex's few half-edges: the comparison sort of all `3F` half-edges this replaces was most
 /// of a sqrt(3) step's time (`perf`: 60 % at 2.2M triangles).
-fn sorted_half_edges(triangles: &[[u32; 3]]) -> Vec<(u64, u32)> {
+pub(super) fn sorted_half_edges(triangles: &[[u32; 3]]) -> Vec<(u64, u32)> {
     let vertices = triangles
         .iter()
         .flatten()

@@ -7,6 +7,7 @@
 //! Faces are numbered from 1 in file order; vertices are named by position, since welding
 //! coincident OBJ vertices renumbers them.
 
+use super::edges::sorted_half_edges;
 use anyhow::{bail, Result};
 use glam::{DVec3, Vec2};
 use serde::Serialize;
@@ -156,35 +157,36 @@ struct Orientation {
 
 /// Walks faces across manifold edges; fails on an edge with three or more faces.
 fn orientation(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<Orientation> {
-    // Half-edges keyed by their undirected edge: (min, max, face, forward).
-    let mut half: Vec<(u32, u32, u32, bool)> = triangles
-        .iter()
-        .enumerate()
-        .flat_map(|(f, t)| {
-            (0..3).map(move |k| {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                (a.min(b), a.max(b), f as u32, a < b)
-            })
-        })
-        .collect();
-    half.sort_unstable();
+    // Half-edges grouped by their undirected edge (the sort `EdgeTable` uses), faces in order.
+    let half = sorted_half_edges(triangles);
+    // Face of a half-edge, and whether it runs from the smaller vertex to the larger.
+    let face_and_direction = |&(_, he): &(u64, u32)| {
+        let (f, k) = ((he / 3) as usize, (he % 3) as usize);
+        let t = triangles[f];
+        (f as u32, t[k] < t[(k + 1) % 3])
+    };
     let mut neighbours: Vec<Vec<(u32, bool)>> = vec![Vec::new(); triangles.len()];
-    for group in half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+    for group in half.chunk_by(|x, y| x.0 == y.0) {
         if group.len() > 2 {
-            let faces: Vec<String> = group.iter().map(|h| (h.2 + 1).to_string()).collect();
+            let faces: Vec<String> = group
+                .iter()
+                .map(|h| (face_and_direction(h).0 + 1).to_string())
+                .collect();
+            let (a, b) = ((group[0].0 >> 32) as usize, group[0].0 as u32 as usize);
             bail!(
                 "the edge from {} to {} has {} faces ({}): non-manifold, and no repair picks which belong together",
-                at(positions[group[0].0 as usize]),
-                at(positions[group[0].1 as usize]),
+                at(positions[a]),
+                at(positions[b]),
                 group.len(),
                 faces.join(", ")
             );
         }
         if let [x, y] = group {
             // Consistent neighbours traverse the edge in opposite directions.
-            let same = x.3 == y.3;
-            neighbours[x.2 as usize].push((y.2, same));
-            neighbours[y.2 as usize].push((x.2, same));
+            let ((f, x_forward), (g, y_forward)) = (face_and_direction(x), face_and_direction(y));
+            let same = x_forward == y_forward;
+            neighbours[f as usize].push((g, same));
+            neighbours[g as usize].push((f, same));
         }
     }
     let mut flip = vec![false; triangles.len()];
