@@ -4,7 +4,9 @@
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::eval::chart::{Chart, Scale, Series};
-use crate::eval::compare::{compare, CompareSettings, Comparison, Point, SeriesKind};
+use crate::eval::compare::{
+    compare, CompareSettings, Comparison, Point, SeriesKind, MAX_REFERENCE_TRIANGLES,
+};
 use crate::lod::{plan_loaded, PlanRun};
 use crate::prepass::{Backend, BackendChoice};
 use crate::scene::{load_scene, Resolution, Scene};
@@ -36,6 +38,10 @@ pub struct CompareOptions {
     /// Surface samples per mesh for the Hausdorff distance.
     #[arg(long, default_value_t = 200_000)]
     pub hausdorff_samples: usize,
+    /// The most triangles a uniform level may have; the default reference level comes down to
+    /// fit (the report says so), an explicit --levels above it is refused.
+    #[arg(long, default_value_t = MAX_REFERENCE_TRIANGLES)]
+    pub max_reference_triangles: u64,
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
 }
@@ -87,6 +93,7 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
         levels: options.levels,
         pixel_errors: options.pixel_errors.clone(),
         hausdorff_samples: options.hausdorff_samples,
+        max_reference_triangles: options.max_reference_triangles,
     };
     let work = out.path().join("work");
     let progress = indicatif::ProgressBar::new(0).with_style(
@@ -118,9 +125,11 @@ const DEMO_RENDER: Resolution = Resolution {
     height: 360,
 };
 const DEMO_REFERENCE_SIZE: u32 = 1024;
-/// Wider than `compare`'s default: the demo DEM (120x91 texels) is coarser than the screen, so
-/// targets of 4 px and below all reach its texel-spacing cap; 16 and 8 px show the curve.
-const DEMO_PIXEL_ERRORS: [f32; 6] = [16.0, 8.0, 4.0, 2.0, 1.0, 0.5];
+/// Coarser than `compare`'s default: the demo DEM (120x91 texels) is far coarser than the
+/// screen, so its plans are sub-texel near the camera; 16 and 8 px show the cheap end of the
+/// curve, and stopping at 1 px keeps the reference (one level above the finest plan) within a
+/// few million triangles.
+const DEMO_PIXEL_ERRORS: [f32; 5] = [16.0, 8.0, 4.0, 2.0, 1.0];
 
 pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Result<()> {
     let options = CompareOptions {
@@ -131,6 +140,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         render: (!full).then_some(DEMO_RENDER),
         reference_size: (!full).then_some(DEMO_REFERENCE_SIZE),
         hausdorff_samples: 200_000,
+        max_reference_triangles: MAX_REFERENCE_TRIANGLES,
         backend,
     };
     let c = run_compare(&super::demo_scene_path(), &options)?;
@@ -138,7 +148,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
     let planned = c
         .points
         .iter()
-        .find(|p| p.series == SeriesKind::PlannedEdge && p.pixel_error == Some(1.0));
+        .find(|p| p.series == SeriesKind::PlannedError && p.pixel_error == Some(1.0));
     if let (Some(r), Some(p)) = (reference, planned) {
         println!(
             "summary: textures {:.2} MB -> {:.2} MB ({:.1}x), terrain {} -> {} triangles ({:.2}x), plan at 1 px: MSE {:.3}, FLIP {:.4} against the reference",
@@ -151,6 +161,15 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
             p.mse,
             p.flip
         );
+        if let Some(e) = c.equal_error.iter().find(|e| e.planned == p.label) {
+            let ratio = |r: Option<f64>| r.map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"));
+            println!(
+                "geometry at equal error, textures held equal (plan at 1 px against uniform): {} interpolated, {} at the next level ({})",
+                ratio(e.interpolated_geometry_ratio),
+                ratio(e.next_level_geometry_ratio),
+                e.next_level.as_deref().unwrap_or("none below the reference")
+            );
+        }
     }
     if !full {
         println!(
@@ -187,6 +206,15 @@ pub fn markdown(c: &Comparison) -> String {
         r.render[1],
         r.camera
     );
+    if let Some(wanted) = r.wanted_level {
+        let _ = writeln!(
+            s,
+            "The plan asks for uniform level {wanted} as its reference, over the triangle limit \
+             (--max-reference-triangles): planned regions finer than level {} are measured against \
+             a reference coarser than they are.\n",
+            r.level
+        );
+    }
     let _ = writeln!(
         s,
         "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px |"
@@ -217,22 +245,35 @@ pub fn markdown(c: &Comparison) -> String {
     }
     let _ = writeln!(
         s,
-        "\nMemory at equal error: the cheapest uniform point whose MSE is no larger than the plan's.\n"
+        "\nAt equal error. Memory: the cheapest uniform level (below the reference) whose MSE is no \
+         larger than the plan's, each with its own textures. Geometry, textures held equal (plan and \
+         uniform both rendered with the reference textures, `geometry MSE`): uniform's geometry at the \
+         plan's error, interpolated log-log between the two levels that bracket it, and at the next \
+         level no worse. `-`: no uniform level below the reference is as good (or no terrain).\n"
     );
     let _ = writeln!(
         s,
-        "| planned | uniform at equal error | memory ratio | geometry ratio |"
+        "| planned | geometry MSE | uniform at equal MSE | memory ratio | geometry ratio, interpolated | uniform at equal geometry MSE | geometry ratio, next level |"
     );
-    let _ = writeln!(s, "|---|---|---:|---:|");
+    let _ = writeln!(s, "|---|---:|---|---:|---:|---|---:|");
+    let ratio = |r: Option<f64>| r.map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"));
+    let name = |n: &Option<String>| n.clone().unwrap_or_else(|| "-".to_string());
     for e in &c.equal_error {
+        let geometry_mse = c
+            .points
+            .iter()
+            .find(|p| p.label == e.planned)
+            .map_or(f64::NAN, |p| p.geometry_mse);
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2}x | {} |",
+            "| {} | {:.3} | {} | {} | {} | {} | {} |",
             e.planned,
-            e.uniform,
-            e.memory_ratio,
-            e.geometry_ratio
-                .map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"))
+            geometry_mse,
+            name(&e.uniform),
+            ratio(e.memory_ratio),
+            ratio(e.interpolated_geometry_ratio),
+            name(&e.next_level),
+            ratio(e.next_level_geometry_ratio),
         );
     }
     s
@@ -264,6 +305,31 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
         pareto: true,
     }
     .write(dir, "memory_vs_error")?;
+    let geometry_series = SeriesKind::ALL
+        .into_iter()
+        .filter(|&kind| c.points.iter().any(|p| p.series == kind && p.geometry_bytes > 0))
+        .map(|kind| Series {
+            name: kind.name(),
+            points: c
+                .points
+                .iter()
+                .filter(|p| p.series == kind)
+                .map(|p| (p.geometry_mse, megabytes(p.geometry_bytes)))
+                .collect(),
+        })
+        .collect::<Vec<_>>();
+    if !geometry_series.is_empty() {
+        Chart {
+            title: "Geometry against image error, textures held equal",
+            x_label: "geometry MSE (reference textures; log; the reference is off the axis)",
+            y_label: "terrain geometry (MB, log)",
+            series: geometry_series,
+            x_scale: Scale::Log,
+            y_scale: Scale::Log,
+            pareto: true,
+        }
+        .write(dir, "geometry_vs_error")?;
+    }
     Chart {
         title: "Time against image error",
         x_label: "image error (MSE on 0-255, log; the reference, MSE 0, is off the axis)",

@@ -11,7 +11,7 @@ use crate::lod::{plan_loaded, PlanRun};
 use crate::meshio::geometry_bytes;
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene, SceneGeometry};
-use crate::terrain::{build_terrain_mesh, TerrainMesh};
+use crate::terrain::{build_terrain_mesh, estimate_triangles, TerrainMesh};
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
@@ -27,7 +27,14 @@ pub struct CompareSettings {
     pub pixel_errors: Vec<f32>,
     /// Surface samples per mesh for the Hausdorff distance.
     pub hausdorff_samples: usize,
+    /// The most triangles a uniform level may have: the default reference level (one above
+    /// the largest planned) comes down to fit, so a plan that asks for more than this machine
+    /// can render is compared against the finest uniform level that it can (the report says so).
+    pub max_reference_triangles: u64,
 }
+
+/// Default of [`CompareSettings::max_reference_triangles`]: about 2 GB of renderer geometry.
+pub const MAX_REFERENCE_TRIANGLES: u64 = 12_000_000;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -89,6 +96,9 @@ pub struct Point {
     pub bake_ms: f64,
     pub render_ms: f64,
     pub mse: f64,
+    /// MSE of this point's geometry rendered with the reference textures, so that it measures
+    /// the geometry alone (for uniform points, which use those textures, `mse` itself).
+    pub geometry_mse: f64,
     pub psnr: Option<f64>,
     pub flip: f64,
     /// Symmetric Hausdorff distance to the reference terrain (largest over terrains), world units.
@@ -111,6 +121,9 @@ impl Point {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Reference {
     pub level: u32,
+    /// The level the sweep would have used, when `max_reference_triangles` brought it down.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub wanted_level: Option<u32>,
     pub render: [u32; 2],
     pub camera: String,
     pub textures: Vec<ReferenceTexture>,
@@ -122,15 +135,26 @@ pub struct ReferenceTexture {
     pub size: [u32; 2],
 }
 
-/// For a planned point: the cheapest uniform point that is at least as accurate (MSE).
+/// A planned point against uniform subdivision at the same image error. The reference (uniform
+/// at the top level, MSE 0 by construction) is never a match: only the levels below it are.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EqualError {
     pub planned: String,
-    pub uniform: String,
-    /// Uniform memory over planned memory (geometry + textures).
-    pub memory_ratio: f64,
-    /// The same for geometry alone; `null` when the planned point has none (no terrain).
-    pub geometry_ratio: Option<f64>,
+    /// The cheapest uniform point whose MSE (textures as each was baked: reference sizes for
+    /// uniform, planned sizes for the plan) is no larger than the plan's; `null` when only the
+    /// reference is.
+    pub uniform: Option<String>,
+    /// Its memory (geometry + textures) over the plan's.
+    pub memory_ratio: Option<f64>,
+    /// Geometry alone, textures held equal (both at reference sizes): the cheapest uniform
+    /// level whose `geometry_mse` is no larger than the plan's, and its geometry over the plan's.
+    /// `null` without a terrain, or when only the reference is as good.
+    pub next_level: Option<String>,
+    pub next_level_geometry_ratio: Option<f64>,
+    /// Uniform geometry at exactly the plan's `geometry_mse`, read off uniform's memory-error
+    /// curve by log-log interpolation between the two levels that bracket it, over the plan's
+    /// geometry; `null` when no two levels below the reference bracket it.
+    pub interpolated_geometry_ratio: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -207,11 +231,37 @@ pub fn compare(
         .objects
         .iter()
         .any(|o| matches!(o.geometry, Geometry::Terrain(_)));
-    let top = match settings.levels {
+    let reference_triangles = |level: u32| -> u64 {
+        scene
+            .objects
+            .iter()
+            .filter_map(|o| match &o.geometry {
+                Geometry::Terrain(t) => Some(estimate_triangles(
+                    t,
+                    &vec![level; o.region_count()],
+                    scene.plan.subdivision.scheme,
+                )),
+                Geometry::Mesh(_) => None,
+            })
+            .sum()
+    };
+    let wanted = match settings.levels {
         _ if !has_terrain => 0,
         Some(levels) => levels,
         None => (largest_planned + 1).min(max_level),
     };
+    let mut top = wanted;
+    while top > 0 && reference_triangles(top) > settings.max_reference_triangles {
+        top -= 1;
+    }
+    if top < wanted && settings.levels.is_some() {
+        bail!(
+            "uniform level {wanted} would need {} triangles, over the {} this sweep may build \
+             (level {top} fits); give a lower --levels",
+            reference_triangles(wanted),
+            settings.max_reference_triangles
+        );
+    }
     progress.set_length(((top + 1) as usize + plans.len()) as u64);
 
     let reference_plan = reference_texture_plan(&plans[0].2);
@@ -309,7 +359,13 @@ pub fn compare(
                     .collect()
             })
         });
-        let mut point = judge.measure(&label, &meshes?, textures, save)?;
+        let meshes = meshes?;
+        let mut point = judge.measure(&label, &meshes, textures, save)?;
+        point.geometry_mse = if has_terrain {
+            judge.image_mse(&meshes, &reference_textures)?
+        } else {
+            point.mse
+        };
         point.series = *series;
         point.pixel_error = *pe;
         point.texture_bytes = texture_bytes(bakes);
@@ -322,6 +378,7 @@ pub fn compare(
         scene: scene.path.display().to_string(),
         reference: Reference {
             level: top,
+            wanted_level: (top < wanted).then_some(wanted),
             render: [scene.render.width, scene.render.height],
             camera: format!("{:?} -> {:?}", camera.eye, camera.target),
             textures: reference_bakes
@@ -345,29 +402,69 @@ struct BakedSet {
     ms: f64,
 }
 
-/// The cheapest uniform point with MSE no larger than each planned point's.
+/// Every planned point against the uniform points below the reference (see [`EqualError`]).
 pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
-    let uniform: Vec<&Point> = points
+    let reference = points
         .iter()
         .filter(|p| p.series == SeriesKind::Uniform)
+        .filter_map(|p| p.level)
+        .max();
+    let mut uniform: Vec<&Point> = points
+        .iter()
+        .filter(|p| p.series == SeriesKind::Uniform && p.level != reference)
         .collect();
+    uniform.sort_by_key(|u| u.level);
     points
         .iter()
         .filter(|p| p.series != SeriesKind::Uniform)
-        .filter_map(|planned| {
-            let u = uniform
-                .iter()
-                .filter(|u| u.mse <= planned.mse)
-                .min_by_key(|u| u.memory_bytes())?;
-            Some(EqualError {
+        .map(|planned| {
+            let cheapest = |error: fn(&Point) -> f64| {
+                uniform
+                    .iter()
+                    .filter(|u| error(u) <= error(planned))
+                    .min_by_key(|u| u.memory_bytes())
+                    .copied()
+            };
+            let full = cheapest(|p| p.mse);
+            let has_geometry = planned.geometry_bytes > 0;
+            let geometry = cheapest(|p| p.geometry_mse).filter(|_| has_geometry);
+            let geometry_ratio = |bytes: f64| bytes / planned.geometry_bytes as f64;
+            EqualError {
                 planned: planned.label.clone(),
-                uniform: u.label.clone(),
-                memory_ratio: u.memory_bytes() as f64 / planned.memory_bytes().max(1) as f64,
-                geometry_ratio: (planned.geometry_bytes > 0)
-                    .then(|| u.geometry_bytes as f64 / planned.geometry_bytes as f64),
-            })
+                uniform: full.map(|u| u.label.clone()),
+                memory_ratio: full
+                    .map(|u| u.memory_bytes() as f64 / planned.memory_bytes().max(1) as f64),
+                next_level: geometry.map(|u| u.label.clone()),
+                next_level_geometry_ratio: geometry.map(|u| geometry_ratio(u.geometry_bytes as f64)),
+                interpolated_geometry_ratio: has_geometry
+                    .then(|| interpolate_geometry(&uniform, planned.geometry_mse))
+                    .flatten()
+                    .map(geometry_ratio),
+            }
         })
         .collect()
+}
+
+/// Uniform geometry bytes at image error `mse`, interpolated log-log between the consecutive
+/// levels (sorted by level) whose errors bracket it; `None` outside their range or where an
+/// error is 0 (no logarithm).
+fn interpolate_geometry(uniform: &[&Point], mse: f64) -> Option<f64> {
+    if mse <= 0.0 {
+        return None;
+    }
+    uniform.windows(2).find_map(|pair| {
+        let (coarse, fine) = (pair[0], pair[1]);
+        let (e0, e1) = (coarse.geometry_mse, fine.geometry_mse);
+        if !(e0 > 0.0 && e1 > 0.0 && e1 <= mse && mse <= e0) {
+            return None;
+        }
+        let (g0, g1) = (coarse.geometry_bytes as f64, fine.geometry_bytes as f64);
+        if e0 == e1 {
+            return Some(g0.min(g1));
+        }
+        let t = (mse.ln() - e0.ln()) / (e1.ln() - e0.ln());
+        Some((g0.ln() + t * (g1.ln() - g0.ln())).exp())
+    })
 }
 
 /// Measures configurations against the reference.
@@ -396,6 +493,14 @@ impl Judge<'_> {
         self.score(label, meshes, &image, render_ms, save)
     }
 
+    /// The MSE of `meshes` rendered with `textures`, nothing saved.
+    fn image_mse(&self, meshes: &[Option<TerrainMesh>], textures: &[MipTexture]) -> Result<f64> {
+        let geometry = SceneGeometry::build(self.scene, &as_refs(meshes))?;
+        let image =
+            Renderer::new(self.scene, &geometry, textures).render(self.camera, self.scene.render);
+        Ok(super::mse(self.reference_image, &image))
+    }
+
     /// Measures a configuration already rendered as `image`.
     fn score(
         &self,
@@ -420,6 +525,7 @@ impl Judge<'_> {
             bake_ms: 0.0,
             render_ms,
             mse: error.mse,
+            geometry_mse: error.mse,
             psnr: error.psnr,
             flip: error.flip,
             hausdorff: 0.0,

@@ -6,6 +6,8 @@
 //! production renderer's filtering does with a texture of a given size, so a texture baked
 //! smaller than needed shows as blur and one baked larger changes nothing. Reflective materials
 //! get one mirror bounce per level of `MAX_DEPTH`, transparent ones alpha-blend what lies behind.
+//! A terrain with a normal map is shaded with the map's world-space normals instead of its
+//! vertex normals (bump maps then perturb those).
 //! No random numbers anywhere: the same inputs give the same image, bit for bit.
 
 use super::mip::MipTexture;
@@ -69,6 +71,20 @@ pub struct Renderer<'a> {
     geometry: &'a SceneGeometry,
     textures: &'a [MipTexture],
     materials: Vec<MaterialTextures>,
+    /// Per object, its terrain normal map and the way back from material UVs to its own.
+    normal_maps: Vec<Option<ObjectNormalMap>>,
+}
+
+/// A terrain's normal map (world-space normals on the terrain's own UVs), with the inverse of
+/// the material's UV transform that the hit's UVs went through.
+#[derive(Debug, Clone, Copy)]
+struct ObjectNormalMap {
+    texture: usize,
+    inverse: glam::Mat2,
+    offset: Vec2,
+    /// `-0.5 log2 |det|` of the UV transform: the ray-cone LOD shift from material UVs to the
+    /// terrain's own.
+    lod_shift: f32,
 }
 
 /// A ray with its cone: width at the origin and spread angle per unit distance.
@@ -102,11 +118,26 @@ impl<'a> Renderer<'a> {
                 slots
             })
             .collect();
+        let normal_maps = scene
+            .objects
+            .iter()
+            .map(|object| {
+                let t = scene.materials[object.material].uv_transform;
+                let linear = crate::prepass::uv_linear(t);
+                object.normal_map.map(|texture| ObjectNormalMap {
+                    texture,
+                    inverse: linear.inverse(),
+                    offset: Vec2::from(t.offset),
+                    lod_shift: -0.5 * linear.determinant().abs().log2(),
+                })
+            })
+            .collect();
         Self {
             scene,
             geometry,
             textures,
             materials,
+            normal_maps,
         }
     }
 
@@ -176,6 +207,17 @@ impl<'a> Renderer<'a> {
         };
         let albedo = sample(slots.diffuse).unwrap_or(DEFAULT_ALBEDO);
         let mut normal = (hit.interpolate(shading.corner_normals) * facing).normalize_or_zero();
+        if let Some(map) = &self.normal_maps[shading.object as usize] {
+            // A world-space normal map replaces the interpolated normal: the surface's own
+            // normals, whatever the mesh's level.
+            let t = &self.textures[map.texture];
+            let own_uv = map.inverse * (uv - map.offset);
+            let encoded = t.sample(own_uv, lod_of(t) + map.lod_shift);
+            let mapped = (encoded * 2.0 - 1.0).normalize_or_zero() * facing;
+            if mapped.is_finite() && mapped != Vec3::ZERO {
+                normal = mapped;
+            }
+        }
         if normal == Vec3::ZERO {
             normal = geometric_normal;
         }

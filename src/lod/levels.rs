@@ -8,16 +8,25 @@
 //! - `edge` (the paper's): the smallest `L` with `e0 * stretch / sqrt(3)^L <= pixel_error * sigma`,
 //!   `e0` the longest base edge (the cell diagonal) and `stretch = sqrt(1 + slope^2)` for the
 //!   region's steepest slope (a displaced edge is longer than its (u, v) shadow);
-//! - `error` (beyond the paper): the smallest `L` with `K h_L^2 / 8 <= pixel_error * sigma`, the
-//!   classic bound on how far a linear interpolant with edges `h_L = e0 / sqrt(3)^L` strays from a
-//!   surface whose second derivatives are at most `K` (measured on the height map per region):
-//!   flat regions need nothing, cliffs need much.
+//! - `error` (beyond the paper, the default): the smallest `L` whose mesh stays within
+//!   `pixel_error * sigma` of the continuous surface, in world units at the worst pixel's
+//!   footprint: a bound on the screen-space *position* error (silhouettes, parallax, occlusion,
+//!   shadows). Shading is not its business: vertices carry the surface's own normals and the
+//!   terrain has a planned normal map, so a coarse mesh whose positions are right is shaded
+//!   right. With edges `h = e0 / sqrt(3)^L` the deviation of the linear interpolant is bounded
+//!   by (see [`deviation`]) the classic `K h^2 / 8` for second derivatives `K`, measured on
+//!   the height map per region, plus, for bilinear sampling, the kinks: a bilinear surface is
+//!   only C0, its slope jumping by up to `K_axis * t` across every texel line (`t` the texel
+//!   spacing), and an edge shorter than two texels that straddles a kink strays by up to a
+//!   quarter of that jump times its length, which shrinks only linearly with `h`. The twist
+//!   inside a bilinear texel (`h_xy`, a saddle) is a true second derivative and counts in
+//!   `K`. Flat ground needs nothing however close it is seen; cliffs need much; and nothing
+//!   caps the level at the height map's texel: where the surface's projected error demands
+//!   sub-texel vertices (a bilinear kink seen up close), it gets them.
 //!
-//! Both are capped by `max_level` and by the height map: no level beyond the first whose vertex
-//! spacing (the shortest base edge over sqrt(3)^L) is at most one texel, since finer detail does
-//! not exist. (Stopping one level short, above a texel, undersamples the map: on the demo DEM
-//! that level still differs from the next by an MSE of 289 in the rendered image.) Regions no
-//! pixel sees get `min_level`.
+//! `edge` is capped by the height map, as in the paper: no level beyond the first whose vertex
+//! spacing (the shortest base edge over sqrt(3)^L) is at most one texel. Both metrics are capped
+//! by `max_level`. Regions no pixel sees get `min_level`.
 
 use crate::prepass::{Footprints, Source};
 use crate::scene::{LevelMetric, Scene, SubdivisionSettings};
@@ -136,7 +145,6 @@ pub fn region_levels(
     let height_scale = terrain.height_scale.abs() as f64;
     let shrink = settings.scheme.edge_shrink();
     let heightmap_cap = levels_until(cell_w.min(cell_h) / texel, shrink);
-    let cap = settings.max_level.min(heightmap_cap);
     let pixel_error = settings.pixel_error as f64;
     footprints
         .iter()
@@ -149,38 +157,46 @@ pub fn region_levels(
             } = *footprint;
             let seen = pixels > 0 && sigma.is_finite();
             let (lo, hi) = terrain.region_rect(r as u32);
-            let clamp = |level: u32| level.clamp(settings.min_level, cap.max(settings.min_level));
+            let clamp = |level: u32, cap: u32| {
+                level.clamp(settings.min_level, cap.max(settings.min_level))
+            };
             let (edge, error) = if seen {
                 let slope = terrain.heightmap.max_first_difference(lo, hi) as f64 * height_scale
                     / local_texel;
-                let curvature = terrain.heightmap.max_second_difference(lo, hi) as f64
-                    * height_scale
-                    / (local_texel * local_texel)
-                    * (local_texel / texel); // per world unit: undo the transform's scale
+                // Per world unit: slopes are ratios, unchanged by a uniform scale, but second
+                // derivatives scale by 1 / scale.
+                let per_world = height_scale / (local_texel * local_texel) * (local_texel / texel);
+                let second = terrain.heightmap.max_second_differences(lo, hi);
+                let surface = SurfaceBound {
+                    axis: second.axis as f64 * per_world,
+                    twist: second.twist as f64 * per_world,
+                };
                 let edge =
                     levels_until(diagonal * slope.hypot(1.0) / (pixel_error * sigma), shrink);
-                let error = levels_until(
-                    (curvature * diagonal * diagonal / (8.0 * pixel_error * sigma)).sqrt(),
-                    shrink,
+                let error = first_level_within(
+                    |level| surface.deviation(diagonal / shrink.powi(level as i32)),
+                    pixel_error * sigma,
+                    settings.max_level,
                 );
                 (edge, error)
             } else {
                 (settings.min_level, settings.min_level)
             };
-            let wanted = match settings.metric {
-                LevelMetric::Edge => edge,
-                LevelMetric::Error => error,
+            let edge_cap = settings.max_level.min(heightmap_cap);
+            let (wanted, cap) = match settings.metric {
+                LevelMetric::Edge => (edge, edge_cap),
+                LevelMetric::Error => (error, settings.max_level),
             };
             let limited_by = if !seen || wanted <= cap {
                 None
-            } else if cap == settings.max_level && settings.max_level < heightmap_cap {
+            } else if cap == settings.max_level {
                 Some(LevelLimit::MaxLevel)
             } else {
                 Some(LevelLimit::Heightmap)
             };
             RegionPlan {
                 index: r as u32,
-                level: clamp(wanted),
+                level: clamp(wanted, cap),
                 status: if seen {
                     super::Visibility::Seen
                 } else {
@@ -189,12 +205,37 @@ pub fn region_levels(
                 pixels,
                 world_per_pixel: seen.then_some(sigma),
                 source: if seen { source } else { Source::Unseen },
-                edge_level: clamp(edge),
-                error_level: clamp(error),
+                edge_level: clamp(edge, edge_cap),
+                error_level: clamp(error, settings.max_level),
                 limited_by,
             }
         })
         .collect()
+}
+
+/// How far a linear interpolant strays from the displaced surface, per region (world units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SurfaceBound {
+    /// Largest `|h_xx|`, `|h_yy|` (world units^-1).
+    axis: f64,
+    /// Largest `2 |h_xy|`.
+    twist: f64,
+}
+
+impl SurfaceBound {
+    /// Largest deviation of a mesh with edges of length `h` from the surface: `K h^2 / 8` for
+    /// the curvature `K = axis + twist`.
+    fn deviation(&self, h: f64) -> f64 {
+        (self.axis + self.twist) * h * h / 8.0
+    }
+}
+
+/// The smallest level up to `max_level` whose `deviation` is within `tolerance`; `max_level + 1`
+/// when none is (so that the caller reports the cap).
+fn first_level_within(deviation: impl Fn(u32) -> f64, tolerance: f64, max_level: u32) -> u32 {
+    (0..=max_level)
+        .find(|&level| deviation(level) <= tolerance * (1.0 + 1e-9))
+        .unwrap_or(max_level + 1)
 }
 
 /// The smallest number of steps, each shrinking edges by `shrink`, that shrinks a length by at

@@ -115,7 +115,8 @@ pub enum TextureLimit {
 pub struct TexturePlan {
     pub name: String,
     pub usage: TextureUsage,
-    /// `"image"` or `"procedural"`.
+    /// `"image"`, `"procedural"` or `"terrain-normal"` (a terrain's normal map, derived from its
+    /// height map).
     pub kind: String,
     /// The reference size: an image's native size, or `procedural_reference_size` squared.
     pub reference: [u32; 2],
@@ -332,6 +333,11 @@ fn plan_texture(
             let r = settings.procedural_reference_size;
             ("procedural", [r, r], None)
         }
+        TextureSource::TerrainNormal { width, height, .. } => (
+            "terrain-normal",
+            [*width, *height],
+            Some([*width, *height]),
+        ),
     };
     let bias = settings.bias(texture.usage);
     let mut limited_by = None;

@@ -18,6 +18,7 @@
 //! plan is the element-wise maximum over views ([`Requirement::max`]).
 
 use crate::prepass::{Footprints, Source};
+use crate::prepass::uv_linear;
 use crate::scene::{Formula, Scene};
 use rayon::prelude::*;
 
@@ -79,38 +80,33 @@ pub fn texture_requirements(
     view: &[Footprints],
     formula: Formula,
 ) -> Vec<Option<Requirement>> {
-    let pixels = VisiblePixels::new(scene, view);
-    let textures_of: Vec<Vec<usize>> = scene
-        .materials
-        .iter()
-        .map(|m| {
-            let mut t: Vec<usize> = m.slots.values().copied().collect();
-            t.sort_unstable();
-            t.dedup();
-            t
-        })
-        .collect();
-    let materials = pixels.fold(
-        || vec![MaterialStats::default(); scene.materials.len()],
-        |acc, m, d, source| acc[m].add(d, source),
+    let pixels = VisiblePixels::new(view);
+    let usages = Usages::of(scene);
+    let per_usage = pixels.fold(
+        || vec![UsageStats::default(); usages.list.len()],
+        |acc, object, d, source| {
+            for &u in usages.of_object(object) {
+                acc[u].add(&usages.list[u].map(d), source);
+            }
+        },
         |mut a, b| {
             a.iter_mut().zip(b).for_each(|(x, y)| x.merge(&y));
             a
         },
     );
-    let mut per_texture = vec![MaterialStats::default(); scene.textures.len()];
-    for (m, stats) in materials.iter().enumerate() {
-        for &t in &textures_of[m] {
-            per_texture[t].merge(stats);
-        }
+    let mut per_texture = vec![UsageStats::default(); scene.textures.len()];
+    for (usage, stats) in usages.list.iter().zip(&per_usage) {
+        per_texture[usage.texture].merge(stats);
     }
     let scale = match formula {
         Formula::Paper => Vec::new(),
         Formula::Isotropic => pixels.fold(
             || vec![(0.0f64, Source::Unseen); scene.textures.len()],
-            |acc, m, d, source| {
-                if let Some(d) = finite(d) {
-                    for &t in &textures_of[m] {
+            |acc, object, d, source| {
+                for &u in usages.of_object(object) {
+                    let usage = &usages.list[u];
+                    if let Some(d) = finite(&usage.map(d)) {
+                        let t = usage.texture;
                         let rho = footprint_in_texels(d, per_texture[t].axis);
                         if rho > 0.0 {
                             acc[t] = larger(acc[t], (1.0 / rho, source));
@@ -147,6 +143,80 @@ pub fn texture_requirements(
         .collect()
 }
 
+/// One way a texture is looked up on an object: through its material's slots, on the
+/// material-transformed UVs the prepass measured, or (a terrain's normal map) on the object's
+/// own UVs, whose derivatives are the measured ones mapped back through the inverse of the
+/// material's linear UV transform (exact: the transform is affine).
+#[derive(Debug, Clone, Copy)]
+struct Usage {
+    texture: usize,
+    /// `[a, b, c, d]` of the row-major 2x2 map applied to `(du, dv)`; `None` is the identity.
+    untransform: Option<[f32; 4]>,
+}
+
+impl Usage {
+    /// The footprint's derivatives `[du/dx, dv/dx, du/dy, dv/dy]` in this usage's UVs.
+    fn map(&self, d: &[f32; 4]) -> [f32; 4] {
+        match self.untransform {
+            None => *d,
+            Some([a, b, c, e]) => [
+                a * d[0] + b * d[1],
+                c * d[0] + e * d[1],
+                a * d[2] + b * d[3],
+                c * d[2] + e * d[3],
+            ],
+        }
+    }
+}
+
+/// Every usage of every object, flat, with each object's list.
+struct Usages {
+    list: Vec<Usage>,
+    /// Per object (scene order), indices into `list`.
+    by_object: Vec<Vec<usize>>,
+}
+
+impl Usages {
+    fn of(scene: &Scene) -> Self {
+        let mut list = Vec::new();
+        let by_object = scene
+            .objects
+            .iter()
+            .map(|object| {
+                let material = &scene.materials[object.material];
+                let mut textures: Vec<usize> = material.slots.values().copied().collect();
+                textures.sort_unstable();
+                textures.dedup();
+                let mut mine: Vec<Usage> = textures
+                    .into_iter()
+                    .map(|texture| Usage {
+                        texture,
+                        untransform: None,
+                    })
+                    .collect();
+                if let Some(texture) = object.normal_map {
+                    let inverse = uv_linear(material.uv_transform).inverse();
+                    mine.push(Usage {
+                        texture,
+                        untransform: Some(inverse.transpose().to_cols_array()),
+                    });
+                }
+                mine.into_iter()
+                    .map(|u| {
+                        list.push(u);
+                        list.len() - 1
+                    })
+                    .collect()
+            })
+            .collect();
+        Self { list, by_object }
+    }
+
+    fn of_object(&self, object: usize) -> &[usize] {
+        self.by_object.get(object).map_or(&[], Vec::as_slice)
+    }
+}
+
 /// `rho` of a pixel for a texture of size `size`: its footprint in texels along the longer of
 /// the two screen axes (squared lengths in f64 cannot overflow on f32 derivatives).
 fn footprint_in_texels([dudx, dvdx, dudy, dvdy]: [f64; 4], [w, h]: [f64; 2]) -> f64 {
@@ -159,9 +229,9 @@ fn finite(d: &[f32; 4]) -> Option<[f64; 4]> {
     d.iter().all(|v| v.is_finite()).then(|| d.map(f64::from))
 }
 
-/// What the first pass keeps per material (and, merged, per texture).
+/// What the first pass keeps per usage (and, merged, per texture).
 #[derive(Debug, Clone, Copy)]
-struct MaterialStats {
+struct UsageStats {
     count: u64,
     /// The earliest source with any footprint.
     first_source: Source,
@@ -171,7 +241,7 @@ struct MaterialStats {
     paper: (f64, Source),
 }
 
-impl Default for MaterialStats {
+impl Default for UsageStats {
     fn default() -> Self {
         Self {
             count: 0,
@@ -182,7 +252,7 @@ impl Default for MaterialStats {
     }
 }
 
-impl MaterialStats {
+impl UsageStats {
     fn add(&mut self, d: &[f32; 4], source: Source) {
         self.count += 1;
         self.first_source = self.first_source.min(source);
@@ -209,26 +279,21 @@ impl MaterialStats {
     }
 }
 
-/// The footprints of one view that show an object, with that object's material.
+/// The footprints of one view that show an object.
 struct VisiblePixels<'a> {
     view: &'a [Footprints],
-    /// Indexed by the id target's value: object index + 1, 0 for background.
-    material_of: Vec<Option<usize>>,
 }
 
 /// Footprints per parallel work item.
 const CHUNK: usize = 1 << 14;
 
 impl<'a> VisiblePixels<'a> {
-    fn new(scene: &Scene, view: &'a [Footprints]) -> Self {
-        let material_of = std::iter::once(None)
-            .chain(scene.objects.iter().map(|o| Some(o.material)))
-            .collect();
-        Self { view, material_of }
+    fn new(view: &'a [Footprints]) -> Self {
+        Self { view }
     }
 
-    /// Folds `step(acc, material, derivatives, source)` over every footprint, in parallel
-    /// chunks.
+    /// Folds `step(acc, object, derivatives, source)` over every footprint that shows an
+    /// object (scene order), in parallel chunks.
     fn fold<A: Send>(
         &self,
         init: impl Fn() -> A + Sync + Send,
@@ -245,8 +310,9 @@ impl<'a> VisiblePixels<'a> {
             })
             .fold(&init, |mut acc, ((ids, derivatives), source)| {
                 for (id, d) in ids.iter().zip(derivatives) {
-                    if let Some(&Some(m)) = self.material_of.get(id[0] as usize) {
-                        step(&mut acc, m, d, source);
+                    // The id target holds object index + 1, 0 for background.
+                    if let Some(object) = (id[0] as usize).checked_sub(1) {
+                        step(&mut acc, object, d, source);
                     }
                 }
                 acc

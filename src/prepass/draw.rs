@@ -134,10 +134,14 @@ impl DrawList {
     }
 }
 
+/// The linear part `R * scale` of a material's UV transform.
+pub fn uv_linear(t: UvTransform) -> Mat2 {
+    Mat2::from_angle(t.rotation_deg.to_radians()) * Mat2::from_diagonal(t.scale.into())
+}
+
 /// The affine map `uv -> R * (scale * uv) + offset` of a material.
 pub fn uv_mapper(t: UvTransform) -> impl Fn(Vec2) -> Vec2 {
-    let linear =
-        Mat2::from_angle(t.rotation_deg.to_radians()) * Mat2::from_diagonal(t.scale.into());
+    let linear = uv_linear(t);
     let offset = Vec2::from(t.offset);
     move |uv| linear * uv + offset
 }

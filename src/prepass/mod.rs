@@ -12,7 +12,7 @@ mod reflect;
 mod subpixel;
 mod traced;
 
-pub use draw::{uv_mapper, DrawList, Vertex};
+pub use draw::{uv_linear, uv_mapper, DrawList, Vertex};
 pub use footprints::{Footprints, Source};
 pub use frame::{jacobian_singular_values, Frame};
 pub use traced::TraceStats;

@@ -215,6 +215,14 @@ pub struct TerrainSource {
     pub cells_per_region: [u32; 2],
     #[serde(default)]
     pub sampling: crate::terrain::Sampling,
+    /// Plan and bake a normal map of the terrain from its height map (texture
+    /// `<object>.normal`, usage `normal`, on the terrain's own UVs).
+    #[serde(default = "yes")]
+    pub normal_map: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn one_cell() -> [u32; 2] {
@@ -342,10 +350,12 @@ impl Default for TransparencySettings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum LevelMetric {
-    /// The paper's: subdivided edges project to at most `pixel_error` rendered pixels.
-    #[default]
+    /// The paper's: subdivided edges project to at most `pixel_error` rendered pixels (capped
+    /// at the height map's texel).
     Edge,
-    /// The displaced surface deviates from the height field by at most `pixel_error` pixels.
+    /// The default: the mesh deviates from the continuous displaced surface by at most
+    /// `pixel_error` rendered pixels (a position bound; shading comes from the normals).
+    #[default]
     Error,
 }
 
@@ -366,7 +376,7 @@ impl Default for SubdivisionSettings {
     fn default() -> Self {
         Self {
             scheme: crate::subdiv::Scheme::Sqrt3,
-            metric: LevelMetric::Edge,
+            metric: LevelMetric::Error,
             pixel_error: 1.0,
             min_level: 0,
             max_level: 12,

@@ -6,7 +6,7 @@ use super::format::{
 use super::{
     Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
 };
-use super::{Resolution, TriMesh};
+use super::{Resolution, TextureUsage, TriMesh};
 use anyhow::{bail, Context, Result};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
 use std::collections::BTreeMap;
@@ -90,9 +90,13 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
                 name: o.name.clone(),
                 material,
                 geometry,
+                normal_map: None,
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    let mut textures = textures;
+    let mut objects = objects;
+    add_terrain_normal_maps(&file, &mut textures, &mut objects)?;
     check_plan_settings(&file)?;
     Ok(Scene {
         path: path.to_path_buf(),
@@ -293,6 +297,42 @@ fn unique_names<'a>(
         }
     }
     Ok(index)
+}
+
+/// A normal-map texture `<object>.normal` for every terrain that asks for one (the default):
+/// planned and baked like any texture, on the terrain's own UVs.
+fn add_terrain_normal_maps(
+    file: &SceneFile,
+    textures: &mut Vec<Texture>,
+    objects: &mut [Object],
+) -> Result<()> {
+    for (index, (object, source)) in objects.iter_mut().zip(&file.objects).enumerate() {
+        let (Geometry::Terrain(terrain), Some(t)) = (&object.geometry, &source.terrain) else {
+            continue;
+        };
+        if !t.normal_map {
+            continue;
+        }
+        let name = format!("{}.normal", object.name);
+        if textures.iter().any(|t| t.name == name) {
+            bail!(
+                "texture name {name:?} is taken by terrain {:?}'s normal map; rename the \
+                 texture or set the terrain's \"normal_map\": false",
+                object.name
+            );
+        }
+        textures.push(Texture {
+            name,
+            usage: TextureUsage::Normal,
+            source: TextureSource::TerrainNormal {
+                object: index,
+                width: terrain.heightmap.width,
+                height: terrain.heightmap.height,
+            },
+        });
+        object.normal_map = Some(textures.len() - 1);
+    }
+    Ok(())
 }
 
 fn resolve_texture(t: &TextureFile, dir: &Path) -> Result<Texture> {

@@ -58,6 +58,13 @@ pub enum TextureSource {
         params: serde_json::Map<String, serde_json::Value>,
         function: crate::texture::Generator,
     },
+    /// The normal map of terrain object `object`, derived from its height map; that map's size
+    /// caps the plan (finer normals than the height map's samples carry no information).
+    TerrainNormal {
+        object: usize,
+        width: u32,
+        height: u32,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -82,6 +89,9 @@ pub struct Object {
     /// Index into `Scene::materials`.
     pub material: usize,
     pub geometry: Geometry,
+    /// The terrain normal map lodplan derives for this object (index into `Scene::textures`),
+    /// sampled on the terrain's own UVs, before the material's `uv_transform`.
+    pub normal_map: Option<usize>,
 }
 
 impl Object {

@@ -8,10 +8,10 @@
 //! a fan from its inner vertex through the finer neighbour's extra border vertices. Border
 //! vertices are welded by an exact integer key (their position in units of the finest border
 //! segment), their (u, v) is recomputed from that key, and every vertex goes through the same
-//! `Terrain::position`, so shared vertices are one vertex: no cracks, no T-junctions.
+//! `Terrain::position`, so shared vertices are one vertex: no cracks, no T-junctions. Normals
+//! are the height field's ([`Terrain::normal`]), so they too agree across borders.
 
 use super::Terrain;
-use crate::meshio::area_weighted_normals;
 use crate::scene::TriMesh;
 use crate::subdiv::{subdivide, Base, EdgeTable, Scheme, Smoothing};
 use anyhow::{bail, Result};
@@ -218,7 +218,9 @@ pub fn build_terrain_mesh(
     }
 
     let positions: Vec<Vec3> = uvs.par_iter().map(|&uv| terrain.position(uv)).collect();
-    let normals = area_weighted_normals(&positions, &triangles);
+    // The continuous surface's normals, not the facets': a coarse region is shaded like a fine
+    // one wherever its positions agree with the surface.
+    let normals: Vec<Vec3> = uvs.par_iter().map(|&uv| terrain.normal(uv)).collect();
     Ok(TerrainMesh {
         mesh: TriMesh {
             positions,

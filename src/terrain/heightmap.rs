@@ -115,10 +115,57 @@ impl HeightMap {
         sum
     }
 
-    /// Largest second difference of the samples (in value units per texel squared) over the
-    /// texels covering the (u, v) rectangle `[lo, hi]`: a bound on how far a linear interpolant
-    /// over that rectangle strays from the surface.
-    pub fn max_second_difference(&self, lo: Vec2, hi: Vec2) -> f32 {
+    /// The mean gradient `(dh/du, dh/dv)` (value units per unit of u and v) of the sampled
+    /// surface over the (u, v) window `window` centred at `uv`: a central difference across the
+    /// window along each axis, averaged over `across` lines spread over the window's other axis.
+    ///
+    /// With a window of one texel this is the surface's own gradient wherever the surface is at
+    /// most quadratic across the window (so for any plane or paraboloid, in both samplings: a
+    /// piecewise-linear interpolant of a quadratic has the exact central difference over one
+    /// texel). At a bilinear map's kinks, where the true gradient jumps from one texel to the
+    /// next, it is the mean of the two sides: a vertex on a crease gets the crease's mean normal,
+    /// not one side's. With a wider window (a normal-map texel covering several height texels)
+    /// it is the box-filtered gradient, which is what that texel should show. The window is
+    /// clipped to the unit square, so border vertices take a one-sided difference.
+    pub fn mean_gradient(&self, uv: Vec2, window: Vec2, across: u32, sampling: Sampling) -> Vec2 {
+        let lo = (uv - 0.5 * window).clamp(Vec2::ZERO, Vec2::ONE);
+        let hi = (uv + 0.5 * window).clamp(Vec2::ZERO, Vec2::ONE);
+        let lines = across.max(1);
+        let line = |k: u32, lo: f32, hi: f32| {
+            if lines == 1 {
+                0.5 * (lo + hi)
+            } else {
+                lo + (hi - lo) * (k as f32 + 0.5) / lines as f32
+            }
+        };
+        let (mut du, mut dv) = (0.0f32, 0.0f32);
+        for k in 0..lines {
+            let v = line(k, lo.y, hi.y);
+            du += self.sample(Vec2::new(hi.x, v), sampling)
+                - self.sample(Vec2::new(lo.x, v), sampling);
+            let u = line(k, lo.x, hi.x);
+            dv += self.sample(Vec2::new(u, hi.y), sampling)
+                - self.sample(Vec2::new(u, lo.y), sampling);
+        }
+        let span = hi - lo;
+        let per = |d: f32, span: f32| if span > 0.0 { d / (lines as f32 * span) } else { 0.0 };
+        Vec2::new(per(du, span.x), per(dv, span.y))
+    }
+
+    /// One texel of the grid in (u, v).
+    pub fn texel_uv(&self) -> Vec2 {
+        Vec2::new(
+            1.0 / (self.width - 1) as f32,
+            1.0 / (self.height - 1) as f32,
+        )
+    }
+
+    /// The largest second differences of the samples (value units per texel squared) over the
+    /// texels covering the (u, v) rectangle `[lo, hi]`: along the axes (`h_xx`, `h_yy`: under
+    /// bilinear sampling these are the slope jumps at the kinks between texels) and across them
+    /// (`2 h_xy`: the twist a bilinear texel has inside it, which a saddle has even where both
+    /// axis differences vanish).
+    pub fn max_second_differences(&self, lo: Vec2, hi: Vec2) -> SecondDifferences {
         let (x0, y0) = self.texel(lo);
         let (x1, y1) = self.texel(hi);
         // Stencil centres stay one texel inside the grid: at the border a clamped neighbour
@@ -128,7 +175,7 @@ impl HeightMap {
             ..=(x1.ceil() as i64).clamp(1, (w - 2).max(1));
         let ys = (y0.floor() as i64).clamp(1, (h - 2).max(1))
             ..=(y1.ceil() as i64).clamp(1, (h - 2).max(1));
-        let mut worst = 0.0f32;
+        let mut worst = SecondDifferences::default();
         for y in ys {
             for x in xs.clone() {
                 let c = self.at(x, y);
@@ -137,11 +184,21 @@ impl HeightMap {
                 let xy = 0.25
                     * (self.at(x + 1, y + 1) - self.at(x - 1, y + 1) - self.at(x + 1, y - 1)
                         + self.at(x - 1, y - 1));
-                worst = worst.max(xx.abs()).max(yy.abs()).max(2.0 * xy.abs());
+                worst.axis = worst.axis.max(xx.abs()).max(yy.abs());
+                worst.twist = worst.twist.max(2.0 * xy.abs());
             }
         }
         worst
     }
+}
+
+/// See [`HeightMap::max_second_differences`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SecondDifferences {
+    /// `max(|h_xx|, |h_yy|)`.
+    pub axis: f32,
+    /// `2 |h_xy|`.
+    pub twist: f32,
 }
 
 fn gray_channels(path: &Path, raw: &[f32], channels: usize) -> Result<Vec<f32>> {

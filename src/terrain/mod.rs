@@ -5,7 +5,7 @@ mod build;
 mod heightmap;
 
 pub use build::{build_terrain_mesh, estimate_triangles, TerrainMesh};
-pub use heightmap::{HeightMap, Sampling};
+pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 
 use crate::scene::TriMesh;
 use glam::{DVec3, Mat4, Vec2, Vec3};
@@ -45,6 +45,56 @@ impl Terrain {
         let h = self.height_offset + self.heightmap.sample(uv, self.sampling) * self.height_scale;
         let local = Vec3::new((uv.x - 0.5) * self.size.x, h, (uv.y - 0.5) * self.size.y);
         self.transform.transform_point3(local)
+    }
+
+    /// World unit normal of the continuous displaced surface at (u, v), from its mean gradient
+    /// over one height-map texel ([`HeightMap::mean_gradient`]): what a vertex at (u, v) is
+    /// shaded with whatever the level of the mesh around it, so a coarse mesh whose positions
+    /// are right is shaded like a fine one.
+    pub fn normal(&self, uv: Vec2) -> Vec3 {
+        self.filtered_normal(uv, self.heightmap.texel_uv(), 1)
+    }
+
+    /// The normal of the surface box-filtered over the (u, v) window `window` centred at `uv`
+    /// (`across` sample lines per axis): a normal-map texel's value.
+    pub fn filtered_normal(&self, uv: Vec2, window: Vec2, across: u32) -> Vec3 {
+        let g = self
+            .heightmap
+            .mean_gradient(uv, window, across, self.sampling)
+            * self.height_scale;
+        // dP/du and dP/dv of `position`, through the transform; their cross product is oriented
+        // like the triangles' counter-clockwise winding (+y for the identity), and flips with it
+        // under a mirroring transform.
+        let du = self
+            .transform
+            .transform_vector3(Vec3::new(self.size.x, g.x, 0.0));
+        let dv = self
+            .transform
+            .transform_vector3(Vec3::new(0.0, g.y, self.size.y));
+        dv.cross(du).normalize()
+    }
+
+    /// The terrain's normal map at `width x height`: per texel the surface normal box-filtered
+    /// over the texel ([`Terrain::filtered_normal`]), in world space (the baked meshes' space),
+    /// rows from the top (v = 1), like every texture lodplan writes. Enough sample lines per
+    /// texel that each covers at most one height-map texel.
+    pub fn normal_map(&self, width: u32, height: u32) -> Vec<Vec3> {
+        use rayon::prelude::*;
+        let window = Vec2::new(1.0 / width as f32, 1.0 / height as f32);
+        let per_texel = window / self.heightmap.texel_uv();
+        let across = (per_texel.max_element().ceil() as u32).clamp(1, 16);
+        let mut texels = vec![Vec3::Y; width as usize * height as usize];
+        texels
+            .par_chunks_mut(width as usize)
+            .enumerate()
+            .for_each(|(y, row)| {
+                let v = 1.0 - (y as f32 + 0.5) * window.y;
+                for (x, texel) in row.iter_mut().enumerate() {
+                    let uv = Vec2::new((x as f32 + 0.5) * window.x, v);
+                    *texel = self.filtered_normal(uv, window, across);
+                }
+            });
+        texels
     }
 
     /// The (u, v) rectangle of region `r`.

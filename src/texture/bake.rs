@@ -3,7 +3,7 @@
 
 use super::{encode_png, resize_image, synthesize};
 use crate::lod::Plan;
-use crate::scene::{Scene, TextureSource};
+use crate::scene::{Geometry, Scene, TextureSource};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::collections::BTreeSet;
@@ -72,6 +72,14 @@ pub fn bake_textures(
                 TextureSource::Image { path, .. } => {
                     resize_image(path, texture.usage, planned.width, planned.height)
                         .with_context(|| format!("texture {:?}", texture.name))?
+                }
+                TextureSource::TerrainNormal { object, .. } => {
+                    let Geometry::Terrain(terrain) = &scene.objects[*object].geometry else {
+                        unreachable!("terrain normal maps belong to terrains (scene::load)");
+                    };
+                    let normals = terrain.normal_map(planned.width, planned.height);
+                    let texels = normals.iter().map(|n| *n * 0.5 + 0.5).collect();
+                    (planned.width, planned.height, texels)
                 }
             };
             let png = encode_png(texture.usage, width, height, &texels)?;

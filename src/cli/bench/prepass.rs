@@ -119,6 +119,7 @@ fn with_dense_sheet(mut scene: Scene) -> Scene {
     }
     mesh.uvs = Some(uvs);
     scene.objects.push(Object {
+        normal_map: None,
         name: "dense_sheet".to_string(),
         material: 0,
         geometry: Geometry::Mesh(mesh),

@@ -70,6 +70,7 @@ fn single_object_scene(
         }],
         materials: vec![material],
         objects: vec![Object {
+            normal_map: None,
             name: "subject".to_string(),
             material: 0,
             geometry,
