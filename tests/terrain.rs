@@ -388,3 +388,142 @@ fn two_cameras_give_the_region_wise_maximum() {
     assert_ne!(a, b, "the two views should disagree somewhere");
     assert_eq!(both, max);
 }
+
+/// World unit normal of the height field `h(u, v)` with gradient `(h_u, h_v)` on a terrain of
+/// side `size` and height scale 1: `normalize(-dh/dx, 1, -dh/dz)`.
+fn field_normal(h_u: f32, h_v: f32, size: f32) -> Vec3 {
+    Vec3::new(-h_u / size, 1.0, -h_v / size).normalize()
+}
+
+#[test]
+fn vertex_normals_are_the_height_fields_at_every_level() {
+    // A tilted plane and a paraboloid, under both samplings: every vertex's normal is the
+    // analytic one (the paraboloid's within one-sided differences near the border, excluded),
+    // at every level, coarse or fine: shading no longer depends on the level.
+    let dir = SceneDir::new();
+    let size = 64.0f32;
+    let n = 65;
+    let (a, b, c) = (6.0f32, -4.0f32, 20.0f32);
+    let cases: [(&str, fn(f32, f32) -> f32); 2] = [
+        ("plane", |u, v| 6.0 * u - 4.0 * v),
+        ("paraboloid", |u, v| 20.0 * ((u - 0.5).powi(2) + (v - 0.5).powi(2))),
+    ];
+    for (name, f) in cases {
+        write_exr(&dir.path("h.exr"), n, f);
+        for sampling in ["bilinear", "bicubic"] {
+            let mut scene = terrain_scene(size, [2, 2], top_down(200.0));
+            scene["objects"][0]["terrain"]["sampling"] = json!(sampling);
+            let (_, terrain) = load_terrain(&dir, &scene);
+            for level in 0..=5 {
+                let mesh = build_terrain_mesh(&terrain, &[level; 4], Scheme::Sqrt3).unwrap();
+                let uvs = mesh.mesh.uvs.as_ref().unwrap();
+                let margin = 2.0 / (n - 1) as f32;
+                let mut checked = 0;
+                for (uv, normal) in uvs.iter().zip(&mesh.normals) {
+                    let inside = uv.min_element() > margin && uv.max_element() < 1.0 - margin;
+                    let (h_u, h_v) = match name {
+                        "plane" => (a, b),
+                        _ if inside => (2.0 * c * (uv.x - 0.5), 2.0 * c * (uv.y - 0.5)),
+                        _ => continue,
+                    };
+                    let want = field_normal(h_u, h_v, size);
+                    let angle = normal.dot(want).clamp(-1.0, 1.0).acos();
+                    assert!(
+                        angle < 2e-3,
+                        "{name} ({sampling}) level {level} at {uv}: normal {normal}, want {want}"
+                    );
+                    checked += 1;
+                }
+                assert!(checked >= 1, "{name}: no vertex checked");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_flat_region_seen_up_close_stays_coarse_and_a_twist_raises_the_level() {
+    // A tilted plane has no curvature: the position bound keeps it at level 0 however close
+    // the camera comes, while the paper's edge metric refines it to the height map's texel.
+    // A saddle h = s (u - 1/2)(v - 1/2) is exactly bilinear in every texel, with no second
+    // difference along the axes: only its twist (h_xy) makes the error metric refine it, and
+    // past the texel cap when seen up close.
+    let dir = SceneDir::new();
+    let camera = json!({ "eye": [0, 6, 0], "target": [0, 0, 0], "up": [0, 0, -1], "fov_y_deg": 60, "far": 1e5 });
+    write_exr(&dir.path("h.exr"), 9, |u, v| 3.0 * u + 2.0 * v);
+    let scene = terrain_scene(16.0, [1, 1], camera.clone());
+    let (plan, _) = plan_terrain(&dir, &scene);
+    let region = &plan.objects[0].regions[0];
+    assert_eq!(region.level, 0, "a plane needs no subdivision: {region:?}");
+    assert!(region.edge_level >= 4, "the edge metric would refine it: {region:?}");
+
+    write_exr(&dir.path("h.exr"), 9, |u, v| 8.0 * (u - 0.5) * (v - 0.5));
+    let (plan, _) = plan_terrain(&dir, &scene);
+    let region = &plan.objects[0].regions[0];
+    // A 9-sample map over one region: the texel cap is 4 sqrt(3) steps (16 sqrt 2 / 2 = 11.3).
+    assert!(
+        region.level > region.edge_level && region.level > 4,
+        "the twist needs sub-texel vertices up close: {region:?}"
+    );
+    let far = json!({ "eye": [0, 600, 0], "target": [0, 0, 0], "up": [0, 0, -1], "fov_y_deg": 60, "far": 1e5 });
+    let (plan, _) = plan_terrain(&dir, &terrain_scene(16.0, [1, 1], far));
+    let far_level = plan.objects[0].regions[0].level;
+    assert!(far_level < region.level, "far away it needs less: {far_level} vs {}", region.level);
+}
+
+#[test]
+fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_height_field() {
+    // The normal map's requirement is the terrain's own UV density, whatever tiling the
+    // material applies to its other textures, and never above the height map's samples.
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 257, |u, v| 6.0 * u - 4.0 * v);
+    let mut scene = terrain_scene(64.0, [2, 2], top_down(400.0));
+    let (plain, _) = plan_terrain(&dir, &scene);
+    scene["materials"][0]["uv_transform"] = json!({ "scale": [6, 6], "rotation_deg": 30 });
+    let (tiled, _) = plan_terrain(&dir, &scene);
+    let normal = |p: &Plan| {
+        p.textures
+            .iter()
+            .find(|t| t.name == "terrain.normal")
+            .cloned()
+            .expect("a terrain normal map in the plan")
+    };
+    let (a, b) = (normal(&plain), normal(&tiled));
+    assert_eq!(a.kind, "terrain-normal");
+    assert_eq!(
+        (a.width, a.height),
+        (b.width, b.height),
+        "the material's tiling does not move the normal map"
+    );
+    // Seen top-down over 64 units at 600 rendered rows (height 400, fov 40): the terrain spans
+    // 64 / (2 * 400 * tan 20 / 600) = 131.9 pixels; bias +1 doubles it.
+    let want = (2.0 * 64.0 * 600.0 / (2.0 * 400.0 * 20f64.to_radians().tan())).ceil() as u32;
+    assert!(
+        a.width.abs_diff(want) <= 2 && a.height.abs_diff(want) <= 2,
+        "{}x{}, want about {want}",
+        a.width,
+        a.height
+    );
+    scene["cameras"][0] = top_down(5.0);
+    let (close, _) = plan_terrain(&dir, &scene);
+    let c = normal(&close);
+    assert_eq!([c.width, c.height], [257, 257], "capped by the height map");
+
+    // Baked: every texel decodes to the plane's normal.
+    let out = dir.path("bake");
+    assert_success(&bake_cpu(&dir.write_scene(&scene), &out, &[]));
+    let manifest: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let map = &manifest["objects"][0]["normal_map"];
+    assert_eq!(map["space"], "object", "{map}");
+    let image = image::open(out.join(map["path"].as_str().unwrap()))
+        .unwrap()
+        .to_rgb8();
+    let want = field_normal(6.0, -4.0, 64.0);
+    for texel in image.pixels() {
+        let n = Vec3::from(texel.0.map(|c| c as f32 / 255.0 * 2.0 - 1.0));
+        assert!(
+            n.normalize().dot(want) > 0.9999,
+            "texel {n}, want {want} (8-bit quantization aside)"
+        );
+    }
+}

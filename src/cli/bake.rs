@@ -58,6 +58,22 @@ pub struct ObjectBake {
     pub topology: TopologyReport,
     pub regions: Vec<RegionBake>,
     pub uniform: UniformBake,
+    /// The terrain's normal map, for both meshes (`null` with `"normal_map": false`).
+    pub normal_map: Option<NormalMapBake>,
+}
+
+/// How a renderer wires a terrain normal map.
+#[derive(Debug, Serialize)]
+pub struct NormalMapBake {
+    /// The texture's file, relative to the bake directory (also listed under `textures`).
+    pub path: String,
+    pub width: u32,
+    pub height: u32,
+    /// Always `"object"`: normals in the OBJ/PLY's own coordinates (lodplan's world, y up), not
+    /// tangent space, so the map does not depend on the mesh it is applied to.
+    pub space: &'static str,
+    /// How a texel encodes a unit normal `n`.
+    pub encoding: &'static str,
 }
 
 #[derive(Debug, Serialize)]
@@ -104,6 +120,7 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     let plan = plan_loaded(&scene, &backend, &run)?;
     let start = Instant::now();
     let mut objects = Vec::new();
+    let mut normal_maps = Vec::new();
     for (index, object) in scene.objects.iter().enumerate() {
         let Geometry::Terrain(terrain) = &object.geometry else {
             continue;
@@ -155,12 +172,23 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
                     reference.mesh.triangles.len(),
                 ),
             },
+            normal_map: None,
         });
+        normal_maps.push(object.normal_map);
     }
     let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows())
         .with_message("synthesizing textures");
     let mut textures = bake_textures(&scene, &plan, out.path(), &|| bar.inc(1))?;
     bar.finish_and_clear();
+    for (object, texture) in objects.iter_mut().zip(normal_maps) {
+        object.normal_map = texture.map(|t| NormalMapBake {
+            path: textures[t].path.clone(),
+            width: textures[t].width,
+            height: textures[t].height,
+            space: "object",
+            encoding: "8-bit linear RGB = (n + 1) / 2, +Y up (OpenGL-style)",
+        });
+    }
     if options.plan.reproducible {
         textures.iter_mut().for_each(|t| t.millis = 0.0);
     }
