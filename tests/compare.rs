@@ -103,14 +103,21 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
             );
         }
     }
-    // At equal or lower error, uniform needs more memory than every plan, and more geometry
-    // than the plan at 1 px (whose regions all sample the DEM fully where seen).
+    // At equal or lower error, uniform needs more memory than every plan; with textures held
+    // equal, the default (error) plan at 1 px needs less geometry than uniform, read both ways.
     let equal = c["equal_error"].as_array().unwrap();
     assert_eq!(equal.len(), planned.len());
     for e in equal {
-        assert!(e["memory_ratio"].as_f64().unwrap() > 1.0, "{e}");
-        if e["planned"].as_str().unwrap().ends_with("-1") {
-            assert!(e["geometry_ratio"].as_f64().unwrap() > 1.0, "{e}");
+        assert!(e["memory_ratio"].as_f64().is_some_and(|r| r > 1.0), "{e}");
+        assert_ne!(
+            e["uniform"].as_str(),
+            Some(format!("uniform-{top}").as_str()),
+            "the reference is never the match: {e}"
+        );
+        if e["planned"] == "planned-error-1" {
+            for key in ["interpolated_geometry_ratio", "next_level_geometry_ratio"] {
+                assert!(e[key].as_f64().is_some_and(|r| r > 1.0), "{key}: {e}");
+            }
         }
     }
     // A coarser target never costs more geometry.
@@ -126,7 +133,7 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
         );
     }
 
-    for stem in ["memory_vs_error", "time_vs_error"] {
+    for stem in ["memory_vs_error", "time_vs_error", "geometry_vs_error"] {
         let png = image::open(out.join(format!("{stem}.png"))).unwrap();
         assert_eq!((png.width(), png.height()), (900, 600));
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
@@ -279,6 +286,8 @@ fn traced_reflections_beat_the_screen_cap_at_less_memory() {
     assert_eq!(uniform.len(), 1, "one uniform point without a terrain");
     assert_eq!(mse(uniform[0]), 0.0, "and it is the reference");
     for e in c["equal_error"].as_array().unwrap() {
-        assert!(e["geometry_ratio"].is_null(), "no geometry to compare: {e}");
+        for key in ["interpolated_geometry_ratio", "next_level_geometry_ratio"] {
+            assert!(e[key].is_null(), "no geometry to compare: {e}");
+        }
     }
 }

@@ -57,10 +57,9 @@ fn in_cycles_the_plan_is_at_least_as_close_to_the_reference_as_uniform_with_as_m
     let Some(blender) = blender() else { return };
     let dir = SceneDir::new();
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures");
-    let mut scene: Value = serde_json::from_str(
-        &std::fs::read_to_string(fixtures.join("ground/scene.json")).unwrap(),
-    )
-    .unwrap();
+    let mut scene: Value =
+        serde_json::from_str(&std::fs::read_to_string(fixtures.join("ground/scene.json")).unwrap())
+            .unwrap();
     // Half the fixture's size, planned for what is rendered.
     scene["render"] = serde_json::json!({ "width": 480, "height": 270 });
     scene["objects"][0]["terrain"]["heightmap"] = fixtures
@@ -85,22 +84,51 @@ fn in_cycles_the_plan_is_at_least_as_close_to_the_reference_as_uniform_with_as_m
     let plan_triangles = object["triangles"].as_u64().unwrap();
     let reference = dir.path("reference");
     let reference_level = (finest + 1).to_string();
-    assert_success(&bake_cpu(&scene_path, &reference, &["--uniform", &reference_level]));
+    assert_success(&bake_cpu(
+        &scene_path,
+        &reference,
+        &["--uniform", &reference_level],
+    ));
     // The cheapest uniform level with at least the plan's triangles (96 base triangles).
     let level = (0..=finest)
         .find(|&l| 96 * 3u64.pow(l as u32) >= plan_triangles)
         .unwrap();
     let uniform = dir.path("uniform");
-    assert_success(&bake_cpu(&scene_path, &uniform, &["--uniform", &level.to_string()]));
+    assert_success(&bake_cpu(
+        &scene_path,
+        &uniform,
+        &["--uniform", &level.to_string()],
+    ));
     let uniform_triangles = manifest(&uniform)["objects"][0]["uniform"]["triangles"]
         .as_u64()
         .unwrap();
     assert!(uniform_triangles >= plan_triangles);
 
-    let reference_image = cycles(&blender, &scene_path, &reference, "uniform", &dir.path("ref.png"));
-    let plan_image = cycles(&blender, &scene_path, &planned, "planned", &dir.path("plan.png"));
-    let uniform_image = cycles(&blender, &scene_path, &uniform, "uniform", &dir.path("uni.png"));
-    let lit = reference_image.pixels().filter(|p| p.0.iter().any(|&c| c > 0)).count();
+    let reference_image = cycles(
+        &blender,
+        &scene_path,
+        &reference,
+        "uniform",
+        &dir.path("ref.png"),
+    );
+    let plan_image = cycles(
+        &blender,
+        &scene_path,
+        &planned,
+        "planned",
+        &dir.path("plan.png"),
+    );
+    let uniform_image = cycles(
+        &blender,
+        &scene_path,
+        &uniform,
+        "uniform",
+        &dir.path("uni.png"),
+    );
+    let lit = reference_image
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c > 0))
+        .count();
     assert!(
         lit > reference_image.pixels().len() / 4,
         "Cycles rendered the terrain ({lit} lit pixels)"

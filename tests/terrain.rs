@@ -406,7 +406,9 @@ fn vertex_normals_are_the_height_fields_at_every_level() {
     let (a, b, c) = (6.0f32, -4.0f32, 20.0f32);
     let cases: [(&str, fn(f32, f32) -> f32); 2] = [
         ("plane", |u, v| 6.0 * u - 4.0 * v),
-        ("paraboloid", |u, v| 20.0 * ((u - 0.5).powi(2) + (v - 0.5).powi(2))),
+        ("paraboloid", |u, v| {
+            20.0 * ((u - 0.5).powi(2) + (v - 0.5).powi(2))
+        }),
     ];
     for (name, f) in cases {
         write_exr(&dir.path("h.exr"), n, f);
@@ -454,7 +456,10 @@ fn a_flat_region_seen_up_close_stays_coarse_and_a_twist_raises_the_level() {
     let (plan, _) = plan_terrain(&dir, &scene);
     let region = &plan.objects[0].regions[0];
     assert_eq!(region.level, 0, "a plane needs no subdivision: {region:?}");
-    assert!(region.edge_level >= 4, "the edge metric would refine it: {region:?}");
+    assert!(
+        region.edge_level >= 4,
+        "the edge metric would refine it: {region:?}"
+    );
 
     write_exr(&dir.path("h.exr"), 9, |u, v| 8.0 * (u - 0.5) * (v - 0.5));
     let (plan, _) = plan_terrain(&dir, &scene);
@@ -467,7 +472,11 @@ fn a_flat_region_seen_up_close_stays_coarse_and_a_twist_raises_the_level() {
     let far = json!({ "eye": [0, 600, 0], "target": [0, 0, 0], "up": [0, 0, -1], "fov_y_deg": 60, "far": 1e5 });
     let (plan, _) = plan_terrain(&dir, &terrain_scene(16.0, [1, 1], far));
     let far_level = plan.objects[0].regions[0].level;
-    assert!(far_level < region.level, "far away it needs less: {far_level} vs {}", region.level);
+    assert!(
+        far_level < region.level,
+        "far away it needs less: {far_level} vs {}",
+        region.level
+    );
 }
 
 #[test]

@@ -307,7 +307,11 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
     .write(dir, "memory_vs_error")?;
     let geometry_series = SeriesKind::ALL
         .into_iter()
-        .filter(|&kind| c.points.iter().any(|p| p.series == kind && p.geometry_bytes > 0))
+        .filter(|&kind| {
+            c.points
+                .iter()
+                .any(|p| p.series == kind && p.geometry_bytes > 0)
+        })
         .map(|kind| Series {
             name: kind.name(),
             points: c

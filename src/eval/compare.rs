@@ -435,7 +435,8 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
                 memory_ratio: full
                     .map(|u| u.memory_bytes() as f64 / planned.memory_bytes().max(1) as f64),
                 next_level: geometry.map(|u| u.label.clone()),
-                next_level_geometry_ratio: geometry.map(|u| geometry_ratio(u.geometry_bytes as f64)),
+                next_level_geometry_ratio: geometry
+                    .map(|u| geometry_ratio(u.geometry_bytes as f64)),
                 interpolated_geometry_ratio: has_geometry
                     .then(|| interpolate_geometry(&uniform, planned.geometry_mse))
                     .flatten()
@@ -584,4 +585,54 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let start = Instant::now();
     let value = f();
     (value, start.elapsed().as_secs_f64() * 1e3)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(series: SeriesKind, level: Option<u32>, geometry_bytes: u64, mse: f64) -> Point {
+        Point {
+            series,
+            level,
+            pixel_error: level.is_none().then_some(1.0),
+            label: format!("{}-{level:?}", series.name()),
+            geometry_bytes,
+            texture_bytes: 100,
+            triangles: 0,
+            prepass_ms: 0.0,
+            bake_ms: 0.0,
+            render_ms: 0.0,
+            mse,
+            geometry_mse: mse,
+            psnr: None,
+            flip: 0.0,
+            hausdorff: 0.0,
+            terrain: TerrainError::default(),
+        }
+    }
+
+    #[test]
+    fn equal_error_interpolates_log_log_and_never_matches_the_reference() {
+        // Uniform: 1000 bytes at MSE 16, 9000 at MSE 4, and the reference (MSE 0).
+        let uniform = |level, bytes, mse| point(SeriesKind::Uniform, Some(level), bytes, mse);
+        let points = vec![
+            uniform(0, 1000, 16.0),
+            uniform(1, 9000, 4.0),
+            uniform(2, 81000, 0.0),
+            // At MSE 8, halfway in log error: sqrt(1000 * 9000) = 3000 bytes of uniform.
+            point(SeriesKind::PlannedError, None, 1500, 8.0),
+            // Better than every level below the reference: no match.
+            point(SeriesKind::PlannedEdge, None, 20000, 1.0),
+        ];
+        let e = equal_error(&points);
+        assert_eq!(e.len(), 2);
+        let ratio = e[0].interpolated_geometry_ratio.unwrap();
+        assert!((ratio - 2.0).abs() < 1e-9, "{ratio}");
+        assert_eq!(e[0].next_level.as_deref(), Some("uniform-Some(1)"));
+        assert_eq!(e[0].next_level_geometry_ratio, Some(6.0));
+        assert_eq!(e[1].uniform, None, "the reference is not a match");
+        assert_eq!(e[1].next_level, None);
+        assert_eq!(e[1].interpolated_geometry_ratio, None);
+    }
 }

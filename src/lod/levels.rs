@@ -157,9 +157,8 @@ pub fn region_levels(
             } = *footprint;
             let seen = pixels > 0 && sigma.is_finite();
             let (lo, hi) = terrain.region_rect(r as u32);
-            let clamp = |level: u32, cap: u32| {
-                level.clamp(settings.min_level, cap.max(settings.min_level))
-            };
+            let clamp =
+                |level: u32, cap: u32| level.clamp(settings.min_level, cap.max(settings.min_level));
             let (edge, error) = if seen {
                 let slope = terrain.heightmap.max_first_difference(lo, hi) as f64 * height_scale
                     / local_texel;

@@ -333,11 +333,9 @@ fn plan_texture(
             let r = settings.procedural_reference_size;
             ("procedural", [r, r], None)
         }
-        TextureSource::TerrainNormal { width, height, .. } => (
-            "terrain-normal",
-            [*width, *height],
-            Some([*width, *height]),
-        ),
+        TextureSource::TerrainNormal { width, height, .. } => {
+            ("terrain-normal", [*width, *height], Some([*width, *height]))
+        }
     };
     let bias = settings.bias(texture.usage);
     let mut limited_by = None;

@@ -17,8 +17,8 @@
 //! This runs per view, over every footprint of the view (direct, through glass, reflected); the
 //! plan is the element-wise maximum over views ([`Requirement::max`]).
 
-use crate::prepass::{Footprints, Source};
 use crate::prepass::uv_linear;
+use crate::prepass::{Footprints, Source};
 use crate::scene::{Formula, Scene};
 use rayon::prelude::*;
 

@@ -148,7 +148,13 @@ impl HeightMap {
                 - self.sample(Vec2::new(u, lo.y), sampling);
         }
         let span = hi - lo;
-        let per = |d: f32, span: f32| if span > 0.0 { d / (lines as f32 * span) } else { 0.0 };
+        let per = |d: f32, span: f32| {
+            if span > 0.0 {
+                d / (lines as f32 * span)
+            } else {
+                0.0
+            }
+        };
         Vec2::new(per(du, span.x), per(dv, span.y))
     }
 
