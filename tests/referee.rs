@@ -67,6 +67,9 @@ fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
         let scene_dir = dir.path().join(name);
         std::fs::create_dir_all(&scene_dir).unwrap();
         let scene = common::demo_with(&scene_dir, |s| {
+            // 8 px: the close-up's finest regions at level 8 (at 1 px, level 10: a 5.7 M
+            // triangle uniform mesh, minutes in pymeshlab for no more evidence).
+            s["plan"]["subdivision"]["pixel_error"] = serde_json::json!(8.0);
             if let Some(c) = &cameras {
                 s["cameras"] = c.clone();
             }

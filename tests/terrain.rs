@@ -404,7 +404,8 @@ fn vertex_normals_are_the_height_fields_at_every_level() {
     let size = 64.0f32;
     let n = 65;
     let (a, b, c) = (6.0f32, -4.0f32, 20.0f32);
-    let cases: [(&str, fn(f32, f32) -> f32); 2] = [
+    type Field = fn(f32, f32) -> f32;
+    let cases: [(&str, Field); 2] = [
         ("plane", |u, v| 6.0 * u - 4.0 * v),
         ("paraboloid", |u, v| {
             20.0 * ((u - 0.5).powi(2) + (v - 0.5).powi(2))

@@ -2,7 +2,6 @@
 
 use crate::atomic_file::write_atomically;
 use crate::eval::{MipTexture, Renderer};
-use crate::meshio::area_weighted_normals;
 use crate::scene::SceneGeometry;
 use crate::scene::{load_scene, Geometry, Resolution, TriMesh};
 use crate::terrain::TerrainMesh;
@@ -44,13 +43,14 @@ pub fn run_render(
         .objects
         .iter()
         .map(|o| match &o.geometry {
-            Geometry::Terrain(_) => {
+            Geometry::Terrain(terrain) => {
                 let path = bake.join(entry("objects", &o.name, "obj")?);
                 let mesh = TriMesh::load_obj(&path)?;
-                if mesh.uvs.is_none() {
+                let Some(uvs) = &mesh.uvs else {
                     bail!("{} has no UVs: not a lodplan terrain bake", path.display());
-                }
-                let normals = area_weighted_normals(&mesh.positions, &mesh.triangles);
+                };
+                // The height field's normals, as the bake wrote them.
+                let normals = uvs.iter().map(|&uv| terrain.normal(uv)).collect();
                 Ok(Some(TerrainMesh {
                     triangle_region: vec![0; mesh.triangles.len()],
                     mesh,

@@ -119,13 +119,16 @@ pub fn assert_close(got: f64, want: f64, tolerance: f64, what: &str) {
     );
 }
 
-/// The demo scene at a small render size (480 x 270: quick texture bakes), with absolute
-/// paths so that it can live in `dir`, edited by `edit`.
+/// The demo scene at a small render size (480 x 270: quick texture bakes) and a 4 px terrain
+/// target (its finest regions at level 8, 630k triangles uniform, instead of 1.9 M at 1 px: the
+/// tests that use it are about contracts, not the metric), with absolute paths so that it can
+/// live in `dir`, edited by `edit`.
 pub fn demo_with(dir: &Path, edit: impl Fn(&mut Value)) -> PathBuf {
     let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/demo");
     let mut scene: Value =
         serde_json::from_str(&std::fs::read_to_string(demo.join("scene.json")).unwrap()).unwrap();
     scene["render"] = serde_json::json!({ "width": 480, "height": 270 });
+    scene["plan"] = serde_json::json!({ "subdivision": { "pixel_error": 4.0 } });
     scene["textures"][0]["image"]["path"] = demo
         .join("../bunny/TextureDouble_A.png")
         .to_str()
