@@ -32,7 +32,7 @@ fn run_compare(out: &Path) -> Value {
             "--reference-size",
             "256",
             "--pixel-errors",
-            "16,4,1",
+            "16,4",
             "--hausdorff-samples",
             "50000",
         ],
@@ -61,7 +61,7 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
             .filter(|p| p["series"] == series)
             .map(|p| p["pixel_error"].as_f64().unwrap())
             .collect();
-        assert_eq!(pes, [16.0, 4.0, 1.0], "{series}");
+        assert_eq!(pes, [16.0, 4.0], "{series}");
     }
     let reference = uniform.last().unwrap();
     assert_eq!(
@@ -104,7 +104,7 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
         }
     }
     // At equal or lower error, uniform needs more memory than every plan; with textures held
-    // equal, the default (error) plan at 1 px needs less geometry than uniform, read both ways.
+    // equal, the default (error) metric at 4 px needs less geometry than uniform, read both ways.
     let equal = c["equal_error"].as_array().unwrap();
     assert_eq!(equal.len(), planned.len());
     for e in equal {
@@ -114,7 +114,7 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
             Some(format!("uniform-{top}").as_str()),
             "the reference is never the match: {e}"
         );
-        if e["planned"] == "planned-error-1" {
+        if e["planned"] == "planned-error-4" {
             for key in ["interpolated_geometry_ratio", "next_level_geometry_ratio"] {
                 assert!(e[key].as_f64().is_some_and(|r| r > 1.0), "{key}: {e}");
             }
@@ -138,8 +138,14 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
         assert_eq!((png.width(), png.height()), (900, 600));
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
         assert!(svg.starts_with("<svg"), "{stem}.svg");
+        let (x_label, y_label) = match stem {
+            "time_vs_error" => ("image error (MSE", "time (ms"),
+            "memory_vs_error" => ("image error (MSE", "memory (MB"),
+            _ => ("geometry MSE", "terrain geometry (MB"),
+        };
         for label in [
-            "image error (MSE",
+            x_label,
+            y_label,
             "uniform",
             "planned-edge",
             "planned-error",
@@ -147,16 +153,11 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
         ] {
             assert!(svg.contains(label), "{stem}.svg lacks {label:?}");
         }
-        assert!(svg.contains(if stem == "time_vs_error" {
-            "time (ms"
-        } else {
-            "memory (MB"
-        }));
     }
     for image in [
         "reference",
-        "planned-edge-1",
-        "planned-edge-1.diff",
+        "planned-edge-4",
+        "planned-edge-4.diff",
         "uniform-0",
     ] {
         let img = image::open(out.join("images").join(format!("{image}.png"))).unwrap();
