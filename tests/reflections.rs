@@ -279,7 +279,9 @@ fn terrain_behind_glass(dir: &SceneDir, pane: bool) -> Value {
         "cameras": [{ "eye": [0, 40, 70], "target": [0, 0, 0], "fov_y_deg": 40 }],
         "materials": [{ "name": "ground" }, { "name": "glass", "transparent": true }],
         "objects": objects,
-        "plan": { "subdivision": { "pixel_error": 4 } }
+        // The paper's edge metric: it refines with distance alone, so the view asks for several
+        // levels whatever the ground's shape (the test is about glass, not the metric).
+        "plan": { "subdivision": { "pixel_error": 4, "metric": "edge" } }
     })
 }
 

@@ -424,8 +424,11 @@ fn vertex_normals_are_the_height_fields_at_every_level() {
                 let mut checked = 0;
                 for (uv, normal) in uvs.iter().zip(&mesh.normals) {
                     let inside = uv.min_element() > margin && uv.max_element() < 1.0 - margin;
+                    // Catmull-Rom clamps its outer samples at the border, so only the bilinear
+                    // plane is exact up to the edge.
                     let (h_u, h_v) = match name {
-                        "plane" => (a, b),
+                        "plane" if sampling == "bilinear" || inside => (a, b),
+                        "plane" => continue,
                         _ if inside => (2.0 * c * (uv.x - 0.5), 2.0 * c * (uv.y - 0.5)),
                         _ => continue,
                     };
@@ -485,7 +488,7 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
     // The normal map's requirement is the terrain's own UV density, whatever tiling the
     // material applies to its other textures, and never above the height map's samples.
     let dir = SceneDir::new();
-    write_exr(&dir.path("h.exr"), 257, |u, v| 6.0 * u - 4.0 * v);
+    write_exr(&dir.path("h.exr"), 513, |u, v| 6.0 * u - 4.0 * v);
     let mut scene = terrain_scene(64.0, [2, 2], top_down(400.0));
     let (plain, _) = plan_terrain(&dir, &scene);
     scene["materials"][0]["uv_transform"] = json!({ "scale": [6, 6], "rotation_deg": 30 });
@@ -505,10 +508,12 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
         "the material's tiling does not move the normal map"
     );
     // Seen top-down over 64 units at 600 rendered rows (height 400, fov 40): the terrain spans
-    // 64 / (2 * 400 * tan 20 / 600) = 131.9 pixels; bias +1 doubles it.
-    let want = (2.0 * 64.0 * 600.0 / (2.0 * 400.0 * 20f64.to_radians().tan())).ceil() as u32;
+    // 64 / (2 * 400 * tan 20 / 600) = 131.9 pixels; bias +1 doubles it. The plane's tilt
+    // (slope 0.09) brings its high corner a little closer: within 3 %.
+    let want = 2.0 * 64.0 * 600.0 / (2.0 * 400.0 * 20f64.to_radians().tan());
+    let near = |size: u32| relative_error(size as f64, want) < 0.03;
     assert!(
-        a.width.abs_diff(want) <= 2 && a.height.abs_diff(want) <= 2,
+        near(a.width) && near(a.height),
         "{}x{}, want about {want}",
         a.width,
         a.height
@@ -516,7 +521,7 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
     scene["cameras"][0] = top_down(5.0);
     let (close, _) = plan_terrain(&dir, &scene);
     let c = normal(&close);
-    assert_eq!([c.width, c.height], [257, 257], "capped by the height map");
+    assert_eq!([c.width, c.height], [513, 513], "capped by the height map");
 
     // Baked: every texel decodes to the plane's normal.
     let out = dir.path("bake");

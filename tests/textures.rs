@@ -153,7 +153,11 @@ fn bake_writes_every_texture_at_its_planned_size() {
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
     let textures = manifest["textures"].as_array().unwrap();
-    assert_eq!(textures.len(), 5);
+    assert_eq!(
+        textures.len(),
+        6,
+        "five of the scene's and the terrain's normal map"
+    );
     for (t, p) in textures.iter().zip(plan["textures"].as_array().unwrap()) {
         assert_eq!(
             (&t["width"], &t["height"]),
