@@ -280,21 +280,26 @@ pub fn markdown(c: &Comparison) -> String {
 }
 
 fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
-    let series_of = |cost: fn(&Point) -> f64| -> Vec<Series<'static>> {
+    // Per series that has a point `shown`, its points as (error, cost).
+    let series_by = |shown: fn(&Point) -> bool,
+                     error: fn(&Point) -> f64,
+                     cost: fn(&Point) -> f64|
+     -> Vec<Series<'static>> {
         SeriesKind::ALL
             .into_iter()
-            .filter(|&kind| c.points.iter().any(|p| p.series == kind))
+            .filter(|&kind| c.points.iter().any(|p| p.series == kind && shown(p)))
             .map(|kind| Series {
                 name: kind.name(),
                 points: c
                     .points
                     .iter()
                     .filter(|p| p.series == kind)
-                    .map(|p| (p.mse, cost(p)))
+                    .map(|p| (error(p), cost(p)))
                     .collect(),
             })
             .collect()
     };
+    let series_of = |cost: fn(&Point) -> f64| series_by(|_| true, |p| p.mse, cost);
     Chart {
         title: "Memory against image error",
         x_label: "image error (MSE on 0-255, log; the reference, MSE 0, is off the axis)",
@@ -305,23 +310,11 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
         pareto: true,
     }
     .write(dir, "memory_vs_error")?;
-    let geometry_series = SeriesKind::ALL
-        .into_iter()
-        .filter(|&kind| {
-            c.points
-                .iter()
-                .any(|p| p.series == kind && p.geometry_bytes > 0)
-        })
-        .map(|kind| Series {
-            name: kind.name(),
-            points: c
-                .points
-                .iter()
-                .filter(|p| p.series == kind)
-                .map(|p| (p.geometry_mse, megabytes(p.geometry_bytes)))
-                .collect(),
-        })
-        .collect::<Vec<_>>();
+    let geometry_series = series_by(
+        |p| p.geometry_bytes > 0,
+        |p| p.geometry_mse,
+        |p| megabytes(p.geometry_bytes),
+    );
     if !geometry_series.is_empty() {
         Chart {
             title: "Geometry against image error, textures held equal",
