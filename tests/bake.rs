@@ -28,10 +28,39 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
     let terrain = &m["objects"][0];
     assert_eq!(terrain["name"], "terrain");
     let regions = terrain["regions"].as_array().unwrap();
-    assert_eq!(regions.len(), 48, "8 x 6 regions");
+    let leaves: Vec<f64> = (0..2)
+        .map(|a| terrain["leaves"][a].as_f64().unwrap())
+        .collect();
+    let rect = |r: &serde_json::Value| -> Vec<f64> {
+        (0..4).map(|i| r["uv_rect"][i].as_f64().unwrap()).collect()
+    };
+    let area: f64 = regions
+        .iter()
+        .map(|r| {
+            let q = rect(r);
+            (q[2] - q[0]) * (q[3] - q[1])
+        })
+        .sum();
+    assert!(
+        (area - 1.0).abs() < 1e-6,
+        "the regions tile the terrain: {area}"
+    );
+    assert!(
+        regions.len() > 1
+            && regions
+                .iter()
+                .any(|r| rect(r)[2] - rect(r)[0] > 1.5 / leaves[0]),
+        "the default plan chooses regions of several sizes"
+    );
+    // The uniform mesh is as fine as the finest region: a region `s` leaves wide at level `L`
+    // has the edges of level `L - log_sqrt3(s)` on the leaf grid.
     let planned_max = regions
         .iter()
-        .map(|r| r["level"].as_u64().unwrap())
+        .map(|r| {
+            let side = (rect(r)[2] - rect(r)[0]) * leaves[0];
+            let leaf_level = r["level"].as_f64().unwrap() - side.ln() / 3f64.sqrt().ln();
+            (leaf_level - 1e-9).ceil().max(0.0) as u64
+        })
         .max()
         .unwrap();
     assert_eq!(terrain["uniform"]["level"].as_u64().unwrap(), planned_max);

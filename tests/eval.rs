@@ -4,10 +4,8 @@ mod common;
 
 use common::SceneDir;
 use glam::Vec3;
-use lodplan::eval::{
-    image_error, sky, terrain_error, tone_map, MipTexture, Renderer, DEFAULT_ALBEDO, LIGHTING,
-};
-use lodplan::scene::{load_scene, Geometry, Scene, SceneGeometry};
+use lodplan::eval::{image_error, terrain_error, tone_map, MipTexture, Renderer, DEFAULT_ALBEDO};
+use lodplan::scene::{load_scene, Geometry, Scene, SceneGeometry, DEFAULT_LIGHTING as LIGHTING};
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::build_terrain_mesh;
 use serde_json::json;
@@ -93,7 +91,7 @@ fn a_textured_quad_shows_its_texels() {
     assert_eq!(image.get_pixel(cx + 5, cy + 5).0, black, "bottom right");
     // Outside the quad: the sky.
     let corner = image.get_pixel(0, 16).0;
-    let sky_pixel = tone_map(sky(Vec3::X));
+    let sky_pixel = tone_map(LIGHTING.sky(Vec3::X));
     for (got, want) in corner.iter().zip(sky_pixel) {
         assert!(got.abs_diff(want) <= 1, "{corner:?} vs sky {sky_pixel:?}");
     }
@@ -106,11 +104,12 @@ fn a_mirror_reflects_and_glass_blends() {
         (
             json!({ "name": "m", "reflective": true }),
             // The mirror faces the camera: the reflected ray returns along +z into the sky.
-            Box::new(|direct: Vec3| direct.lerp(sky(Vec3::Z), 0.9)) as Box<dyn Fn(Vec3) -> Vec3>,
+            Box::new(|direct: Vec3| direct.lerp(LIGHTING.sky(Vec3::Z), 0.9))
+                as Box<dyn Fn(Vec3) -> Vec3>,
         ),
         (
             json!({ "name": "m", "transparent": true }),
-            Box::new(|direct: Vec3| sky(-Vec3::Z).lerp(direct, 0.35)),
+            Box::new(|direct: Vec3| LIGHTING.sky(-Vec3::Z).lerp(direct, 0.35)),
         ),
     ] {
         let scene = scene_with(
@@ -150,7 +149,15 @@ fn small_demo() -> (
         .objects
         .iter()
         .map(|o| match &o.geometry {
-            Geometry::Terrain(t) => Some(build_terrain_mesh(t, &[2; 48], Scheme::Sqrt3).unwrap()),
+            Geometry::Terrain(t) => Some(
+                build_terrain_mesh(
+                    t,
+                    &t.leaf_grid(),
+                    &vec![2; t.leaf_grid().regions.len()],
+                    Scheme::Sqrt3,
+                )
+                .unwrap(),
+            ),
             Geometry::Mesh(_) => None,
         })
         .collect();
@@ -206,7 +213,8 @@ fn a_ramp_is_exact_and_the_dem_error_shrinks_with_level() {
         unreachable!()
     };
     for level in 0..4 {
-        let mesh = build_terrain_mesh(terrain, &[level; 4], Scheme::Sqrt3).unwrap();
+        let mesh =
+            build_terrain_mesh(terrain, &terrain.leaf_grid(), &[level; 4], Scheme::Sqrt3).unwrap();
         let e = terrain_error(terrain, &mesh.mesh, &scene.cameras, scene.render);
         assert!(e.max_vertical < 1e-4, "level {level}: {e:?}");
     }
@@ -216,10 +224,16 @@ fn a_ramp_is_exact_and_the_dem_error_shrinks_with_level() {
         unreachable!()
     };
     let error = |level| {
-        let mesh = build_terrain_mesh(dem, &[level; 48], Scheme::Sqrt3).unwrap();
+        let mesh = build_terrain_mesh(
+            dem,
+            &dem.leaf_grid(),
+            &vec![level; dem.leaf_grid().regions.len()],
+            Scheme::Sqrt3,
+        )
+        .unwrap();
         terrain_error(dem, &mesh.mesh, &demo.cameras, demo.render)
     };
-    let (coarse, fine) = (error(0), error(6));
+    let (coarse, fine) = (error(0), error(4));
     assert!(
         fine.rms_vertical < 0.5 * coarse.rms_vertical,
         "{coarse:?} {fine:?}"

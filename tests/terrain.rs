@@ -10,7 +10,7 @@ use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};
 use lodplan::subdiv::EdgeTable;
 use lodplan::subdiv::Scheme;
-use lodplan::terrain::{build_terrain_mesh, Terrain, TerrainMesh};
+use lodplan::terrain::{build_terrain_mesh, LeafRect, Partition, Terrain, TerrainMesh};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -132,7 +132,7 @@ fn neighbouring_regions_at_different_levels_are_watertight() {
     ];
     for (scheme, (what, levels)) in schemes().into_iter().flat_map(|s| layouts.map(|l| (s, l))) {
         let what = &format!("{}, {what}", scheme.name());
-        let mesh = build_terrain_mesh(&terrain, &levels, scheme).unwrap();
+        let mesh = build_terrain_mesh(&terrain, &terrain.leaf_grid(), &levels, scheme).unwrap();
         assert_watertight(&mesh, what);
         // Displacement: every vertex is exactly the shared height function of its (u, v).
         let uvs = mesh.mesh.uvs.as_ref().unwrap();
@@ -158,11 +158,74 @@ fn neighbouring_regions_at_different_levels_are_watertight() {
 }
 
 #[test]
+fn regions_of_different_sizes_and_levels_are_watertight() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 65, |u, v| {
+        (7.0 * u).sin() + (5.0 * v).cos()
+    });
+    let (_, mut terrain) = load_terrain(&dir, &terrain_scene(64.0, [4, 4], top_down(50.0)));
+    terrain.cells_per_region = [2, 2];
+    let rect = |x0, z0, x1, z1| LeafRect { x0, z0, x1, z1 };
+    // A 2x2 region beside four single leaves, above two more, one 2x2 and a strip of singles:
+    // borders where one side meets two smaller neighbours, and T-junction corners.
+    let partition = Partition {
+        leaves: [4, 4],
+        regions: vec![
+            rect(0, 0, 2, 2),
+            rect(2, 0, 3, 1),
+            rect(3, 0, 4, 1),
+            rect(2, 1, 3, 2),
+            rect(3, 1, 4, 2),
+            rect(0, 2, 1, 3),
+            rect(1, 2, 2, 3),
+            rect(0, 3, 1, 4),
+            rect(1, 3, 2, 4),
+            rect(2, 2, 4, 4),
+        ],
+    };
+    partition.validate().unwrap();
+    let layouts: [(&str, [u32; 10]); 4] = [
+        ("all level 0", [0; 10]),
+        ("big coarse, small fine", [0, 3, 4, 5, 3, 2, 4, 1, 3, 1]),
+        ("big fine, small coarse", [5, 0, 1, 0, 2, 0, 1, 0, 0, 4]),
+        ("odd and even", [3, 2, 1, 4, 0, 5, 2, 3, 1, 2]),
+    ];
+    for (scheme, (what, levels)) in schemes().into_iter().flat_map(|s| layouts.map(|l| (s, l))) {
+        let what = &format!("{}, {what}", scheme.name());
+        let mesh = build_terrain_mesh(&terrain, &partition, &levels, scheme).unwrap();
+        assert_watertight(&mesh, what);
+        let uvs = mesh.mesh.uvs.as_ref().unwrap();
+        for (p, &uv) in mesh.mesh.positions.iter().zip(uvs) {
+            assert_eq!(*p, terrain.position(uv), "{what}");
+        }
+        for k in 0..=80 {
+            let s = k as f32 / 80.0;
+            for line in [0.25, 0.5, 0.75] {
+                for offset in [-1e-4, 0.0, 1e-4] {
+                    for uv in [Vec2::new(line + offset, s), Vec2::new(s, line + offset)] {
+                        assert!(
+                            vertical_ray_hits(&mesh, &terrain, uv.clamp(Vec2::ZERO, Vec2::ONE)),
+                            "{what}: a ray at {uv} passes through"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn openmesh_cannot_build_terrains() {
     let dir = SceneDir::new();
     write_exr(&dir.path("h.exr"), 65, |u, _| u);
     let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [2, 1], top_down(50.0)));
-    let err = build_terrain_mesh(&terrain, &[1, 1], Scheme::Sqrt3Openmesh).unwrap_err();
+    let err = build_terrain_mesh(
+        &terrain,
+        &terrain.leaf_grid(),
+        &[1, 1],
+        Scheme::Sqrt3Openmesh,
+    )
+    .unwrap_err();
     assert!(format!("{err}").contains("use sqrt3"), "{err}");
 }
 
@@ -171,13 +234,14 @@ fn regions_are_subdivided_to_their_own_level() {
     let dir = SceneDir::new();
     write_exr(&dir.path("h.exr"), 65, |u, _| u);
     let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [2, 1], top_down(50.0)));
-    let uniform = build_terrain_mesh(&terrain, &[3, 3], Scheme::Sqrt3).unwrap();
+    let uniform =
+        build_terrain_mesh(&terrain, &terrain.leaf_grid(), &[3, 3], Scheme::Sqrt3).unwrap();
     assert_eq!(
         uniform.mesh.triangles.len(),
         2 * 2 * 27,
         "two cells of two triangles, 3^3 each"
     );
-    let mixed = build_terrain_mesh(&terrain, &[1, 3], Scheme::Sqrt3).unwrap();
+    let mixed = build_terrain_mesh(&terrain, &terrain.leaf_grid(), &[1, 3], Scheme::Sqrt3).unwrap();
     let coarse = mixed.triangle_region.iter().filter(|&&r| r == 0).count();
     // Level 1 has 2 * 3 triangles; its border triangle next to level 3 becomes a fan of 3
     // (level 3 trisects the shared edge once more than level 1 does).
@@ -278,11 +342,11 @@ fn unseen_regions_get_min_level_and_grazing_views_no_more_than_needed() {
     let camera = json!({ "eye": [0, 2, 10], "target": [0, 1.5, 0], "fov_y_deg": 40, "far": 1e5 });
     let mut scene = terrain_scene(64.0, [4, 4], camera);
     scene["plan"] = json!({ "subdivision": { "min_level": 1 } });
-    let (plan, terrain) = plan_terrain(&dir, &scene);
+    let (plan, _) = plan_terrain(&dir, &scene);
     let regions = &plan.objects[0].regions;
     for r in regions {
-        let (lo, _) = terrain.region_rect(r.index);
-        if (lo.y - 0.5) * 64.0 >= 16.0 {
+        let lo_v = r.uv_rect[1];
+        if (lo_v - 0.5) * 64.0 >= 16.0 {
             assert_eq!(
                 r.status,
                 Visibility::Unseen,
@@ -418,7 +482,9 @@ fn vertex_normals_are_the_height_fields_at_every_level() {
             scene["objects"][0]["terrain"]["sampling"] = json!(sampling);
             let (_, terrain) = load_terrain(&dir, &scene);
             for level in 0..=5 {
-                let mesh = build_terrain_mesh(&terrain, &[level; 4], Scheme::Sqrt3).unwrap();
+                let mesh =
+                    build_terrain_mesh(&terrain, &terrain.leaf_grid(), &[level; 4], Scheme::Sqrt3)
+                        .unwrap();
                 let uvs = mesh.mesh.uvs.as_ref().unwrap();
                 let margin = 2.0 / (n - 1) as f32;
                 let mut checked = 0;

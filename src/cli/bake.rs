@@ -3,7 +3,7 @@
 use super::plan::PlanOptions;
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
-use crate::lod::{plan_loaded, PlanRun};
+use crate::lod::{plan_loaded, PlanRun, RegionPlan};
 use crate::meshio::{geometry_bytes, write_obj, write_ply};
 use crate::prepass::Backend;
 use crate::scene::{load_scene, Geometry};
@@ -56,6 +56,8 @@ pub struct ObjectBake {
     pub triangles: usize,
     pub bytes: u64,
     pub topology: TopologyReport,
+    /// The leaf grid the regions' rectangles count in.
+    pub leaves: [u32; 2],
     pub regions: Vec<RegionBake>,
     pub uniform: UniformBake,
     /// The terrain's normal map, for both meshes (`null` with `"normal_map": false`).
@@ -80,6 +82,8 @@ pub struct NormalMapBake {
 pub struct RegionBake {
     pub index: u32,
     pub level: u32,
+    /// The region's (u, v) rectangle `[u0, v0, u1, v1]`.
+    pub uv_rect: [f32; 4],
     /// Vertices of this region's triangles; border vertices count in every region they touch.
     pub vertices: usize,
     pub triangles: usize,
@@ -125,15 +129,17 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
         let Geometry::Terrain(terrain) = &object.geometry else {
             continue;
         };
-        let levels: Vec<u32> = plan.objects[index]
-            .regions
-            .iter()
-            .map(|r| r.level)
-            .collect();
+        let object_plan = &plan.objects[index];
+        let levels = object_plan.levels();
+        let partition = object_plan
+            .partition()
+            .context("the plan of a terrain has no leaf grid")?;
+        let scheme = scene.plan.subdivision.scheme;
         let uniform = options
             .uniform
-            .unwrap_or_else(|| levels.iter().copied().max().unwrap_or(0));
-        let uniform_levels = vec![uniform; levels.len()];
+            .unwrap_or_else(|| object_plan.finest_uniform_level(scheme));
+        let uniform_grid = terrain.leaf_grid();
+        let uniform_levels = vec![uniform; uniform_grid.regions.len()];
         for (what, levels) in [("planned", &levels), ("uniform", &uniform_levels)] {
             check_memory(
                 terrain,
@@ -143,9 +149,8 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
             )
             .with_context(|| format!("{what} bake of terrain {:?}", object.name))?;
         }
-        let scheme = scene.plan.subdivision.scheme;
-        let planned = build_terrain_mesh(terrain, &levels, scheme)?;
-        let reference = build_terrain_mesh(terrain, &uniform_levels, scheme)?;
+        let planned = build_terrain_mesh(terrain, &partition, &levels, scheme)?;
+        let reference = build_terrain_mesh(terrain, &uniform_grid, &uniform_levels, scheme)?;
         let name = &object.name;
         let files = |suffix: &str| (format!("{name}{suffix}.obj"), format!("{name}{suffix}.ply"));
         let (obj, ply) = files("");
@@ -160,7 +165,8 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
             triangles: planned.mesh.triangles.len(),
             bytes: geometry_bytes(planned.mesh.positions.len(), planned.mesh.triangles.len()),
             topology: topology_report(planned.mesh.positions.len(), &planned.mesh.triangles)?,
-            regions: region_rows(&planned, &levels),
+            leaves: partition.leaves,
+            regions: region_rows(&planned, &object_plan.regions),
             uniform: UniformBake {
                 level: uniform,
                 obj: uobj,
@@ -236,10 +242,10 @@ fn check_memory(terrain: &Terrain, levels: &[u32], scheme: Scheme, max_gb: f64) 
     Ok(())
 }
 
-fn region_rows(mesh: &TerrainMesh, levels: &[u32]) -> Vec<RegionBake> {
-    let mut triangles = vec![0usize; levels.len()];
+fn region_rows(mesh: &TerrainMesh, regions: &[RegionPlan]) -> Vec<RegionBake> {
+    let mut triangles = vec![0usize; regions.len()];
     let mut seen = vec![u32::MAX; mesh.mesh.positions.len()];
-    let mut vertices = vec![0usize; levels.len()];
+    let mut vertices = vec![0usize; regions.len()];
     // Triangles come region by region, so "last region that counted this vertex" suffices.
     for (t, &r) in mesh.mesh.triangles.iter().zip(&mesh.triangle_region) {
         triangles[r as usize] += 1;
@@ -250,12 +256,13 @@ fn region_rows(mesh: &TerrainMesh, levels: &[u32]) -> Vec<RegionBake> {
             }
         }
     }
-    levels
+    regions
         .iter()
         .enumerate()
-        .map(|(r, &level)| RegionBake {
+        .map(|(r, plan)| RegionBake {
             index: r as u32,
-            level,
+            level: plan.level,
+            uv_rect: plan.uv_rect,
             vertices: vertices[r],
             triangles: triangles[r],
             bytes: geometry_bytes(vertices[r], triangles[r]),

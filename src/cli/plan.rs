@@ -85,6 +85,7 @@ fn source_name(source: Source) -> &'static str {
         Source::Direct => "direct",
         Source::Transparent => "through glass",
         Source::Reflection => "in a mirror",
+        Source::Shadow => "in the shadow it casts",
         Source::Unseen => "unseen",
     }
 }
@@ -180,10 +181,16 @@ fn print_plan(plan: &Plan) {
         let (lo, hi) = levels(|r| r.level);
         let (elo, ehi) = levels(|r| r.edge_level);
         let (rlo, rhi) = levels(|r| r.error_level);
+        let sides = levels(|r| r.leaves.size().into_iter().max().unwrap_or(1));
+        let leaves = o.leaves.unwrap_or([1, 1]);
         println!(
-            "terrain {:?}: {} regions, levels {lo}..{hi} ({:?} metric; edge {elo}..{ehi}, error {rlo}..{rhi}), {unseen} unseen, {capped} capped",
+            "terrain {:?}: {} regions ({}..{} of {}x{} leaves wide), levels {lo}..{hi} ({:?} metric; edge {elo}..{ehi}, error {rlo}..{rhi}), {unseen} unseen, {capped} capped",
             o.name,
             o.regions.len(),
+            sides.0,
+            sides.1,
+            leaves[0],
+            leaves[1],
             plan.prepass.subdivision.metric
         );
     }

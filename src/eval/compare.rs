@@ -11,7 +11,7 @@ use crate::lod::{plan_loaded, PlanRun};
 use crate::meshio::geometry_bytes;
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene, SceneGeometry};
-use crate::terrain::{build_terrain_mesh, estimate_triangles, TerrainMesh};
+use crate::terrain::{build_terrain_mesh, estimate_triangles, Partition, Terrain, TerrainMesh};
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
@@ -216,13 +216,10 @@ pub fn compare(
             plans.push((SeriesKind::of_policy(policy), None, plan));
         }
     }
+    let scheme = scene.plan.subdivision.scheme;
     let largest_planned = plans
         .iter()
-        .flat_map(|(_, _, p)| {
-            p.objects
-                .iter()
-                .flat_map(|o| o.regions.iter().map(|r| r.level))
-        })
+        .flat_map(|(_, _, p)| p.objects.iter().map(|o| o.finest_uniform_level(scheme)))
         .max()
         .unwrap_or(0);
     let max_level = scene.plan.subdivision.max_level;
@@ -236,11 +233,9 @@ pub fn compare(
             .objects
             .iter()
             .filter_map(|o| match &o.geometry {
-                Geometry::Terrain(t) => Some(estimate_triangles(
-                    t,
-                    &vec![level; o.region_count()],
-                    scene.plan.subdivision.scheme,
-                )),
+                Geometry::Terrain(t) => {
+                    Some(estimate_triangles(t, &vec![level; o.leaf_count()], scheme))
+                }
                 Geometry::Mesh(_) => None,
             })
             .sum()
@@ -276,7 +271,7 @@ pub fn compare(
 
     progress.set_message(format!("rendering the reference (uniform level {top})"));
     let (reference_meshes, reference_mesh_ms) =
-        timed(|| terrain_meshes(scene, |_, regions| vec![top; regions]));
+        timed(|| terrain_meshes(scene, |_, t| uniform(t, top)));
     let reference_meshes = reference_meshes?;
     let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;
     let (reference_image, reference_render_ms) = timed(|| {
@@ -306,8 +301,7 @@ pub fn compare(
             )?;
             (point, reference_mesh_ms)
         } else {
-            let (meshes, mesh_ms) =
-                timed(|| terrain_meshes(scene, |_, regions| vec![level; regions]));
+            let (meshes, mesh_ms) = timed(|| terrain_meshes(scene, |_, t| uniform(t, level)));
             (
                 judge.measure(&label, &meshes?, &reference_textures, save)?,
                 mesh_ms,
@@ -351,12 +345,9 @@ pub fn compare(
             ..
         } = &baked[set];
         let (meshes, mesh_ms) = timed(|| {
-            terrain_meshes(scene, |object, _| {
-                plan.objects[object]
-                    .regions
-                    .iter()
-                    .map(|r| r.level)
-                    .collect()
+            terrain_meshes(scene, |object, t| {
+                let o = &plan.objects[object];
+                (o.partition().unwrap_or_else(|| t.leaf_grid()), o.levels())
             })
         });
         let meshes = meshes?;
@@ -556,10 +547,10 @@ impl Judge<'_> {
     }
 }
 
-/// The baked mesh of every terrain object at the levels `levels(object, region count)` gives.
+/// The baked mesh of every terrain object cut and refined as `plan(object, terrain)` says.
 fn terrain_meshes(
     scene: &Scene,
-    levels: impl Fn(usize, usize) -> Vec<u32>,
+    plan: impl Fn(usize, &Terrain) -> (Partition, Vec<u32>),
 ) -> Result<Vec<Option<TerrainMesh>>> {
     scene
         .objects
@@ -567,14 +558,21 @@ fn terrain_meshes(
         .enumerate()
         .map(|(index, object)| match &object.geometry {
             Geometry::Terrain(t) => {
-                let regions = object.region_count();
-                build_terrain_mesh(t, &levels(index, regions), scene.plan.subdivision.scheme)
+                let (partition, levels) = plan(index, t);
+                build_terrain_mesh(t, &partition, &levels, scene.plan.subdivision.scheme)
                     .with_context(|| format!("terrain {:?}", object.name))
                     .map(Some)
             }
             Geometry::Mesh(_) => Ok(None),
         })
         .collect()
+}
+
+/// Uniform subdivision at `level`: every leaf a region.
+fn uniform(terrain: &Terrain, level: u32) -> (Partition, Vec<u32>) {
+    let grid = terrain.leaf_grid();
+    let levels = vec![level; grid.regions.len()];
+    (grid, levels)
 }
 
 fn as_refs(meshes: &[Option<TerrainMesh>]) -> Vec<Option<&TerrainMesh>> {

@@ -14,7 +14,7 @@ mod surface;
 
 pub use metrics::{image_error, mse, ImageError};
 pub use mip::MipTexture;
-pub use render::{sky, tone_map, Renderer, DEFAULT_ALBEDO, LIGHTING};
+pub use render::{tone_map, Renderer, DEFAULT_ALBEDO};
 pub use surface::{hausdorff, terrain_error, TerrainError};
 
 use crate::lod::Plan;

@@ -1,7 +1,7 @@
 //! The evaluation renderer: a deterministic ray tracer that turns a scene and a set of baked
 //! textures into the 8-bit sRGB image the metrics compare.
 //!
-//! One primary ray per pixel centre; Lambert shading under one sun (with a shadow ray) plus a
+//! One primary ray per pixel centre; Lambert shading under the scene's sun (with a shadow ray) plus a
 //! uniform sky ambient; textures sampled trilinearly at the LOD of a ray cone, which is what a
 //! production renderer's filtering does with a texture of a given size, so a texture baked
 //! smaller than needed shows as blur and one baked larger changes nothing. Reflective materials
@@ -17,28 +17,6 @@ use crate::texture::linear_to_srgb;
 use glam::{Vec2, Vec3};
 use image::RgbImage;
 use rayon::prelude::*;
-
-/// The fixed light rig. Documented in the README; tests derive expected pixels from it.
-#[derive(Debug, Clone, Copy)]
-pub struct Lighting {
-    /// Unit vector towards the sun.
-    pub sun_direction: Vec3,
-    /// Sun irradiance on a surface facing it (linear RGB).
-    pub sun: Vec3,
-    /// Uniform sky irradiance (no occlusion): the ambient term.
-    pub ambient: Vec3,
-    /// Radiance of rays that miss everything, at the horizon and straight up.
-    pub sky_horizon: Vec3,
-    pub sky_zenith: Vec3,
-}
-
-pub const LIGHTING: Lighting = Lighting {
-    sun_direction: Vec3::new(-0.408_248_3, 0.816_496_6, 0.408_248_3),
-    sun: Vec3::new(1.0, 0.96, 0.9),
-    ambient: Vec3::new(0.25, 0.28, 0.33),
-    sky_horizon: Vec3::new(0.75, 0.8, 0.88),
-    sky_zenith: Vec3::new(0.3, 0.45, 0.75),
-};
 
 /// Albedo of materials without a diffuse texture.
 pub const DEFAULT_ALBEDO: Vec3 = Vec3::splat(0.6);
@@ -176,7 +154,7 @@ impl<'a> Renderer<'a> {
 
     fn radiance(&self, ray: ConeRay, t_min: f32, depth: u32) -> Vec3 {
         let Some(hit) = self.geometry.intersect(ray.origin, ray.direction, t_min) else {
-            return sky(ray.direction);
+            return self.scene.lights.sky(ray.direction);
         };
         let shading = self.geometry.shading(hit.triangle);
         let object = &self.scene.objects[shading.object as usize];
@@ -265,14 +243,15 @@ impl<'a> Renderer<'a> {
 
     /// Lambert under the sun (shadowed) and the ambient sky.
     fn direct(&self, origin: Vec3, normal: Vec3, albedo: Vec3) -> Vec3 {
-        let l = LIGHTING.sun_direction;
+        let lights = &self.scene.lights;
+        let l = lights.sun_direction;
         let cos = normal.dot(l);
-        let sun = if cos > 0.0 && !self.geometry.occluded(origin, l, 0.0) {
-            LIGHTING.sun * cos
+        let sun = if cos > 0.0 && lights.has_sun() && !self.geometry.occluded(origin, l, 0.0) {
+            lights.sun * cos
         } else {
             Vec3::ZERO
         };
-        albedo * (sun + LIGHTING.ambient)
+        albedo * (sun + lights.ambient)
     }
 
     /// The normal of the surface displaced by `BUMP_HEIGHT * h(u, v)`, to first order:
@@ -292,9 +271,4 @@ impl<'a> Renderer<'a> {
             normal
         }
     }
-}
-
-/// Radiance of the sky in direction `d`: horizon to zenith, and the horizon colour below it.
-pub fn sky(d: Vec3) -> Vec3 {
-    LIGHTING.sky_horizon.lerp(LIGHTING.sky_zenith, d.y.max(0.0))
 }

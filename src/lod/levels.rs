@@ -1,36 +1,32 @@
 //! Per-region subdivision levels from the prepass's world-position footprint.
 //!
 //! Per footprint the prepass stores `sigma_min`, the world length that one rendered pixel spans
-//! in its finest screen direction; per region lodplan keeps the smallest over all footprints
-//! (direct, through glass, reflected) and views: the worst pixel. A step of the plan's scheme shrinks edges by `s` (sqrt(3) for sqrt(3), 2 for
-//! Loop and Catmull-Clark; written sqrt(3) below), so:
+//! in its finest screen direction; per terrain leaf lodplan keeps the smallest over all
+//! footprints (direct, through glass, reflected, shadowed) and views: the worst pixel. A step of
+//! the plan's scheme shrinks edges by `s` (sqrt(3) for sqrt(3), 2 for Loop and Catmull-Clark;
+//! written sqrt(3) below). For a region with base cells of diagonal `e0`, each of its leaves
+//! asks for a level and the region gets the largest:
 //!
 //! - `edge` (the paper's): the smallest `L` with `e0 * stretch / sqrt(3)^L <= pixel_error * sigma`,
-//!   `e0` the longest base edge (the cell diagonal) and `stretch = sqrt(1 + slope^2)` for the
-//!   region's steepest slope (a displaced edge is longer than its (u, v) shadow);
+//!   `stretch = sqrt(1 + slope^2)` for the leaf's steepest slope (a displaced edge is longer
+//!   than its (u, v) shadow);
 //! - `error` (beyond the paper, the default): the smallest `L` whose mesh stays within
-//!   `pixel_error * sigma` of the continuous surface, in world units at the worst pixel's
-//!   footprint: a bound on the screen-space *position* error (silhouettes, parallax, occlusion,
-//!   shadows). Shading is not its business: vertices carry the surface's own normals and the
-//!   terrain has a planned normal map, so a coarse mesh whose positions are right is shaded
-//!   right. With edges `h = e0 / sqrt(3)^L` the deviation of the linear interpolant is bounded
-//!   by (see [`deviation`]) the classic `K h^2 / 8` for second derivatives `K`, measured on
-//!   the height map per region, plus, for bilinear sampling, the kinks: a bilinear surface is
-//!   only C0, its slope jumping by up to `K_axis * t` across every texel line (`t` the texel
-//!   spacing), and an edge shorter than two texels that straddles a kink strays by up to a
-//!   quarter of that jump times its length, which shrinks only linearly with `h`. The twist
-//!   inside a bilinear texel (`h_xy`, a saddle) is a true second derivative and counts in
-//!   `K`. Flat ground needs nothing however close it is seen; cliffs need much; and nothing
-//!   caps the level at the height map's texel: where the surface's projected error demands
-//!   sub-texel vertices (a bilinear kink seen up close), it gets them.
+//!   `pixel_error * sigma` of the continuous surface: a bound on the screen-space *position*
+//!   error (silhouettes, parallax, occlusion, shadows). Shading is not its business: vertices
+//!   carry the surface's own normals and the terrain has a planned normal map, so a coarse mesh
+//!   whose positions are right is shaded right. With edges `h = e0 / sqrt(3)^L` the deviation
+//!   of the linear interpolant is bounded by the classic `K h^2 / 8` ([`SurfaceBound`]) for the
+//!   second derivatives `K` of the smooth surface through the samples, measured on the height
+//!   map per leaf (axis and twist). Flat ground needs nothing however close it is seen; cliffs
+//!   need much; nothing caps the level at the height map's texel.
 //!
 //! `edge` is capped by the height map, as in the paper: no level beyond the first whose vertex
 //! spacing (the shortest base edge over sqrt(3)^L) is at most one texel. Both metrics are capped
-//! by `max_level`. Regions no pixel sees get `min_level`.
+//! by `max_level`. Regions no footprint reaches get `min_level`.
 
 use crate::prepass::{Footprints, Source};
 use crate::scene::{LevelMetric, Scene, SubdivisionSettings};
-use crate::terrain::Terrain;
+use crate::terrain::{LeafRect, Partition, Terrain};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -45,6 +41,10 @@ pub enum LevelLimit {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RegionPlan {
     pub index: u32,
+    /// The leaves it is made of.
+    pub leaves: LeafRect,
+    /// Its (u, v) rectangle `[u0, v0, u1, v1]`.
+    pub uv_rect: [f32; 4],
     pub level: u32,
     pub status: super::Visibility,
     pub pixels: u64,
@@ -57,6 +57,16 @@ pub struct RegionPlan {
     pub error_level: u32,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub limited_by: Option<LevelLimit>,
+}
+
+impl RegionPlan {
+    /// The level on the leaf grid that has this region's edge length: its level less the steps
+    /// that its size (in leaves, the longer side) is worth. What compares regions of different
+    /// sizes, and a plan with uniform subdivision.
+    pub fn leaf_level(&self, scheme: crate::subdiv::Scheme) -> f64 {
+        let side = self.leaves.size().into_iter().max().unwrap_or(1) as f64;
+        self.level as f64 - side.ln() / scheme.edge_shrink().ln()
+    }
 }
 
 /// The finest footprint seen of one region (of a terrain; a mesh is one region).
@@ -105,12 +115,12 @@ impl RegionFootprint {
     }
 }
 
-/// Per object (scene order), per region (one for a mesh), the finest footprint of one view.
+/// Per object (scene order), per leaf (one for a mesh), the finest footprint of one view.
 pub fn object_footprints(scene: &Scene, view: &[Footprints]) -> Vec<Vec<RegionFootprint>> {
     let mut out: Vec<Vec<RegionFootprint>> = scene
         .objects
         .iter()
-        .map(|o| vec![RegionFootprint::UNSEEN; o.region_count()])
+        .map(|o| vec![RegionFootprint::UNSEEN; o.leaf_count()])
         .collect();
     for set in view {
         for (ids, footprint) in set.ids.iter().zip(&set.world_footprint) {
@@ -125,95 +135,163 @@ pub fn object_footprints(scene: &Scene, view: &[Footprints]) -> Vec<Vec<RegionFo
     out
 }
 
-/// Levels for every region of a terrain.
+/// What one leaf asks of the mesh over it: its finest footprint and the height map's slope and
+/// curvature under it. A region's level is the finest any of its leaves' pixels asks for at the
+/// region's own cell size and the region's steepest surface: a region that holds both near
+/// and far ground can only be as coarse as its near part allows, which is what the quadtree
+/// ([`super::partition`]) splits away.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeafNeed {
+    pub footprint: RegionFootprint,
+    /// Steepest slope (world rise per world run).
+    slope: f64,
+    surface: SurfaceBound,
+}
+
+/// Per leaf of `terrain` (its footprints from [`object_footprints`]), what it asks.
+pub fn leaf_needs(terrain: &Terrain, footprints: &[RegionFootprint]) -> Vec<LeafNeed> {
+    let (texel_w, texel_h) = terrain.world_extent(
+        1.0 / (terrain.heightmap.width - 1) as f32,
+        1.0 / (terrain.heightmap.height - 1) as f32,
+    );
+    let texel = texel_w.min(texel_h) as f64;
+    // Local-space texel spacing: slopes and curvatures are ratios, unchanged by a uniform scale.
+    let local_texel = (terrain.size.x as f64 / (terrain.heightmap.width - 1) as f64)
+        .min(terrain.size.y as f64 / (terrain.heightmap.height - 1) as f64);
+    let height_scale = terrain.height_scale.abs() as f64;
+    // Per world unit: slopes are ratios, unchanged by a uniform scale, but second derivatives
+    // scale by 1 / scale.
+    let per_world = height_scale / (local_texel * local_texel) * (local_texel / texel);
+    let grid = terrain.leaf_grid();
+    grid.regions
+        .iter()
+        .zip(footprints)
+        .map(|(leaf, &footprint)| {
+            let (lo, hi) = grid.uv_rect(leaf);
+            let seen = footprint.pixels > 0 && footprint.sigma.is_finite();
+            if !seen {
+                return LeafNeed {
+                    footprint,
+                    slope: 0.0,
+                    surface: SurfaceBound::default(),
+                };
+            }
+            let second = terrain.heightmap.max_second_differences(lo, hi);
+            LeafNeed {
+                footprint,
+                slope: terrain.heightmap.max_first_difference(lo, hi) as f64 * height_scale
+                    / local_texel,
+                surface: SurfaceBound {
+                    axis: second.axis as f64 * per_world,
+                    twist: second.twist as f64 * per_world,
+                },
+            }
+        })
+        .collect()
+}
+
+/// The level of each region of `partition` from its leaves' needs.
 pub fn region_levels(
     terrain: &Terrain,
-    footprints: &[RegionFootprint],
+    partition: &Partition,
+    needs: &[LeafNeed],
     settings: &SubdivisionSettings,
 ) -> Vec<RegionPlan> {
-    let [nx, nz] = terrain.base_cells();
-    let (cell_w, cell_h) = terrain.world_extent(1.0 / nx as f32, 1.0 / nz as f32);
+    (partition.regions.iter().enumerate())
+        .map(|(r, rect)| region_plan(terrain, partition, r as u32, rect, needs, settings))
+        .collect()
+}
+
+/// The plan of one region: per leaf the level each metric asks for at this region's cell
+/// size, the largest of them, then the caps.
+pub fn region_plan(
+    terrain: &Terrain,
+    partition: &Partition,
+    index: u32,
+    rect: &LeafRect,
+    needs: &[LeafNeed],
+    settings: &SubdivisionSettings,
+) -> RegionPlan {
+    let (lo, hi) = partition.uv_rect(rect);
+    let [cx, cz] = terrain.cells_per_region.map(|n| n as f32);
+    let (cell_w, cell_h) = terrain.world_extent((hi.x - lo.x) / cx, (hi.y - lo.y) / cz);
     let (texel_w, texel_h) = terrain.world_extent(
         1.0 / (terrain.heightmap.width - 1) as f32,
         1.0 / (terrain.heightmap.height - 1) as f32,
     );
     let (cell_w, cell_h, texel) = (cell_w as f64, cell_h as f64, texel_w.min(texel_h) as f64);
     let diagonal = cell_w.hypot(cell_h);
-    // Local-space texel spacing: slopes and curvatures are ratios, unchanged by a uniform scale.
-    let local_texel = (terrain.size.x as f64 / (terrain.heightmap.width - 1) as f64)
-        .min(terrain.size.y as f64 / (terrain.heightmap.height - 1) as f64);
-    let height_scale = terrain.height_scale.abs() as f64;
     let shrink = settings.scheme.edge_shrink();
     let heightmap_cap = levels_until(cell_w.min(cell_h) / texel, shrink);
     let pixel_error = settings.pixel_error as f64;
-    footprints
-        .iter()
-        .enumerate()
-        .map(|(r, footprint)| {
-            let RegionFootprint {
-                sigma,
-                pixels,
-                source,
-            } = *footprint;
-            let seen = pixels > 0 && sigma.is_finite();
-            let (lo, hi) = terrain.region_rect(r as u32);
-            let clamp =
-                |level: u32, cap: u32| level.clamp(settings.min_level, cap.max(settings.min_level));
-            let (edge, error) = if seen {
-                let slope = terrain.heightmap.max_first_difference(lo, hi) as f64 * height_scale
-                    / local_texel;
-                // Per world unit: slopes are ratios, unchanged by a uniform scale, but second
-                // derivatives scale by 1 / scale.
-                let per_world = height_scale / (local_texel * local_texel) * (local_texel / texel);
-                let second = terrain.heightmap.max_second_differences(lo, hi);
-                let surface = SurfaceBound {
-                    axis: second.axis as f64 * per_world,
-                    twist: second.twist as f64 * per_world,
-                };
-                let edge =
-                    levels_until(diagonal * slope.hypot(1.0) / (pixel_error * sigma), shrink);
-                let error = first_level_within(
-                    |level| surface.deviation(diagonal / shrink.powi(level as i32)),
-                    pixel_error * sigma,
-                    settings.max_level,
-                );
-                (edge, error)
-            } else {
-                (settings.min_level, settings.min_level)
-            };
-            let edge_cap = settings.max_level.min(heightmap_cap);
-            let (wanted, cap) = match settings.metric {
-                LevelMetric::Edge => (edge, edge_cap),
-                LevelMetric::Error => (error, settings.max_level),
-            };
-            let limited_by = if !seen || wanted <= cap {
-                None
-            } else if cap == settings.max_level {
-                Some(LevelLimit::MaxLevel)
-            } else {
-                Some(LevelLimit::Heightmap)
-            };
-            RegionPlan {
-                index: r as u32,
-                level: clamp(wanted, cap),
-                status: if seen {
-                    super::Visibility::Seen
-                } else {
-                    super::Visibility::Unseen
-                },
-                pixels,
-                world_per_pixel: seen.then_some(sigma),
-                source: if seen { source } else { Source::Unseen },
-                edge_level: clamp(edge, edge_cap),
-                error_level: clamp(error, settings.max_level),
-                limited_by,
-            }
-        })
-        .collect()
+    // The surface anywhere in the region: a triangle over a seen leaf may reach into its
+    // neighbours, so each leaf's pixels are held to the region's steepest slope and curvature.
+    let (slope, surface) = rect.leaf_indices(partition.leaves).fold(
+        (0.0f64, SurfaceBound::default()),
+        |(slope, surface), leaf| {
+            let need = &needs[leaf];
+            (slope.max(need.slope), surface.max(need.surface))
+        },
+    );
+    let mut footprint = RegionFootprint::UNSEEN;
+    let (mut edge, mut error) = (settings.min_level, settings.min_level);
+    for leaf in rect.leaf_indices(partition.leaves) {
+        let need = &needs[leaf];
+        footprint = footprint.merge(need.footprint);
+        let sigma = need.footprint.sigma;
+        if need.footprint.pixels == 0 || !sigma.is_finite() {
+            continue;
+        }
+        edge = edge.max(levels_until(
+            diagonal * slope.hypot(1.0) / (pixel_error * sigma),
+            shrink,
+        ));
+        error = error.max(first_level_within(
+            |level| surface.deviation(diagonal / shrink.powi(level as i32)),
+            pixel_error * sigma,
+            settings.max_level,
+        ));
+    }
+    let RegionFootprint {
+        sigma,
+        pixels,
+        source,
+    } = footprint;
+    let seen = pixels > 0 && sigma.is_finite();
+    let clamp = |level: u32, cap: u32| level.clamp(settings.min_level, cap.max(settings.min_level));
+    let edge_cap = settings.max_level.min(heightmap_cap);
+    let (wanted, cap) = match settings.metric {
+        LevelMetric::Edge => (edge, edge_cap),
+        LevelMetric::Error => (error, settings.max_level),
+    };
+    let limited_by = if !seen || wanted <= cap {
+        None
+    } else if cap == settings.max_level {
+        Some(LevelLimit::MaxLevel)
+    } else {
+        Some(LevelLimit::Heightmap)
+    };
+    RegionPlan {
+        index,
+        leaves: *rect,
+        uv_rect: [lo.x, lo.y, hi.x, hi.y],
+        level: clamp(wanted, cap),
+        status: if seen {
+            super::Visibility::Seen
+        } else {
+            super::Visibility::Unseen
+        },
+        pixels,
+        world_per_pixel: seen.then_some(sigma),
+        source: if seen { source } else { Source::Unseen },
+        edge_level: clamp(edge, edge_cap),
+        error_level: clamp(error, settings.max_level),
+        limited_by,
+    }
 }
 
 /// How far a linear interpolant strays from the displaced surface, per region (world units).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct SurfaceBound {
     /// Largest `|h_xx|`, `|h_yy|` (world units^-1).
     axis: f64,
@@ -222,6 +300,14 @@ struct SurfaceBound {
 }
 
 impl SurfaceBound {
+    /// The bound of a surface made of both parts.
+    fn max(self, other: Self) -> Self {
+        Self {
+            axis: self.axis.max(other.axis),
+            twist: self.twist.max(other.twist),
+        }
+    }
+
     /// Largest deviation of a mesh with edges of length `h` from the surface: `K h^2 / 8` for
     /// the curvature `K = axis + twist`.
     fn deviation(&self, h: f64) -> f64 {

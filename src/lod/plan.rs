@@ -1,12 +1,14 @@
 //! The plan: what lodplan decided, as written to `plan.json`.
 
-use super::levels::{object_footprints, region_levels, RegionFootprint, RegionPlan};
+use super::levels::{leaf_needs, object_footprints, region_levels, RegionFootprint, RegionPlan};
+use super::partition::choose_partition;
 use super::texture::{texture_requirements, Requirement};
 use crate::prepass::{Footprints, PrepassOutput, Source, StageTimings};
 use crate::scene::{
     Geometry, PlanSettings, ReflectionSettings, Scene, TextureSource, TextureUsage,
     TransparencySettings, UnseenPolicy,
 };
+use crate::terrain::Partition;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -144,7 +146,10 @@ pub struct ObjectPlan {
     pub source: Source,
     /// Footprints of the object: raster pixels plus traced or heuristic reflection samples.
     pub pixels: u64,
-    /// Per-region subdivision levels (terrain); empty for meshes.
+    /// The terrain's leaf grid `[along u, along v]`, which its regions tile; absent for meshes.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub leaves: Option<[u32; 2]>,
+    /// Per-region subdivision levels and rectangles (terrain); empty for meshes.
     pub regions: Vec<RegionPlan>,
     /// The documented maximum that bounded it, when one did: it comes closer than its detail
     /// can follow (a camera at or inside it, a surface crossing the near plane).
@@ -166,6 +171,43 @@ pub enum ObjectCap {
 pub struct Totals {
     pub texture_bytes: u64,
     pub reference_texture_bytes: u64,
+}
+
+impl ObjectPlan {
+    /// The regions as a partition of the leaf grid (terrains only).
+    pub fn partition(&self) -> Option<Partition> {
+        self.leaves.map(|leaves| Partition {
+            leaves,
+            regions: self.regions.iter().map(|r| r.leaves).collect(),
+        })
+    }
+
+    /// The regions' levels, in order.
+    pub fn levels(&self) -> Vec<u32> {
+        self.regions.iter().map(|r| r.level).collect()
+    }
+
+    /// Per leaf (row-major), the [`RegionPlan::leaf_level`] of the region holding it: the mesh
+    /// density at every place, comparable between plans whatever their partitions.
+    pub fn leaf_levels(&self, scheme: crate::subdiv::Scheme) -> Vec<f64> {
+        let Some(leaves) = self.leaves else {
+            return Vec::new();
+        };
+        let mut out = vec![0.0; (leaves[0] * leaves[1]) as usize];
+        for r in &self.regions {
+            let level = r.leaf_level(scheme);
+            r.leaves.leaf_indices(leaves).for_each(|i| out[i] = level);
+        }
+        out
+    }
+
+    /// The uniform level (on the leaf grid) at least as fine as every region.
+    pub fn finest_uniform_level(&self, scheme: crate::subdiv::Scheme) -> u32 {
+        (self.regions.iter())
+            .map(|r| (r.leaf_level(scheme) - 1e-9).ceil().max(0.0) as u32)
+            .max()
+            .unwrap_or(0)
+    }
 }
 
 impl Plan {
@@ -216,18 +258,36 @@ impl Requirements {
     }
 
     /// The objects' plans; `textures` (from [`Self::textures`]) tells which reached `max_size`.
-    fn objects(&self, scene: &Scene, textures: &[TexturePlan]) -> Vec<ObjectPlan> {
+    /// A terrain's regions are `partitions[o]` when given (a view's levels on the merged
+    /// plan's regions), else its own: the quadtree its leaves ask for, or its explicit grid.
+    fn objects(
+        &self,
+        scene: &Scene,
+        textures: &[TexturePlan],
+        partitions: Option<&[Option<Partition>]>,
+    ) -> Vec<ObjectPlan> {
+        let settings = &scene.plan.subdivision;
         scene
             .objects
             .iter()
             .zip(&self.objects)
-            .map(|(o, regions)| {
-                let whole = regions
+            .enumerate()
+            .map(|(index, (o, leaves))| {
+                let whole = leaves
                     .iter()
                     .fold(RegionFootprint::UNSEEN, |a, b| a.merge(*b));
-                let regions = match &o.geometry {
-                    Geometry::Terrain(t) => region_levels(t, regions, &scene.plan.subdivision),
-                    Geometry::Mesh(_) => Vec::new(),
+                let (leaf_grid, regions) = match &o.geometry {
+                    Geometry::Terrain(t) => {
+                        let needs = leaf_needs(t, leaves);
+                        let partition = match partitions.and_then(|p| p[index].clone()) {
+                            Some(given) => given,
+                            None if t.adaptive => choose_partition(t, &needs, settings),
+                            None => t.leaf_grid(),
+                        };
+                        let regions = region_levels(t, &partition, &needs, settings);
+                        (Some(partition.leaves), regions)
+                    }
+                    Geometry::Mesh(_) => (None, Vec::new()),
                 };
                 let slots = &scene.materials[o.material].slots;
                 let at_cap = if slots
@@ -248,6 +308,7 @@ impl Requirements {
                     status: visibility(whole.pixels),
                     source: whole.source,
                     pixels: whole.pixels,
+                    leaves: leaf_grid,
                     regions,
                     at_cap,
                 }
@@ -275,7 +336,8 @@ pub fn build_plan(
         .skip(1)
         .fold(views[0].clone(), |acc, v| acc.max(v));
     let textures = all.textures(scene);
-    let objects = all.objects(scene, &textures);
+    let objects = all.objects(scene, &textures, None);
+    let partitions: Vec<Option<Partition>> = objects.iter().map(ObjectPlan::partition).collect();
     let views = per_view.then(|| {
         views
             .iter()
@@ -287,7 +349,7 @@ pub fn build_plan(
             .map(|(v, camera, textures)| ViewPlan {
                 camera: camera.clone(),
                 textures: textures.iter().map(|t| [t.width, t.height]).collect(),
-                objects: (v.objects(scene, &textures).into_iter())
+                objects: (v.objects(scene, &textures, Some(&partitions)).into_iter())
                     .map(|o| ViewObject {
                         source: o.source,
                         levels: o.regions.iter().map(|r| r.level).collect(),

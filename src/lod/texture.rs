@@ -293,7 +293,8 @@ impl<'a> VisiblePixels<'a> {
     }
 
     /// Folds `step(acc, object, derivatives, source)` over every footprint that shows an
-    /// object (scene order), in parallel chunks.
+    /// object's surface (scene order; not a shadow caster's, whose texture no pixel shows), in
+    /// parallel chunks.
     fn fold<A: Send>(
         &self,
         init: impl Fn() -> A + Sync + Send,
@@ -302,6 +303,7 @@ impl<'a> VisiblePixels<'a> {
     ) -> A {
         self.view
             .par_iter()
+            .filter(|f| f.source != Source::Shadow)
             .flat_map(|f| {
                 f.ids
                     .par_chunks(CHUNK)

@@ -115,7 +115,7 @@ impl DrawList {
         let mut bounds: Vec<Vec<Option<Bounds>>> = scene
             .objects
             .iter()
-            .map(|o| vec![None; o.region_count()])
+            .map(|o| vec![None; o.leaf_count()])
             .collect();
         for v in &self.vertices {
             let p = glam::Vec3::from(v.position);

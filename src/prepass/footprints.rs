@@ -18,6 +18,9 @@ pub enum Source {
     Transparent,
     /// Seen in a mirror: traced, or given by a reflection heuristic.
     Reflection,
+    /// Casts the sun's shadow onto something a camera sees: its silhouette moves that shadow.
+    /// Plans subdivision only (a shadow shows no texture).
+    Shadow,
     /// Not seen at all (only plans report this; no footprint has it).
     #[default]
     Unseen,
@@ -41,6 +44,14 @@ impl Footprints {
             source,
             ..Self::default()
         }
+    }
+
+    /// Moves every footprint of `other` to the end of this set (same source).
+    pub fn append(&mut self, mut other: Footprints) {
+        debug_assert_eq!(self.source, other.source);
+        self.ids.append(&mut other.ids);
+        self.uv_derivatives.append(&mut other.uv_derivatives);
+        self.world_footprint.append(&mut other.world_footprint);
     }
 
     pub fn push(&mut self, ids: [u32; 2], uv_derivatives: [f32; 4], world_footprint: [f32; 2]) {

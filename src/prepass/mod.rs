@@ -1,7 +1,8 @@
 //! The rasterization prepass: draw the scene once per camera at the raster resolution (plus a
 //! guard band) and keep, per pixel, what is visible and its screen-space derivatives; opaque
 //! objects first, transparent ones in a second pass against the opaque depth; then trace or
-//! estimate what the view's mirrors show. Everything ends as [`Footprints`].
+//! estimate what the view's mirrors show, and trace which terrain shadows what it sees.
+//! Everything ends as [`Footprints`].
 
 pub mod cpu;
 mod draw;
@@ -9,6 +10,7 @@ mod footprints;
 mod frame;
 pub mod gpu;
 mod reflect;
+mod shadow;
 mod subpixel;
 mod traced;
 
@@ -24,6 +26,7 @@ use glam::Vec2;
 use gpu::{elapsed_ms, GpuPrepass};
 use reflect::{reflections, ViewRays};
 use serde::Serialize;
+use shadow::shadow_casters;
 use std::time::Instant;
 use subpixel::{subpixel_footprints, SubpixelView};
 use traced::TracedScene;
@@ -196,6 +199,9 @@ impl Backend {
             footprints.push(missed);
             let reflected = reflections(&mut traced, &frames, &footprints, &rays);
             footprints.push(reflected);
+            let (casters, shadow_rays) = shadow_casters(&mut traced, &opaque, &rays);
+            traced.stats.rays += shadow_rays;
+            footprints.push(casters);
             timings.trace_ms += elapsed_ms(start);
             views.push(footprints);
         }

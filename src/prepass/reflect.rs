@@ -36,6 +36,22 @@ pub struct ViewRays {
     pub rendered_pixel_ndc: Vec2,
 }
 
+impl ViewRays {
+    /// Normalized device coordinates of raster pixel `(x, y)`'s centre.
+    pub fn pixel_ndc(&self, x: u32, y: u32) -> Vec2 {
+        Vec2::new(
+            2.0 * (x as f32 + 0.5) / self.size[0] as f32 - 1.0,
+            1.0 - 2.0 * (y as f32 + 0.5) / self.size[1] as f32,
+        )
+    }
+
+    /// The ray from the eye through `ndc`: origin and unit direction.
+    pub fn ray_through(&self, ndc: Vec2) -> (Vec3, Vec3) {
+        let p = self.inverse_view_proj * Vec4::new(ndc.x, ndc.y, 0.0, 1.0);
+        (self.eye, (p.truncate() / p.w - self.eye).normalize())
+    }
+}
+
 /// Whether the id target's value (object index + 1, 0 for background) is a mirror.
 fn shows_a_mirror(scene: &Scene, id: u32) -> bool {
     id != 0 && scene.materials[scene.objects[id as usize - 1].material].reflective
@@ -79,9 +95,7 @@ fn traced_footprints(
     let mut all = Footprints::new(Source::Reflection);
     let mut rays = 0;
     for (part, n) in chunks {
-        all.ids.extend(part.ids);
-        all.uv_derivatives.extend(part.uv_derivatives);
-        all.world_footprint.extend(part.world_footprint);
+        all.append(part);
         rays += n;
     }
     (all, rays)
@@ -97,10 +111,7 @@ fn trace_pixel(
     max_bounces: u32,
     out: &mut Footprints,
 ) -> u64 {
-    let ndc = Vec2::new(
-        2.0 * (x as f32 + 0.5) / view.size[0] as f32 - 1.0,
-        1.0 - 2.0 * (y as f32 + 0.5) / view.size[1] as f32,
-    );
+    let ndc = view.pixel_ndc(x, y);
     let half = 0.5 * view.rendered_pixel_ndc;
     let offsets = [
         Vec2::ZERO,
@@ -109,10 +120,7 @@ fn trace_pixel(
         Vec2::new(0.0, half.y),
         Vec2::new(0.0, -half.y),
     ];
-    let mut bundle: Bundle = offsets.map(|o| {
-        let p = view.inverse_view_proj * Vec4::new(ndc.x + o.x, ndc.y + o.y, 0.0, 1.0);
-        (view.eye, (p.truncate() / p.w - view.eye).normalize())
-    });
+    let mut bundle: Bundle = offsets.map(|o| view.ray_through(ndc + o));
     let mut rays = 0;
     let mut t_min = view.near;
     let mut bounces = 0;
@@ -274,7 +282,7 @@ pub fn heuristic(
         if !(sigma.is_finite() && sigma > 0.0) {
             continue;
         }
-        for r in 0..scene.objects[o].region_count() as u32 {
+        for r in 0..scene.objects[o].leaf_count() as u32 {
             out.push_isotropic(o, r, extents[o].uv_density, sigma);
         }
     }

@@ -22,8 +22,31 @@ pub struct SceneFile {
     pub textures: Vec<TextureFile>,
     pub materials: Vec<MaterialFile>,
     pub objects: Vec<ObjectFile>,
+    /// The sun and the sky; left out, lodplan's default rig.
+    #[serde(default)]
+    pub lights: LightsFile,
     #[serde(default)]
     pub plan: PlanSettings,
+}
+
+/// The lights as written; every field defaults to lodplan's rig (`scene::DEFAULT_LIGHTING`).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightsFile {
+    /// Towards the sun (any length), world space, y up.
+    #[serde(default)]
+    pub sun_direction: Option<[f32; 3]>,
+    /// Sun irradiance, linear RGB; `[0, 0, 0]` for no sun.
+    #[serde(default)]
+    pub sun: Option<[f32; 3]>,
+    /// Uniform sky irradiance, linear RGB.
+    #[serde(default)]
+    pub ambient: Option<[f32; 3]>,
+    /// Sky radiance at the horizon and at the zenith, linear RGB (what rays that miss see).
+    #[serde(default)]
+    pub sky_horizon: Option<[f32; 3]>,
+    #[serde(default)]
+    pub sky_zenith: Option<[f32; 3]>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
@@ -208,8 +231,11 @@ pub struct TerrainSource {
     pub height_scale: f32,
     #[serde(default)]
     pub height_offset: f32,
-    /// Number of regions along x and z; each region gets its own subdivision level.
-    pub regions: [u32; 2],
+    /// An explicit grid of regions along x and z, each with its own subdivision level. Left
+    /// out, the plan chooses the regions from the prepass (a quadtree: small near the camera,
+    /// large far away).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regions: Option<[u32; 2]>,
     /// Base-mesh cells (two triangles each) per region along x and z, before subdivision.
     #[serde(default = "one_cell")]
     pub cells_per_region: [u32; 2],

@@ -6,7 +6,8 @@ use super::format::{
 use super::{
     Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
 };
-use super::{Resolution, TextureUsage, TriMesh};
+use super::{Lighting, Resolution, TextureUsage, TriMesh};
+use crate::terrain::adaptive_leaf_grid;
 use anyhow::{bail, Context, Result};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
 use std::collections::BTreeMap;
@@ -107,6 +108,7 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
         textures,
         materials,
         objects,
+        lights: Lighting::from_file(&file.lights).with_context(|| format!("{}", path.display()))?,
         plan: file.plan,
     })
 }
@@ -407,18 +409,21 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
             if !(t.height_scale.is_finite() && t.height_offset.is_finite()) {
                 bail!("terrain height_scale and height_offset must be finite");
             }
-            let max_regions = [heightmap.width - 1, heightmap.height - 1];
-            if t.regions
-                .iter()
-                .zip(max_regions)
-                .any(|(&r, m)| r == 0 || r > m)
-            {
+            let cells = [heightmap.width - 1, heightmap.height - 1];
+            if let Some(regions) = t.regions {
+                if regions.iter().zip(cells).any(|(&r, m)| r == 0 || r > m) {
+                    bail!(
+                        "terrain region grid {regions:?} must be between 1x1 and the height map's {}x{} cells ({})",
+                        cells[0],
+                        cells[1],
+                        heightmap.path.display()
+                    );
+                }
+            }
+            if t.cells_per_region.contains(&0) {
                 bail!(
-                    "terrain region grid {:?} must be between 1x1 and the height map's {}x{} cells ({})",
-                    t.regions,
-                    max_regions[0],
-                    max_regions[1],
-                    heightmap.path.display()
+                    "terrain cells_per_region {:?} must be at least 1x1",
+                    t.cells_per_region
                 );
             }
             Ok(Geometry::Terrain(Terrain {
@@ -427,7 +432,8 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
                 size,
                 height_scale: t.height_scale,
                 height_offset: t.height_offset,
-                regions: t.regions,
+                leaves: t.regions.unwrap_or_else(|| adaptive_leaf_grid(cells)),
+                adaptive: t.regions.is_none(),
                 cells_per_region: t.cells_per_region,
                 transform,
             }))

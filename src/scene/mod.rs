@@ -3,6 +3,7 @@
 mod camera;
 mod format;
 mod geometry;
+mod lights;
 mod load;
 mod mesh;
 mod watertight;
@@ -14,6 +15,7 @@ pub use format::{
     SceneFile, SubdivisionSettings, TextureUsage, TransparencySettings, UnseenPolicy, UvTransform,
 };
 pub use geometry::{interpolate, Hit, SceneGeometry, TriangleShading};
+pub use lights::{Lighting, DEFAULT_LIGHTING};
 pub use load::load_scene;
 pub use mesh::TriMesh;
 
@@ -33,6 +35,7 @@ pub struct Scene {
     pub textures: Vec<Texture>,
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,
+    pub lights: Lighting,
     pub plan: PlanSettings,
 }
 
@@ -95,10 +98,10 @@ pub struct Object {
 }
 
 impl Object {
-    /// Regions the plan has for it: a terrain's grid, one for a mesh.
-    pub fn region_count(&self) -> usize {
+    /// Cells the prepass measures footprints on: a terrain's leaves, one for a mesh.
+    pub fn leaf_count(&self) -> usize {
         match &self.geometry {
-            Geometry::Terrain(t) => (t.regions[0] * t.regions[1]) as usize,
+            Geometry::Terrain(t) => (t.leaves[0] * t.leaves[1]) as usize,
             Geometry::Mesh(_) => 1,
         }
     }

@@ -11,13 +11,13 @@
 //! `Terrain::position`, so shared vertices are one vertex: no cracks, no T-junctions. Normals
 //! are the height field's ([`Terrain::normal`]), so they too agree across borders.
 
-use super::Terrain;
+use super::{Partition, Terrain};
 use crate::scene::TriMesh;
 use crate::subdiv::{subdivide, Base, EdgeTable, Scheme, Smoothing};
 use anyhow::{bail, Result};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 
 /// A displaced terrain mesh with normals and the region of every triangle.
 #[derive(Debug, Clone)]
@@ -45,9 +45,11 @@ struct RegionMesh {
     border: Vec<[u32; 2]>,
 }
 
-/// Builds the terrain at one level per region (`levels[r]` for region `r`) of `scheme`.
+/// Builds the terrain cut by `partition`, at one level per region (`levels[r]` for
+/// `partition.regions[r]`) of `scheme`.
 pub fn build_terrain_mesh(
     terrain: &Terrain,
+    partition: &Partition,
     levels: &[u32],
     scheme: Scheme,
 ) -> Result<TerrainMesh> {
@@ -60,18 +62,20 @@ pub fn build_terrain_mesh(
         );
     }
     let border_segments = |level: u32| scheme.border_segments(level);
-    let region_count = (terrain.regions[0] * terrain.regions[1]) as usize;
-    assert_eq!(levels.len(), region_count, "one level per region");
-    let regions: Vec<RegionMesh> = (0..region_count as u32)
-        .into_par_iter()
-        .map(|r| {
-            let (p, t, corners) = terrain.base_region(r);
+    assert_eq!(
+        levels.len(),
+        partition.regions.len(),
+        "one level per region"
+    );
+    let regions: Vec<RegionMesh> = (partition.regions.par_iter().zip(levels))
+        .map(|(rect, &level)| {
+            let (p, t, corners) = terrain.base_region(partition, rect);
             let base = Base {
                 positions: &p,
                 triangles: &t,
                 sharp_corners: &corners,
             };
-            let (uv, triangles) = subdivide(scheme, &base, levels[r as usize], Smoothing::Flat)?;
+            let (uv, triangles) = subdivide(scheme, &base, level, Smoothing::Flat)?;
             let edges = EdgeTable::new(&triangles)?;
             let border = (0..edges.ends.len())
                 .filter(|&e| edges.is_boundary(e as u32))
@@ -86,26 +90,24 @@ pub fn build_terrain_mesh(
         .collect::<Result<_>>()?;
 
     let finest = border_segments(levels.iter().copied().max().unwrap_or(0));
-    let [nx, nz] = terrain.base_cells().map(|n| n as i64);
+    // The lattice every border vertex of every region lies on: a region of `w` leaves has
+    // cells of `w / C` leaves and border points at `j / segments` of a cell, and `segments`
+    // divides `finest` (both are powers of the same base), so `C * finest` units per leaf
+    // hold them all exactly.
+    let [ux, uz] = [0, 1].map(|a| {
+        (partition.leaves[a] as i64) * (terrain.cells_per_region[a] as i64) * finest as i64
+    });
     let key_of = |p: DVec3| {
         (
-            (p.x * (nx * finest) as f64).round() as i64,
-            (p.y * (nz * finest) as f64).round() as i64,
+            (p.x * ux as f64).round() as i64,
+            (p.y * uz as f64).round() as i64,
         )
     };
     let uv_of_key = |(kx, kz): (i64, i64)| {
         Vec2::new(
-            (kx as f64 / (nx * finest) as f64) as f32,
-            (kz as f64 / (nz * finest) as f64) as f32,
+            (kx as f64 / ux as f64) as f32,
+            (kz as f64 / uz as f64) as f32,
         )
-    };
-    // The region containing a point given in doubled key units (so that half a key unit, a
-    // point just off a grid line, is representable).
-    let [rx, rz] = terrain.regions.map(|n| n as i64);
-    let [cx2, cz2] = terrain.cells_per_region.map(|n| 2 * n as i64 * finest);
-    let region_at_doubled = |(kx, kz): (i64, i64)| -> Option<usize> {
-        let (i, j) = (kx.div_euclid(cx2), kz.div_euclid(cz2));
-        ((0..rx).contains(&i) && (0..rz).contains(&j)).then(|| (j * rx + i) as usize)
     };
 
     let mut uvs: Vec<Vec2> = Vec::new();
@@ -113,7 +115,7 @@ pub fn build_terrain_mesh(
     let mut triangles = Vec::new();
     let mut triangle_region = Vec::new();
     // Pass 1, weld: border vertices by key, interior vertices are their region's alone. All
-    // regions first, so that a region can find its finer neighbours' border vertices.
+    // regions first, so that a region can find its neighbours' border vertices.
     let globals: Vec<Vec<u32>> = regions
         .iter()
         .map(|region| {
@@ -141,35 +143,21 @@ pub fn build_terrain_mesh(
                 .collect()
         })
         .collect();
+    let lines = BorderLines::new(welded.keys().copied());
     // Pass 2, stitch and emit.
     for (r, region) in regions.iter().enumerate() {
         let global = &globals[r];
-        // Per border segment of this region, the keys of its points: its ends, and the finer
-        // neighbour's border vertices between them.
-        let own = border_segments(levels[r]);
-        let mut segment_points: HashMap<[u32; 2], Vec<(i64, i64)>> = HashMap::new();
-        for &[a, b] in &region.border {
-            let (ka, kb) = (key_of(region.uv[a as usize]), key_of(region.uv[b as usize]));
-            let mid = (ka.0 + kb.0, ka.1 + kb.1);
-            let across = if ka.0 == kb.0 { (1, 0) } else { (0, 1) };
-            let neighbour = [1i64, -1]
-                .into_iter()
-                .filter_map(|s| region_at_doubled((mid.0 + s * across.0, mid.1 + s * across.1)))
-                .find(|&n| n != r);
-            let pieces = match neighbour {
-                Some(n) if border_segments(levels[n]) > own => border_segments(levels[n]) / own,
-                _ => 1,
-            };
-            let points = (0..pieces)
-                .map(|i| {
-                    (
-                        ka.0 + (kb.0 - ka.0) * i / pieces,
-                        ka.1 + (kb.1 - ka.1) * i / pieces,
-                    )
-                })
-                .collect();
-            segment_points.insert([a, b], points);
-        }
+        // Per border segment of this region, the keys of its points: its start, then every
+        // other region's border vertex on it (a finer neighbour's, a smaller neighbour's
+        // corner), in order.
+        let segment_points: HashMap<[u32; 2], Vec<(i64, i64)>> = region
+            .border
+            .iter()
+            .map(|&[a, b]| {
+                let (ka, kb) = (key_of(region.uv[a as usize]), key_of(region.uv[b as usize]));
+                ([a, b], lines.points_from(ka, kb))
+            })
+            .collect();
         for tri in &region.triangles {
             // The triangle's outline, corner by corner, with inserted border points.
             let mut outline = Vec::with_capacity(3);
@@ -230,4 +218,48 @@ pub fn build_terrain_mesh(
         normals,
         triangle_region,
     })
+}
+
+/// Every welded border vertex, by the grid line it lies on: for finding the points that other
+/// regions put on a border segment.
+struct BorderLines {
+    /// Per `kz`, the `kx` of the vertices on that line of constant v.
+    along_u: HashMap<i64, BTreeSet<i64>>,
+    /// Per `kx`, the `kz` of the vertices on that line of constant u.
+    along_v: HashMap<i64, BTreeSet<i64>>,
+}
+
+impl BorderLines {
+    fn new(keys: impl Iterator<Item = (i64, i64)>) -> Self {
+        let mut lines = Self {
+            along_u: HashMap::new(),
+            along_v: HashMap::new(),
+        };
+        for (kx, kz) in keys {
+            lines.along_u.entry(kz).or_default().insert(kx);
+            lines.along_v.entry(kx).or_default().insert(kz);
+        }
+        lines
+    }
+
+    /// The points of the segment from `a` to `b` (on a line of constant u or v): `a`, then every
+    /// border vertex strictly between them, in order from `a`; `b` is the next segment's.
+    fn points_from(&self, a: (i64, i64), b: (i64, i64)) -> Vec<(i64, i64)> {
+        let (line, at, from, to, point): (_, _, _, _, fn(i64, i64) -> (i64, i64)) = if a.1 == b.1 {
+            (&self.along_u, a.1, a.0, b.0, |along, at| (along, at))
+        } else {
+            debug_assert_eq!(a.0, b.0, "region borders run along u or v");
+            (&self.along_v, a.0, a.1, b.1, |along, at| (at, along))
+        };
+        let mut points = vec![a];
+        if let Some(set) = line.get(&at) {
+            let inner = set.range(from.min(to) + 1..from.max(to));
+            if from < to {
+                points.extend(inner.map(|&k| point(k, at)));
+            } else {
+                points.extend(inner.rev().map(|&k| point(k, at)));
+            }
+        }
+        points
+    }
 }

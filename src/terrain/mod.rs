@@ -3,14 +3,16 @@
 
 mod build;
 mod heightmap;
+mod partition;
 
 pub use build::{build_terrain_mesh, estimate_triangles, TerrainMesh};
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
+pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 
 use crate::scene::TriMesh;
 use glam::{DVec3, Mat4, Vec2, Vec3};
 
-/// A terrain object: height map, extent, and the region grid whose cells get their own levels.
+/// A terrain object: height map, extent, and the leaf grid its regions are made of.
 #[derive(Debug, Clone)]
 pub struct Terrain {
     pub heightmap: HeightMap,
@@ -19,9 +21,12 @@ pub struct Terrain {
     pub size: Vec2,
     pub height_scale: f32,
     pub height_offset: f32,
-    /// Regions along u and v; each gets its own subdivision level.
-    pub regions: [u32; 2],
-    /// Base-mesh cells (two triangles each) per region along u and v.
+    /// Leaves along u and v: the grid the prepass measures footprints on.
+    pub leaves: [u32; 2],
+    /// The plan chooses the regions (a quadtree over the leaves); otherwise every leaf is a
+    /// region (the scene's explicit `regions`).
+    pub adaptive: bool,
+    /// Base-mesh cells (two triangles each) per region along u and v, whatever its size.
     pub cells_per_region: [u32; 2],
     pub transform: Mat4,
 }
@@ -32,11 +37,17 @@ pub struct Terrain {
 pub const MAX_PROXY_CELLS: u32 = 256;
 
 impl Terrain {
-    /// Region index (row-major, x fastest) of the point at (u, v).
-    pub fn region_of(&self, uv: Vec2) -> u32 {
-        let rx = ((uv.x * self.regions[0] as f32) as u32).min(self.regions[0] - 1);
-        let rz = ((uv.y * self.regions[1] as f32) as u32).min(self.regions[1] - 1);
-        rz * self.regions[0] + rx
+    /// Leaf index (row-major, x fastest) of the point at (u, v).
+    pub fn leaf_of(&self, uv: Vec2) -> u32 {
+        let [nx, nz] = self.leaves;
+        let x = ((uv.x * nx as f32) as u32).min(nx - 1);
+        let z = ((uv.y * nz as f32) as u32).min(nz - 1);
+        z * nx + x
+    }
+
+    /// Every leaf its own region: the explicit grid's partition, and uniform subdivision's.
+    pub fn leaf_grid(&self) -> Partition {
+        Partition::leaf_grid(self.leaves)
     }
 
     /// World position of the displaced surface at (u, v): the one function every vertex goes
@@ -97,16 +108,6 @@ impl Terrain {
         texels
     }
 
-    /// The (u, v) rectangle of region `r`.
-    pub fn region_rect(&self, r: u32) -> (Vec2, Vec2) {
-        let [nx, nz] = self.regions;
-        let (i, j) = (r % nx, r / nx);
-        (
-            Vec2::new(i as f32 / nx as f32, j as f32 / nz as f32),
-            Vec2::new((i + 1) as f32 / nx as f32, (j + 1) as f32 / nz as f32),
-        )
-    }
-
     /// World length of a step of `du` along u, and of `dv` along v (ignoring height).
     pub fn world_extent(&self, du: f32, dv: f32) -> (f32, f32) {
         let along = |v: Vec3| self.transform.transform_vector3(v).length();
@@ -116,27 +117,26 @@ impl Terrain {
         )
     }
 
-    /// Base-mesh cells along u and v over the whole terrain.
-    pub fn base_cells(&self) -> [u32; 2] {
-        [
-            self.regions[0] * self.cells_per_region[0],
-            self.regions[1] * self.cells_per_region[1],
-        ]
-    }
-
-    /// Region `r`'s part of the base mesh in the flat (u, v, 0) domain: a grid of
-    /// `cells_per_region` cells, split along the same diagonal as [`Terrain::proxy_mesh`], and
-    /// the indices of its four corners (which subdivision must not move).
-    pub fn base_region(&self, r: u32) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<u32>) {
+    /// Region `rect`'s part of the base mesh in the flat (u, v, 0) domain: a grid of
+    /// `cells_per_region` cells over the rectangle, split along the same diagonal as
+    /// [`Terrain::proxy_mesh`], and the indices of its four corners (which subdivision must
+    /// not move).
+    pub fn base_region(
+        &self,
+        partition: &Partition,
+        rect: &LeafRect,
+    ) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<u32>) {
         let [cx, cz] = self.cells_per_region;
-        let [nx, nz] = self.base_cells();
-        let (i0, j0) = ((r % self.regions[0]) * cx, (r / self.regions[0]) * cz);
+        let [nx, nz] = partition.leaves.map(u64::from);
+        let [w, h] = rect.size().map(u64::from);
+        // In units of 1 / cells_per_region leaves, integers until the one division.
+        let (cx64, cz64) = (u64::from(cx), u64::from(cz));
         let mut positions = Vec::new();
-        for j in 0..=cz {
-            for i in 0..=cx {
+        for j in 0..=u64::from(cz) {
+            for i in 0..=cx64 {
                 positions.push(DVec3::new(
-                    (i0 + i) as f64 / nx as f64,
-                    (j0 + j) as f64 / nz as f64,
+                    (u64::from(rect.x0) * cx64 + w * i) as f64 / (nx * cx64) as f64,
+                    (u64::from(rect.z0) * cz64 + h * j) as f64 / (nz * cz64) as f64,
                     0.0,
                 ));
             }
@@ -146,15 +146,15 @@ impl Terrain {
     }
 
     /// A displaced grid at the height map's resolution (capped by [`MAX_PROXY_CELLS`], and a
-    /// whole number of cells per region so no cell straddles two regions), UVs over [0, 1]^2,
-    /// with the region of each triangle.
+    /// whole number of cells per leaf so no cell straddles two leaves), UVs over [0, 1]^2,
+    /// with the leaf of each triangle.
     pub fn proxy_mesh(&self) -> (TriMesh, Vec<u32>) {
-        let cells = |texels: u32, regions: u32| {
+        let cells = |texels: u32, leaves: u32| {
             let wanted = (texels - 1).min(MAX_PROXY_CELLS);
-            regions * (wanted / regions).max(1)
+            leaves * (wanted / leaves).max(1)
         };
-        let cells_x = cells(self.heightmap.width, self.regions[0]);
-        let cells_z = cells(self.heightmap.height, self.regions[1]);
+        let cells_x = cells(self.heightmap.width, self.leaves[0]);
+        let cells_z = cells(self.heightmap.height, self.leaves[1]);
         let mut positions = Vec::new();
         let mut uvs = Vec::new();
         for j in 0..=cells_z {
@@ -169,7 +169,7 @@ impl Terrain {
             .iter()
             .map(|t| {
                 let [a, b, c] = t.map(|v| uvs[v as usize]);
-                self.region_of((a + b + c) / 3.0)
+                self.leaf_of((a + b + c) / 3.0)
             })
             .collect();
         let mesh = TriMesh {

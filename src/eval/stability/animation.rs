@@ -23,7 +23,7 @@ pub struct AnimationSweep {
     pub frames: Vec<AnimationFrame>,
     pub union_texture_bytes: u64,
     pub union_terrain_triangles: u64,
-    /// Region-level changes between consecutive frames, summed over regions.
+    /// Leaves whose mesh density changed between consecutive frames, summed over frames.
     pub level_changes: u64,
     /// Texture-size changes between consecutive frames, summed over textures.
     pub texture_changes: u64,
@@ -72,10 +72,11 @@ pub(super) fn animation(
     let triangles = |p: &Plan| -> u64 {
         (scene.objects.iter().zip(&p.objects))
             .map(|(o, op)| match &o.geometry {
-                Geometry::Terrain(t) => {
-                    let levels: Vec<u32> = op.regions.iter().map(|r| r.level).collect();
-                    crate::terrain::estimate_triangles(t, &levels, scene.plan.subdivision.scheme)
-                }
+                Geometry::Terrain(t) => crate::terrain::estimate_triangles(
+                    t,
+                    &op.levels(),
+                    scene.plan.subdivision.scheme,
+                ),
                 Geometry::Mesh(_) => 0,
             })
             .sum()
@@ -91,9 +92,10 @@ pub(super) fn animation(
             .as_ref()
             .map_or_else(PlanDistance::default, |q| PlanDistance::between(q, &p));
         if let Some(q) = &previous {
+            let scheme = scene.plan.subdivision.scheme;
             level_changes += (q.objects.iter().zip(&p.objects))
-                .flat_map(|(a, b)| a.regions.iter().zip(&b.regions))
-                .filter(|(r, s)| r.level != s.level)
+                .flat_map(|(a, b)| a.leaf_levels(scheme).into_iter().zip(b.leaf_levels(scheme)))
+                .filter(|(r, s)| r != s)
                 .count() as u64;
             for (t, u) in q.textures.iter().zip(&p.textures) {
                 texture_changes += u64::from((t.width, t.height) != (u.width, u.height));

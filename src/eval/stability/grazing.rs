@@ -75,6 +75,7 @@ fn single_object_scene(
             material: 0,
             geometry,
         }],
+        lights: like.lights,
         plan: PlanSettings {
             guard_band: 0.0,
             ..like.plan.clone()
@@ -141,7 +142,8 @@ pub(super) fn grazing(
             size: Vec2::splat(4.0),
             height_scale: 1.0,
             height_offset: 0.0,
-            regions: [1, 1],
+            leaves: [1, 1],
+            adaptive: false,
             cells_per_region: [1, 1],
             transform: Mat4::IDENTITY,
         };

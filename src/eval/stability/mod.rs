@@ -61,19 +61,20 @@ impl Default for StabilitySettings {
 /// How far one plan is from another.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanDistance {
-    /// Largest difference of a region's level.
-    pub levels: u32,
+    /// Largest difference of the mesh density at any place, in levels
+    /// ([`crate::lod::ObjectPlan::leaf_levels`]: plans with different partitions compare).
+    pub levels: f64,
     /// Largest `|log2|` of a texture's width or height ratio.
     pub octaves: f64,
 }
 
 impl PlanDistance {
     pub fn between(a: &Plan, b: &Plan) -> Self {
+        let scheme = a.prepass.subdivision.scheme;
         let levels = (a.objects.iter().zip(&b.objects))
-            .flat_map(|(x, y)| x.regions.iter().zip(&y.regions))
-            .map(|(r, s)| r.level.abs_diff(s.level))
-            .max()
-            .unwrap_or(0);
+            .flat_map(|(x, y)| x.leaf_levels(scheme).into_iter().zip(y.leaf_levels(scheme)))
+            .map(|(r, s)| (r - s).abs())
+            .fold(0.0, f64::max);
         let octaves = (a.textures.iter().zip(&b.textures))
             .flat_map(|(t, u)| [(t.width, u.width), (t.height, u.height)])
             .map(|(x, y)| (y as f64 / x as f64).log2().abs())
@@ -82,7 +83,7 @@ impl PlanDistance {
     }
 
     pub fn within_one(&self) -> bool {
-        self.levels <= 1 && self.octaves <= 1.0 + 1e-9
+        self.levels <= 1.0 + 1e-9 && self.octaves <= 1.0 + 1e-9
     }
 }
 
