@@ -6,8 +6,8 @@
 
 Loads every terrain of BAKE_DIR/manifest.json (the planned OBJ, or the uniform reference one
 with --mesh uniform) with its normal map wired as Cycles expects an object-space map, and renders
-it from the scene's first camera under one sun (lodplan's renderer's sun direction), direct light
-only, a fixed seed and a black world: the same inputs give the same image, so two meshes differ
+it from the scene's first camera under one sun (the scene's `lights.sun_direction`, or lodplan's
+default; none when `lights.sun` is black), direct light only, a fixed seed and a black world: the same inputs give the same image, so two meshes differ
 only by their geometry. Only the terrains are rendered: the referee judges the baked terrain.
 
 Axes: lodplan (and the OBJ) are y-up; Blender is z-up. The OBJ is imported without axis
@@ -25,7 +25,7 @@ import sys
 import bpy
 from mathutils import Matrix, Vector
 
-# Towards the sun, lodplan's `LIGHTING.sun_direction` (y-up).
+# Towards the sun when the scene names none: lodplan's `DEFAULT_LIGHTING.sun_direction` (y-up).
 SUN_DIRECTION = (-0.4082483, 0.8164966, 0.4082483)
 SUN_STRENGTH = 3.0
 ALBEDO = 0.6
@@ -135,12 +135,14 @@ def main():
     )
     scene.camera = camera
 
-    sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", type="SUN"))
-    scene.collection.objects.link(sun)
-    sun.data.energy = SUN_STRENGTH
-    sun.data.angle = 0.0
-    towards = to_blender(SUN_DIRECTION)
-    look_at(sun, Vector((0.0, 0.0, 0.0)), -towards, Vector((0.0, 1.0, 0.0)))
+    lights = scene_file.get("lights") or {}
+    if max(lights.get("sun", [1.0])) > 0.0:
+        sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", type="SUN"))
+        scene.collection.objects.link(sun)
+        sun.data.energy = SUN_STRENGTH
+        sun.data.angle = 0.0
+        towards = to_blender(lights.get("sun_direction", SUN_DIRECTION)).normalized()
+        look_at(sun, Vector((0.0, 0.0, 0.0)), -towards, Vector((0.0, 1.0, 0.0)))
 
     world = bpy.data.worlds.new("world")
     world.use_nodes = True

@@ -1,8 +1,8 @@
 //! Blender Cycles as the outside referee of terrain geometry: the ground-level fixture (a real
-//! DEM seen from the plain below Everest) is baked by lodplan, and the plan, a uniform level with
-//! at least as many triangles, and a converged uniform reference are rendered in Cycles with the
-//! same normal map (`scripts/cycles_render.py`); the plan must be at least as close to the
-//! reference as that uniform level. Skipped without `blender` unless `LODPLAN_REQUIRE_CYCLES`
+//! DEM seen from the plain below Everest) is baked by lodplan, and the default plan, the two
+//! uniform levels around four times its triangles, and a converged uniform reference are
+//! rendered in Cycles with the same normal map (`scripts/cycles_render.py`); uniform with four
+//! times the plan's geometry (log-log between those levels) must be no closer to the reference. Skipped without `blender` unless `LODPLAN_REQUIRE_CYCLES`
 //! is set (`scripts/test` installs Blender as root and sets it).
 
 mod common;
@@ -52,8 +52,17 @@ fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> 
     image::open(out).unwrap().to_rgb8()
 }
 
+/// Uniform subdivision at `level` baked into `out` (the manifest's `uniform` mesh); its
+/// triangle count.
+fn bake_uniform(scene: &Path, out: &Path, level: u64) -> u64 {
+    assert_success(&bake_cpu(scene, out, &["--uniform", &level.to_string()]));
+    manifest(out)["objects"][0]["uniform"]["triangles"]
+        .as_u64()
+        .unwrap()
+}
+
 #[test]
-fn in_cycles_the_plan_is_at_least_as_close_to_the_reference_as_uniform_with_as_much_geometry() {
+fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
     let Some(blender) = blender() else { return };
     let dir = SceneDir::new();
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures");
@@ -69,62 +78,28 @@ fn in_cycles_the_plan_is_at_least_as_close_to_the_reference_as_uniform_with_as_m
         .into();
     let scene_path = dir.write_scene(&scene);
 
-    // The plan, with the uniform reference one level above its finest region.
+    // The default plan (its own regions), and the reference: uniform one level above the
+    // finest region (the manifest's `uniform` level is the first as fine as every region).
     let planned = dir.path("planned");
     assert_success(&bake_cpu(&scene_path, &planned, &[]));
     let m = manifest(&planned);
     let object = &m["objects"][0];
-    let finest = object["regions"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["level"].as_u64().unwrap())
-        .max()
-        .unwrap();
+    let finest = object["uniform"]["level"].as_u64().unwrap();
     let plan_triangles = object["triangles"].as_u64().unwrap();
     let reference = dir.path("reference");
-    let reference_level = (finest + 1).to_string();
-    assert_success(&bake_cpu(
-        &scene_path,
-        &reference,
-        &["--uniform", &reference_level],
-    ));
-    // The cheapest uniform level with at least the plan's triangles (96 base triangles).
-    let level = (0..=finest)
-        .find(|&l| 96 * 3u64.pow(l as u32) >= plan_triangles)
-        .unwrap();
-    let uniform = dir.path("uniform");
-    assert_success(&bake_cpu(
-        &scene_path,
-        &uniform,
-        &["--uniform", &level.to_string()],
-    ));
-    let uniform_triangles = manifest(&uniform)["objects"][0]["uniform"]["triangles"]
-        .as_u64()
-        .unwrap();
-    assert!(uniform_triangles >= plan_triangles);
+    bake_uniform(&scene_path, &reference, finest + 1);
+    // The two uniform levels around four times the plan's triangles.
+    let base = bake_uniform(&scene_path, &dir.path("uniform-0"), 0);
+    let below = (0..finest)
+        .take_while(|&l| base * 3u64.pow(l as u32) <= 4 * plan_triangles)
+        .last()
+        .unwrap_or(0);
+    let levels = [below, below + 1];
 
-    let reference_image = cycles(
-        &blender,
-        &scene_path,
-        &reference,
-        "uniform",
-        &dir.path("ref.png"),
-    );
-    let plan_image = cycles(
-        &blender,
-        &scene_path,
-        &planned,
-        "planned",
-        &dir.path("plan.png"),
-    );
-    let uniform_image = cycles(
-        &blender,
-        &scene_path,
-        &uniform,
-        "uniform",
-        &dir.path("uni.png"),
-    );
+    let render = |bake: &Path, mesh: &str, name: &str| {
+        cycles(&blender, &scene_path, bake, mesh, &dir.path(name))
+    };
+    let reference_image = render(&reference, "uniform", "ref.png");
     let lit = reference_image
         .pixels()
         .filter(|p| p.0.iter().any(|&c| c > 0))
@@ -133,15 +108,35 @@ fn in_cycles_the_plan_is_at_least_as_close_to_the_reference_as_uniform_with_as_m
         lit > reference_image.pixels().len() / 4,
         "Cycles rendered the terrain ({lit} lit pixels)"
     );
-    let plan_mse = lodplan::eval::mse(&reference_image, &plan_image);
-    let uniform_mse = lodplan::eval::mse(&reference_image, &uniform_image);
+    let plan_mse = lodplan::eval::mse(&reference_image, &render(&planned, "planned", "plan.png"));
+    let uniform: Vec<(f64, f64)> = levels
+        .iter()
+        .map(|&level| {
+            let bake = dir.path(&format!("uniform-{level}"));
+            let triangles = bake_uniform(&scene_path, &bake, level);
+            let image = render(&bake, "uniform", &format!("uniform-{level}.png"));
+            (
+                triangles as f64,
+                lodplan::eval::mse(&reference_image, &image),
+            )
+        })
+        .collect();
+    // Uniform's error at four times the plan's triangles, log-log between the two levels.
+    let [(t0, e0), (t1, e1)] = [uniform[0], uniform[1]];
+    let at = (4.0 * plan_triangles as f64).ln();
+    let w = ((at - t0.ln()) / (t1.ln() - t0.ln())).clamp(0.0, 1.0);
+    let uniform_at_4x = (e0.max(1e-9).ln() * (1.0 - w) + e1.max(1e-9).ln() * w).exp();
     eprintln!(
-        "Cycles MSE against uniform {reference_level}: plan {plan_mse:.3} ({plan_triangles} triangles), \
-         uniform {level} {uniform_mse:.3} ({uniform_triangles} triangles)"
+        "Cycles MSE against uniform {}: plan {plan_mse:.3} ({plan_triangles} triangles); \
+         uniform {} {e0:.3} ({t0} triangles), uniform {} {e1:.3} ({t1}); uniform at 4x the \
+         plan's triangles: {uniform_at_4x:.3}",
+        finest + 1,
+        levels[0],
+        levels[1]
     );
     assert!(
-        plan_mse <= uniform_mse,
-        "plan MSE {plan_mse} ({plan_triangles} triangles) > uniform level {level}'s {uniform_mse} \
-         ({uniform_triangles} triangles)"
+        plan_mse <= uniform_at_4x,
+        "plan MSE {plan_mse:.3} ({plan_triangles} triangles) > uniform's {uniform_at_4x:.3} at \
+         four times as many triangles"
     );
 }

@@ -8,7 +8,7 @@ use crate::scene::{
     Geometry, PlanSettings, ReflectionSettings, Scene, TextureSource, TextureUsage,
     TransparencySettings, UnseenPolicy,
 };
-use crate::terrain::Partition;
+use crate::terrain::{Partition, Regions};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -259,7 +259,7 @@ impl Requirements {
 
     /// The objects' plans; `textures` (from [`Self::textures`]) tells which reached `max_size`.
     /// A terrain's regions are `partitions[o]` when given (a view's levels on the merged
-    /// plan's regions), else its own: the quadtree its leaves ask for, or its explicit grid.
+    /// plan's regions), else its own: the quadtree its leaves ask for, or the given ones.
     fn objects(
         &self,
         scene: &Scene,
@@ -279,11 +279,12 @@ impl Requirements {
                 let (leaf_grid, regions) = match &o.geometry {
                     Geometry::Terrain(t) => {
                         let needs = leaf_needs(t, leaves);
-                        let partition = match partitions.and_then(|p| p[index].clone()) {
-                            Some(given) => given,
-                            None if t.adaptive => choose_partition(t, &needs, settings),
-                            None => t.leaf_grid(),
-                        };
+                        let partition =
+                            match (partitions.and_then(|p| p[index].clone()), &t.regions) {
+                                (Some(merged), _) => merged,
+                                (None, Regions::Given(given)) => given.clone(),
+                                (None, Regions::Quadtree) => choose_partition(t, &needs, settings),
+                            };
                         let regions = region_levels(t, &partition, &needs, settings);
                         (Some(partition.leaves), regions)
                     }

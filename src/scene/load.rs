@@ -7,7 +7,7 @@ use super::{
     Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
 };
 use super::{Lighting, Resolution, TextureUsage, TriMesh};
-use crate::terrain::adaptive_leaf_grid;
+use crate::terrain::{adaptive_leaf_grid, Partition, Regions};
 use anyhow::{bail, Context, Result};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
 use std::collections::BTreeMap;
@@ -433,7 +433,10 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
                 height_scale: t.height_scale,
                 height_offset: t.height_offset,
                 leaves: t.regions.unwrap_or_else(|| adaptive_leaf_grid(cells)),
-                adaptive: t.regions.is_none(),
+                regions: match t.regions {
+                    Some(grid) => Regions::Given(Partition::leaf_grid(grid)),
+                    None => Regions::Quadtree,
+                },
                 cells_per_region: t.cells_per_region,
                 transform,
             }))

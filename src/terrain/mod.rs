@@ -23,12 +23,21 @@ pub struct Terrain {
     pub height_offset: f32,
     /// Leaves along u and v: the grid the prepass measures footprints on.
     pub leaves: [u32; 2],
-    /// The plan chooses the regions (a quadtree over the leaves); otherwise every leaf is a
-    /// region (the scene's explicit `regions`).
-    pub adaptive: bool,
+    /// How the plan cuts the leaves into regions.
+    pub regions: Regions,
     /// Base-mesh cells (two triangles each) per region along u and v, whatever its size.
     pub cells_per_region: [u32; 2],
     pub transform: Mat4,
+}
+
+/// Who decides a terrain's regions.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Regions {
+    /// The plan, from the prepass: a quadtree over the leaves (`lod::choose_partition`).
+    Quadtree,
+    /// The caller: the scene's explicit `regions` grid (every leaf a region), or any partition
+    /// of the leaf grid given through the library.
+    Given(Partition),
 }
 
 /// The densest proxy grid the prepass draws for a terrain, per axis. The prepass measures

@@ -143,7 +143,7 @@ pub(super) fn grazing(
             height_scale: 1.0,
             height_offset: 0.0,
             leaves: [1, 1],
-            adaptive: false,
+            regions: crate::terrain::Regions::Given(crate::terrain::Partition::leaf_grid([1, 1])),
             cells_per_region: [1, 1],
             transform: Mat4::IDENTITY,
         };
