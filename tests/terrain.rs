@@ -426,6 +426,19 @@ fn region_grid_larger_than_the_height_map_is_refused() {
 }
 
 #[test]
+fn empty_base_cells_are_refused() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 9, |_, _| 0.0);
+    let mut scene = terrain_scene(64.0, [2, 2], top_down(50.0));
+    scene["objects"][0]["terrain"]["cells_per_region"] = json!([0, 1]);
+    let err = format!("{:#}", load_scene(&dir.write_scene(&scene)).unwrap_err());
+    assert!(
+        err.contains("cells_per_region") && err.contains("[0, 1]") && err.contains("scene.json"),
+        "{err}"
+    );
+}
+
+#[test]
 fn two_cameras_give_the_region_wise_maximum() {
     let dir = SceneDir::new();
     write_exr(&dir.path("h.exr"), 513, |u, v| {

@@ -86,6 +86,7 @@ fn source_name(source: Source) -> &'static str {
         Source::Transparent => "through glass",
         Source::Reflection => "in a mirror",
         Source::Shadow => "in the shadow it casts",
+        Source::Hidden => "hidden behind nearer ground",
         Source::Unseen => "unseen",
     }
 }

@@ -282,7 +282,14 @@ impl Requirements {
                         let partition =
                             match (partitions.and_then(|p| p[index].clone()), &t.regions) {
                                 (Some(merged), _) => merged,
-                                (None, Regions::Given(given)) => given.clone(),
+                                (None, Regions::Given(given)) => {
+                                    assert_eq!(
+                                        given.leaves, t.leaves,
+                                        "terrain {:?}: given regions must tile its leaf grid",
+                                        o.name
+                                    );
+                                    given.clone()
+                                }
                                 (None, Regions::Quadtree) => choose_partition(t, &needs, settings),
                             };
                         let regions = region_levels(t, &partition, &needs, settings);

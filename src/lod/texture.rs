@@ -293,8 +293,8 @@ impl<'a> VisiblePixels<'a> {
     }
 
     /// Folds `step(acc, object, derivatives, source)` over every footprint that shows an
-    /// object's surface (scene order; not a shadow caster's, whose texture no pixel shows), in
-    /// parallel chunks.
+    /// object's surface (scene order; not a shadow caster's or hidden ground's, whose texture
+    /// no pixel shows), in parallel chunks.
     fn fold<A: Send>(
         &self,
         init: impl Fn() -> A + Sync + Send,
@@ -303,7 +303,7 @@ impl<'a> VisiblePixels<'a> {
     ) -> A {
         self.view
             .par_iter()
-            .filter(|f| f.source != Source::Shadow)
+            .filter(|f| f.source.shows_surface())
             .flat_map(|f| {
                 f.ids
                     .par_chunks(CHUNK)

@@ -21,9 +21,22 @@ pub enum Source {
     /// Casts the sun's shadow onto something a camera sees: its silhouette moves that shadow.
     /// Plans subdivision only (a shadow shows no texture).
     Shadow,
+    /// Terrain in the view that nearer ground covers: planned as if seen, because a coarser
+    /// mesh would rise into view. Plans subdivision only.
+    Hidden,
     /// Not seen at all (only plans report this; no footprint has it).
     #[default]
     Unseen,
+}
+
+impl Source {
+    /// Whether a pixel of this source shows the surface itself (and so its textures).
+    pub fn shows_surface(self) -> bool {
+        matches!(
+            self,
+            Source::Direct | Source::Transparent | Source::Reflection
+        )
+    }
 }
 
 /// Footprints of one source, as parallel arrays (the layout the prepass targets read back in).

@@ -80,6 +80,13 @@ pub fn subpixel_footprints(
 /// The nearest depth of the box when it lies wholly in front of the eye, overlaps the frame,
 /// and spans less than [`THIN_PIXELS`] along x or y; `None` otherwise.
 fn thin_in_view(lo: Vec3, hi: Vec3, view: &SubpixelView) -> Option<f32> {
+    let (nearest, extent) = in_view(lo, hi, view)?;
+    (extent.x < THIN_PIXELS || extent.y < THIN_PIXELS).then_some(nearest)
+}
+
+/// The nearest depth and the screen extent (raster pixels) of the box when it lies wholly in
+/// front of the eye and overlaps the frame; `None` otherwise.
+pub(super) fn in_view(lo: Vec3, hi: Vec3, view: &SubpixelView) -> Option<(f32, glam::Vec2)> {
     let mut screen_lo = glam::Vec2::INFINITY;
     let mut screen_hi = glam::Vec2::NEG_INFINITY;
     let mut nearest = f32::INFINITY;
@@ -91,7 +98,7 @@ fn thin_in_view(lo: Vec3, hi: Vec3, view: &SubpixelView) -> Option<f32> {
         );
         let clip = view.view_proj * Vec4::from((corner, 1.0));
         if !(clip.w > 0.0 && clip.z >= 0.0) {
-            return None; // crosses the near plane or lies behind the eye: not sub-pixel
+            return None; // crosses the near plane or lies behind the eye
         }
         let px = clip_to_pixels(clip, view.size);
         screen_lo = screen_lo.min(px);
@@ -100,7 +107,5 @@ fn thin_in_view(lo: Vec3, hi: Vec3, view: &SubpixelView) -> Option<f32> {
     }
     let [w, h] = view.size.map(|n| n as f32);
     let overlaps = screen_hi.x >= 0.0 && screen_hi.y >= 0.0 && screen_lo.x <= w && screen_lo.y <= h;
-    let extent = screen_hi - screen_lo;
-    let thin = extent.x < THIN_PIXELS || extent.y < THIN_PIXELS;
-    (overlaps && thin && nearest.is_finite()).then_some(nearest)
+    (overlaps && nearest.is_finite()).then_some((nearest, screen_hi - screen_lo))
 }

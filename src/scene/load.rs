@@ -108,7 +108,7 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
         textures,
         materials,
         objects,
-        lights: Lighting::from_file(&file.lights).with_context(|| format!("{}", path.display()))?,
+        lights: Lighting::from_file(&file.lights)?,
         plan: file.plan,
     })
 }

@@ -94,9 +94,8 @@ pub fn build_terrain_mesh(
     // cells of `w / C` leaves and border points at `j / segments` of a cell, and `segments`
     // divides `finest` (both are powers of the same base), so `C * finest` units per leaf
     // hold them all exactly.
-    let [ux, uz] = [0, 1].map(|a| {
-        (partition.leaves[a] as i64) * (terrain.cells_per_region[a] as i64) * finest as i64
-    });
+    let [ux, uz] = [0, 1]
+        .map(|a| (partition.leaves[a] as i64) * (terrain.cells_per_region[a] as i64) * finest);
     let key_of = |p: DVec3| {
         (
             (p.x * ux as f64).round() as i64,
@@ -245,19 +244,22 @@ impl BorderLines {
     /// The points of the segment from `a` to `b` (on a line of constant u or v): `a`, then every
     /// border vertex strictly between them, in order from `a`; `b` is the next segment's.
     fn points_from(&self, a: (i64, i64), b: (i64, i64)) -> Vec<(i64, i64)> {
-        let (line, at, from, to, point): (_, _, _, _, fn(i64, i64) -> (i64, i64)) = if a.1 == b.1 {
-            (&self.along_u, a.1, a.0, b.0, |along, at| (along, at))
+        // `along_u` keys a line by its kz and holds kx; `along_v` the other way round.
+        let along_u = a.1 == b.1;
+        debug_assert!(along_u || a.0 == b.0, "region borders run along u or v");
+        let (line, at, from, to) = if along_u {
+            (&self.along_u, a.1, a.0, b.0)
         } else {
-            debug_assert_eq!(a.0, b.0, "region borders run along u or v");
-            (&self.along_v, a.0, a.1, b.1, |along, at| (at, along))
+            (&self.along_v, a.0, a.1, b.1)
         };
+        let point = |along: i64| if along_u { (along, at) } else { (at, along) };
         let mut points = vec![a];
         if let Some(set) = line.get(&at) {
             let inner = set.range(from.min(to) + 1..from.max(to));
             if from < to {
-                points.extend(inner.map(|&k| point(k, at)));
+                points.extend(inner.map(|&k| point(k)));
             } else {
-                points.extend(inner.rev().map(|&k| point(k, at)));
+                points.extend(inner.rev().map(|&k| point(k)));
             }
         }
         points

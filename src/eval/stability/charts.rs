@@ -22,7 +22,7 @@ pub fn write_charts(report: &StabilityReport, dir: &Path) -> Result<()> {
         series: vec![
             Series {
                 name: "region levels",
-                points: indexed(cases.iter().map(|c| c.distance.levels as f64).collect()),
+                points: indexed(cases.iter().map(|c| c.distance.levels).collect()),
             },
             Series {
                 name: "texture size (powers of two)",
@@ -85,7 +85,7 @@ pub fn write_charts(report: &StabilityReport, dir: &Path) -> Result<()> {
                 name: "region levels",
                 points: r
                     .iter()
-                    .map(|p| (p.long_side as f64, p.distance.levels as f64))
+                    .map(|p| (p.long_side as f64, p.distance.levels))
                     .collect(),
             },
             Series {
