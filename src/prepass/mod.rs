@@ -199,7 +199,7 @@ impl Backend {
             };
             let missed = subpixel_footprints(&mut traced, &bounds, &footprints, &subpixel);
             footprints.push(missed);
-            let hidden = hidden_ground(scene, &bounds, &footprints, &subpixel);
+            let hidden = hidden_ground(&mut traced, &bounds, &footprints, &subpixel);
             footprints.push(hidden);
             let reflected = reflections(&mut traced, &frames, &footprints, &rays);
             footprints.push(reflected);
