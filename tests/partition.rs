@@ -160,7 +160,7 @@ fn refining_regions_never_makes_the_image_worse() {
 }
 
 /// The bundled demo or the ground fixture with an explicit 8 x 6 grid, as the scene file has
-/// them otherwise (render size, plan settings), and the sun off.
+/// them otherwise (render size, plan settings).
 fn grid_scene(dir: &SceneDir, which: &str) -> Scene {
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures");
     let file: Value = serde_json::from_str(
@@ -174,7 +174,6 @@ fn grid_scene(dir: &SceneDir, which: &str) -> Scene {
             .find(|o| o.get("terrain").is_some())
             .unwrap();
         terrain["terrain"]["regions"] = json!([8, 6]);
-        scene["lights"] = json!({ "sun": [0, 0, 0] });
     };
     let path = match which {
         "demo" => demo_with(dir.dir.path(), edit),
@@ -208,9 +207,22 @@ fn an_explicit_grid_plans_as_before() {
         let before = before[which].as_array().unwrap();
         assert_eq!(o.regions.len(), before.len());
         for (r, b) in o.regions.iter().zip(before) {
-            let now = json!([r.level, r.pixels, r.source, r.edge_level, r.error_level]);
             let b = b.as_array().unwrap();
-            let was = json!([b[0], b[1], b[3], b[4], b[5]]);
+            // New here: covered ground and shadow casters only ever add footprints and detail.
+            assert!(
+                r.pixels >= b[1].as_u64().unwrap(),
+                "{which}: {r:?} against {b:?}"
+            );
+            if matches!(r.source, Source::Hidden | Source::Shadow) {
+                assert!(
+                    r.level >= b[0].as_u64().unwrap() as u32,
+                    "{which}, region {}: {r:?} against {b:?}",
+                    r.index
+                );
+                continue;
+            }
+            let now = json!([r.level, r.source, r.edge_level, r.error_level]);
+            let was = json!([b[0], b[3], b[4], b[5]]);
             assert_eq!(now, was, "{which}, region {}", r.index);
             // serde_json parses floats to within an ulp; the value itself is recomputed alike.
             let sigma = (r.world_per_pixel, b[2].as_f64());

@@ -50,8 +50,14 @@ def hausdorff(a, b, samples):
     ms = pymeshlab.MeshSet()
     ms.load_new_mesh(a)
     ms.load_new_mesh(b)
+    # At least every vertex of the sampled mesh: a coarse region's largest distance is often at
+    # one vertex (a peak) of the fine mesh, which a smaller random sample misses.
     one = lambda s, t: float(
-        ms.get_hausdorff_distance(sampledmesh=s, targetmesh=t, samplenum=samples)["max"]
+        ms.get_hausdorff_distance(
+            sampledmesh=s,
+            targetmesh=t,
+            samplenum=max(samples, ms.mesh(s).vertex_number()),
+        )["max"]
     )
     return {"a": a, "b": b, "a_to_b": one(0, 1), "b_to_a": one(1, 0)}
 
