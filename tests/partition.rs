@@ -327,3 +327,29 @@ fn ground_that_shadows_a_seen_valley_is_planned_from_the_shadow() {
         }
     }
 }
+
+#[test]
+fn several_views_plan_each_region_at_the_largest_of_their_levels() {
+    let dir = SceneDir::new();
+    let mut s = hills_scene(&dir);
+    s["cameras"] = json!([
+        { "eye": [0, 6, 30], "target": [0, 0, 0], "fov_y_deg": 50, "far": 1e4 },
+        { "eye": [-28, 3, -28], "target": [0, 0, -10], "fov_y_deg": 40, "far": 1e4 }
+    ]);
+    let scene = load_scene(&dir.write_scene(&s)).unwrap();
+    let run = PlanRun {
+        per_view: true,
+        ..PlanRun::reproducible()
+    };
+    let p = plan_loaded(&scene, &backend(), &run).unwrap();
+    let views = p.views.as_ref().unwrap();
+    let o = &p.objects[0];
+    // Each view's levels are on the merged plan's regions, and the plan is their maximum.
+    let mut differ = 0;
+    for (r, region) in o.regions.iter().enumerate() {
+        let [a, b] = [0, 1].map(|v| views[v].objects[0].levels[r]);
+        assert_eq!(region.level, a.max(b), "region {r}");
+        differ += usize::from(a != b);
+    }
+    assert!(differ > 10, "the two views ask for different regions");
+}

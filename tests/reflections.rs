@@ -308,8 +308,13 @@ fn regions_behind_glass_keep_their_levels() {
 }
 
 /// The demo scene with its cameras replaced by `cameras`.
+/// The demo seen by `cameras`, its terrain cut by an explicit 8 x 6 grid so that plans of
+/// different views compare region by region (the quadtree's case: `tests/partition.rs`).
 fn demo_views(dir: &Path, cameras: Value) -> std::path::PathBuf {
-    common::demo_with(dir, |scene| scene["cameras"] = cameras.clone())
+    common::demo_with(dir, |scene| {
+        scene["cameras"] = cameras.clone();
+        scene["objects"][0]["terrain"]["regions"] = json!([8, 6]);
+    })
 }
 
 fn overview() -> Value {
@@ -372,6 +377,7 @@ fn per_view_reports_each_view_and_a_path_samples_its_keyframes() {
     };
     let path = common::demo_with(dir.path(), |scene| {
         scene.as_object_mut().unwrap().remove("cameras");
+        scene["objects"][0]["terrain"]["regions"] = json!([8, 6]);
         scene["camera_path"] =
             json!({ "keyframes": [key(overview(), 0.0), key(closeup(), 2.0)], "samples": 2 });
     });

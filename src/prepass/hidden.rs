@@ -6,19 +6,22 @@
 //! bounding box lies in front of the eye and overlaps the frame, but left no footprint, gets one,
 //! source [`Source::Hidden`]: a rendered pixel's width `sigma` at the box's nearest depth (what
 //! it would need if it were seen facing the camera there), loosened by its *cover margin* `m`,
-//! how far the top of its box must rise before the eye sees it (bisected with rays towards five
-//! points of the box's top). Its mesh may stray `m + pixel_error * sigma`, that is a footprint of
+//! how far its surface must rise before the eye sees it in the frame (bisected with rays towards
+//! five points of it: the leaf's corners and centre). Its mesh may stray `m + pixel_error * sigma`, that is a footprint of
 //! `sigma + m / pixel_error`: where it rises into view, it is then within the plan's pixel error
 //! of the line the cover hides it behind. Ground deep below its cover stays nearly as coarse as
-//! unseen ground; ground just below a ridge line is planned like the ridge. Ground behind the
-//! camera or outside the frame stays unseen.
+//! unseen ground; ground just below a ridge line is planned like the ridge. The same margin
+//! covers ground whose box reaches into the frame but whose surface lies just outside it, so a
+//! leaf's footprint changes continuously as the camera moves. Ground behind the camera or
+//! wholly outside the frame, and ground that would not come into view even at the terrain's
+//! highest point, stays unseen.
 
 use super::draw::Bounds;
 use super::footprints::{Footprints, Source};
 use super::subpixel::{in_view, SubpixelView};
 use super::traced::TracedScene;
 use crate::scene::{Geometry, SceneGeometry};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 /// Bisection steps of a cover margin: the margin to 1/4096 of the search height.
@@ -48,15 +51,24 @@ pub fn hidden_ground(
         // The highest the terrain reaches: above it nothing is covered by it.
         let top = (leaves.iter().flatten())
             .map(|(_, hi)| hi.y)
-            .fold(f32::NEG_INFINITY, f32::max)
-            + terrain.height_scale.abs();
+            .fold(f32::NEG_INFINITY, f32::max);
+        let grid = terrain.leaf_grid();
         for (leaf, bound) in leaves.iter().enumerate() {
             let Some((lo, hi)) = *bound else { continue };
             if has_footprint[o][leaf] {
                 continue;
             }
             if let Some((nearest, _)) = in_view(lo, hi, view) {
-                candidates.push((o, leaf as u32, lo, hi, top, nearest));
+                let (a, b) = grid.uv_rect(&grid.regions[leaf]);
+                let points = [
+                    Vec2::new(a.x, a.y),
+                    Vec2::new(b.x, a.y),
+                    Vec2::new(a.x, b.y),
+                    Vec2::new(b.x, b.y),
+                    0.5 * (a + b),
+                ]
+                .map(|uv| terrain.position(uv));
+                candidates.push((o, leaf as u32, points, top, nearest));
             }
         }
     }
@@ -65,61 +77,68 @@ pub fn hidden_ground(
     }
     let pixel_error = scene.plan.subdivision.pixel_error;
     let (geometry, _) = traced.geometry();
-    let found: Vec<(usize, u32, f32, u64)> = candidates
+    let found: Vec<(usize, u32, Option<f32>, u64)> = candidates
         .par_iter()
-        .map(|&(o, leaf, lo, hi, top, nearest)| {
+        .map(|&(o, leaf, points, top, nearest)| {
             let sigma = nearest * view.pixel_at_unit_depth;
-            let (margin, rays) = cover_margin(geometry, view.eye, lo, hi, top);
-            (o, leaf, sigma + margin / pixel_error, rays)
+            let (margin, rays) = cover_margin(geometry, view, &points, top);
+            (o, leaf, margin.map(|m| sigma + m / pixel_error), rays)
         })
         .collect();
     for (o, leaf, sigma, rays) in found {
-        out.push_isotropic(o, leaf, glam::Vec2::ZERO, sigma);
+        if let Some(sigma) = sigma {
+            out.push_isotropic(o, leaf, Vec2::ZERO, sigma);
+        }
         traced.stats.rays += rays;
     }
     out
 }
 
-/// How far the top of the box `lo..hi` must rise (up to `top`) before the eye sees one of five
-/// points of it (its top's corners and centre): the least over the points, and the rays cast.
-fn cover_margin(geometry: &SceneGeometry, eye: Vec3, lo: Vec3, hi: Vec3, top: f32) -> (f32, u64) {
+/// How far the least of the surface `points` must rise before the eye sees it in the frame,
+/// and the rays cast; `None` when none comes into view below `top`, the terrain's highest
+/// point (a mesh whose vertices lie on the surface never rises above it). Continuous in the
+/// camera: ground just below a ridge line, or just below the frame's edge, has a small margin,
+/// ground deep behind either a large one.
+fn cover_margin(
+    geometry: &SceneGeometry,
+    view: &SubpixelView,
+    points: &[Vec3],
+    top: f32,
+) -> (Option<f32>, u64) {
     let mut rays = 0;
-    let mut covered = |p: Vec3| {
+    let mut visible = |p: Vec3| {
+        let clip = view.view_proj * p.extend(1.0);
+        let ndc = clip.truncate() / clip.w;
+        if !(clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0) {
+            return false;
+        }
         rays += 1;
-        let to = p - eye;
+        let to = p - view.eye;
         let distance = to.length();
-        geometry
-            .intersect(eye, to / distance, 0.0)
+        !geometry
+            .intersect(view.eye, to / distance, 0.0)
             .is_some_and(|h| h.t < distance * (1.0 - 1e-4))
     };
-    let centre = 0.5 * (lo + hi);
-    let points = [
-        Vec3::new(lo.x, hi.y, lo.z),
-        Vec3::new(hi.x, hi.y, lo.z),
-        Vec3::new(lo.x, hi.y, hi.z),
-        Vec3::new(hi.x, hi.y, hi.z),
-        Vec3::new(centre.x, hi.y, centre.z),
-    ];
-    let reach = (top - hi.y).max(0.0);
-    let mut margin = reach;
-    for p in points {
-        if !covered(p) {
-            return (0.0, rays);
+    let mut margin: Option<f32> = None;
+    for &p in points {
+        if visible(p) {
+            return (Some(0.0), rays);
         }
         // Bisect the height at which the point comes into view, below the current least.
-        if covered(p + Vec3::Y * margin) {
+        let reach = margin.unwrap_or(top - p.y).max(0.0);
+        if !visible(p + Vec3::Y * reach) {
             continue;
         }
-        let (mut below, mut above) = (0.0, margin);
+        let (mut hidden, mut seen) = (0.0, reach);
         for _ in 0..MARGIN_STEPS {
-            let mid = 0.5 * (below + above);
-            if covered(p + Vec3::Y * mid) {
-                below = mid;
+            let mid = 0.5 * (hidden + seen);
+            if visible(p + Vec3::Y * mid) {
+                seen = mid;
             } else {
-                above = mid;
+                hidden = mid;
             }
         }
-        margin = below;
+        margin = Some(hidden);
     }
     (margin, rays)
 }

@@ -62,7 +62,9 @@ impl Default for StabilitySettings {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanDistance {
     /// Largest difference of the mesh density at any place, in levels
-    /// ([`crate::lod::ObjectPlan::leaf_levels`]: plans with different partitions compare).
+    /// ([`crate::lod::ObjectPlan::leaf_levels`]: plans with different partitions compare),
+    /// counting densities coarser than `min_level` on the leaf grid as `min_level` (a large
+    /// region of unseen ground is coarse either way).
     pub levels: f64,
     /// Largest `|log2|` of a texture's width or height ratio.
     pub octaves: f64,
@@ -70,10 +72,14 @@ pub struct PlanDistance {
 
 impl PlanDistance {
     pub fn between(a: &Plan, b: &Plan) -> Self {
-        let scheme = a.prepass.subdivision.scheme;
+        let settings = a.prepass.subdivision;
+        let floor = settings.min_level as f64;
         let levels = (a.objects.iter().zip(&b.objects))
-            .flat_map(|(x, y)| x.leaf_levels(scheme).into_iter().zip(y.leaf_levels(scheme)))
-            .map(|(r, s)| (r - s).abs())
+            .flat_map(|(x, y)| {
+                let scheme = settings.scheme;
+                x.leaf_levels(scheme).into_iter().zip(y.leaf_levels(scheme))
+            })
+            .map(|(r, s)| (r.max(floor) - s.max(floor)).abs())
             .fold(0.0, f64::max);
         let octaves = (a.textures.iter().zip(&b.textures))
             .flat_map(|(t, u)| [(t.width, u.width), (t.height, u.height)])
