@@ -85,7 +85,7 @@ fn source_name(source: Source) -> &'static str {
         Source::Direct => "direct",
         Source::Transparent => "through glass",
         Source::Reflection => "in a mirror",
-        Source::Shadow => "in the shadow it casts",
+        Source::Shadow => "that casts a shadow",
         Source::Hidden => "hidden behind nearer ground",
         Source::Unseen => "unseen",
     }
@@ -157,6 +157,11 @@ fn print_plan(plan: &Plan) {
         match o.source {
             Source::Unseen => println!("object {:?} is not visible from any camera", o.name),
             Source::Direct => {}
+            Source::Shadow | Source::Hidden => println!(
+                "object {:?}: its finest detail is for ground {}",
+                o.name,
+                source_name(o.source)
+            ),
             other => println!("object {:?} is seen {}", o.name, source_name(other)),
         }
         if let Some(cap) = o.at_cap {
