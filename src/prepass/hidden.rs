@@ -6,8 +6,9 @@
 //! bounding box lies in front of the eye and overlaps the frame, but left no footprint, gets one,
 //! source [`Source::Hidden`]: a rendered pixel's width `sigma` at the box's nearest depth (what
 //! it would need if it were seen facing the camera there), loosened by its *cover margin* `m`,
-//! how far its surface must rise before the eye sees it in the frame (bisected with rays towards
-//! five points of it: the leaf's corners and centre). Its mesh may stray `m + pixel_error * sigma`, that is a footprint of
+//! how far the top of its box must rise before the eye sees it in the frame (bisected with rays
+//! towards five points of that top: its corners and centre; the leaf's highest point may lie
+//! anywhere under it). Its mesh may stray `m + pixel_error * sigma`, that is a footprint of
 //! `sigma + m / pixel_error`: where it rises into view, it is then within the plan's pixel error
 //! of the line the cover hides it behind. Ground deep below its cover stays nearly as coarse as
 //! unseen ground; ground just below a ridge line is planned like the ridge. The same margin
@@ -45,29 +46,30 @@ pub fn hidden_ground(
     }
     let mut candidates = Vec::new();
     for (o, leaves) in bounds.iter().enumerate() {
-        let Geometry::Terrain(terrain) = &scene.objects[o].geometry else {
+        if !matches!(scene.objects[o].geometry, Geometry::Terrain(_)) {
             continue;
-        };
+        }
         // The highest the terrain reaches: above it nothing is covered by it.
         let top = (leaves.iter().flatten())
             .map(|(_, hi)| hi.y)
             .fold(f32::NEG_INFINITY, f32::max);
-        let grid = terrain.leaf_grid();
         for (leaf, bound) in leaves.iter().enumerate() {
             let Some((lo, hi)) = *bound else { continue };
             if has_footprint[o][leaf] {
                 continue;
             }
             if let Some((nearest, _)) = in_view(lo, hi, view) {
-                let (a, b) = grid.uv_rect(&grid.regions[leaf]);
+                // The leaf's highest point may lie anywhere in it: its box's top, at the
+                // corners and the centre.
+                let c = 0.5 * (lo + hi);
                 let points = [
-                    Vec2::new(a.x, a.y),
-                    Vec2::new(b.x, a.y),
-                    Vec2::new(a.x, b.y),
-                    Vec2::new(b.x, b.y),
-                    0.5 * (a + b),
+                    (lo.x, lo.z),
+                    (hi.x, lo.z),
+                    (lo.x, hi.z),
+                    (hi.x, hi.z),
+                    (c.x, c.z),
                 ]
-                .map(|uv| terrain.position(uv));
+                .map(|(x, z)| Vec3::new(x, hi.y, z));
                 candidates.push((o, leaf as u32, points, top, nearest));
             }
         }
@@ -94,7 +96,7 @@ pub fn hidden_ground(
     out
 }
 
-/// How far the least of the surface `points` must rise before the eye sees it in the frame,
+/// How far the least of `points` must rise before the eye sees it in the frame,
 /// and the rays cast; `None` when none comes into view below `top`, the terrain's highest
 /// point (a mesh whose vertices lie on the surface never rises above it). Continuous in the
 /// camera: ground just below a ridge line, or just below the frame's edge, has a small margin,
