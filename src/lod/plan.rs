@@ -144,7 +144,9 @@ pub struct ObjectPlan {
     pub status: Visibility,
     /// Where its finest footprint was observed: what its level and texture detail rest on.
     pub source: Source,
-    /// Footprints of the object: raster pixels plus traced or heuristic reflection samples.
+    /// Footprints of the object: raster pixels plus traced or heuristic reflection samples, and
+    /// for a terrain the footprints of its hidden ground and shadow casters (`seen` with such a
+    /// `source` means planned from them).
     pub pixels: u64,
     /// The terrain's leaf grid `[along u, along v]`, which its regions tile; absent for meshes.
     #[serde(skip_serializing_if = "Option::is_none", default)]

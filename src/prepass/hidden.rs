@@ -19,7 +19,7 @@
 
 use super::draw::Bounds;
 use super::footprints::{Footprints, Source};
-use super::subpixel::{in_view, SubpixelView};
+use super::subpixel::{in_view, with_footprints, SubpixelView};
 use super::traced::TracedScene;
 use crate::scene::{Geometry, SceneGeometry};
 use glam::{Vec2, Vec3};
@@ -36,14 +36,7 @@ pub fn hidden_ground(
 ) -> Footprints {
     let scene = traced.scene;
     let mut out = Footprints::new(Source::Hidden);
-    let mut has_footprint: Vec<Vec<bool>> = bounds.iter().map(|b| vec![false; b.len()]).collect();
-    for id in seen.iter().flat_map(|set| &set.ids) {
-        if let Some(o) = (id[0] as usize).checked_sub(1) {
-            if let Some(slot) = has_footprint[o].get_mut(id[1] as usize) {
-                *slot = true;
-            }
-        }
-    }
+    let has_footprint = with_footprints(bounds, seen);
     let mut candidates = Vec::new();
     for (o, leaves) in bounds.iter().enumerate() {
         if !matches!(scene.objects[o].geometry, Geometry::Terrain(_)) {

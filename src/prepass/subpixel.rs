@@ -36,16 +36,7 @@ pub fn subpixel_footprints(
     view: &SubpixelView,
 ) -> Footprints {
     let mut out = Footprints::new(Source::Direct);
-    let mut has_footprint: Vec<Vec<bool>> = bounds.iter().map(|b| vec![false; b.len()]).collect();
-    for set in seen {
-        for id in &set.ids {
-            if let Some(o) = (id[0] as usize).checked_sub(1) {
-                if let Some(slot) = has_footprint[o].get_mut(id[1] as usize) {
-                    *slot = true;
-                }
-            }
-        }
-    }
+    let has_footprint = with_footprints(bounds, seen);
     let mut rays = 0;
     for (o, regions) in bounds.iter().enumerate() {
         for (r, bound) in regions.iter().enumerate() {
@@ -75,6 +66,22 @@ pub fn subpixel_footprints(
     }
     traced.stats.rays += rays;
     out
+}
+
+/// Per object, per region (leaf), whether any of `seen` is a footprint of it.
+pub(super) fn with_footprints(
+    bounds: &[Vec<Option<Bounds>>],
+    seen: &[Footprints],
+) -> Vec<Vec<bool>> {
+    let mut has: Vec<Vec<bool>> = bounds.iter().map(|b| vec![false; b.len()]).collect();
+    for id in seen.iter().flat_map(|set| &set.ids) {
+        if let Some(o) = (id[0] as usize).checked_sub(1) {
+            if let Some(slot) = has[o].get_mut(id[1] as usize) {
+                *slot = true;
+            }
+        }
+    }
+    has
 }
 
 /// The nearest depth of the box when it lies wholly in front of the eye, overlaps the frame,
