@@ -167,15 +167,8 @@ pub fn leaf_needs(terrain: &Terrain, footprints: &[RegionFootprint]) -> Vec<Leaf
         .iter()
         .zip(footprints)
         .map(|(leaf, &footprint)| {
+            // Unseen leaves too: a seen neighbour's triangles may reach over them.
             let (lo, hi) = grid.uv_rect(leaf);
-            let seen = footprint.pixels > 0 && footprint.sigma.is_finite();
-            if !seen {
-                return LeafNeed {
-                    footprint,
-                    slope: 0.0,
-                    surface: SurfaceBound::default(),
-                };
-            }
             let second = terrain.heightmap.max_second_differences(lo, hi);
             LeafNeed {
                 footprint,
