@@ -13,18 +13,6 @@ use lodplan::terrain::{build_terrain_mesh, LeafRect, Partition, Regions, Terrain
 use serde_json::{json, Value};
 use std::path::Path;
 
-/// Writes a `n x n` float EXR height map of `f(u, v)`.
-fn write_exr(path: &Path, n: u32, f: impl Fn(f32, f32) -> f32) {
-    let mut img = image::Rgb32FImage::new(n, n);
-    for y in 0..n {
-        for x in 0..n {
-            let h = f(x as f32 / (n - 1) as f32, y as f32 / (n - 1) as f32);
-            img.put_pixel(x, y, image::Rgb([h; 3]));
-        }
-    }
-    img.save(path).unwrap();
-}
-
 /// Rolling hills on a 64 x 64 terrain, seen from a low camera at its south edge looking north.
 fn hills_scene(dir: &SceneDir) -> Value {
     write_exr(&dir.path("h.exr"), 129, |u, v| {

@@ -12,19 +12,6 @@ use lodplan::subdiv::EdgeTable;
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::{build_terrain_mesh, LeafRect, Partition, Terrain, TerrainMesh};
 use serde_json::{json, Value};
-use std::path::Path;
-
-/// Writes a `n x n` float EXR height map of `f(u, v)`.
-fn write_exr(path: &Path, n: u32, f: impl Fn(f32, f32) -> f32) {
-    let mut img = image::Rgb32FImage::new(n, n);
-    for y in 0..n {
-        for x in 0..n {
-            let h = f(x as f32 / (n - 1) as f32, y as f32 / (n - 1) as f32);
-            img.put_pixel(x, y, image::Rgb([h; 3]));
-        }
-    }
-    img.save(path).unwrap();
-}
 
 /// A terrain of side `size` centred on the origin, seen by `camera`.
 fn terrain_scene(size: f32, regions: [u32; 2], camera: Value) -> Value {
@@ -108,6 +95,36 @@ fn vertical_ray_hits(mesh: &TerrainMesh, terrain: &Terrain, uv: Vec2) -> bool {
 
 /// Every scheme this build has for terrains (OpenSubdiv's only with its feature; OpenMesh's
 /// moves region borders, see `openmesh_cannot_build_terrains`).
+/// Every vertex is exactly the shared height function of its (u, v), and vertical rays along
+/// the region borders at `lines` (of constant u and of constant v, and just beside them, at
+/// `samples + 1` points each) never pass through.
+fn assert_displaced_without_gaps(
+    mesh: &TerrainMesh,
+    terrain: &Terrain,
+    lines: &[f32],
+    samples: u32,
+    what: &str,
+) {
+    let uvs = mesh.mesh.uvs.as_ref().unwrap();
+    for (p, &uv) in mesh.mesh.positions.iter().zip(uvs) {
+        assert_eq!(*p, terrain.position(uv), "{what}");
+    }
+    for k in 0..=samples {
+        let s = k as f32 / samples as f32;
+        for &line in lines {
+            for offset in [-1e-4, 0.0, 1e-4] {
+                for uv in [Vec2::new(line + offset, s), Vec2::new(s, line + offset)] {
+                    let uv = uv.clamp(Vec2::ZERO, Vec2::ONE);
+                    assert!(
+                        vertical_ray_hits(mesh, terrain, uv),
+                        "{what}: a ray at {uv} passes through"
+                    );
+                }
+            }
+        }
+    }
+}
+
 fn schemes() -> Vec<Scheme> {
     [Scheme::Sqrt3, Scheme::Loop, Scheme::CatmullClark]
         .into_iter()
@@ -134,26 +151,7 @@ fn neighbouring_regions_at_different_levels_are_watertight() {
         let what = &format!("{}, {what}", scheme.name());
         let mesh = build_terrain_mesh(&terrain, &terrain.leaf_grid(), &levels, scheme).unwrap();
         assert_watertight(&mesh, what);
-        // Displacement: every vertex is exactly the shared height function of its (u, v).
-        let uvs = mesh.mesh.uvs.as_ref().unwrap();
-        for (p, &uv) in mesh.mesh.positions.iter().zip(uvs) {
-            assert_eq!(*p, terrain.position(uv), "{what}");
-        }
-        // Rays along the region borders (and just beside them) never pass through.
-        for k in 0..=60 {
-            let s = k as f32 / 60.0;
-            for line in [1.0 / 3.0, 2.0 / 3.0] {
-                for offset in [-1e-4, 0.0, 1e-4] {
-                    for uv in [Vec2::new(line + offset, s), Vec2::new(s, line + offset)] {
-                        let uv = uv.clamp(Vec2::ZERO, Vec2::ONE);
-                        assert!(
-                            vertical_ray_hits(&mesh, &terrain, uv),
-                            "{what}: a ray at {uv} passes through"
-                        );
-                    }
-                }
-            }
-        }
+        assert_displaced_without_gaps(&mesh, &terrain, &[1.0 / 3.0, 2.0 / 3.0], 60, what);
     }
 }
 
@@ -194,23 +192,7 @@ fn regions_of_different_sizes_and_levels_are_watertight() {
         let what = &format!("{}, {what}", scheme.name());
         let mesh = build_terrain_mesh(&terrain, &partition, &levels, scheme).unwrap();
         assert_watertight(&mesh, what);
-        let uvs = mesh.mesh.uvs.as_ref().unwrap();
-        for (p, &uv) in mesh.mesh.positions.iter().zip(uvs) {
-            assert_eq!(*p, terrain.position(uv), "{what}");
-        }
-        for k in 0..=80 {
-            let s = k as f32 / 80.0;
-            for line in [0.25, 0.5, 0.75] {
-                for offset in [-1e-4, 0.0, 1e-4] {
-                    for uv in [Vec2::new(line + offset, s), Vec2::new(s, line + offset)] {
-                        assert!(
-                            vertical_ray_hits(&mesh, &terrain, uv.clamp(Vec2::ZERO, Vec2::ONE)),
-                            "{what}: a ray at {uv} passes through"
-                        );
-                    }
-                }
-            }
-        }
+        assert_displaced_without_gaps(&mesh, &terrain, &[0.25, 0.5, 0.75], 80, what);
     }
 }
 

@@ -150,11 +150,7 @@ pub struct LeafNeed {
 
 /// Per leaf of `terrain` (its footprints from [`object_footprints`]), what it asks.
 pub fn leaf_needs(terrain: &Terrain, footprints: &[RegionFootprint]) -> Vec<LeafNeed> {
-    let (texel_w, texel_h) = terrain.world_extent(
-        1.0 / (terrain.heightmap.width - 1) as f32,
-        1.0 / (terrain.heightmap.height - 1) as f32,
-    );
-    let texel = texel_w.min(texel_h) as f64;
+    let texel = world_texel(terrain);
     // Local-space texel spacing: slopes and curvatures are ratios, unchanged by a uniform scale.
     let local_texel = (terrain.size.x as f64 / (terrain.heightmap.width - 1) as f64)
         .min(terrain.size.y as f64 / (terrain.heightmap.height - 1) as f64);
@@ -183,6 +179,15 @@ pub fn leaf_needs(terrain: &Terrain, footprints: &[RegionFootprint]) -> Vec<Leaf
         .collect()
 }
 
+/// The height map's finer texel spacing in world units.
+fn world_texel(terrain: &Terrain) -> f64 {
+    let (w, h) = terrain.world_extent(
+        1.0 / (terrain.heightmap.width - 1) as f32,
+        1.0 / (terrain.heightmap.height - 1) as f32,
+    );
+    w.min(h) as f64
+}
+
 /// The level of each region of `partition` from its leaves' needs.
 pub fn region_levels(
     terrain: &Terrain,
@@ -208,11 +213,7 @@ pub fn region_plan(
     let (lo, hi) = partition.uv_rect(rect);
     let [cx, cz] = terrain.cells_per_region.map(|n| n as f32);
     let (cell_w, cell_h) = terrain.world_extent((hi.x - lo.x) / cx, (hi.y - lo.y) / cz);
-    let (texel_w, texel_h) = terrain.world_extent(
-        1.0 / (terrain.heightmap.width - 1) as f32,
-        1.0 / (terrain.heightmap.height - 1) as f32,
-    );
-    let (cell_w, cell_h, texel) = (cell_w as f64, cell_h as f64, texel_w.min(texel_h) as f64);
+    let (cell_w, cell_h, texel) = (cell_w as f64, cell_h as f64, world_texel(terrain));
     let diagonal = cell_w.hypot(cell_h);
     let shrink = settings.scheme.edge_shrink();
     let heightmap_cap = levels_until(cell_w.min(cell_h) / texel, shrink);

@@ -59,12 +59,19 @@ impl Footprints {
         }
     }
 
-    /// Moves every footprint of `other` to the end of this set (same source).
-    pub fn append(&mut self, mut other: Footprints) {
-        debug_assert_eq!(self.source, other.source);
-        self.ids.append(&mut other.ids);
-        self.uv_derivatives.append(&mut other.uv_derivatives);
-        self.world_footprint.append(&mut other.world_footprint);
+    /// One set of `source` from per-chunk sets and their ray counts (a parallel trace's
+    /// results), in chunk order, and the rays summed.
+    pub fn gather(source: Source, chunks: Vec<(Footprints, u64)>) -> (Footprints, u64) {
+        let mut all = Footprints::new(source);
+        let mut rays = 0;
+        for (mut part, n) in chunks {
+            debug_assert_eq!(part.source, source);
+            all.ids.append(&mut part.ids);
+            all.uv_derivatives.append(&mut part.uv_derivatives);
+            all.world_footprint.append(&mut part.world_footprint);
+            rays += n;
+        }
+        (all, rays)
     }
 
     pub fn push(&mut self, ids: [u32; 2], uv_derivatives: [f32; 4], world_footprint: [f32; 2]) {

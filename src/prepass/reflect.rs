@@ -92,13 +92,7 @@ fn traced_footprints(
             (out, rays)
         })
         .collect();
-    let mut all = Footprints::new(Source::Reflection);
-    let mut rays = 0;
-    for (part, n) in chunks {
-        all.append(part);
-        rays += n;
-    }
-    (all, rays)
+    Footprints::gather(Source::Reflection, chunks)
 }
 
 /// Follows one pixel's bundle through up to `max_bounces` mirrors; returns the rays cast.

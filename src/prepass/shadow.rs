@@ -85,11 +85,5 @@ pub fn shadow_casters(
             (out, rays)
         })
         .collect();
-    let mut all = Footprints::new(Source::Shadow);
-    let mut rays = 0;
-    for (part, n) in chunks {
-        all.append(part);
-        rays += n;
-    }
-    (all, rays)
+    Footprints::gather(Source::Shadow, chunks)
 }

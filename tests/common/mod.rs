@@ -11,6 +11,18 @@ v -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\n\
 vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
 f 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
 
+/// Writes a `n x n` float EXR height map of `f(u, v)`.
+pub fn write_exr(path: &Path, n: u32, f: impl Fn(f32, f32) -> f32) {
+    let mut img = image::Rgb32FImage::new(n, n);
+    for y in 0..n {
+        for x in 0..n {
+            let h = f(x as f32 / (n - 1) as f32, y as f32 / (n - 1) as f32);
+            img.put_pixel(x, y, image::Rgb([h; 3]));
+        }
+    }
+    img.save(path).unwrap();
+}
+
 /// A scene folder with `quad.obj` in it.
 pub struct SceneDir {
     pub dir: tempfile::TempDir,
