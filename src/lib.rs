@@ -8,12 +8,15 @@
 //! element-wise maximum over views.
 
 pub mod atomic_file;
+pub mod bake;
 pub mod cli;
 pub mod eval;
+pub mod layers;
 pub mod lod;
-pub mod meshio;
+pub mod mesh;
 pub mod prepass;
 pub mod scene;
 pub mod subdiv;
 pub mod terrain;
 pub mod texture;
+pub mod trace;

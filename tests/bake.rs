@@ -2,8 +2,8 @@
 
 mod common;
 
-use lodplan::subdiv::EdgeTable;
-use serde_json::Value;
+use lodplan::bake::{Manifest, RegionBake};
+use lodplan::mesh::EdgeTable;
 use std::path::Path;
 use std::process::Output;
 
@@ -14,42 +14,28 @@ fn bake(out: &Path, extra: &[&str]) -> Output {
     common::bake_cpu(&scene, out, extra)
 }
 
-fn manifest(out: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap()
-}
-
 #[test]
 fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bake");
     let result = bake(&out, &[]);
     common::assert_success(&result);
-    let m = manifest(&out);
-    let terrain = &m["objects"][0];
-    assert_eq!(terrain["name"], "terrain");
-    let regions = terrain["regions"].as_array().unwrap();
-    let leaves: Vec<f64> = (0..2)
-        .map(|a| terrain["leaves"][a].as_f64().unwrap())
-        .collect();
-    let rect = |r: &serde_json::Value| -> Vec<f64> {
-        (0..4).map(|i| r["uv_rect"][i].as_f64().unwrap()).collect()
-    };
+    let m = Manifest::load(&out).unwrap();
+    let terrain = &m.objects[0];
+    assert_eq!(terrain.name, "terrain");
+    let regions = &terrain.regions;
+    let leaves = terrain.leaves.map(f64::from);
+    let width = |r: &RegionBake| (r.uv_rect[2] - r.uv_rect[0]) as f64;
     let area: f64 = regions
         .iter()
-        .map(|r| {
-            let q = rect(r);
-            (q[2] - q[0]) * (q[3] - q[1])
-        })
+        .map(|r| width(r) * (r.uv_rect[3] - r.uv_rect[1]) as f64)
         .sum();
     assert!(
         (area - 1.0).abs() < 1e-6,
         "the regions tile the terrain: {area}"
     );
     assert!(
-        regions.len() > 1
-            && regions
-                .iter()
-                .any(|r| rect(r)[2] - rect(r)[0] > 1.5 / leaves[0]),
+        regions.len() > 1 && regions.iter().any(|r| width(r) > 1.5 / leaves[0]),
         "the default plan chooses regions of several sizes"
     );
     // The uniform mesh is as fine as the finest region: a region `s` leaves wide at level `L`
@@ -57,32 +43,32 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
     let planned_max = regions
         .iter()
         .map(|r| {
-            let side = (rect(r)[2] - rect(r)[0]) * leaves[0];
-            let leaf_level = r["level"].as_f64().unwrap() - side.ln() / 3f64.sqrt().ln();
-            (leaf_level - 1e-9).ceil().max(0.0) as u64
+            let side = width(r) * leaves[0];
+            let leaf_level = r.level as f64 - side.ln() / 3f64.sqrt().ln();
+            (leaf_level - 1e-9).ceil().max(0.0) as u32
         })
         .max()
         .unwrap();
-    assert_eq!(terrain["uniform"]["level"].as_u64().unwrap(), planned_max);
-    let sum: u64 = regions
-        .iter()
-        .map(|r| r["triangles"].as_u64().unwrap())
-        .sum();
-    assert_eq!(
-        sum,
-        terrain["triangles"].as_u64().unwrap(),
-        "regions partition the triangles"
+    assert_eq!(terrain.uniform.level, planned_max);
+    let sum: usize = regions.iter().map(|r| r.triangles).sum();
+    assert_eq!(sum, terrain.triangles, "regions partition the triangles");
+    let totals = &m.totals;
+    assert!(totals.triangles < totals.reference_triangles, "{totals:?}");
+    assert!(
+        totals.geometry_bytes < totals.reference_geometry_bytes,
+        "{totals:?}"
     );
-    let totals = &m["totals"];
-    assert!(totals["triangles"].as_u64() <= totals["reference_triangles"].as_u64());
-    assert!(totals["geometry_bytes"].as_u64() <= totals["reference_geometry_bytes"].as_u64());
 
     // The OBJ loads (tobj) with the manifest's counts, and is watertight but for the border.
-    for (obj, counts) in [
-        (&terrain["obj"], terrain),
-        (&terrain["uniform"]["obj"], &terrain["uniform"]),
+    for (obj, vertices, triangles) in [
+        (&terrain.obj, terrain.vertices, terrain.triangles),
+        (
+            &terrain.uniform.obj,
+            terrain.uniform.vertices,
+            terrain.uniform.triangles,
+        ),
     ] {
-        let path = out.join(obj.as_str().unwrap());
+        let path = out.join(obj);
         let (models, _) = tobj::load_obj(
             &path,
             &tobj::LoadOptions {
@@ -93,14 +79,8 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
         )
         .unwrap();
         let mesh = &models[0].mesh;
-        assert_eq!(
-            mesh.positions.len() / 3,
-            counts["vertices"].as_u64().unwrap() as usize
-        );
-        assert_eq!(
-            mesh.indices.len() / 3,
-            counts["triangles"].as_u64().unwrap() as usize
-        );
+        assert_eq!(mesh.positions.len() / 3, vertices);
+        assert_eq!(mesh.indices.len() / 3, triangles);
         let triangles: Vec<[u32; 3]> = mesh.indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect();
         let edges = EdgeTable::new(&triangles).unwrap();
         let (half_x, half_z) = (60.0, 45.5);
@@ -123,13 +103,13 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
         }
     }
     // The PLY header states the same counts.
-    let ply = std::fs::read(out.join(terrain["ply"].as_str().unwrap())).unwrap();
+    let ply = std::fs::read(out.join(&terrain.ply)).unwrap();
     let header = String::from_utf8_lossy(&ply[..400]);
     assert!(
-        header.contains(&format!("element vertex {}\n", terrain["vertices"])),
+        header.contains(&format!("element vertex {}\n", terrain.vertices)),
         "{header}"
     );
-    assert!(header.contains(&format!("element face {}\n", terrain["triangles"])));
+    assert!(header.contains(&format!("element face {}\n", terrain.triangles)));
     assert!(header.contains("format binary_little_endian 1.0"));
 }
 

@@ -3,7 +3,7 @@
 
 mod common;
 
-use serde_json::Value;
+use lodplan::eval::compare::{Comparison, Point, SeriesKind};
 use std::path::Path;
 
 /// `lodplan compare SCENE --out OUT --backend cpu EXTRA...`.
@@ -21,7 +21,11 @@ fn compare(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-fn run_compare(out: &Path) -> Value {
+fn read_comparison(out: &Path) -> Comparison {
+    serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap()
+}
+
+fn run_compare(out: &Path) -> Comparison {
     let scene = common::demo_with(out.parent().unwrap(), |_| {});
     let output = compare(
         &scene,
@@ -38,11 +42,7 @@ fn run_compare(out: &Path) -> Value {
         ],
     );
     common::assert_success(&output);
-    serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap()
-}
-
-fn memory(p: &Value) -> u64 {
-    p["geometry_bytes"].as_u64().unwrap() + p["texture_bytes"].as_u64().unwrap()
+    read_comparison(out)
 }
 
 #[test]
@@ -50,86 +50,71 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cmp");
     let c = run_compare(&out);
-    let points = c["points"].as_array().unwrap();
-    let top = c["reference"]["level"].as_u64().unwrap();
-    let uniform: Vec<&Value> = points.iter().filter(|p| p["series"] == "uniform").collect();
-    let planned: Vec<&Value> = points.iter().filter(|p| p["series"] != "uniform").collect();
-    assert_eq!(uniform.len() as u64, top + 1, "uniform levels 0..={top}");
-    for series in ["planned-edge", "planned-error"] {
-        let pes: Vec<f64> = planned
-            .iter()
-            .filter(|p| p["series"] == series)
-            .map(|p| p["pixel_error"].as_f64().unwrap())
+    let top = c.reference.level;
+    let (uniform, planned): (Vec<&Point>, Vec<&Point>) = c
+        .points
+        .iter()
+        .partition(|p| p.series == SeriesKind::Uniform);
+    assert_eq!(uniform.len() as u32, top + 1, "uniform levels 0..={top}");
+    for series in [SeriesKind::PlannedEdge, SeriesKind::PlannedError] {
+        let pes: Vec<f32> = (planned.iter().filter(|p| p.series == series))
+            .map(|p| p.pixel_error.unwrap())
             .collect();
-        assert_eq!(pes, [16.0, 4.0], "{series}");
+        assert_eq!(pes, [16.0, 4.0], "{series:?}");
     }
     let reference = uniform.last().unwrap();
-    assert_eq!(
-        reference["mse"], 0.0,
-        "the reference is uniform level {top}"
-    );
-    assert_eq!(reference["flip"], 0.0);
+    assert_eq!(reference.level, Some(top));
+    assert_eq!(reference.mse, 0.0, "the reference is uniform level {top}");
+    assert_eq!(reference.flip, 0.0);
 
     for p in &planned {
-        let label = p["label"].as_str().unwrap();
+        let label = &p.label;
         // Less geometry and texture memory than the reference level...
-        assert!(
-            p["geometry_bytes"].as_u64() < reference["geometry_bytes"].as_u64(),
-            "{label}"
-        );
-        assert!(
-            p["texture_bytes"].as_u64() < reference["texture_bytes"].as_u64(),
-            "{label}"
-        );
+        assert!(p.geometry_bytes < reference.geometry_bytes, "{label}");
+        assert!(p.texture_bytes < reference.texture_bytes, "{label}");
         // ...and on or below the uniform series: no uniform point is both cheaper and better.
         for u in &uniform {
-            let dominates = memory(u) <= memory(p) && u["mse"].as_f64() <= p["mse"].as_f64();
-            assert!(!dominates, "{} dominates {label}", u["label"]);
+            let dominates = u.memory_bytes() <= p.memory_bytes() && u.mse <= p.mse;
+            assert!(!dominates, "{} dominates {label}", u.label);
         }
         // Every metric is finite (PSNR is null only for the reference itself).
-        for key in [
-            "mse",
-            "psnr",
-            "flip",
-            "hausdorff",
-            "render_ms",
-            "bake_ms",
-            "prepass_ms",
+        let psnr = p.psnr.unwrap_or(f64::NAN);
+        for (key, value) in [
+            ("mse", p.mse),
+            ("psnr", psnr),
+            ("flip", p.flip),
+            ("hausdorff", p.hausdorff),
+            ("render_ms", p.render_ms),
+            ("bake_ms", p.bake_ms),
+            ("prepass_ms", p.prepass_ms),
         ] {
-            assert!(
-                p[key].as_f64().is_some_and(f64::is_finite),
-                "{label}: {key} = {}",
-                p[key]
-            );
+            assert!(value.is_finite(), "{label}: {key} = {value}");
         }
     }
     // At equal or lower error, uniform needs more memory than every plan; with textures held
     // equal, the default (error) metric at 4 px needs less geometry than uniform, read both ways.
-    let equal = c["equal_error"].as_array().unwrap();
-    assert_eq!(equal.len(), planned.len());
-    for e in equal {
-        assert!(e["memory_ratio"].as_f64().is_some_and(|r| r > 1.0), "{e}");
+    assert_eq!(c.equal_error.len(), planned.len());
+    for e in &c.equal_error {
+        assert!(e.memory_ratio.is_some_and(|r| r > 1.0), "{e:?}");
         assert_ne!(
-            e["uniform"].as_str(),
+            e.uniform.as_deref(),
             Some(format!("uniform-{top}").as_str()),
-            "the reference is never the match: {e}"
+            "the reference is never the match: {e:?}"
         );
-        if e["planned"] == "planned-error-4" {
-            for key in ["interpolated_geometry_ratio", "next_level_geometry_ratio"] {
-                assert!(e[key].as_f64().is_some_and(|r| r > 1.0), "{key}: {e}");
+        if e.planned == "planned-error-4" {
+            for ratio in [e.interpolated_geometry_ratio, e.next_level_geometry_ratio] {
+                assert!(ratio.is_some_and(|r| r > 1.0), "{e:?}");
             }
         }
     }
     // A coarser target never costs more geometry.
-    for series in ["planned-edge", "planned-error"] {
-        let bytes: Vec<u64> = planned
-            .iter()
-            .filter(|p| p["series"] == series)
-            .map(|p| p["geometry_bytes"].as_u64().unwrap())
+    for series in [SeriesKind::PlannedEdge, SeriesKind::PlannedError] {
+        let bytes: Vec<u64> = (planned.iter().filter(|p| p.series == series))
+            .map(|p| p.geometry_bytes)
             .collect();
         assert!(
             bytes.windows(2).all(|w| w[0] <= w[1]),
-            "{series}: {bytes:?}"
+            "{series:?}: {bytes:?}"
         );
     }
 
@@ -250,45 +235,42 @@ fn traced_reflections_beat_the_screen_cap_at_less_memory() {
         ],
     );
     common::assert_success(&output);
-    let c: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
-    let point = |series: &str| {
-        c["points"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p["series"] == series)
-            .unwrap_or_else(|| panic!("no {series} point"))
-            .clone()
+    let c = read_comparison(&out);
+    let point = |series: SeriesKind| {
+        (c.points.iter().find(|p| p.series == series))
+            .unwrap_or_else(|| panic!("no {series:?} point"))
     };
-    let traced = point("reflections-traced");
-    let mse = |p: &Value| p["mse"].as_f64().unwrap();
-    for heuristic in ["reflections-screen-cap", "reflections-largest-mirror"] {
+    let traced = point(SeriesKind::ReflectionsTraced);
+    for heuristic in [
+        SeriesKind::ReflectionsScreenCap,
+        SeriesKind::ReflectionsLargestMirror,
+    ] {
         let h = point(heuristic);
         assert!(
-            memory(&traced) <= memory(&h),
-            "{heuristic}: {h} vs traced {traced}"
+            traced.memory_bytes() <= h.memory_bytes(),
+            "{heuristic:?}: {h:?} vs traced {traced:?}"
         );
     }
-    let cap = point("reflections-screen-cap");
+    let cap = point(SeriesKind::ReflectionsScreenCap);
     assert!(
-        mse(&traced) < mse(&cap),
-        "screen-cap {cap} vs traced {traced}"
+        traced.mse < cap.mse,
+        "screen-cap {cap:?} vs traced {traced:?}"
     );
     // The scene's own plan is the traced one.
-    assert_eq!(memory(&point("planned-edge")), memory(&traced));
+    assert_eq!(
+        point(SeriesKind::PlannedEdge).memory_bytes(),
+        traced.memory_bytes()
+    );
     // Nothing to subdivide: the uniform series is the reference alone.
-    let uniform: Vec<&Value> = c["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|p| p["series"] == "uniform")
+    let uniform: Vec<&Point> = (c.points.iter())
+        .filter(|p| p.series == SeriesKind::Uniform)
         .collect();
     assert_eq!(uniform.len(), 1, "one uniform point without a terrain");
-    assert_eq!(mse(uniform[0]), 0.0, "and it is the reference");
-    for e in c["equal_error"].as_array().unwrap() {
-        for key in ["interpolated_geometry_ratio", "next_level_geometry_ratio"] {
-            assert!(e[key].is_null(), "no geometry to compare: {e}");
-        }
+    assert_eq!(uniform[0].mse, 0.0, "and it is the reference");
+    for e in &c.equal_error {
+        assert!(
+            e.interpolated_geometry_ratio.is_none() && e.next_level_geometry_ratio.is_none(),
+            "no geometry to compare: {e:?}"
+        );
     }
 }

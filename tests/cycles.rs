@@ -8,6 +8,7 @@
 mod common;
 
 use common::*;
+use lodplan::bake::Manifest;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -26,10 +27,6 @@ fn blender() -> Option<PathBuf> {
         eprintln!("skipped: no blender on PATH (Debian package `blender`)");
     }
     found
-}
-
-fn manifest(bake: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(bake.join("manifest.json")).unwrap()).unwrap()
 }
 
 fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> image::RgbImage {
@@ -56,9 +53,7 @@ fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> 
 /// triangle count.
 fn bake_uniform(scene: &Path, out: &Path, level: u64) -> u64 {
     assert_success(&bake_cpu(scene, out, &["--uniform", &level.to_string()]));
-    manifest(out)["objects"][0]["uniform"]["triangles"]
-        .as_u64()
-        .unwrap()
+    Manifest::load(out).unwrap().objects[0].uniform.triangles as u64
 }
 
 #[test]
@@ -82,10 +77,10 @@ fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
     // finest region (the manifest's `uniform` level is the first as fine as every region).
     let planned = dir.path("planned");
     assert_success(&bake_cpu(&scene_path, &planned, &[]));
-    let m = manifest(&planned);
-    let object = &m["objects"][0];
-    let finest = object["uniform"]["level"].as_u64().unwrap();
-    let plan_triangles = object["triangles"].as_u64().unwrap();
+    let m = Manifest::load(&planned).unwrap();
+    let object = &m.objects[0];
+    let finest = object.uniform.level as u64;
+    let plan_triangles = object.triangles as u64;
     let reference = dir.path("reference");
     bake_uniform(&scene_path, &reference, finest + 1);
     // The two uniform levels around four times the plan's triangles.

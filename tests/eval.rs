@@ -5,9 +5,10 @@ mod common;
 use common::SceneDir;
 use glam::Vec3;
 use lodplan::eval::{image_error, terrain_error, tone_map, MipTexture, Renderer, DEFAULT_ALBEDO};
-use lodplan::scene::{load_scene, Geometry, Scene, SceneGeometry, DEFAULT_LIGHTING as LIGHTING};
+use lodplan::scene::{load_scene, Geometry, Scene, DEFAULT_LIGHTING as LIGHTING};
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::build_terrain_mesh;
+use lodplan::trace::SceneGeometry;
 use serde_json::json;
 
 /// A 33x33 render (odd: the centre pixel's ray is the camera axis) of `objects`.

@@ -8,8 +8,9 @@ use common::*;
 use lodplan::eval::{image_error, Renderer};
 use lodplan::lod::{plan_loaded, Plan, PlanRun};
 use lodplan::prepass::{Backend, Source};
-use lodplan::scene::{load_scene, Geometry, Scene, SceneGeometry};
+use lodplan::scene::{load_scene, Geometry, Scene};
 use lodplan::terrain::{build_terrain_mesh, LeafRect, Partition, Regions, Terrain};
+use lodplan::trace::SceneGeometry;
 use serde_json::{json, Value};
 use std::path::Path;
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use lodplan::scene::TriMesh;
+use lodplan::mesh::TriMesh;
 use lodplan::subdiv::Scheme;
 use std::path::Path;
 
@@ -110,7 +110,7 @@ mod libraries {
         };
         let (refined, refined_triangles) =
             subdivide(Scheme::Loop, &base, 1, Smoothing::Smooth).unwrap();
-        let edges = lodplan::subdiv::EdgeTable::new(&triangles)
+        let edges = lodplan::mesh::EdgeTable::new(&triangles)
             .unwrap()
             .ends
             .len();

@@ -10,7 +10,7 @@
 mod common;
 
 use lodplan::eval::hausdorff;
-use lodplan::scene::TriMesh;
+use lodplan::mesh::TriMesh;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 

@@ -450,7 +450,7 @@ fn sphere_obj(rings: u32, segments: u32) -> String {
 #[test]
 fn the_renderer_filters_a_convex_mirror_as_the_traced_plan_sizes_it() {
     use lodplan::eval::{bake_texture_set, mse, Renderer};
-    use lodplan::scene::SceneGeometry;
+    use lodplan::trace::SceneGeometry;
     // A convex mirror (radius 2, 4 units ahead) shows a checker quad behind the camera shrunk
     // far more than a flat mirror would. The plan sizes the quad's texture from traced ray
     // differentials; the renderer filters by ray cones that a curved mirror widens. If both
@@ -479,9 +479,7 @@ fn the_renderer_filters_a_convex_mirror_as_the_traced_plan_sizes_it() {
     let planned = [plan.textures[0].width, plan.textures[0].height];
     let geometry = SceneGeometry::build(&scene, &[None, None]).unwrap();
     let render_at = |scale: f32| {
-        let mut sized = plan.clone();
-        sized.textures[0].width = ((planned[0] as f32 * scale) as u32).max(1);
-        sized.textures[0].height = ((planned[1] as f32 * scale) as u32).max(1);
+        let sized = [planned.map(|n| ((n as f32 * scale) as u32).max(1))];
         let out = dir.path(&format!("bake-{scale}"));
         let (_, textures) = bake_texture_set(&scene, &sized, &out, &|| {}).unwrap();
         Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render)

@@ -4,6 +4,7 @@
 mod common;
 
 use common::{assert_close, pixels_per_unit, quad_scene, SceneDir};
+use lodplan::eval::stability::StabilityReport;
 use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::lod::{ObjectCap, Plan};
 use lodplan::prepass::{Backend, Source};
@@ -46,40 +47,27 @@ fn the_four_sweeps_stay_within_their_bounds() {
         .concat(),
     );
     common::assert_success(&output);
-    let r: Value =
+    let r: StabilityReport =
         serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap())
             .unwrap();
-    let worst = &r["perturbation"]["worst"];
-    assert!(worst["levels"].as_f64().unwrap() <= 1.0 + 1e-9, "{worst}");
-    assert!(worst["octaves"].as_f64().unwrap() <= 1.0, "{worst}");
-    assert_eq!(r["perturbation"]["cases"].as_array().unwrap().len(), 10);
-    let g = &r["grazing"];
-    assert_eq!(g["all_finite"], true, "{g}");
-    assert_eq!(g["monotone"], true, "{g}");
-    assert_eq!(g["within_max_size"], true, "{g}");
-    let last = g["points"].as_array().unwrap().last().unwrap().clone();
-    assert_eq!(last["angle_deg"].as_f64().unwrap() as f32, 89.9);
-    let raster = r["raster"]["points"].as_array().unwrap();
+    let worst = &r.perturbation.worst;
+    assert!(worst.levels <= 1.0 + 1e-9, "{worst:?}");
+    assert!(worst.octaves <= 1.0, "{worst:?}");
+    assert_eq!(r.perturbation.cases.len(), 10);
+    let g = &r.grazing;
+    assert!(g.all_finite && g.monotone && g.within_max_size, "{g:?}");
+    assert_eq!(g.points.last().unwrap().angle_deg, 89.9);
+    let raster = &r.raster.points;
     assert_eq!(raster.len(), 3);
-    assert_eq!(raster[2]["distance"]["levels"].as_f64(), Some(0.0));
-    assert!(r["raster"]["smallest_stable"].as_u64().is_some());
-    let a = &r["animation"];
-    let frames = a["frames"].as_array().unwrap();
-    assert_eq!((a["path"].as_str(), frames.len()), (Some("dolly"), 4));
-    assert!(
-        a["texture_octave_changes"].as_u64() <= a["texture_changes"].as_u64(),
-        "{a}"
-    );
-    for f in frames {
+    assert_eq!(raster[2].distance.levels, 0.0);
+    assert!(r.raster.smallest_stable.is_some());
+    let a = &r.animation;
+    assert_eq!((a.path.as_str(), a.frames.len()), ("dolly", 4));
+    assert!(a.texture_octave_changes <= a.texture_changes, "{a:?}");
+    for f in &a.frames {
         // The union plan is the element-wise maximum: never less than any frame.
-        assert!(
-            f["terrain_triangles"].as_u64() <= a["union_terrain_triangles"].as_u64(),
-            "{f}"
-        );
-        assert!(
-            f["texture_bytes"].as_u64() <= a["union_texture_bytes"].as_u64(),
-            "{f}"
-        );
+        assert!(f.terrain_triangles <= a.union_terrain_triangles, "{f:?}");
+        assert!(f.texture_bytes <= a.union_texture_bytes, "{f:?}");
     }
     for chart in [
         "perturbation",

@@ -4,11 +4,12 @@ mod common;
 
 use common::*;
 use glam::{Vec2, Vec3};
+use lodplan::bake::Manifest;
 use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::lod::{Plan, Visibility};
+use lodplan::mesh::EdgeTable;
 use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};
-use lodplan::subdiv::EdgeTable;
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::{build_terrain_mesh, LeafRect, Partition, Terrain, TerrainMesh};
 use serde_json::{json, Value};
@@ -587,13 +588,10 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
     // Baked: every texel decodes to the plane's normal.
     let out = dir.path("bake");
     assert_success(&bake_cpu(&dir.write_scene(&scene), &out, &[]));
-    let manifest: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
-    let map = &manifest["objects"][0]["normal_map"];
-    assert_eq!(map["space"], "object", "{map}");
-    let image = image::open(out.join(map["path"].as_str().unwrap()))
-        .unwrap()
-        .to_rgb8();
+    let manifest = Manifest::load(&out).unwrap();
+    let map = manifest.objects[0].normal_map.as_ref().unwrap();
+    assert_eq!(map.space, "object", "{map:?}");
+    let image = image::open(out.join(&map.path)).unwrap().to_rgb8();
     let want = field_normal(6.0, -4.0, 64.0);
     for texel in image.pixels() {
         let n = Vec3::from(texel.0.map(|c| c as f32 / 255.0 * 2.0 - 1.0));

@@ -1,7 +1,9 @@
 //! The texture path: synthesis at the planned size, resizing in linear light, baking.
 
 use glam::Vec3;
-use lodplan::scene::TextureUsage;
+use lodplan::bake::Manifest;
+use lodplan::lod::Plan;
+use lodplan::texture::TextureUsage;
 use lodplan::texture::{encode_png, resize_image, srgb_to_linear, synthesize, Generator};
 mod common;
 
@@ -148,32 +150,27 @@ fn bake_writes_every_texture_at_its_planned_size() {
     let result = bake(&scene, &out);
     common::assert_success(&result);
     assert!(String::from_utf8_lossy(&result.stdout).contains("texture memory: reference"));
-    let manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
-    let plan: serde_json::Value =
+    let manifest = Manifest::load(&out).unwrap();
+    let plan: Plan =
         serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
-    let textures = manifest["textures"].as_array().unwrap();
     assert_eq!(
-        textures.len(),
+        manifest.textures.len(),
         6,
         "five of the scene's and the terrain's normal map"
     );
-    for (t, p) in textures.iter().zip(plan["textures"].as_array().unwrap()) {
+    for (t, p) in manifest.textures.iter().zip(&plan.textures) {
+        assert_eq!((t.width, t.height), (p.width, p.height), "{}", t.name);
         assert_eq!(
-            (&t["width"], &t["height"]),
-            (&p["width"], &p["height"]),
-            "{}",
-            t["name"]
-        );
-        let (w, h) = image::image_dimensions(out.join(t["path"].as_str().unwrap())).unwrap();
-        assert_eq!(
-            (w as u64, h as u64),
-            (t["width"].as_u64().unwrap(), t["height"].as_u64().unwrap())
+            image::image_dimensions(out.join(&t.path)).unwrap(),
+            (t.width, t.height)
         );
     }
-    let totals = &manifest["totals"];
-    assert_eq!(totals["texture_bytes"], plan["totals"]["texture_bytes"]);
-    assert!(totals["texture_bytes"].as_u64() < totals["reference_texture_bytes"].as_u64());
+    let totals = &manifest.totals;
+    assert_eq!(totals.texture_bytes, plan.totals.texture_bytes);
+    assert!(
+        totals.texture_bytes < totals.reference_texture_bytes,
+        "{totals:?}"
+    );
 }
 
 #[test]

@@ -1,12 +1,13 @@
 //! `lodplan render`: the evaluation renderer on a scene plus a `lodplan bake` directory.
 
 use crate::atomic_file::write_atomically;
+use crate::bake::Manifest;
 use crate::eval::{MipTexture, Renderer};
-use crate::scene::SceneGeometry;
-use crate::scene::{load_scene, Geometry, Resolution, TriMesh};
+use crate::mesh::TriMesh;
+use crate::scene::{load_scene, Geometry, Resolution};
 use crate::terrain::TerrainMesh;
+use crate::trace::SceneGeometry;
 use anyhow::{bail, Context, Result};
-use serde_json::Value;
 use std::path::Path;
 
 /// Renders `scene` from its first camera with the textures and terrain meshes of the bake in
@@ -21,30 +22,30 @@ pub fn run_render(
     if let Some(r) = render {
         scene.render = r;
     }
-    let manifest_path = bake.join("manifest.json");
-    let text = std::fs::read_to_string(&manifest_path)
-        .with_context(|| format!("cannot read {}", manifest_path.display()))?;
-    let manifest: Value = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not valid JSON", manifest_path.display()))?;
-    let entry = |list: &str, name: &str, field: &str| -> Result<String> {
-        manifest[list]
-            .as_array()
-            .and_then(|items| items.iter().find(|i| i["name"] == name))
-            .and_then(|i| i[field].as_str())
-            .map(str::to_string)
-            .with_context(|| format!("{} lists no {list} entry {name:?}", manifest_path.display()))
+    let manifest = Manifest::load(bake)?;
+    let missing = |list: &str, name: &str| {
+        anyhow::anyhow!(
+            "{} lists no {list} entry {name:?}",
+            bake.join("manifest.json").display()
+        )
     };
     let textures = scene
         .textures
         .iter()
-        .map(|t| MipTexture::load(&bake.join(entry("textures", &t.name, "path")?), t.usage))
+        .map(|t| {
+            let entry = (manifest.textures.iter().find(|e| e.name == t.name))
+                .ok_or_else(|| missing("textures", &t.name))?;
+            MipTexture::load(&bake.join(&entry.path), t.usage)
+        })
         .collect::<Result<Vec<_>>>()?;
     let meshes = scene
         .objects
         .iter()
         .map(|o| match &o.geometry {
             Geometry::Terrain(terrain) => {
-                let path = bake.join(entry("objects", &o.name, "obj")?);
+                let entry = (manifest.objects.iter().find(|e| e.name == o.name))
+                    .ok_or_else(|| missing("objects", &o.name))?;
+                let path = bake.join(&entry.obj);
                 let mesh = TriMesh::load_obj(&path)?;
                 let Some(uvs) = &mesh.uvs else {
                     bail!("{} has no UVs: not a lodplan terrain bake", path.display());

@@ -1,9 +1,10 @@
 //! `lodplan subdivide`: any OBJ through any scheme, for users' own mesh-memory experiments.
 
 use crate::atomic_file::write_atomically;
-use crate::meshio::{area_weighted_normals, write_obj};
-use crate::scene::TriMesh;
-use crate::subdiv::{check_mesh, repair_mesh, subdivide, topology_report, Base, Scheme, Smoothing};
+use crate::mesh::TriMesh;
+use crate::mesh::{area_weighted_normals, write_obj};
+use crate::mesh::{check_mesh, repair_mesh, topology_report};
+use crate::subdiv::{subdivide, Base, Scheme, Smoothing};
 use anyhow::{bail, Context, Result};
 use glam::{DVec3, Vec2};
 use std::path::Path;

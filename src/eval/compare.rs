@@ -4,14 +4,15 @@
 //! level N with reference textures, rendered from the scene's first camera.
 
 use super::{
-    bake_texture_set, hausdorff, image_error, reference_texture_plan, terrain_error, MipTexture,
-    Renderer, TerrainError,
+    bake_texture_set, hausdorff, image_error, terrain_error, MipTexture, Renderer, TerrainError,
 };
 use crate::lod::{plan_loaded, PlanRun};
-use crate::meshio::geometry_bytes;
+use crate::mesh::geometry_bytes;
 use crate::prepass::Backend;
-use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene, SceneGeometry};
+use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene};
 use crate::terrain::{build_terrain_mesh, estimate_triangles, Partition, Terrain, TerrainMesh};
+use crate::texture::BakedTexture;
+use crate::trace::SceneGeometry;
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
@@ -259,15 +260,13 @@ pub fn compare(
     }
     progress.set_length(((top + 1) as usize + plans.len()) as u64);
 
-    let reference_plan = reference_texture_plan(&plans[0].2);
-    progress.set_message(format!(
-        "baking reference textures ({} texel rows)",
-        reference_plan.procedural_texel_rows()
-    ));
+    // What one bakes without lodplan: every texture at its reference size.
+    let reference_sizes: Vec<[u32; 2]> = plans[0].2.textures.iter().map(|t| t.reference).collect();
+    progress.set_message("baking reference textures");
     let (reference_set, reference_ms) =
-        timed(|| bake_texture_set(scene, &reference_plan, &work.join("reference"), &|| {}));
+        timed(|| bake_texture_set(scene, &reference_sizes, &work.join("reference"), &|| {}));
     let (reference_bakes, reference_textures) = reference_set?;
-    let texture_bytes = |bakes: &[crate::texture::TextureBake]| bakes.iter().map(|b| b.bytes).sum();
+    let texture_bytes = |bakes: &[BakedTexture]| bakes.iter().map(|b| b.bytes).sum();
 
     progress.set_message(format!("rendering the reference (uniform level {top})"));
     let (reference_meshes, reference_mesh_ms) =
@@ -327,7 +326,7 @@ pub fn compare(
             Some(i) => i,
             None => {
                 let dir = work.join(format!("planned-{}", baked.len()));
-                let (set, ms) = timed(|| bake_texture_set(scene, plan, &dir, &|| {}));
+                let (set, ms) = timed(|| bake_texture_set(scene, &sizes, &dir, &|| {}));
                 let (bakes, textures) = set?;
                 baked.push(BakedSet {
                     sizes,
@@ -388,7 +387,7 @@ pub fn compare(
 /// One set of planned textures, baked once for every plan that asks for the same sizes.
 struct BakedSet {
     sizes: Vec<[u32; 2]>,
-    bakes: Vec<crate::texture::TextureBake>,
+    bakes: Vec<BakedTexture>,
     textures: Vec<MipTexture>,
     ms: f64,
 }

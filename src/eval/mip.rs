@@ -1,7 +1,7 @@
 //! Mip-mapped textures for the evaluation renderer: a box-filtered chain in linear values,
 //! sampled trilinearly with repeat addressing, as a GPU would with the same LOD.
 
-use crate::scene::TextureUsage;
+use crate::texture::TextureUsage;
 use crate::texture::{is_colour, srgb_to_linear};
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};

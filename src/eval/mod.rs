@@ -17,21 +17,21 @@ pub use mip::MipTexture;
 pub use render::{tone_map, Renderer, DEFAULT_ALBEDO};
 pub use surface::{hausdorff, terrain_error, TerrainError};
 
-use crate::lod::Plan;
+use crate::bake::texture_requests;
 use crate::scene::Scene;
-use crate::texture::{bake_textures, TextureBake};
+use crate::texture::{bake_textures, BakedTexture};
 use anyhow::{Context, Result};
 use std::path::Path;
 
-/// Bakes every texture of `plan` into `dir` and loads the results as mip chains, in the order
-/// of `scene.textures`.
+/// Bakes every texture of `scene` at `sizes` (scene order) into `dir` and loads the results as
+/// mip chains, in the same order.
 pub fn bake_texture_set(
     scene: &Scene,
-    plan: &Plan,
+    sizes: &[[u32; 2]],
     dir: &Path,
     on_texel_row: &(dyn Fn() + Sync),
-) -> Result<(Vec<TextureBake>, Vec<MipTexture>)> {
-    let baked = bake_textures(scene, plan, dir, on_texel_row)?;
+) -> Result<(Vec<BakedTexture>, Vec<MipTexture>)> {
+    let baked = bake_textures(&texture_requests(scene, sizes), dir, on_texel_row)?;
     let textures = baked
         .iter()
         .zip(&scene.textures)
@@ -41,15 +41,4 @@ pub fn bake_texture_set(
         })
         .collect::<Result<_>>()?;
     Ok((baked, textures))
-}
-
-/// `plan` with every texture at its reference size: what one bakes without lodplan.
-pub fn reference_texture_plan(plan: &Plan) -> Plan {
-    let mut reference = plan.clone();
-    for t in &mut reference.textures {
-        [t.width, t.height] = t.reference;
-        t.bytes = t.reference_bytes;
-    }
-    reference.totals.texture_bytes = reference.totals.reference_texture_bytes;
-    reference
 }

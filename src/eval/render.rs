@@ -12,8 +12,8 @@
 
 use super::mip::MipTexture;
 use crate::scene::{Camera, Resolution, Scene, TextureUsage};
-use crate::scene::{Hit, SceneGeometry};
 use crate::texture::linear_to_srgb;
+use crate::trace::{Hit, SceneGeometry};
 use glam::{Vec2, Vec3};
 use image::RgbImage;
 use rayon::prelude::*;
@@ -101,7 +101,7 @@ impl<'a> Renderer<'a> {
             .iter()
             .map(|object| {
                 let t = scene.materials[object.material].uv_transform;
-                let linear = crate::prepass::uv_linear(t);
+                let linear = t.linear();
                 object.normal_map.map(|texture| ObjectNormalMap {
                     texture,
                     inverse: linear.inverse(),

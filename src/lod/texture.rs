@@ -17,7 +17,6 @@
 //! This runs per view, over every footprint of the view (direct, through glass, reflected); the
 //! plan is the element-wise maximum over views ([`Requirement::max`]).
 
-use crate::prepass::uv_linear;
 use crate::prepass::{Footprints, Source};
 use crate::scene::{Formula, Scene};
 use rayon::prelude::*;
@@ -195,7 +194,7 @@ impl Usages {
                     })
                     .collect();
                 if let Some(texture) = object.normal_map {
-                    let inverse = uv_linear(material.uv_transform).inverse();
+                    let inverse = material.uv_transform.linear().inverse();
                     mine.push(Usage {
                         texture,
                         untransform: Some(inverse.transpose().to_cols_array()),

@@ -3,9 +3,9 @@
 //! Triangles are expanded (three vertices each, no index buffer) so that per-triangle data
 //! (object, terrain region) rides along as flat vertex attributes, identical for both backends.
 
-use crate::scene::{Geometry, Scene, UvTransform};
+use crate::scene::{Geometry, Scene};
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat2, Vec2};
+use glam::Vec2;
 
 /// One corner of a prepass triangle. `uv` is already transformed by the material's
 /// `uv_transform`, so its screen-space derivatives are those every texture lookup sees.
@@ -77,7 +77,7 @@ impl DrawList {
 
     fn push_object(&mut self, scene: &Scene, index: usize) {
         let object = &scene.objects[index];
-        let uv_of = uv_mapper(scene.materials[object.material].uv_transform);
+        let uv_of = scene.materials[object.material].uv_transform.mapper();
         let id = index as u32 + 1;
         let proxy;
         let (mesh, regions) = match &object.geometry {
@@ -132,16 +132,4 @@ impl DrawList {
     pub fn transparent_vertices(&self) -> &[Vertex] {
         &self.vertices[self.opaque..]
     }
-}
-
-/// The linear part `R * scale` of a material's UV transform.
-pub fn uv_linear(t: UvTransform) -> Mat2 {
-    Mat2::from_angle(t.rotation_deg.to_radians()) * Mat2::from_diagonal(t.scale.into())
-}
-
-/// The affine map `uv -> R * (scale * uv) + offset` of a material.
-pub fn uv_mapper(t: UvTransform) -> impl Fn(Vec2) -> Vec2 {
-    let linear = uv_linear(t);
-    let offset = Vec2::from(t.offset);
-    move |uv| linear * uv + offset
 }

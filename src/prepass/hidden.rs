@@ -21,7 +21,8 @@ use super::draw::Bounds;
 use super::footprints::{Footprints, Source};
 use super::subpixel::{in_view, with_footprints, SubpixelView};
 use super::traced::TracedScene;
-use crate::scene::{Geometry, SceneGeometry};
+use crate::scene::Geometry;
+use crate::trace::SceneGeometry;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 

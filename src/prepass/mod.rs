@@ -15,7 +15,7 @@ mod shadow;
 mod subpixel;
 mod traced;
 
-pub use draw::{uv_linear, uv_mapper, DrawList, Vertex};
+pub use draw::{DrawList, Vertex};
 pub use footprints::{Footprints, Source};
 pub use frame::{jacobian_singular_values, Frame};
 pub use traced::TraceStats;

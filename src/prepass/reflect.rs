@@ -19,7 +19,8 @@
 use super::footprints::{Footprints, Source};
 use super::traced::{ObjectExtent, TracedScene};
 use super::{jacobian_singular_values, Frame};
-use crate::scene::{interpolate, Hit, ReflectionPolicy, Resolution, Scene, SceneGeometry};
+use crate::scene::{ReflectionPolicy, Resolution, Scene};
+use crate::trace::{interpolate, Hit, SceneGeometry};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -217,7 +218,7 @@ fn on_plane(geometry: &SceneGeometry, hit: &Hit, bundle: &Bundle) -> Option<[(Ve
 /// The footprint of a hit from its bundle: central differences one rendered pixel wide, widened
 /// by `blur` (the panes the bundle passed).
 fn record(
-    shading: &crate::scene::TriangleShading,
+    shading: &crate::trace::TriangleShading,
     points: &[(Vec3, Vec2); 5],
     blur: f32,
     out: &mut Footprints,

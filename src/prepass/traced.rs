@@ -1,7 +1,8 @@
 //! The scene as the prepass's rays see it, built at most once per run and only when a view
 //! needs it (a mirror to trace, a sub-pixel object to check for occlusion).
 
-use crate::scene::{Scene, SceneGeometry};
+use crate::scene::Scene;
+use crate::trace::SceneGeometry;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 

@@ -2,6 +2,7 @@
 //!
 //! Unknown fields are rejected so that a misspelt option is an error, not a silent default.
 
+use crate::texture::TextureUsage;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -99,41 +100,6 @@ fn default_far() -> f32 {
     10_000.0
 }
 
-/// What a texture feeds; decides its storage format and its default level bias.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TextureUsage {
-    Diffuse,
-    Specular,
-    Emission,
-    Opacity,
-    Normal,
-    Bump,
-    Roughness,
-    Metallic,
-    Displacement,
-}
-
-impl TextureUsage {
-    /// Bytes per texel of the baked texture, uncompressed and without a mip chain: colour and
-    /// normal maps as RGBA8, scalar data as 16-bit single channel.
-    pub fn bytes_per_texel(self) -> u64 {
-        match self {
-            Self::Diffuse | Self::Specular | Self::Emission | Self::Normal => 4,
-            Self::Opacity | Self::Bump | Self::Roughness | Self::Metallic | Self::Displacement => 2,
-        }
-    }
-
-    /// Default bias in mip levels (positive: finer). Bump and normal maps feed derivatives of
-    /// shading, which alias earlier than colour, so they get one level more by default.
-    pub fn default_bias(self) -> i32 {
-        match self {
-            Self::Normal | Self::Bump => 1,
-            _ => 0,
-        }
-    }
-}
-
 /// A texture is either an image on disk or a procedural generator (synthesized after planning).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -189,6 +155,21 @@ pub struct UvTransform {
 
 fn unit_scale() -> [f32; 2] {
     [1.0, 1.0]
+}
+
+impl UvTransform {
+    /// The linear part `R * scale`.
+    pub fn linear(self) -> glam::Mat2 {
+        glam::Mat2::from_angle(self.rotation_deg.to_radians())
+            * glam::Mat2::from_diagonal(self.scale.into())
+    }
+
+    /// The affine map `uv -> R * (scale * uv) + offset`.
+    pub fn mapper(self) -> impl Fn(glam::Vec2) -> glam::Vec2 {
+        let linear = self.linear();
+        let offset = glam::Vec2::from(self.offset);
+        move |uv| linear * uv + offset
+    }
 }
 
 impl Default for UvTransform {

@@ -2,22 +2,19 @@
 
 mod camera;
 mod format;
-mod geometry;
 mod lights;
 mod load;
-mod mesh;
-mod watertight;
 
+pub use crate::mesh::TriMesh;
 pub use crate::terrain::{HeightMap, Terrain};
+pub use crate::texture::TextureUsage;
 pub use camera::Camera;
 pub use format::{
     Formula, LevelMetric, PlanSettings, ReflectionPolicy, ReflectionSettings, Resolution,
-    SceneFile, SubdivisionSettings, TextureUsage, TransparencySettings, UnseenPolicy, UvTransform,
+    SceneFile, SubdivisionSettings, TransparencySettings, UnseenPolicy, UvTransform,
 };
-pub use geometry::{interpolate, Hit, SceneGeometry, TriangleShading};
 pub use lights::{Lighting, DEFAULT_LIGHTING};
 pub use load::load_scene;
-pub use mesh::TriMesh;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

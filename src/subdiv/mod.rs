@@ -1,17 +1,13 @@
 //! Subdivision: native sqrt(3) (Kobbelt 2000), OpenMesh's sqrt(3) and OpenSubdiv's Loop and
-//! Catmull-Clark behind features, one entry point over all of them, and topology checks.
+//! Catmull-Clark behind features, and one entry point over all of them.
 
-mod edges;
 #[cfg(feature = "openmesh")]
 mod openmesh;
 #[cfg(feature = "opensubdiv")]
 mod opensubdiv;
 mod scheme;
 mod sqrt3;
-mod topology;
-mod validate;
 
-pub use edges::{EdgeTable, NO_FACE};
 pub use scheme::{subdivide, Base, Scheme};
 
 use glam::DVec3;
@@ -36,5 +32,3 @@ pub fn regular_grid(n: u32, height: impl Fn(u32, u32) -> f64) -> (Vec<DVec3>, Ve
     (positions, triangles)
 }
 pub use sqrt3::{sqrt3, Smoothing};
-pub use topology::{topology_report, TopologyReport};
-pub use validate::{check_mesh, repair_mesh, Repaired, Repairs};

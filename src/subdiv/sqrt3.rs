@@ -11,7 +11,7 @@
 //! The step is written as one pass over edges: every interior old edge becomes the two triangles
 //! of its flip, every boundary edge one triangle, so faces go 3x per step with no mesh editing.
 
-use super::edges::{EdgeTable, NO_FACE};
+use crate::mesh::{EdgeTable, NO_FACE};
 use anyhow::Result;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -198,7 +198,7 @@ fn step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::subdiv::topology_report;
+    use crate::mesh::topology_report;
 
     /// An n x n grid of unit squares, two triangles each, counter-clockwise in (x, y).
     fn grid(n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {

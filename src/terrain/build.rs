@@ -12,8 +12,9 @@
 //! are the height field's ([`Terrain::normal`]), so they too agree across borders.
 
 use super::{Partition, Terrain};
-use crate::scene::TriMesh;
-use crate::subdiv::{subdivide, Base, EdgeTable, Scheme, Smoothing};
+use crate::mesh::EdgeTable;
+use crate::mesh::TriMesh;
+use crate::subdiv::{subdivide, Base, Scheme, Smoothing};
 use anyhow::{bail, Result};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;

@@ -9,7 +9,7 @@ pub use build::{build_terrain_mesh, estimate_triangles, TerrainMesh};
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 
-use crate::scene::TriMesh;
+use crate::mesh::TriMesh;
 use glam::{DVec3, Mat4, Vec2, Vec3};
 
 /// A terrain object: height map, extent, and the leaf grid its regions are made of.

@@ -1,25 +1,56 @@
-//! Baking every texture of a plan into files: synthesis for procedural textures, resizing for
-//! images, both at the planned size.
+//! Baking textures into files at given sizes: synthesis for procedural textures, resizing for
+//! images, a terrain's normal map from its height map. What size each gets is the caller's
+//! business (a plan, or the reference sizes a comparison bakes without one).
 
-use super::{encode_png, resize_image, synthesize};
-use crate::lod::Plan;
-use crate::scene::{Geometry, Scene, TextureSource};
+use super::{encode_png, resize_image, synthesize, Generator, TextureUsage};
+use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::time::Instant;
 
-#[derive(Debug, Clone, Serialize)]
-pub struct TextureBake {
+/// Where a texture's texels come from.
+#[derive(Debug, Clone, Copy)]
+pub enum TexelSource<'a> {
+    Procedural(&'a Generator),
+    /// An image file, resized to the requested size.
+    Image(&'a Path),
+    /// The normal map of this terrain.
+    TerrainNormal(&'a Terrain),
+}
+
+/// One texture to bake: what it is called, what it feeds, where its texels come from and the
+/// size to bake it at.
+#[derive(Debug, Clone, Copy)]
+pub struct TextureRequest<'a> {
+    pub name: &'a str,
+    pub usage: TextureUsage,
+    pub source: TexelSource<'a>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl TextureRequest<'_> {
+    /// Rows of texels to synthesize (procedural textures only): the unit of bake progress.
+    pub fn texel_rows(&self) -> u64 {
+        match self.source {
+            TexelSource::Procedural(_) => self.height as u64,
+            _ => 0,
+        }
+    }
+}
+
+/// A texture written by [`bake_textures`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BakedTexture {
     pub name: String,
     pub width: u32,
     pub height: u32,
     /// Relative to the bake directory.
     pub path: String,
-    /// In-memory size as the plan counts it (uncompressed, no mip chain).
+    /// In-memory size (uncompressed, no mip chain, at [`TextureUsage::bytes_per_texel`]).
     pub bytes: u64,
-    pub reference_bytes: u64,
     /// Size of the PNG file.
     pub file_bytes: u64,
     pub millis: f64,
@@ -38,65 +69,68 @@ fn file_stem(name: &str) -> String {
         .collect()
 }
 
-/// Writes `textures/<name>.png` under `dir` for every texture of `plan`. `on_texel_row` is
+/// Writes `textures/<name>.png` under `dir` for every request, in order. `on_texel_row` is
 /// called per finished row of synthesis (progress).
 pub fn bake_textures(
-    scene: &Scene,
-    plan: &Plan,
+    requests: &[TextureRequest],
     dir: &Path,
     on_texel_row: &(dyn Fn() + Sync),
-) -> Result<Vec<TextureBake>> {
+) -> Result<Vec<BakedTexture>> {
     let folder = dir.join("textures");
     std::fs::create_dir_all(&folder)
         .with_context(|| format!("cannot create {}", folder.display()))?;
     let mut stems = BTreeSet::new();
-    scene
-        .textures
+    requests
         .iter()
-        .zip(&plan.textures)
-        .map(|(texture, planned)| {
-            let stem = file_stem(&texture.name);
+        .map(|request| {
+            let stem = file_stem(request.name);
             if !stems.insert(stem.clone()) {
                 bail!(
                     "textures {:?} and another map to the same file name {stem}.png",
-                    texture.name
+                    request.name
                 );
             }
             let start = Instant::now();
-            let (width, height, texels) = match &texture.source {
-                TextureSource::Procedural { function, .. } => {
-                    let texels = synthesize(function, planned.width, planned.height, on_texel_row)
-                        .with_context(|| format!("texture {:?}", texture.name))?;
-                    (planned.width, planned.height, texels)
-                }
-                TextureSource::Image { path, .. } => {
-                    resize_image(path, texture.usage, planned.width, planned.height)
-                        .with_context(|| format!("texture {:?}", texture.name))?
-                }
-                TextureSource::TerrainNormal { object, .. } => {
-                    let Geometry::Terrain(terrain) = &scene.objects[*object].geometry else {
-                        unreachable!("terrain normal maps belong to terrains (scene::load)");
-                    };
-                    let normals = terrain.normal_map(planned.width, planned.height);
-                    let texels = normals.iter().map(|n| *n * 0.5 + 0.5).collect();
-                    (planned.width, planned.height, texels)
-                }
-            };
-            let png = encode_png(texture.usage, width, height, &texels)?;
+            let (width, height, texels) = texels(request, on_texel_row)
+                .with_context(|| format!("texture {:?}", request.name))?;
+            let png = encode_png(request.usage, width, height, &texels)?;
             let relative = format!("textures/{stem}.png");
             let path = dir.join(&relative);
             std::fs::write(&path, &png)
                 .with_context(|| format!("cannot write {}", path.display()))?;
-            Ok(TextureBake {
-                name: texture.name.clone(),
+            Ok(BakedTexture {
+                name: request.name.to_string(),
                 width,
                 height,
                 path: relative,
-                bytes: planned.bytes,
-                reference_bytes: planned.reference_bytes,
+                bytes: width as u64 * height as u64 * request.usage.bytes_per_texel(),
                 file_bytes: png.len() as u64,
                 millis: start.elapsed().as_secs_f64() * 1e3,
             })
         })
         .collect()
+}
+
+/// The texels of one request and the size they came out at (a resized image keeps its aspect).
+fn texels(
+    request: &TextureRequest,
+    on_texel_row: &(dyn Fn() + Sync),
+) -> Result<(u32, u32, Vec<glam::Vec3>)> {
+    let (width, height) = (request.width, request.height);
+    Ok(match request.source {
+        TexelSource::Procedural(function) => (
+            width,
+            height,
+            synthesize(function, width, height, on_texel_row)?,
+        ),
+        TexelSource::Image(path) => resize_image(path, request.usage, width, height)?,
+        TexelSource::TerrainNormal(terrain) => {
+            let normals = terrain.normal_map(width, height);
+            (
+                width,
+                height,
+                normals.iter().map(|n| *n * 0.5 + 0.5).collect(),
+            )
+        }
+    })
 }

@@ -1,7 +1,7 @@
 //! Texture files: colour as 8-bit sRGB, normal maps as 8-bit linear RGB, scalar data as 16-bit
 //! linear grayscale, all PNG.
 
-use crate::scene::TextureUsage;
+use super::TextureUsage;
 use anyhow::{Context, Result};
 use glam::Vec3;
 

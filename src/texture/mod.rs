@@ -6,9 +6,11 @@ mod generators;
 mod noise;
 mod resize;
 mod synth;
+mod usage;
 
-pub use bake::{bake_textures, TextureBake};
+pub use bake::{bake_textures, BakedTexture, TexelSource, TextureRequest};
 pub use encode::{encode_png, is_colour, linear_to_srgb, srgb_to_linear};
 pub use generators::{Generator, GENERATORS};
 pub use resize::resize_image;
 pub use synth::{synthesize, SUPERSAMPLES};
+pub use usage::TextureUsage;

@@ -2,7 +2,7 @@
 //! first, encoded after), as stored for data maps; Lanczos3 per axis; never upscaled.
 
 use super::encode::{is_colour, srgb_to_linear};
-use crate::scene::TextureUsage;
+use super::TextureUsage;
 use anyhow::{bail, Context, Result};
 use fast_image_resize::{images::Image, FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
 use glam::Vec3;

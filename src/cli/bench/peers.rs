@@ -5,7 +5,7 @@
 //! ratio of native over each peer. Peers missing from the build are skipped with a note.
 
 use super::{median, progress};
-use crate::scene::TriMesh;
+use crate::mesh::TriMesh;
 use crate::subdiv::{regular_grid, subdivide, Base, Scheme, Smoothing};
 use anyhow::{Context, Result};
 use glam::DVec3;

@@ -4,7 +4,7 @@
 //! bunny (closed, smoothed), 1..4 steps each.
 
 use super::{median, progress};
-use crate::scene::TriMesh;
+use crate::mesh::TriMesh;
 use crate::subdiv::{regular_grid, sqrt3, Smoothing};
 use anyhow::{Context, Result};
 use serde::Serialize;

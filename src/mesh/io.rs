@@ -1,6 +1,6 @@
 //! Mesh files lodplan writes: Wavefront OBJ (text) and binary little-endian PLY.
 
-use crate::scene::TriMesh;
+use super::TriMesh;
 use glam::Vec3;
 use std::io::Write;
 

@@ -1,9 +1,9 @@
 //! Topological checks of a triangle mesh: what "watertight" means, counted.
 
-use super::edges::EdgeTable;
-use serde::Serialize;
+use super::EdgeTable;
+use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TopologyReport {
     pub vertices: usize,
     pub triangles: usize,

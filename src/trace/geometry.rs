@@ -3,9 +3,8 @@
 //! baked terrain meshes; the prepass's reflection tracing with the terrain proxies it rasterizes.
 
 use super::watertight::WatertightRay;
-use super::{Geometry, Scene, TriMesh};
-use crate::meshio::area_weighted_normals;
-use crate::prepass::uv_mapper;
+use crate::mesh::{area_weighted_normals, TriMesh};
+use crate::scene::{Geometry, Scene};
 use crate::terrain::TerrainMesh;
 use anyhow::{bail, Result};
 use glam::{Vec2, Vec3};
@@ -115,12 +114,12 @@ impl SceneGeometry {
     fn flatten<'s>(
         scene: &'s Scene,
         params: BvhBuildParams,
-        triangles_of: impl Fn(usize, &'s super::Object) -> Result<ObjectTriangles<'s>>,
+        triangles_of: impl Fn(usize, &'s crate::scene::Object) -> Result<ObjectTriangles<'s>>,
     ) -> Result<Self> {
         let mut triangles = Vec::new();
         let mut shading = Vec::new();
         for (index, object) in scene.objects.iter().enumerate() {
-            let uv_of = uv_mapper(scene.materials[object.material].uv_transform);
+            let uv_of = scene.materials[object.material].uv_transform.mapper();
             let ObjectTriangles {
                 mesh,
                 normals,

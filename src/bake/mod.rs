@@ -1,0 +1,222 @@
+//! Baking a plan: every terrain's planned mesh and its uniform reference as OBJ and PLY, every
+//! texture at its planned size, and the [`Manifest`] that lists them. The command (`lodplan
+//! bake`) adds the staging directory, the plan file and the summary it prints.
+
+mod manifest;
+
+pub use manifest::{
+    Manifest, NormalMapBake, ObjectBake, RegionBake, TextureBake, Totals, UniformBake,
+};
+
+use crate::lod::{Plan, RegionPlan};
+use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply};
+use crate::scene::{Geometry, Scene, TextureSource};
+use crate::subdiv::Scheme;
+use crate::terrain::{build_terrain_mesh, estimate_triangles, Terrain, TerrainMesh};
+use crate::texture::{bake_textures, TexelSource, TextureRequest};
+use anyhow::{bail, Context, Result};
+use std::io::BufWriter;
+use std::path::Path;
+use std::time::Instant;
+
+/// What a bake may do beyond following the plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BakeSettings {
+    /// Level of the uniform reference (default: the plan's finest, on the leaf grid).
+    pub uniform: Option<u32>,
+    /// Refuse a bake whose estimated geometry exceeds this many GB (10^9 bytes).
+    pub max_memory_gb: f64,
+    /// Write 0 for every time, so that the same plan gives the same manifest.
+    pub reproducible: bool,
+}
+
+/// The requests that bake every texture of `scene` at `sizes` (scene order, one per texture).
+pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<TextureRequest<'a>> {
+    assert_eq!(sizes.len(), scene.textures.len(), "one size per texture");
+    scene
+        .textures
+        .iter()
+        .zip(sizes)
+        .map(|(texture, &[width, height])| TextureRequest {
+            name: &texture.name,
+            usage: texture.usage,
+            source: match &texture.source {
+                TextureSource::Procedural { function, .. } => TexelSource::Procedural(function),
+                TextureSource::Image { path, .. } => TexelSource::Image(path),
+                TextureSource::TerrainNormal { object, .. } => {
+                    let Geometry::Terrain(terrain) = &scene.objects[*object].geometry else {
+                        unreachable!("terrain normal maps belong to terrains (scene::load)");
+                    };
+                    TexelSource::TerrainNormal(terrain)
+                }
+            },
+            width,
+            height,
+        })
+        .collect()
+}
+
+/// Writes every terrain mesh (planned and uniform) and every texture of `plan` into `dir` and
+/// returns the manifest (not written: the caller decides where). `on_texel_row` is called per
+/// synthesized texel row ([`Plan::procedural_texel_rows`] in all).
+pub fn bake(
+    scene: &Scene,
+    plan: &Plan,
+    dir: &Path,
+    settings: &BakeSettings,
+    on_texel_row: &(dyn Fn() + Sync),
+) -> Result<Manifest> {
+    let start = Instant::now();
+    let mut objects = Vec::new();
+    let mut normal_maps = Vec::new();
+    for (index, object) in scene.objects.iter().enumerate() {
+        let Geometry::Terrain(terrain) = &object.geometry else {
+            continue;
+        };
+        let object_plan = &plan.objects[index];
+        let levels = object_plan.levels();
+        let partition = object_plan
+            .partition()
+            .context("the plan of a terrain has no leaf grid")?;
+        let scheme = scene.plan.subdivision.scheme;
+        let uniform = settings
+            .uniform
+            .unwrap_or_else(|| object_plan.finest_uniform_level(scheme));
+        let uniform_grid = terrain.leaf_grid();
+        let uniform_levels = vec![uniform; uniform_grid.regions.len()];
+        for (what, levels) in [("planned", &levels), ("uniform", &uniform_levels)] {
+            check_memory(terrain, levels, scheme, settings.max_memory_gb)
+                .with_context(|| format!("{what} bake of terrain {:?}", object.name))?;
+        }
+        let planned = build_terrain_mesh(terrain, &partition, &levels, scheme)?;
+        let reference = build_terrain_mesh(terrain, &uniform_grid, &uniform_levels, scheme)?;
+        let name = &object.name;
+        let files = |suffix: &str| (format!("{name}{suffix}.obj"), format!("{name}{suffix}.ply"));
+        let (obj, ply) = files("");
+        write_mesh(dir, &obj, &ply, &planned)?;
+        let (uobj, uply) = files(".uniform");
+        write_mesh(dir, &uobj, &uply, &reference)?;
+        objects.push(ObjectBake {
+            name: name.clone(),
+            obj,
+            ply,
+            vertices: planned.mesh.positions.len(),
+            triangles: planned.mesh.triangles.len(),
+            bytes: geometry_bytes(planned.mesh.positions.len(), planned.mesh.triangles.len()),
+            topology: topology_report(planned.mesh.positions.len(), &planned.mesh.triangles)?,
+            leaves: partition.leaves,
+            regions: region_rows(&planned, &object_plan.regions),
+            uniform: UniformBake {
+                level: uniform,
+                obj: uobj,
+                ply: uply,
+                vertices: reference.mesh.positions.len(),
+                triangles: reference.mesh.triangles.len(),
+                bytes: geometry_bytes(
+                    reference.mesh.positions.len(),
+                    reference.mesh.triangles.len(),
+                ),
+            },
+            normal_map: None,
+        });
+        normal_maps.push(object.normal_map);
+    }
+    let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
+    let baked = bake_textures(&texture_requests(scene, &sizes), dir, on_texel_row)?;
+    let mut textures: Vec<TextureBake> = (baked.into_iter().zip(&plan.textures))
+        .map(|(baked, planned)| TextureBake::new(baked, planned.reference_bytes))
+        .collect();
+    for (object, texture) in objects.iter_mut().zip(normal_maps) {
+        object.normal_map = texture.map(|t| NormalMapBake {
+            path: textures[t].path.clone(),
+            width: textures[t].width,
+            height: textures[t].height,
+            space: "object".to_string(),
+            encoding: "8-bit linear RGB = (n + 1) / 2, +Y up (OpenGL-style)".to_string(),
+        });
+    }
+    if settings.reproducible {
+        textures.iter_mut().for_each(|t| t.millis = 0.0);
+    }
+    let totals = Totals {
+        texture_bytes: textures.iter().map(|t| t.bytes).sum(),
+        reference_texture_bytes: textures.iter().map(|t| t.reference_bytes).sum(),
+        geometry_bytes: objects.iter().map(|o| o.bytes).sum(),
+        reference_geometry_bytes: objects.iter().map(|o| o.uniform.bytes).sum(),
+        triangles: objects.iter().map(|o| o.triangles).sum(),
+        reference_triangles: objects.iter().map(|o| o.uniform.triangles).sum(),
+    };
+    let bake_ms = if settings.reproducible {
+        0.0
+    } else {
+        start.elapsed().as_secs_f64() * 1e3
+    };
+    Ok(Manifest {
+        scene: scene.path.display().to_string(),
+        plan: "plan.json".to_string(),
+        textures,
+        objects,
+        totals,
+        bake_ms,
+    })
+}
+
+/// Refuses a bake whose geometry estimate passes the limit, before allocating any of it.
+fn check_memory(terrain: &Terrain, levels: &[u32], scheme: Scheme, max_gb: f64) -> Result<()> {
+    let triangles = estimate_triangles(terrain, levels, scheme);
+    // Vertices are about half the triangles; subdivision holds two generations at once.
+    let bytes = 2.0 * geometry_bytes((triangles / 2) as usize, triangles as usize) as f64;
+    if bytes > max_gb * 1e9 {
+        bail!(
+            "it would make about {triangles} triangles and need about {:.1} GB; pass --max-memory-gb {:.0} (or more) to allow it",
+            bytes / 1e9,
+            (bytes / 1e9).ceil()
+        );
+    }
+    Ok(())
+}
+
+fn region_rows(mesh: &TerrainMesh, regions: &[RegionPlan]) -> Vec<RegionBake> {
+    let mut triangles = vec![0usize; regions.len()];
+    let mut seen = vec![u32::MAX; mesh.mesh.positions.len()];
+    let mut vertices = vec![0usize; regions.len()];
+    // Triangles come region by region, so "last region that counted this vertex" suffices.
+    for (t, &r) in mesh.mesh.triangles.iter().zip(&mesh.triangle_region) {
+        triangles[r as usize] += 1;
+        for &v in t {
+            if seen[v as usize] != r {
+                seen[v as usize] = r;
+                vertices[r as usize] += 1;
+            }
+        }
+    }
+    regions
+        .iter()
+        .enumerate()
+        .map(|(r, plan)| RegionBake {
+            index: r as u32,
+            level: plan.level,
+            uv_rect: plan.uv_rect,
+            vertices: vertices[r],
+            triangles: triangles[r],
+            bytes: geometry_bytes(vertices[r], triangles[r]),
+        })
+        .collect()
+}
+
+fn write_mesh(dir: &Path, obj: &str, ply: &str, mesh: &TerrainMesh) -> Result<()> {
+    for (name, ply_format) in [(obj, false), (ply, true)] {
+        let path = dir.join(name);
+        let file = std::fs::File::create(&path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        let mut out = BufWriter::new(file);
+        if ply_format {
+            write_ply(&mut out, &mesh.mesh, &mesh.normals)
+        } else {
+            write_obj(&mut out, &mesh.mesh, &mesh.normals)
+        }
+        .and_then(|_| std::io::Write::flush(&mut out))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,38 @@
+//! What a texture feeds: decides how it is stored, encoded and filtered.
+
+use serde::{Deserialize, Serialize};
+
+/// What a texture feeds; decides its storage format and its default level bias.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureUsage {
+    Diffuse,
+    Specular,
+    Emission,
+    Opacity,
+    Normal,
+    Bump,
+    Roughness,
+    Metallic,
+    Displacement,
+}
+
+impl TextureUsage {
+    /// Bytes per texel of the baked texture, uncompressed and without a mip chain: colour and
+    /// normal maps as RGBA8, scalar data as 16-bit single channel.
+    pub fn bytes_per_texel(self) -> u64 {
+        match self {
+            Self::Diffuse | Self::Specular | Self::Emission | Self::Normal => 4,
+            Self::Opacity | Self::Bump | Self::Roughness | Self::Metallic | Self::Displacement => 2,
+        }
+    }
+
+    /// Default bias in mip levels (positive: finer). Bump and normal maps feed derivatives of
+    /// shading, which alias earlier than colour, so they get one level more by default.
+    pub fn default_bias(self) -> i32 {
+        match self {
+            Self::Normal | Self::Bump => 1,
+            _ => 0,
+        }
+    }
+}
