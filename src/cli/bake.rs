@@ -4,8 +4,6 @@ use super::plan::PlanOptions;
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::bake::{bake, BakeSettings, Manifest};
-use crate::lod::{plan_loaded, PlanRun};
-use crate::prepass::Backend;
 use crate::scene::load_scene;
 use anyhow::Result;
 use std::path::Path;
@@ -35,14 +33,7 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     let out = StagedDir::new(&options.out, options.force)?;
     let mut scene = load_scene(scene_path)?;
     options.plan.apply(&mut scene)?;
-    let (backend, fallback, device_ms) = Backend::open(options.plan.backend)?;
-    let run = PlanRun {
-        fallback_reason: fallback,
-        device_ms,
-        reproducible: options.plan.reproducible,
-        per_view: options.plan.per_view,
-    };
-    let plan = plan_loaded(&scene, &backend, &run)?;
+    let plan = options.plan.planner()?.plan(&scene)?;
     let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows())
         .with_message("synthesizing textures");
     let settings = BakeSettings {

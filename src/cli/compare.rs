@@ -7,8 +7,8 @@ use crate::eval::chart::{Chart, Scale, Series};
 use crate::eval::compare::{
     compare, CompareSettings, Comparison, Point, SeriesKind, MAX_REFERENCE_TRIANGLES,
 };
-use crate::lod::{plan_loaded, PlanRun};
-use crate::prepass::{Backend, BackendChoice};
+use crate::lod::Planner;
+use crate::prepass::BackendChoice;
 use crate::scene::{load_scene, Resolution, Scene};
 use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
@@ -74,17 +74,12 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
 pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result<Comparison> {
     let out = StagedDir::new(&options.out, options.force)?;
     let scene = load(scene_path, options)?;
-    let (backend, fallback, device_ms) = Backend::open(options.backend)?;
-    if let Some(reason) = &fallback {
+    let planner = Planner::open(options.backend)?;
+    if let Some(reason) = planner.fallback_reason() {
         eprintln!("prepass on the CPU: {reason}");
     }
     // The plan at the scene's own settings, as `lodplan plan` would write it.
-    let run = PlanRun {
-        fallback_reason: fallback,
-        device_ms,
-        ..PlanRun::default()
-    };
-    let plan = plan_loaded(&scene, &backend, &run)?;
+    let plan = planner.plan(&scene)?;
     write_json(&out.path().join("plan.json"), &plan)?;
     let images = out.path().join("images");
     std::fs::create_dir_all(&images)
@@ -106,7 +101,14 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
             .save(&path)
             .with_context(|| format!("cannot write {}", path.display()))
     };
-    let comparison = compare(&scene, &backend, &settings, &work, &mut save, &progress)?;
+    let comparison = compare(
+        &scene,
+        planner.backend(),
+        &settings,
+        &work,
+        &mut save,
+        &progress,
+    )?;
     progress.finish_and_clear();
     std::fs::remove_dir_all(&work).with_context(|| format!("cannot remove {}", work.display()))?;
     write_json(&out.path().join("compare.json"), &comparison)?;
@@ -143,7 +145,8 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         max_reference_triangles: MAX_REFERENCE_TRIANGLES,
         backend,
     };
-    let c = run_compare(&super::demo_scene_path(), &options)?;
+    let demo = super::demo::DemoScene::write()?;
+    let c = run_compare(&demo.scene_path(), &options)?;
     let reference = c.points.iter().find(|p| p.level == Some(c.reference.level));
     let planned = c
         .points

@@ -3,6 +3,7 @@
 mod bake;
 mod bench;
 mod compare;
+mod demo;
 mod plan;
 mod render;
 mod stability;
@@ -67,7 +68,7 @@ pub enum Command {
         #[command(flatten)]
         options: compare::CompareOptions,
     },
-    /// Plan, bake and compare the bundled scene (terrain_fixtures/demo/scene.json), small by
+    /// Plan, bake and compare the bundled scene (terrain_fixtures/demo/scene.json, embedded in the binary), small by
     /// default (640x360, 1024 reference textures); `--full` uses the scene's own sizes.
     Demo {
         /// Output directory (replaced if it exists).
@@ -128,11 +129,6 @@ fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Result<(
 /// MB as every report prints it: 10^6 bytes.
 fn megabytes(bytes: u64) -> f64 {
     bytes as f64 / 1e6
-}
-
-/// The bundled default scene.
-pub fn demo_scene_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/demo/scene.json")
 }
 
 pub fn run(cli: Cli) -> Result<()> {

@@ -1,8 +1,8 @@
 //! `lodplan plan` and `lodplan demo`: prepass, plan, table, JSON.
 
 use super::megabytes;
-use crate::lod::{plan_loaded, ObjectCap, Plan, PlanRun, RegionPlan, Visibility};
-use crate::prepass::{Backend, BackendChoice, Source};
+use crate::lod::{ObjectCap, Plan, Planner, RegionPlan, Visibility};
+use crate::prepass::{BackendChoice, Source};
 use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene};
 use anyhow::Result;
 use clap::ValueEnum;
@@ -34,6 +34,13 @@ pub struct PlanOptions {
 }
 
 impl PlanOptions {
+    /// The planner these options ask for: the backend, reproducible timings, per-view levels.
+    pub fn planner(&self) -> Result<Planner> {
+        Ok(Planner::open(self.backend)?
+            .reproducible(self.reproducible)
+            .per_view(self.per_view))
+    }
+
     /// Applies the command-line overrides to a loaded scene.
     pub fn apply(&self, scene: &mut Scene) -> Result<()> {
         if let Some(formula) = self.formula {
@@ -59,14 +66,7 @@ impl PlanOptions {
 pub fn plan_scene(path: &Path, options: &PlanOptions) -> Result<Plan> {
     let mut scene = load_scene(path)?;
     options.apply(&mut scene)?;
-    let (backend, fallback_reason, device_ms) = Backend::open(options.backend)?;
-    let run = PlanRun {
-        fallback_reason,
-        device_ms,
-        reproducible: options.reproducible,
-        per_view: options.per_view,
-    };
-    plan_loaded(&scene, &backend, &run)
+    options.planner()?.plan(&scene)
 }
 
 pub(super) fn run_plan(scene: &Path, output: Option<&Path>, options: &PlanOptions) -> Result<()> {

@@ -4,7 +4,6 @@ use super::plan::PlanOptions;
 use super::write_json;
 use crate::atomic_file::StagedDir;
 use crate::eval::stability::{plan_count, stability, write_charts, StabilitySettings};
-use crate::prepass::Backend;
 use crate::scene::load_scene;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
@@ -34,8 +33,8 @@ pub(super) fn run_stability(scene_path: &Path, options: &StabilityOptions) -> Re
     let out = StagedDir::new(&options.out, options.force)?;
     let mut scene = load_scene(scene_path)?;
     options.plan.apply(&mut scene)?;
-    let (backend, fallback, _) = Backend::open(options.plan.backend)?;
-    if let Some(reason) = fallback {
+    let planner = options.plan.planner()?;
+    if let Some(reason) = planner.fallback_reason() {
         eprintln!("prepass on the CPU: {reason}");
     }
     let settings = StabilitySettings {
@@ -51,7 +50,7 @@ pub(super) fn run_stability(scene_path: &Path, options: &StabilityOptions) -> Re
         progress.set_message(what.to_string());
         progress.inc(1);
     };
-    let report = stability(&scene, &backend, &settings, &step)?;
+    let report = stability(&scene, planner.backend(), &settings, &step)?;
     progress.finish_and_clear();
     write_json(&out.path().join("stability.json"), &report)?;
     write_charts(&report, out.path())?;

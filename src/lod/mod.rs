@@ -14,5 +14,5 @@ pub use plan::{
     build_plan, ObjectCap, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan,
     ViewObject, ViewPlan, Visibility,
 };
-pub use run::{plan_loaded, PlanRun};
+pub use run::{plan_loaded, PlanRun, Planner};
 pub use texture::{texture_requirements, Requirement};

@@ -1,10 +1,83 @@
 //! Running the whole planner on a loaded scene: prepass on a backend, then the plan. This is the
-//! library entry point every command, the evaluation and the tests share.
+//! library entry point every command, the evaluation and the tests share: [`Planner`] for
+//! callers, [`plan_loaded`] beneath it for those that hold a backend already.
 
 use super::{build_plan, Plan, PrepassInfo, Stages};
-use crate::prepass::Backend;
+use crate::prepass::{Backend, BackendChoice};
 use crate::scene::Scene;
 use anyhow::{Context, Result};
+
+/// An opened prepass backend and how its plans are run and reported.
+///
+/// ```
+/// use lodplan::lod::Planner;
+/// use lodplan::prepass::BackendChoice;
+/// use lodplan::scene::load_scene_str;
+///
+/// // A 4 x 4 checker on a quad that fills a quarter of a 64 x 64 image.
+/// let scene = load_scene_str(r#"{
+///     "render": { "width": 64, "height": 64 },
+///     "cameras": [{ "eye": [0, 0, 2], "target": [0, 0, 0], "fov_y_deg": 60 }],
+///     "textures": [{ "name": "paint", "usage": "diffuse",
+///                    "procedural": { "generator": "checker", "params": { "squares": 4 } } }],
+///     "materials": [{ "name": "m", "textures": { "diffuse": "paint" } }],
+///     "objects": [{ "name": "quad", "material": "m", "mesh": { "path": "quad.obj" } }]
+/// }"#, std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/terrain_fixtures/demo")))?;
+/// let plan = Planner::open(BackendChoice::Cpu)?.reproducible(true).plan(&scene)?;
+/// let paint = &plan.textures[0];
+/// assert!(paint.width > 8 && paint.width <= 64, "about one texel per pixel: {}", paint.width);
+/// # anyhow::Ok(())
+/// ```
+pub struct Planner {
+    backend: Backend,
+    run: PlanRun,
+}
+
+impl Planner {
+    /// Opens `choice`'s backend (`Auto` falls back to the CPU, and every plan says why).
+    pub fn open(choice: BackendChoice) -> Result<Self> {
+        let opened = Backend::open(choice)?;
+        Ok(Self {
+            backend: opened.backend,
+            run: PlanRun {
+                fallback_reason: opened.fallback_reason,
+                device_ms: opened.device_ms,
+                ..PlanRun::default()
+            },
+        })
+    }
+
+    /// Zero every timing, so that the same scene gives the same plan bit for bit.
+    pub fn reproducible(mut self, on: bool) -> Self {
+        self.run.reproducible = on;
+        self
+    }
+
+    /// Keep each view's own levels in the plan besides their maximum.
+    pub fn per_view(mut self, on: bool) -> Self {
+        self.run.per_view = on;
+        self
+    }
+
+    pub fn backend(&self) -> &Backend {
+        &self.backend
+    }
+
+    /// Why the backend is the CPU although a GPU was asked for (`Auto` only).
+    pub fn fallback_reason(&self) -> Option<&str> {
+        self.run.fallback_reason.as_deref()
+    }
+
+    /// How plans are run, for [`plan_loaded`] and the evaluation.
+    pub fn run(&self) -> &PlanRun {
+        &self.run
+    }
+
+    /// The prepass and the plan of `scene`.
+    pub fn plan(&self, scene: &Scene) -> Result<Plan> {
+        plan_loaded(scene, &self.backend, &self.run)
+    }
+}
 
 /// How a plan is run and reported, beyond the scene itself.
 #[derive(Debug, Clone, Default)]

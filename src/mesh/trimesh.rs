@@ -92,36 +92,65 @@ impl TriMesh {
 
     /// Positions merged where bit-identical, and the triangles over them: the mesh's own
     /// topology, without the splits that per-corner UVs put at texture seams (OBJ corners are
-    /// de-duplicated by position and UV on load). With it, for each merged vertex, the UV of its
-    /// first corner, or `None` when some position carries two different UVs (a seam).
+    /// de-duplicated by position and UV on load). A merge that would pinch (the faces around
+    /// the merged vertex falling apart into several fans: two distinct vertices of the file
+    /// that touch at one point) is undone, one vertex per fan, so welding never makes a
+    /// non-manifold vertex; one the file itself has stays, for [`super::check_mesh`] to name. With it, for each vertex, the UV of its first corner, or `None` when
+    /// some vertex carries two different UVs (a seam).
     pub fn welded(&self) -> (Vec<DVec3>, Vec<[u32; 3]>, Option<Vec<Vec2>>) {
         let mut index = std::collections::HashMap::new();
         let mut positions = Vec::new();
-        let mut uvs = Vec::new();
-        let mut seamless = self.uvs.is_some();
         let remap: Vec<u32> = self
             .positions
             .iter()
-            .enumerate()
-            .map(|(v, p)| {
-                let key = p.to_array().map(f32::to_bits);
-                let uv = self.uvs.as_ref().map(|t| t[v]);
-                *index.entry(key).or_insert_with(|| {
-                    positions.push(p.as_dvec3());
-                    uvs.push(uv.unwrap_or_default());
-                    positions.len() as u32 - 1
-                })
+            .map(|p| {
+                *index
+                    .entry(p.to_array().map(f32::to_bits))
+                    .or_insert_with(|| {
+                        positions.push(p.as_dvec3());
+                        positions.len() as u32 - 1
+                    })
             })
             .collect();
-        if let Some(own) = &self.uvs {
-            seamless &= own.iter().zip(&remap).all(|(t, &w)| uvs[w as usize] == *t);
-        }
-        let triangles = self
-            .triangles
-            .iter()
+        let merged: Vec<[u32; 3]> = (self.triangles.iter())
             .map(|t| t.map(|v| remap[v as usize]))
             .collect();
-        (positions, triangles, seamless.then_some(uvs))
+        // Fans past a vertex's first become new vertices, appended in vertex order.
+        let (corner_fan, fans) =
+            super::corner_fans(positions.len(), &merged, Some(&self.triangles));
+        let mut first_extra = Vec::with_capacity(fans.len());
+        let mut next = positions.len() as u32;
+        for (v, &n) in fans.iter().enumerate() {
+            first_extra.push(next);
+            for _ in 1..n {
+                positions.push(positions[v]);
+                next += 1;
+            }
+        }
+        let corner_vertex = |c: usize| {
+            let v = merged[c / 3][c % 3];
+            match corner_fan[c] {
+                0 => v,
+                fan => first_extra[v as usize] + fan - 1,
+            }
+        };
+        let triangles: Vec<[u32; 3]> = (0..merged.len())
+            .map(|f| [0, 1, 2].map(|k| corner_vertex(3 * f + k)))
+            .collect();
+        let uvs = self.uvs.as_ref().and_then(|own| {
+            let mut uvs: Vec<Option<Vec2>> = vec![None; positions.len()];
+            for (f, t) in self.triangles.iter().enumerate() {
+                for k in 0..3 {
+                    let uv = own[t[k] as usize];
+                    let slot = &mut uvs[triangles[f][k] as usize];
+                    if *slot.get_or_insert(uv) != uv {
+                        return None;
+                    }
+                }
+            }
+            Some(uvs.into_iter().map(Option::unwrap_or_default).collect())
+        });
+        (positions, triangles, uvs)
     }
 
     /// Applies an object-to-world transform to every position.

@@ -1,8 +1,9 @@
 //! Meshes a subdivision scheme cannot take, found before it runs: degenerate faces (a repeated
 //! corner), duplicate faces (the same three vertices twice), isolated vertices, non-manifold
-//! edges (three or more faces) and inconsistent winding (two faces traversing their shared edge
-//! the same way). [`check_mesh`] names the first offender; [`repair_mesh`] fixes all but
-//! non-manifold edges (which have no unique fix) and non-orientable surfaces.
+//! edges (three or more faces), inconsistent winding (two faces traversing their shared edge
+//! the same way) and non-manifold vertices (faces around one vertex in several fans: two sheets
+//! touching at a point). [`check_mesh`] names the first offender; [`repair_mesh`] fixes all but
+//! non-manifold edges and vertices (which have no unique fix) and non-orientable surfaces.
 //!
 //! Faces are numbered from 1 in file order; vertices are named by position, since welding
 //! coincident OBJ vertices renumbers them.
@@ -53,6 +54,12 @@ pub fn check_mesh(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<()> {
             g + 1
         );
     }
+    if let Some((v, fans)) = super::first_pinch(positions.len(), triangles) {
+        bail!(
+            "vertex at {} joins {fans} separate fans of faces (non-manifold vertex: surfaces touching at one point)",
+            at(positions[v])
+        );
+    }
     Ok(())
 }
 
@@ -67,7 +74,7 @@ pub struct Repaired {
 
 /// Drops degenerate and duplicate faces (keeping the first of each group), makes the winding
 /// of every connected piece agree with its first face, and drops isolated vertices (with their
-/// UVs). Non-manifold edges and non-orientable pieces stay errors.
+/// UVs). Non-manifold edges and vertices and non-orientable pieces stay errors.
 pub fn repair_mesh(
     positions: &[DVec3],
     uvs: Option<&[Vec2]>,
@@ -86,6 +93,12 @@ pub fn repair_mesh(
         }
     }
     let o = orientation(positions, &kept)?;
+    if let Some((v, fans)) = super::first_pinch(positions.len(), &kept) {
+        bail!(
+            "vertex at {} joins {fans} separate fans of faces (non-manifold vertex): no repair splits it unambiguously",
+            at(positions[v])
+        );
+    }
     if o.non_orientable {
         bail!("a connected piece is non-orientable (like a Moebius strip): no winding fixes it");
     }

@@ -105,12 +105,21 @@ impl GuardBand {
     }
 }
 
+/// A backend as [`Backend::open`] opened it.
+pub struct OpenedBackend {
+    pub backend: Backend,
+    /// Why `Auto` fell back to the CPU, when it did.
+    pub fallback_reason: Option<String>,
+    /// How long opening took (a GPU device is most of a small prepass).
+    pub device_ms: f64,
+}
+
 impl Backend {
     /// Opens the chosen backend. `Auto` falls back to the CPU when no adapter opens, and returns
     /// the reason so that it can be reported.
-    pub fn open(choice: BackendChoice) -> Result<(Self, Option<String>, f64)> {
+    pub fn open(choice: BackendChoice) -> Result<OpenedBackend> {
         let start = Instant::now();
-        let opened = match choice {
+        let (backend, fallback_reason) = match choice {
             BackendChoice::Cpu => (Backend::Cpu, None),
             BackendChoice::Gpu => (Backend::Gpu(Box::new(GpuPrepass::new()?)), None),
             BackendChoice::Auto => match GpuPrepass::new() {
@@ -118,7 +127,11 @@ impl Backend {
                 Err(e) => (Backend::Cpu, Some(format!("{e:#}"))),
             },
         };
-        Ok((opened.0, opened.1, elapsed_ms(start)))
+        Ok(OpenedBackend {
+            backend,
+            fallback_reason,
+            device_ms: elapsed_ms(start),
+        })
     }
 
     /// `"gpu"` or `"cpu"`.

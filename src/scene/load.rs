@@ -21,7 +21,17 @@ pub const DEFAULT_RASTER_LONG_SIDE: u32 = 512;
 pub fn load_scene(path: &Path) -> Result<Scene> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read scene {}", path.display()))?;
-    let file: SceneFile = serde_json::from_str(&text)
+    parse(&text, path)
+}
+
+/// A scene from JSON text, its relative paths resolved against `base` (a folder): for callers
+/// that build scenes in memory. Errors name the scene `<base>/<scene>`.
+pub fn load_scene_str(json: &str, base: &Path) -> Result<Scene> {
+    parse(json, &base.join("<scene>"))
+}
+
+fn parse(text: &str, path: &Path) -> Result<Scene> {
+    let file: SceneFile = serde_json::from_str(text)
         .with_context(|| format!("scene {} is not a valid scene description", path.display()))?;
     resolve(file, path).with_context(|| format!("scene {}", path.display()))
 }

@@ -14,7 +14,7 @@ pub use format::{
     SceneFile, SubdivisionSettings, TransparencySettings, UnseenPolicy, UvTransform,
 };
 pub use lights::{Lighting, DEFAULT_LIGHTING};
-pub use load::load_scene;
+pub use load::{load_scene, load_scene_str};
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

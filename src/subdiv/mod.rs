@@ -5,10 +5,12 @@
 mod openmesh;
 #[cfg(feature = "opensubdiv")]
 mod opensubdiv;
+mod refine;
 mod scheme;
 mod sqrt3;
 
-pub use scheme::{subdivide, Base, Scheme};
+pub use refine::{subdivide, Base};
+pub use scheme::Scheme;
 
 use glam::DVec3;
 

@@ -2,7 +2,7 @@
 //! `opensubdiv`): uniform refinement with boundary edges and corners interpolated, so open
 //! borders stay where they are.
 
-use super::scheme::{Base, Scheme};
+use super::scheme::OsdScheme;
 use anyhow::{anyhow, Result};
 use glam::DVec3;
 use opensubdiv_petite::far;
@@ -10,17 +10,24 @@ use opensubdiv_petite::far;
 /// Sharpness OpenSubdiv treats as infinite (a corner that never moves).
 const INFINITELY_SHARP: f32 = 10.0;
 
-pub fn refine(scheme: Scheme, base: &Base, steps: u32) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
+/// `steps` uniform refinements of the triangles over `positions`, `sharp_corners` kept in place.
+pub fn refine(
+    scheme: OsdScheme,
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    sharp_corners: &[u32],
+    steps: u32,
+) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
     let scheme = match scheme {
-        Scheme::Loop => far::Scheme::Loop,
-        _ => far::Scheme::CatmullClark,
+        OsdScheme::Loop => far::Scheme::Loop,
+        OsdScheme::CatmullClark => far::Scheme::CatmullClark,
     };
-    let sizes = vec![3u32; base.triangles.len()];
-    let indices: Vec<u32> = base.triangles.iter().flatten().copied().collect();
-    let sharpness = vec![INFINITELY_SHARP; base.sharp_corners.len()];
-    let mut descriptor = far::TopologyDescriptor::new(base.positions.len(), &sizes, &indices)
+    let sizes = vec![3u32; triangles.len()];
+    let indices: Vec<u32> = triangles.iter().flatten().copied().collect();
+    let sharpness = vec![INFINITELY_SHARP; sharp_corners.len()];
+    let mut descriptor = far::TopologyDescriptor::new(positions.len(), &sizes, &indices)
         .map_err(|e| anyhow!("OpenSubdiv refused the mesh: {e}"))?;
-    descriptor.corners(base.sharp_corners, &sharpness);
+    descriptor.corners(sharp_corners, &sharpness);
     let mut refiner = far::TopologyRefiner::new(
         descriptor,
         far::TopologyRefinerOptions {
@@ -36,8 +43,7 @@ pub fn refine(scheme: Scheme, base: &Base, steps: u32) -> Result<(Vec<DVec3>, Ve
     });
     let primvars = far::PrimvarRefiner::new(&refiner).map_err(|e| anyhow!("OpenSubdiv: {e}"))?;
     // OpenSubdiv's primvar interpolation is f32: fine for meshes up to ~10^6 across.
-    let mut points: Vec<f32> = base
-        .positions
+    let mut points: Vec<f32> = positions
         .iter()
         .flat_map(|p| p.as_vec3().to_array())
         .collect();

@@ -1,9 +1,7 @@
-//! The subdivision schemes a plan can use, what one step of each does to a mesh, and the one
-//! entry point that runs any of them.
+//! The subdivision schemes a plan can use and what one step of each does to a mesh: the rules
+//! level selection and terrain stitching need, apart from the code that refines
+//! ([`super::subdivide`]).
 
-use super::{sqrt3, Smoothing};
-use anyhow::Result;
-use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
@@ -21,6 +19,23 @@ pub enum Scheme {
     CatmullClark,
 }
 
+/// The code that refines a scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refiner {
+    /// lodplan's own sqrt(3).
+    Native,
+    /// OpenMesh's `Sqrt3T`.
+    OpenMesh,
+    OpenSubdiv(OsdScheme),
+}
+
+/// The schemes lodplan asks OpenSubdiv for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OsdScheme {
+    Loop,
+    CatmullClark,
+}
+
 impl Scheme {
     pub fn name(self) -> &'static str {
         match self {
@@ -31,12 +46,21 @@ impl Scheme {
         }
     }
 
+    pub fn refiner(self) -> Refiner {
+        match self {
+            Self::Sqrt3 => Refiner::Native,
+            Self::Sqrt3Openmesh => Refiner::OpenMesh,
+            Self::Loop => Refiner::OpenSubdiv(OsdScheme::Loop),
+            Self::CatmullClark => Refiner::OpenSubdiv(OsdScheme::CatmullClark),
+        }
+    }
+
     /// Whether this build has the scheme's library (its cargo feature).
     pub fn is_built(self) -> bool {
-        match self {
-            Self::Sqrt3 => true,
-            Self::Sqrt3Openmesh => cfg!(feature = "openmesh"),
-            Self::Loop | Self::CatmullClark => cfg!(feature = "opensubdiv"),
+        match self.refiner() {
+            Refiner::Native => true,
+            Refiner::OpenMesh => cfg!(feature = "openmesh"),
+            Refiner::OpenSubdiv(_) => cfg!(feature = "opensubdiv"),
         }
     }
 
@@ -68,52 +92,4 @@ impl Scheme {
             Self::Loop | Self::CatmullClark => 1i64 << steps,
         }
     }
-}
-
-/// A triangle mesh to refine, with the corners that must not move (region corners of a
-/// terrain; OpenSubdiv would otherwise round a boundary corner shared by two faces).
-pub struct Base<'a> {
-    pub positions: &'a [DVec3],
-    pub triangles: &'a [[u32; 3]],
-    pub sharp_corners: &'a [u32],
-}
-
-/// Refines `base` by `steps` of `scheme`. `Smoothing::Flat` (the terrain's flat (u, v) domain)
-/// is native sqrt(3)'s linear mode; OpenMesh and OpenSubdiv always smooth, which on a planar,
-/// regular grid with straight borders and sharp corners moves points only within the plane.
-/// Fails with the feature to enable when the scheme's library was not built in.
-pub fn subdivide(
-    scheme: Scheme,
-    base: &Base,
-    steps: u32,
-    smoothing: Smoothing,
-) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
-    match scheme {
-        Scheme::Sqrt3 => sqrt3(base.positions, base.triangles, steps, smoothing),
-        Scheme::Sqrt3Openmesh => openmesh(base, steps),
-        Scheme::Loop | Scheme::CatmullClark => opensubdiv(scheme, base, steps),
-    }
-}
-
-#[cfg(feature = "openmesh")]
-fn openmesh(base: &Base, steps: u32) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
-    super::openmesh::sqrt3(base.positions, base.triangles, steps)
-}
-
-#[cfg(not(feature = "openmesh"))]
-fn openmesh(_: &Base, _: u32) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
-    anyhow::bail!("scheme sqrt3-openmesh needs lodplan built with `--features openmesh` (and libopenmesh-dev)")
-}
-
-#[cfg(feature = "opensubdiv")]
-fn opensubdiv(scheme: Scheme, base: &Base, steps: u32) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
-    super::opensubdiv::refine(scheme, base, steps)
-}
-
-#[cfg(not(feature = "opensubdiv"))]
-fn opensubdiv(scheme: Scheme, _: &Base, _: u32) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
-    anyhow::bail!(
-        "scheme {} needs lodplan built with `--features opensubdiv` (and cmake, libclang-dev)",
-        scheme.name()
-    )
 }

@@ -55,9 +55,8 @@ fn with_peak<T>(f: impl FnOnce() -> T) -> (T, Option<f64>) {
 }
 
 pub(super) fn run(runs: usize) -> Result<Vec<PeerRow>> {
-    let bunny_path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("terrain_fixtures/bunny/bunny10k_textured.obj");
-    let (bunny_positions, bunny_triangles, _) = TriMesh::load_obj(&bunny_path)?.welded();
+    let demo = crate::cli::demo::DemoScene::write()?;
+    let (bunny_positions, bunny_triangles, _) = TriMesh::load_obj(&demo.bunny_path())?.welded();
     let cases = [
         ("grid 200x200", regular_grid(200, grid_height)),
         ("bunny", (bunny_positions, bunny_triangles)),

@@ -33,14 +33,16 @@ pub(super) struct PrepassReport {
 }
 
 pub(super) fn run(runs: usize) -> Result<PrepassReport> {
-    let demo = load_scene(&crate::cli::demo_scene_path())?;
+    let files = crate::cli::demo::DemoScene::write()?;
+    let demo = load_scene(&files.scene_path())?;
     let dense = with_dense_sheet(demo.clone());
     let mut backends = Vec::new();
     let mut device_open_ms = Vec::new();
     for choice in [BackendChoice::Gpu, BackendChoice::Cpu] {
         match Backend::open(choice) {
-            Ok((backend, _, ms)) => {
-                device_open_ms.push((backend.name().to_string(), ms));
+            Ok(opened) => {
+                let backend = opened.backend;
+                device_open_ms.push((backend.name().to_string(), opened.device_ms));
                 backends.push(backend);
             }
             Err(e) => eprintln!("skipping the GPU: {e:#}"),

@@ -24,9 +24,7 @@ pub(super) struct Sqrt3Row {
 }
 
 pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
-    let bunny_path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("terrain_fixtures/bunny/bunny10k_textured.obj");
-    let bunny = TriMesh::load_obj(&bunny_path)?;
+    let bunny = TriMesh::load_obj(&crate::cli::demo::DemoScene::write()?.bunny_path())?;
     let bunny = (
         bunny
             .positions

@@ -2,7 +2,7 @@
 //! `openmesh`), OpenSubdiv's Loop against its closed-form regular rules (feature `opensubdiv`),
 //! and `lodplan subdivide` with every scheme this build has.
 
-mod common;
+use crate::common;
 
 use lodplan::mesh::TriMesh;
 use lodplan::subdiv::Scheme;

@@ -1,6 +1,6 @@
 //! Analytic cases of the texture resolution formula, on both backends.
 
-mod common;
+use crate::common;
 
 use common::*;
 use lodplan::lod::{plan_loaded, PlanRun};

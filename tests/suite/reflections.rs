@@ -2,7 +2,7 @@
 //! glass, several views. Analytic expectations throughout: a facing quad of side `s` at distance
 //! `d` needs `s * H / (2 d tan(fov / 2))` texels, wherever the path to it bends.
 
-mod common;
+use crate::common;
 
 use common::{assert_close, backends, pixels_per_unit, SceneDir};
 use lodplan::lod::Plan;

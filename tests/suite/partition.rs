@@ -2,7 +2,7 @@
 //! makes the image worse, ground that only casts a shadow is planned from that shadow, and an
 //! explicit grid still plans as before.
 
-mod common;
+use crate::common;
 
 use common::*;
 use lodplan::eval::{image_error, Renderer};
@@ -52,7 +52,7 @@ fn ground_scene(dir: &SceneDir) -> Value {
 fn backend() -> Backend {
     Backend::open(lodplan::prepass::BackendChoice::Cpu)
         .unwrap()
-        .0
+        .backend
 }
 
 fn terrain_of(scene: &Scene) -> &Terrain {

@@ -1,6 +1,5 @@
 //! Helpers shared by the integration tests: scenes written to a temporary folder, and the GPU
 //! backend when this machine has one.
-#![allow(dead_code)] // each test binary uses its own subset
 
 use lodplan::prepass::{Backend, BackendChoice};
 use serde_json::{json, Value};
@@ -80,7 +79,7 @@ pub fn pixels_per_unit(render_height: f32, distance: f32, fov_y_deg: f32) -> f32
 /// fails the test instead.
 pub fn gpu_backend() -> Option<Backend> {
     match Backend::open(BackendChoice::Gpu) {
-        Ok((backend, _, _)) => Some(backend),
+        Ok(opened) => Some(opened.backend),
         Err(e) if std::env::var("LODPLAN_REQUIRE_GPU").as_deref() != Ok("1") => {
             eprintln!("GPU part skipped: {e:#}");
             None

@@ -1,6 +1,6 @@
 //! Terrain: crack-free planned meshes, level selection against analytic cases, bake outputs.
 
-mod common;
+use crate::common;
 
 use common::*;
 use glam::{Vec2, Vec3};

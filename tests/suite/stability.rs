@@ -1,12 +1,13 @@
 //! Stability where a prepass is known to be fragile: the four sweeps of `lodplan stability`,
 //! objects shrinking below a pixel, the near-plane cap, and meshes subdivision cannot take.
 
-mod common;
+use crate::common;
 
 use common::{assert_close, pixels_per_unit, quad_scene, SceneDir};
 use lodplan::eval::stability::StabilityReport;
 use lodplan::lod::{plan_loaded, PlanRun};
 use lodplan::lod::{ObjectCap, Plan};
+use lodplan::mesh::TriMesh;
 use lodplan::prepass::{Backend, Source};
 use lodplan::scene::load_scene;
 use serde_json::{json, Value};
@@ -155,6 +156,69 @@ fn an_object_at_the_near_plane_reports_the_cap() {
 
 const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
 
+/// Two closed tetrahedra whose apexes sit at the origin: vertex 1, the first one's apex, and
+/// (with [`SHARED_APEX`]) the second one's too, or (with [`TOUCHING_APEX`]) a second vertex at
+/// the same position.
+const TWO_TETRAHEDRA: &str = "v 0 0 0\nv 1 0 1\nv -0.5 0.87 1\nv -0.5 -0.87 1\n\
+    v 1 0 -1\nv -0.5 0.87 -1\nv -0.5 -0.87 -1\nv 0 0 0\n\
+    f 1 3 2\nf 1 4 3\nf 1 2 4\nf 2 3 4\n";
+const SHARED_APEX: &str = "f 1 5 6\nf 1 6 7\nf 1 7 5\nf 7 6 5\n";
+const TOUCHING_APEX: &str = "f 8 5 6\nf 8 6 7\nf 8 7 5\nf 7 6 5\n";
+
+/// Euler characteristic `V - E + F` of an OBJ's faces (its `v` lines that faces use).
+fn euler_characteristic(obj: &str) -> i64 {
+    let faces: Vec<Vec<u32>> = (obj.lines().filter_map(|l| l.strip_prefix("f ")))
+        .map(|f| {
+            f.split_whitespace()
+                .map(|c| c.split('/').next().unwrap().parse().unwrap())
+                .collect()
+        })
+        .collect();
+    let vertices: std::collections::BTreeSet<u32> = faces.iter().flatten().copied().collect();
+    let edges: std::collections::BTreeSet<(u32, u32)> = (faces.iter())
+        .flat_map(|f| (0..f.len()).map(move |i| (f[i], f[(i + 1) % f.len()])))
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    vertices.len() as i64 - edges.len() as i64 + faces.len() as i64
+}
+
+#[test]
+fn welding_never_pinches_two_vertices_that_touch() {
+    // Distinct vertices at one position, each in its own closed surface: welding by position
+    // would make one vertex with two fans (Euler characteristic 4 -> 3).
+    let dir = tempfile::tempdir().unwrap();
+    let obj = format!("{TWO_TETRAHEDRA}{TOUCHING_APEX}");
+    assert_eq!(euler_characteristic(&obj), 4, "two spheres as written");
+    let (output, written) = subdivide(dir.path(), &obj, false);
+    assert!(
+        output.status.success() && written,
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let out = std::fs::read_to_string(dir.path().join("out.obj")).unwrap();
+    assert_eq!(euler_characteristic(&out), 4, "still two spheres");
+    // A seam's duplicates (the diagonal of a square written twice, as per-corner UVs do) share
+    // the diagonal once welded, so they are joined.
+    let square = [
+        [0.0, 0.0],
+        [1.0, 0.0],
+        [1.0, 1.0],
+        [0.0, 0.0],
+        [1.0, 1.0],
+        [0.0, 1.0],
+    ];
+    let mesh = TriMesh {
+        positions: square.map(|[x, y]| glam::Vec3::new(x, y, 0.0)).to_vec(),
+        uvs: None,
+        triangles: vec![[0, 1, 2], [3, 4, 5]],
+    };
+    let (positions, triangles, _) = mesh.welded();
+    assert_eq!(
+        (positions.len(), triangles),
+        (4, vec![[0, 1, 2], [0, 2, 3]])
+    );
+}
+
 fn subdivide(dir: &Path, obj: &str, repair: bool) -> (Output, bool) {
     let input = dir.join("in.obj");
     std::fs::write(&input, obj).unwrap();
@@ -195,6 +259,12 @@ fn meshes_sqrt3_cannot_take_are_named_or_repaired() {
             "non-manifold",
             format!("{SQUARE}v 0.5 0.5 1\nf 1 2 3\nf 1 3 4\nf 1 3 5\n"),
             "3 faces (1, 2, 3)",
+            false,
+        ),
+        (
+            "non-manifold vertex",
+            format!("{TWO_TETRAHEDRA}{SHARED_APEX}"),
+            "vertex at (0, 0, 0) joins 2 separate fans",
             false,
         ),
     ];

@@ -1,6 +1,6 @@
 //! The evaluation renderer against analytic pixels, its determinism, and the geometric metrics.
 
-mod common;
+use crate::common;
 
 use common::SceneDir;
 use glam::Vec3;

@@ -1,11 +1,11 @@
 //! The texture path: synthesis at the planned size, resizing in linear light, baking.
 
+use crate::common;
 use glam::Vec3;
 use lodplan::bake::Manifest;
 use lodplan::lod::Plan;
 use lodplan::texture::TextureUsage;
 use lodplan::texture::{encode_png, resize_image, srgb_to_linear, synthesize, Generator};
-mod common;
 
 use common::demo_with;
 use std::path::Path;

@@ -7,7 +7,7 @@
 //! pymeshlab lives in the project-local `.venv` that `./scripts/test` creates; with
 //! `LODPLAN_REQUIRE_REFEREE=1` (set there) a missing venv fails the test instead of skipping it.
 
-mod common;
+use crate::common;
 
 use lodplan::eval::hausdorff;
 use lodplan::mesh::TriMesh;

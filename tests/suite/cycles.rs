@@ -5,7 +5,7 @@
 //! times the plan's geometry (log-log between those levels) must be no closer to the reference. Skipped without `blender` unless `LODPLAN_REQUIRE_CYCLES`
 //! is set (`scripts/test` installs Blender as root and sets it).
 
-mod common;
+use crate::common;
 
 use common::*;
 use lodplan::bake::Manifest;

@@ -1,6 +1,6 @@
 //! `lodplan bake` on the demo scene (the real DEM): outputs a user can load, and their contract.
 
-mod common;
+use crate::common;
 
 use lodplan::bake::{Manifest, RegionBake};
 use lodplan::mesh::EdgeTable;

@@ -11,7 +11,7 @@
 //! pixel may pick a level below 2 (so `lambda >= 2 - TOLERANCE` everywhere), and with bias
 //! `+(0.5 - TOLERANCE)` some pixel must still pick level 2 (so `lambda < 2 + TOLERANCE` there).
 
-mod common;
+use crate::common;
 
 use bytemuck::{Pod, Zeroable};
 use common::*;
@@ -119,7 +119,7 @@ fn picked_levels(backend: &Backend, scene: &Scene, size: [u32; 2], lod_bias: f32
     });
     let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("mip probe"),
-        source: wgpu::ShaderSource::Wgsl(include_str!("../shaders/mip_probe.wgsl").into()),
+        source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/mip_probe.wgsl").into()),
     });
     let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("mip probe"),

@@ -1,6 +1,6 @@
 //! The `lodplan` binary as a user runs it: bad inputs, determinism, backend agreement.
 
-mod common;
+use crate::common;
 
 use common::*;
 use serde_json::{json, Value};

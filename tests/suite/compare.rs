@@ -1,7 +1,7 @@
 //! `lodplan compare` on the demo scene (real DEM, bunny, mirror) at a small size: the plan must
 //! beat uniform subdivision on memory at equal image error, and the report must be complete.
 
-mod common;
+use crate::common;
 
 use lodplan::eval::compare::{Comparison, Point, SeriesKind};
 use std::path::Path;

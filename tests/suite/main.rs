@@ -1,0 +1,19 @@
+//! lodplan's integration tests, one binary with a module per topic: the crate, wgpu and the
+//! peers are linked once, not once per topic. `cargo test --test suite <module>::` runs one.
+
+mod common;
+
+mod bake;
+mod cli;
+mod compare;
+mod cycles;
+mod eval;
+mod gpu_mip_oracle;
+mod partition;
+mod peers;
+mod referee;
+mod reflections;
+mod stability;
+mod terrain;
+mod texture_formula;
+mod textures;
