@@ -23,6 +23,9 @@ impl TriMesh {
             ignore_points: true,
             ignore_lines: true,
         };
+        let text =
+            std::fs::read(path).with_context(|| format!("cannot read OBJ {}", path.display()))?;
+        check_face_indices(&text).with_context(|| format!("OBJ {}", path.display()))?;
         let (models, _materials) = tobj::load_obj(path, &options)
             .with_context(|| format!("cannot load OBJ {}", path.display()))?;
         let mut mesh = TriMesh::default();
@@ -159,4 +162,46 @@ impl TriMesh {
             *p = m.transform_point3(*p);
         }
     }
+}
+
+/// Fails on a face corner whose vertex, UV or normal index is 0 or points past what the file
+/// has defined so far (negative indices count back from there), before `tobj` resolves them:
+/// its index arithmetic overflows on such indices instead of reporting them.
+fn check_face_indices(text: &[u8]) -> Result<()> {
+    let mut defined = [0i64; 3]; // v, vt, vn
+    for (number, line) in text.split(|&b| b == b'\n').enumerate() {
+        let line = String::from_utf8_lossy(line);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => defined[0] += 1,
+            Some("vt") => defined[1] += 1,
+            Some("vn") => defined[2] += 1,
+            Some("f" | "l" | "p") => {
+                for corner in words {
+                    for (slot, index) in corner.split('/').enumerate().take(3) {
+                        if index.is_empty() {
+                            continue;
+                        }
+                        let what = ["vertex", "texture coordinate", "normal"][slot];
+                        let Ok(i) = index.parse::<i64>() else {
+                            bail!(
+                                "line {}: {what} index {index:?} is not a number",
+                                number + 1
+                            );
+                        };
+                        let resolved = if i < 0 { defined[slot] + i } else { i - 1 };
+                        if i == 0 || resolved < 0 || resolved >= defined[slot] {
+                            bail!(
+                                "line {}: {what} index {i} is out of range ({} defined before it)",
+                                number + 1,
+                                defined[slot]
+                            );
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }

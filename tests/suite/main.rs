@@ -11,6 +11,7 @@ mod eval;
 mod gpu_mip_oracle;
 mod partition;
 mod peers;
+mod readers;
 mod referee;
 mod reflections;
 mod stability;
