@@ -7,6 +7,8 @@
 //! glass, sub-pixel, reflected), and reduced by [`lod`] into a [`lod::Plan`]: per view, then the
 //! element-wise maximum over views.
 
+#![warn(missing_docs)]
+
 pub mod atomic_file;
 pub mod bake;
 pub mod cli;

@@ -7,14 +7,20 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// What one `lodplan bake` wrote into its directory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
+    /// The scene file the bake planned.
     pub scene: String,
     /// The plan the bake followed, relative to the bake directory.
     pub plan: String,
+    /// Every texture of the scene, in scene order.
     pub textures: Vec<TextureBake>,
+    /// Every terrain object (meshes are not baked).
     pub objects: Vec<ObjectBake>,
+    /// Sums over textures and terrains.
     pub totals: Totals,
+    /// Wall time of the bake (0 with `--reproducible`).
     pub bake_ms: f64,
 }
 
@@ -32,8 +38,11 @@ impl Manifest {
 /// One texture's file, at its planned size.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TextureBake {
+    /// The scene's texture name.
     pub name: String,
+    /// Planned width in texels.
     pub width: u32,
+    /// Planned height in texels.
     pub height: u32,
     /// Relative to the bake directory.
     pub path: String,
@@ -43,10 +52,12 @@ pub struct TextureBake {
     pub reference_bytes: u64,
     /// Size of the PNG file.
     pub file_bytes: u64,
+    /// Time to synthesize or resize and encode it (0 with `--reproducible`).
     pub millis: f64,
 }
 
 impl TextureBake {
+    /// The manifest entry of `baked`, whose size at the reference is `reference_bytes`.
     pub fn new(baked: BakedTexture, reference_bytes: u64) -> Self {
         Self {
             name: baked.name,
@@ -64,16 +75,25 @@ impl TextureBake {
 /// One terrain: its planned mesh, per region what it holds, and its uniform reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectBake {
+    /// The scene's object name.
     pub name: String,
+    /// The planned mesh as OBJ, relative to the bake directory.
     pub obj: String,
+    /// The same mesh as binary little-endian PLY.
     pub ply: String,
+    /// Vertices of the planned mesh.
     pub vertices: usize,
+    /// Triangles of the planned mesh.
     pub triangles: usize,
+    /// Geometry bytes as lodplan counts them (`mesh::geometry_bytes`).
     pub bytes: u64,
+    /// Topological counts of the planned mesh (watertight but for the outer border).
     pub topology: TopologyReport,
     /// The leaf grid the regions' rectangles count in.
     pub leaves: [u32; 2],
+    /// Per region of the plan's partition: its level and what it holds.
     pub regions: Vec<RegionBake>,
+    /// The uniform reference bake of the same terrain.
     pub uniform: UniformBake,
     /// The terrain's normal map, for both meshes (`null` with `"normal_map": false`).
     pub normal_map: Option<NormalMapBake>,
@@ -84,7 +104,9 @@ pub struct ObjectBake {
 pub struct NormalMapBake {
     /// The texture's file, relative to the bake directory (also listed under `textures`).
     pub path: String,
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
     /// Always `"object"`: normals in the OBJ/PLY's own coordinates (lodplan's world, y up), not
     /// tangent space, so the map does not depend on the mesh it is applied to.
@@ -93,34 +115,53 @@ pub struct NormalMapBake {
     pub encoding: String,
 }
 
+/// One region of a baked terrain.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RegionBake {
+    /// Its index in the plan's `regions`.
     pub index: u32,
+    /// Its subdivision level.
     pub level: u32,
     /// The region's (u, v) rectangle `[u0, v0, u1, v1]`.
     pub uv_rect: [f32; 4],
     /// Vertices of this region's triangles; border vertices count in every region they touch.
     pub vertices: usize,
+    /// Triangles of this region (stitching fans included).
     pub triangles: usize,
+    /// Geometry bytes of this region's vertices and triangles.
     pub bytes: u64,
 }
 
+/// The uniform reference: every leaf at one level.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UniformBake {
+    /// The level, on the leaf grid (default: the plan's finest).
     pub level: u32,
+    /// The mesh as OBJ, relative to the bake directory.
     pub obj: String,
+    /// The same mesh as binary little-endian PLY.
     pub ply: String,
+    /// Vertices of the uniform mesh.
     pub vertices: usize,
+    /// Triangles of the uniform mesh.
     pub triangles: usize,
+    /// Geometry bytes of the uniform mesh.
     pub bytes: u64,
 }
 
+/// Sums over a bake's textures and terrains, planned against reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Totals {
+    /// Planned texture bytes.
     pub texture_bytes: u64,
+    /// Texture bytes at the reference sizes.
     pub reference_texture_bytes: u64,
+    /// Planned terrain geometry bytes.
     pub geometry_bytes: u64,
+    /// Uniform reference geometry bytes.
     pub reference_geometry_bytes: u64,
+    /// Planned terrain triangles.
     pub triangles: usize,
+    /// Uniform reference triangles.
     pub reference_triangles: usize,
 }

@@ -8,6 +8,7 @@ use crate::scene::load_scene;
 use anyhow::Result;
 use std::path::Path;
 
+/// Options of `lodplan bake`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BakeOptions {
     /// Output directory (meshes, manifest.json, plan.json).
@@ -25,6 +26,7 @@ pub struct BakeOptions {
     /// Refuse bakes whose estimated geometry exceeds this many GB (10^9 bytes).
     #[arg(long, default_value_t = 8.0)]
     pub max_memory_gb: f64,
+    /// The planning options it shares with `plan`.
     #[command(flatten)]
     pub plan: PlanOptions,
 }

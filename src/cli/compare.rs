@@ -14,6 +14,7 @@ use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Options of `lodplan compare`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct CompareOptions {
     /// Output directory (compare.json, compare.md, charts, images).
@@ -42,10 +43,12 @@ pub struct CompareOptions {
     /// fit (the report says so), an explicit --levels above it is refused.
     #[arg(long, default_value_t = MAX_REFERENCE_TRIANGLES)]
     pub max_reference_triangles: u64,
+    /// The prepass backend.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
 }
 
+/// Parses `WIDTHxHEIGHT` (both positive).
 pub fn parse_resolution(s: &str) -> Result<Resolution, String> {
     let parsed = s
         .split_once('x')

@@ -21,11 +21,14 @@ pub use plan::{plan_scene, PlanOptions};
     version,
     about = "Plans the detail of precomputed content from a rasterization prepass"
 )]
+/// The command line.
 pub struct Cli {
+    /// The subcommand to run.
     #[command(subcommand)]
     pub command: Command,
 }
 
+/// lodplan's subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run the prepass on a scene and print (and write) the plan.
@@ -35,6 +38,7 @@ pub enum Command {
         /// Where to write the plan JSON.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// How to plan.
         #[command(flatten)]
         options: PlanOptions,
     },
@@ -42,6 +46,7 @@ pub enum Command {
     Bake {
         /// Scene description (JSON).
         scene: PathBuf,
+        /// How to plan and bake.
         #[command(flatten)]
         options: bake::BakeOptions,
     },
@@ -65,6 +70,7 @@ pub enum Command {
     Compare {
         /// Scene description (JSON).
         scene: PathBuf,
+        /// What to sweep.
         #[command(flatten)]
         options: compare::CompareOptions,
     },
@@ -77,6 +83,7 @@ pub enum Command {
         /// The scene's own render size (1920x1080) and 4096 reference textures: minutes more.
         #[arg(long)]
         full: bool,
+        /// Rasterizer: the GPU when one opens (auto), the GPU or fail (gpu), the CPU (cpu).
         #[arg(long, value_enum, default_value_t = crate::prepass::BackendChoice::Auto)]
         backend: crate::prepass::BackendChoice,
     },
@@ -85,6 +92,7 @@ pub enum Command {
     Stability {
         /// Scene description (JSON).
         scene: PathBuf,
+        /// What to sweep and how to plan.
         #[command(flatten)]
         options: stability::StabilityOptions,
     },
@@ -93,8 +101,10 @@ pub enum Command {
     Subdivide {
         /// Input mesh (OBJ).
         input: PathBuf,
+        /// Subdivision scheme.
         #[arg(long, value_enum, default_value_t = crate::subdiv::Scheme::Sqrt3)]
         scheme: crate::subdiv::Scheme,
+        /// Subdivision steps.
         #[arg(long)]
         steps: u32,
         /// Output mesh (OBJ).
@@ -131,6 +141,7 @@ fn megabytes(bytes: u64) -> f64 {
     bytes as f64 / 1e6
 }
 
+/// Runs one command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Plan {

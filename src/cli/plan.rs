@@ -8,6 +8,7 @@ use anyhow::Result;
 use clap::ValueEnum;
 use std::path::Path;
 
+/// Options of `lodplan plan`, shared by the commands that plan.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct PlanOptions {
     /// Rasterizer: the GPU when one opens (auto), the GPU or fail (gpu), the CPU (cpu).

@@ -8,6 +8,7 @@ use crate::scene::load_scene;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 
+/// Options of `lodplan stability`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct StabilityOptions {
     /// Output directory (stability.json, charts).
@@ -22,6 +23,7 @@ pub struct StabilityOptions {
     /// Frames of the animation sweep when the scene has no camera path.
     #[arg(long, default_value_t = 24)]
     pub frames: u32,
+    /// The planning options it shares with `plan`.
     #[command(flatten)]
     pub plan: PlanOptions,
 }

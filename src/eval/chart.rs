@@ -12,23 +12,34 @@ const SIZE: (u32, u32) = (900, 600);
 
 /// One named series of (error, cost) points.
 pub struct Series<'a> {
+    /// Its legend entry.
     pub name: &'a str,
+    /// Its `(x, y)` points, in drawing order.
     pub points: Vec<(f64, f64)>,
 }
 
+/// A line chart of several series, written as PNG and SVG.
 pub struct Chart<'a> {
+    /// Its title.
     pub title: &'a str,
+    /// Label of the x axis.
     pub x_label: &'a str,
+    /// Label of the y axis.
     pub y_label: &'a str,
+    /// The series, each in its own colour.
     pub series: Vec<Series<'a>>,
+    /// How the x axis is scaled.
     pub x_scale: Scale,
+    /// How the y axis is scaled.
     pub y_scale: Scale,
     /// Draw the Pareto front (cost-against-error charts, where lower is better in both).
     pub pareto: bool,
 }
 
+/// How an axis maps values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scale {
+    /// Values as they are.
     Linear,
     /// Base 10; values of zero or less cannot be placed and are left out.
     Log,

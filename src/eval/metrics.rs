@@ -5,6 +5,7 @@ use anyhow::{bail, Result};
 use image::RgbImage;
 use serde::Serialize;
 
+/// How far an image is from a reference.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ImageError {
     /// Mean squared error over R, G and B, on the 0..255 scale.
@@ -42,6 +43,7 @@ pub fn image_error(reference: &RgbImage, test: &RgbImage) -> Result<(ImageError,
     Ok((ImageError { mse, psnr, flip }, difference))
 }
 
+/// Mean squared error over every channel of every pixel (8-bit units).
 pub fn mse(a: &RgbImage, b: &RgbImage) -> f64 {
     let sum: u64 = a
         .as_raw()

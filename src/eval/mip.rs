@@ -15,6 +15,7 @@ struct Level {
     texels: Vec<Vec3>,
 }
 
+/// A baked texture as the renderer samples it: its mip chain, in linear light.
 #[derive(Debug, Clone)]
 pub struct MipTexture {
     levels: Vec<Level>,
@@ -56,10 +57,12 @@ impl MipTexture {
         Self { levels }
     }
 
+    /// Width of the finest level.
     pub fn width(&self) -> u32 {
         self.levels[0].width
     }
 
+    /// Height of the finest level.
     pub fn height(&self) -> u32 {
         self.levels[0].height
     }

@@ -44,6 +44,7 @@ struct MaterialTextures {
     opacity: Option<usize>,
 }
 
+/// The evaluation renderer: a scene's geometry and its baked textures, ready to render.
 pub struct Renderer<'a> {
     scene: &'a Scene,
     geometry: &'a SceneGeometry,

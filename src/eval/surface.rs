@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 /// Most samples along a triangle edge; keeps huge coarse triangles from costing minutes.
 const MAX_SAMPLES_PER_EDGE: u32 = 64;
 
+/// How far a terrain mesh is from its height field.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct TerrainError {
     /// Largest distance between the mesh and the height field at the same (u, v): vertical in

@@ -29,9 +29,11 @@ use crate::scene::{LevelMetric, Scene, SubdivisionSettings};
 use crate::terrain::{LeafRect, Partition, Terrain};
 use serde::{Deserialize, Serialize};
 
+/// What capped a region's level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LevelLimit {
+    /// `plan.subdivision.max_level`.
     MaxLevel,
     /// The height map's texel spacing.
     Heightmap,
@@ -40,13 +42,17 @@ pub enum LevelLimit {
 /// What lodplan decided for one region, with both metrics' answers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RegionPlan {
+    /// Its index in the plan's `regions`.
     pub index: u32,
     /// The leaves it is made of.
     pub leaves: LeafRect,
     /// Its (u, v) rectangle `[u0, v0, u1, v1]`.
     pub uv_rect: [f32; 4],
+    /// The planned level (of the plan's scheme).
     pub level: u32,
+    /// Whether any footprint showed one of its leaves.
     pub status: super::Visibility,
+    /// Footprints on its leaves.
     pub pixels: u64,
     /// The worst pixel's world units per rendered pixel; `null` when unseen.
     pub world_per_pixel: Option<f64>,
@@ -54,7 +60,9 @@ pub struct RegionPlan {
     pub source: Source,
     /// The level under each metric, after the caps.
     pub edge_level: u32,
+    /// The `error` metric's level.
     pub error_level: u32,
+    /// What capped the level, when something did.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub limited_by: Option<LevelLimit>,
 }
@@ -81,6 +89,7 @@ pub struct RegionFootprint {
 }
 
 impl RegionFootprint {
+    /// No footprint at all.
     pub const UNSEEN: Self = Self {
         sigma: f64::INFINITY,
         pixels: 0,
@@ -142,6 +151,7 @@ pub fn object_footprints(scene: &Scene, view: &[Footprints]) -> Vec<Vec<RegionFo
 /// ([`super::partition`]) splits away.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LeafNeed {
+    /// The leaf's finest footprint over all views and sources.
     pub footprint: RegionFootprint,
     /// Steepest slope (world rise per world run).
     slope: f64,

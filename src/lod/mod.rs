@@ -3,7 +3,9 @@
 mod levels;
 mod partition;
 mod plan;
+mod reduce;
 mod run;
+mod size;
 mod texture;
 
 pub use levels::{
@@ -11,8 +13,9 @@ pub use levels::{
 };
 pub use partition::choose_partition;
 pub use plan::{
-    build_plan, ObjectCap, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan,
-    ViewObject, ViewPlan, Visibility,
+    ObjectCap, ObjectPlan, Plan, PrepassInfo, Stages, TextureLimit, TexturePlan, ViewObject,
+    ViewPlan, Visibility,
 };
+pub use reduce::build_plan;
 pub use run::{plan_loaded, PlanRun, Planner};
 pub use texture::{texture_requirements, Requirement};

@@ -59,6 +59,7 @@ impl Planner {
         self
     }
 
+    /// The opened backend.
     pub fn backend(&self) -> &Backend {
         &self.backend
     }
@@ -93,6 +94,7 @@ pub struct PlanRun {
 }
 
 impl PlanRun {
+    /// A run that zeroes every timing.
     pub fn reproducible() -> Self {
         Self {
             reproducible: true,

@@ -25,7 +25,9 @@ use rayon::prelude::*;
 /// `f64::INFINITY` means "finer than anything" (the paper formula on a 90-degree rotated UV).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Requirement {
+    /// Texels across u (`f64::INFINITY`: finer than anything).
     pub width: f64,
+    /// Texels across v.
     pub height: f64,
     /// Footprints (pixels, and rays seen in mirrors) where a material using the texture shows.
     pub pixels: u64,

@@ -80,6 +80,7 @@ impl EdgeTable {
         })
     }
 
+    /// Whether `edge` has one face only.
     pub fn is_boundary(&self, edge: u32) -> bool {
         self.faces[edge as usize][1] == NO_FACE
     }

@@ -14,4 +14,4 @@ pub use fans::{corner_fans, first_pinch};
 pub use io::{area_weighted_normals, geometry_bytes, write_obj, write_ply};
 pub use topology::{topology_report, TopologyReport};
 pub use trimesh::TriMesh;
-pub use validate::{check_mesh, repair_mesh, Repaired, Repairs};
+pub use validate::{check_mesh, repair_mesh, MeshDefect, Repaired, Repairs};

@@ -3,10 +3,14 @@
 use super::EdgeTable;
 use serde::{Deserialize, Serialize};
 
+/// Topological counts of a triangle mesh.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TopologyReport {
+    /// Vertices.
     pub vertices: usize,
+    /// Triangles.
     pub triangles: usize,
+    /// Undirected edges.
     pub edges: usize,
     /// Edges with one face.
     pub boundary_edges: usize,

@@ -8,8 +8,11 @@ use std::path::Path;
 /// into single-index vertices on load).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriMesh {
+    /// Vertex positions.
     pub positions: Vec<Vec3>,
+    /// Per-vertex UVs, when every vertex has one.
     pub uvs: Option<Vec<Vec2>>,
+    /// Triangles as vertex indices, counter-clockwise seen from outside.
     pub triangles: Vec<[u32; 3]>,
 }
 

@@ -9,56 +9,129 @@
 //! coincident OBJ vertices renumbers them.
 
 use super::edges::sorted_half_edges;
-use anyhow::{bail, Result};
 use glam::{DVec3, Vec2};
 use serde::Serialize;
 
 /// What [`repair_mesh`] changed.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct Repairs {
+    /// Faces that repeated a corner, dropped.
     pub degenerate_faces: usize,
+    /// Faces with the same three vertices as an earlier one, dropped.
     pub duplicate_faces: usize,
+    /// Vertices no face used, dropped.
     pub isolated_vertices: usize,
+    /// Faces turned to agree with their piece's first face.
     pub flipped_faces: usize,
 }
 
 impl Repairs {
+    /// Whether anything changed.
     pub fn any(&self) -> bool {
         *self != Self::default()
     }
 }
 
+/// A defect that stops a subdivision scheme: what [`check_mesh`] and [`repair_mesh`] report,
+/// typed so that a caller can act on it (repair, or point at the face). Faces count from 1 in
+/// file order; vertices are named by position.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshDefect {
+    /// A face repeats a vertex.
+    #[error("face {face} repeats a vertex (degenerate face)")]
+    DegenerateFace {
+        /// The face, from 1.
+        face: usize,
+    },
+    /// Two faces use the same three vertices.
+    #[error("faces {first} and {second} use the same three vertices (duplicate face)")]
+    DuplicateFace {
+        /// The earlier face, from 1.
+        first: usize,
+        /// The later face, from 1.
+        second: usize,
+    },
+    /// A vertex no face uses.
+    #[error("vertex at {} is used by no face (isolated vertex)", at(*.position))]
+    IsolatedVertex {
+        /// Its position.
+        position: DVec3,
+    },
+    /// An edge with three or more faces.
+    #[error(
+        "the edge from {} to {} has {} faces ({}): non-manifold, and no repair picks which belong together",
+        at(*.from), at(*.to), .faces.len(), list(.faces)
+    )]
+    NonManifoldEdge {
+        /// One end.
+        from: DVec3,
+        /// The other end.
+        to: DVec3,
+        /// Its faces, from 1.
+        faces: Vec<u32>,
+    },
+    /// Two faces traverse their shared edge the same way.
+    #[error(
+        "faces {first} and {second} traverse their shared edge in the same direction (inconsistent winding)"
+    )]
+    InconsistentWinding {
+        /// The first face met, from 1.
+        first: usize,
+        /// The face that disagrees with it, from 1.
+        second: usize,
+    },
+    /// A connected piece whose faces no winding makes agree (a Moebius strip).
+    #[error("a connected piece is non-orientable (like a Moebius strip): no winding fixes it")]
+    NonOrientable,
+    /// The faces around one vertex form several fans: sheets touching at a point.
+    #[error(
+        "vertex at {} joins {fans} separate fans of faces (non-manifold vertex: surfaces touching at one point)",
+        at(*.position)
+    )]
+    NonManifoldVertex {
+        /// Its position.
+        position: DVec3,
+        /// How many fans.
+        fans: u32,
+    },
+}
+
+fn list(faces: &[u32]) -> String {
+    faces
+        .iter()
+        .map(u32::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// Fails with the first defect, in the order of the module's list.
-pub fn check_mesh(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<()> {
+pub fn check_mesh(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<(), MeshDefect> {
     if let Some(f) = triangles.iter().position(is_degenerate) {
-        bail!("face {} repeats a vertex (degenerate face)", f + 1);
+        return Err(MeshDefect::DegenerateFace { face: f + 1 });
     }
     if let Some((a, b)) = first_duplicate(triangles) {
-        bail!(
-            "faces {} and {} use the same three vertices (duplicate face)",
-            a + 1,
-            b + 1
-        );
+        return Err(MeshDefect::DuplicateFace {
+            first: a + 1,
+            second: b + 1,
+        });
     }
     if let Some(v) = unused(positions.len(), triangles).iter().position(|&u| u) {
-        bail!(
-            "vertex at {} is used by no face (isolated vertex)",
-            at(positions[v])
-        );
+        return Err(MeshDefect::IsolatedVertex {
+            position: positions[v],
+        });
     }
     let flips = orientation(positions, triangles)?;
     if let Some((f, g)) = flips.first_conflict {
-        bail!(
-            "faces {} and {} traverse their shared edge in the same direction (inconsistent winding)",
-            f + 1,
-            g + 1
-        );
+        return Err(MeshDefect::InconsistentWinding {
+            first: f + 1,
+            second: g + 1,
+        });
     }
     if let Some((v, fans)) = super::first_pinch(positions.len(), triangles) {
-        bail!(
-            "vertex at {} joins {fans} separate fans of faces (non-manifold vertex: surfaces touching at one point)",
-            at(positions[v])
-        );
+        return Err(MeshDefect::NonManifoldVertex {
+            position: positions[v],
+            fans,
+        });
     }
     Ok(())
 }
@@ -66,9 +139,13 @@ pub fn check_mesh(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<()> {
 /// A repaired mesh: positions, UVs (when the input had them), triangles, and what changed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Repaired {
+    /// Positions of the kept vertices.
     pub positions: Vec<DVec3>,
+    /// Their UVs, when the input had them.
     pub uvs: Option<Vec<Vec2>>,
+    /// The kept faces, over the kept vertices.
     pub triangles: Vec<[u32; 3]>,
+    /// What changed.
     pub repairs: Repairs,
 }
 
@@ -79,7 +156,7 @@ pub fn repair_mesh(
     positions: &[DVec3],
     uvs: Option<&[Vec2]>,
     triangles: &[[u32; 3]],
-) -> Result<Repaired> {
+) -> Result<Repaired, MeshDefect> {
     let mut repairs = Repairs::default();
     let mut kept: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
     let mut seen = std::collections::HashSet::new();
@@ -94,13 +171,13 @@ pub fn repair_mesh(
     }
     let o = orientation(positions, &kept)?;
     if let Some((v, fans)) = super::first_pinch(positions.len(), &kept) {
-        bail!(
-            "vertex at {} joins {fans} separate fans of faces (non-manifold vertex): no repair splits it unambiguously",
-            at(positions[v])
-        );
+        return Err(MeshDefect::NonManifoldVertex {
+            position: positions[v],
+            fans,
+        });
     }
     if o.non_orientable {
-        bail!("a connected piece is non-orientable (like a Moebius strip): no winding fixes it");
+        return Err(MeshDefect::NonOrientable);
     }
     for (t, flip) in kept.iter_mut().zip(&o.flip) {
         if *flip {
@@ -169,7 +246,7 @@ struct Orientation {
 }
 
 /// Walks faces across manifold edges; fails on an edge with three or more faces.
-fn orientation(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<Orientation> {
+fn orientation(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<Orientation, MeshDefect> {
     // Half-edges grouped by their undirected edge (the sort `EdgeTable` uses), faces in order.
     let half = sorted_half_edges(triangles);
     // Face of a half-edge, and whether it runs from the smaller vertex to the larger.
@@ -181,18 +258,13 @@ fn orientation(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<Orientatio
     let mut neighbours: Vec<Vec<(u32, bool)>> = vec![Vec::new(); triangles.len()];
     for group in half.chunk_by(|x, y| x.0 == y.0) {
         if group.len() > 2 {
-            let faces: Vec<String> = group
-                .iter()
-                .map(|h| (face_and_direction(h).0 + 1).to_string())
-                .collect();
+            let faces: Vec<u32> = group.iter().map(|h| face_and_direction(h).0 + 1).collect();
             let (a, b) = ((group[0].0 >> 32) as usize, group[0].0 as u32 as usize);
-            bail!(
-                "the edge from {} to {} has {} faces ({}): non-manifold, and no repair picks which belong together",
-                at(positions[a]),
-                at(positions[b]),
-                group.len(),
-                faces.join(", ")
-            );
+            return Err(MeshDefect::NonManifoldEdge {
+                from: positions[a],
+                to: positions[b],
+                faces,
+            });
         }
         if let [x, y] = group {
             // Consistent neighbours traverse the edge in opposite directions.
@@ -239,6 +311,22 @@ fn orientation(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<Orientatio
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn defects_are_typed_for_callers_that_act_on_them() {
+        let p = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::ONE].to_vec();
+        assert_eq!(
+            check_mesh(&p, &[[0, 1, 2], [0, 2, 1], [1, 3, 2]]),
+            Err(MeshDefect::DuplicateFace {
+                first: 1,
+                second: 2
+            })
+        );
+        assert_eq!(
+            check_mesh(&p, &[[0, 1, 2], [1, 1, 3]]),
+            Err(MeshDefect::DegenerateFace { face: 2 })
+        );
+    }
 
     fn square() -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let p = [[0., 0.], [1., 0.], [1., 1.], [0., 1.]].map(|[x, y]| DVec3::new(x, y, 0.0));

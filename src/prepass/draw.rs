@@ -12,7 +12,9 @@ use glam::Vec2;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct Vertex {
+    /// World position.
     pub position: [f32; 3],
+    /// UV after the material's transform.
     pub uv: [f32; 2],
     /// Object index + 1 (0 marks "no object" in the id target).
     pub object: u32,
@@ -60,6 +62,7 @@ pub struct DrawList {
 }
 
 impl DrawList {
+    /// Every object's triangles, opaque first, then transparent.
     pub fn from_scene(scene: &Scene) -> Self {
         let mut list = Self::default();
         for transparent in [false, true] {
@@ -105,6 +108,7 @@ impl DrawList {
         }
     }
 
+    /// Triangles in the list.
     pub fn triangle_count(&self) -> usize {
         self.vertices.len() / 3
     }
@@ -125,10 +129,12 @@ impl DrawList {
         bounds
     }
 
+    /// The opaque objects' vertices (three per triangle).
     pub fn opaque_vertices(&self) -> &[Vertex] {
         &self.vertices[..self.opaque]
     }
 
+    /// The transparent objects' vertices (three per triangle).
     pub fn transparent_vertices(&self) -> &[Vertex] {
         &self.vertices[self.opaque..]
     }

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
 )]
+/// Where a footprint was observed.
 #[serde(rename_all = "snake_case")]
 pub enum Source {
     /// Seen by a camera, with nothing transparent in front.
@@ -42,6 +43,7 @@ impl Source {
 /// Footprints of one source, as parallel arrays (the layout the prepass targets read back in).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Footprints {
+    /// Where every footprint of the set was observed.
     pub source: Source,
     /// `[object index + 1, region]`; object 0 is background and is skipped by every consumer.
     pub ids: Vec<[u32; 2]>,
@@ -52,6 +54,7 @@ pub struct Footprints {
 }
 
 impl Footprints {
+    /// An empty set of `source`.
     pub fn new(source: Source) -> Self {
         Self {
             source,
@@ -74,6 +77,7 @@ impl Footprints {
         (all, rays)
     }
 
+    /// Appends one footprint.
     pub fn push(&mut self, ids: [u32; 2], uv_derivatives: [f32; 4], world_footprint: [f32; 2]) {
         self.ids.push(ids);
         self.uv_derivatives.push(uv_derivatives);
@@ -98,10 +102,12 @@ impl Footprints {
         );
     }
 
+    /// Footprints in the set.
     pub fn len(&self) -> usize {
         self.ids.len()
     }
 
+    /// Whether the set has none.
     pub fn is_empty(&self) -> bool {
         self.ids.is_empty()
     }

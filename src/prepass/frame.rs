@@ -6,7 +6,9 @@
 /// `R_rast / R_rend` per axis (the paper's eq. 1-2 factor) before they are stored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
+    /// Raster width in pixels (guard band included).
     pub width: u32,
+    /// Raster height in pixels.
     pub height: u32,
     /// `[object index + 1, region]`; object 0 means background.
     pub ids: Vec<[u32; 2]>,
@@ -18,6 +20,7 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// A frame that shows nothing (every pixel background).
     pub fn empty(width: u32, height: u32) -> Self {
         let n = (width * height) as usize;
         Self {

@@ -16,8 +16,11 @@ use wgpu::util::DeviceExt;
 
 /// A device and queue on the first adapter wgpu offers (a real GPU, or Mesa's lavapipe).
 pub struct GpuContext {
+    /// The device.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
+    /// What adapter it is.
     pub adapter: wgpu::AdapterInfo,
 }
 
@@ -136,12 +139,14 @@ const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The prepass pipeline on one device; build once, draw many views.
 pub struct GpuPrepass {
+    /// The device the pipelines run on.
     pub context: GpuContext,
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
 }
 
 impl GpuPrepass {
+    /// Opens an adapter and builds the pipelines; fails when no adapter opens.
     pub fn new() -> Result<Self> {
         let context = GpuContext::new()?;
         let device = &context.device;

@@ -29,6 +29,7 @@ use rayon::prelude::*;
 /// Bisection steps of a cover margin: the margin to 1/4096 of the search height.
 const MARGIN_STEPS: u32 = 12;
 
+/// Footprints of the terrain leaves in each view's frame that nearer ground covers.
 pub fn hidden_ground(
     traced: &mut TracedScene,
     bounds: &[Vec<Option<Bounds>>],

@@ -39,13 +39,17 @@ pub enum BackendChoice {
     /// The GPU when an adapter exists, the CPU rasterizer otherwise.
     #[default]
     Auto,
+    /// The GPU (wgpu), or fail.
     Gpu,
+    /// lodplan's own CPU rasterizer.
     Cpu,
 }
 
 /// An opened rasterizer.
 pub enum Backend {
+    /// A wgpu device and its pipelines.
     Gpu(Box<GpuPrepass>),
+    /// lodplan's own CPU rasterizer.
     Cpu,
 }
 
@@ -65,6 +69,7 @@ pub struct StageTimings {
 }
 
 impl StageTimings {
+    /// Every stage together.
     pub fn total_ms(&self) -> f64 {
         self.device_ms + self.setup_ms + self.raster_ms + self.readback_ms + self.trace_ms
     }
@@ -73,8 +78,11 @@ impl StageTimings {
 /// Per view, in scene camera order, the footprints it observed (direct, through glass,
 /// reflected).
 pub struct PrepassOutput {
+    /// Per view, its footprint sets (direct, transparent, reflection, shadow, hidden).
     pub views: Vec<Vec<Footprints>>,
+    /// Time per stage.
     pub timings: StageTimings,
+    /// Rays traced and the BVH's build.
     pub tracing: TraceStats,
 }
 
@@ -82,7 +90,9 @@ pub struct PrepassOutput {
 /// raster, `widen` times the image per axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GuardBand {
+    /// Raster size with the band.
     pub size: [u32; 2],
+    /// How much wider (taller) than the image the banded raster sees.
     pub widen: Vec2,
 }
 
@@ -107,6 +117,7 @@ impl GuardBand {
 
 /// A backend as [`Backend::open`] opened it.
 pub struct OpenedBackend {
+    /// The backend.
     pub backend: Backend,
     /// Why `Auto` fell back to the CPU, when it did.
     pub fallback_reason: Option<String>,

@@ -27,7 +27,9 @@ use rayon::prelude::*;
 /// How one view's raster pixels become rays.
 #[derive(Debug, Clone, Copy)]
 pub struct ViewRays {
+    /// The camera's position.
     pub eye: Vec3,
+    /// The camera's near clip distance.
     pub near: f32,
     /// Inverse of the (guard-band widened) projection the raster used.
     pub inverse_view_proj: Mat4,

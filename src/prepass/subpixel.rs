@@ -21,7 +21,9 @@ pub const THIN_PIXELS: f32 = 2.0;
 /// What the check needs of one view.
 #[derive(Debug, Clone, Copy)]
 pub struct SubpixelView {
+    /// The camera's position.
     pub eye: Vec3,
+    /// The view-projection the raster used.
     pub view_proj: Mat4,
     /// Raster size with the guard band.
     pub size: [u32; 2],
@@ -29,6 +31,7 @@ pub struct SubpixelView {
     pub pixel_at_unit_depth: f32,
 }
 
+/// Footprints for the objects and regions of each view that are thinner than 2 raster pixels and left none.
 pub fn subpixel_footprints(
     traced: &mut TracedScene,
     bounds: &[Vec<Option<Bounds>>],

@@ -15,13 +15,17 @@ pub struct TraceStats {
     pub bvh_ms: f64,
 }
 
+/// The prepass's ray-tracing scene, built on first use.
 pub struct TracedScene<'a> {
+    /// The scene it traces.
     pub scene: &'a Scene,
     built: Option<(SceneGeometry, Vec<ObjectExtent>)>,
+    /// Rays traced so far and the BVH's build time.
     pub stats: TraceStats,
 }
 
 impl<'a> TracedScene<'a> {
+    /// A traced scene whose BVH is not built yet.
     pub fn new(scene: &'a Scene) -> Self {
         Self {
             scene,
@@ -50,10 +54,13 @@ impl<'a> TracedScene<'a> {
 /// would let one sliver of an atlas decide.)
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ObjectExtent {
+    /// Diagonal of the object's world bounding box.
     pub size: f32,
+    /// Mean UV units per world unit along u and v.
     pub uv_density: Vec2,
 }
 
+/// Every object's extent, in scene order.
 pub fn object_extents(scene: &Scene, geometry: &SceneGeometry) -> Vec<ObjectExtent> {
     let n = scene.objects.len();
     let mut bounds = vec![(Vec3::INFINITY, Vec3::NEG_INFINITY); n];

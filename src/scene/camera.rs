@@ -3,13 +3,20 @@
 use anyhow::{bail, Result};
 use glam::{Mat4, Vec2, Vec3};
 
+/// A view: pinhole camera looking from `eye` at `target`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
+    /// Position, world space.
     pub eye: Vec3,
+    /// The point looked at.
     pub target: Vec3,
+    /// Up direction.
     pub up: Vec3,
+    /// Vertical field of view, degrees.
     pub fov_y_deg: f32,
+    /// Near clip distance.
     pub near: f32,
+    /// Far clip distance.
     pub far: f32,
 }
 

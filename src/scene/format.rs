@@ -6,6 +6,7 @@ use crate::texture::TextureUsage;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// A scene file (`scene.json`) as written.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
@@ -14,18 +15,23 @@ pub struct SceneFile {
     /// Resolution of the prepass; default: `render` scaled so its long side is 512.
     #[serde(default)]
     pub raster: Option<Resolution>,
+    /// The views to plan for; at least one view (here or in `camera_path`) is needed.
     #[serde(default)]
     pub cameras: Vec<CameraFile>,
     /// An animated camera, sampled into views after `cameras`.
     #[serde(default)]
     pub camera_path: Option<CameraPathFile>,
+    /// Image and procedural textures, referred to by name from materials.
     #[serde(default)]
     pub textures: Vec<TextureFile>,
+    /// Materials, referred to by name from objects.
     pub materials: Vec<MaterialFile>,
+    /// Meshes and terrains.
     pub objects: Vec<ObjectFile>,
     /// The sun and the sky; left out, lodplan's default rig.
     #[serde(default)]
     pub lights: LightsFile,
+    /// Planning settings; every field has a default.
     #[serde(default)]
     pub plan: PlanSettings,
 }
@@ -46,14 +52,18 @@ pub struct LightsFile {
     /// Sky radiance at the horizon and at the zenith, linear RGB (what rays that miss see).
     #[serde(default)]
     pub sky_horizon: Option<[f32; 3]>,
+    /// See `sky_horizon`.
     #[serde(default)]
     pub sky_zenith: Option<[f32; 3]>,
 }
 
+/// An image size in pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Resolution {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
 }
 
@@ -63,19 +73,25 @@ pub struct Resolution {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraFile {
+    /// The camera's name in reports; cameras only.
     #[serde(default)]
     pub name: Option<String>,
     /// Seconds along a camera path; keyframes only.
     #[serde(default)]
     pub time: Option<f32>,
+    /// Camera position, world space.
     pub eye: [f32; 3],
+    /// The point looked at.
     pub target: [f32; 3],
+    /// Up direction (default +y).
     #[serde(default = "default_up")]
     pub up: [f32; 3],
     /// Vertical field of view in degrees.
     pub fov_y_deg: f32,
+    /// Near clip distance (default 0.01).
     #[serde(default = "default_near")]
     pub near: f32,
+    /// Far clip distance (default 10000).
     #[serde(default = "default_far")]
     pub far: f32,
 }
@@ -86,7 +102,9 @@ pub struct CameraFile {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraPathFile {
+    /// At least two keyframes, with increasing `time`.
     pub keyframes: Vec<CameraFile>,
+    /// Views sampled along the path, at least 2.
     pub samples: u32,
 }
 
@@ -104,39 +122,53 @@ fn default_far() -> f32 {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TextureFile {
+    /// Its name, unique among textures.
     pub name: String,
+    /// What it feeds.
     pub usage: TextureUsage,
+    /// An image on disk (exactly one of `image` and `procedural`).
     #[serde(default)]
     pub image: Option<ImageSource>,
+    /// A generator, synthesized at the planned size.
     #[serde(default)]
     pub procedural: Option<ProceduralSource>,
 }
 
+/// An image texture's file.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ImageSource {
+    /// PNG (or anything `image` decodes), relative to the scene file.
     pub path: String,
 }
 
+/// A procedural texture: a generator and its parameters (see `texture::GENERATORS`).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProceduralSource {
+    /// The generator's name.
     pub generator: String,
+    /// Its parameters; each has a default.
     #[serde(default)]
     pub params: serde_json::Map<String, serde_json::Value>,
 }
 
+/// A material: textures in slots, a UV transform, and whether it is glass or a mirror.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialFile {
+    /// Its name, unique among materials.
     pub name: String,
     /// Slot name (`diffuse`, `bump`, ...) to texture name.
     #[serde(default)]
     pub textures: BTreeMap<String, String>,
+    /// Applied to the mesh's UVs before every texture lookup.
     #[serde(default)]
     pub uv_transform: UvTransform,
+    /// Glass: planned in the transparent pass, and what lies behind it through the glass.
     #[serde(default)]
     pub transparent: bool,
+    /// A mirror: what it reflects is planned from traced rays or a heuristic.
     #[serde(default)]
     pub reflective: bool,
 }
@@ -145,10 +177,13 @@ pub struct MaterialFile {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct UvTransform {
+    /// Repeats per UV unit along u and v (default 1).
     #[serde(default = "unit_scale")]
     pub scale: [f32; 2],
+    /// Rotation of the scaled UVs, degrees.
     #[serde(default)]
     pub rotation_deg: f32,
+    /// Added after scaling and rotating.
     #[serde(default)]
     pub offset: [f32; 2],
 }
@@ -182,22 +217,30 @@ impl Default for UvTransform {
     }
 }
 
+/// An object: a mesh or a terrain, its material and its transform.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectFile {
+    /// Its name, unique among objects.
     pub name: String,
+    /// Its material's name.
     pub material: String,
+    /// An OBJ mesh (exactly one of `mesh` and `terrain`).
     #[serde(default)]
     pub mesh: Option<MeshSource>,
+    /// A height-mapped terrain.
     #[serde(default)]
     pub terrain: Option<TerrainSource>,
+    /// Object-to-world transform (a terrain is built centred on the origin, then moved).
     #[serde(default)]
     pub transform: TransformFile,
 }
 
+/// An OBJ mesh file.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshSource {
+    /// OBJ file, relative to the scene file.
     pub path: String,
 }
 
@@ -209,7 +252,9 @@ pub struct TerrainSource {
     pub heightmap: String,
     /// World extent along x and z.
     pub size: [f32; 2],
+    /// World height of a normalized sample of 1.
     pub height_scale: f32,
+    /// World height of a normalized sample of 0.
     #[serde(default)]
     pub height_offset: f32,
     /// An explicit grid of regions along x and z, each with its own subdivision level. Left
@@ -220,6 +265,7 @@ pub struct TerrainSource {
     /// Base-mesh cells (two triangles each) per region along x and z, before subdivision.
     #[serde(default = "one_cell")]
     pub cells_per_region: [u32; 2],
+    /// How the height map is interpolated between samples (default bilinear).
     #[serde(default)]
     pub sampling: crate::terrain::Sampling,
     /// Plan and bake a normal map of the terrain from its height map (texture
@@ -240,10 +286,13 @@ fn one_cell() -> [u32; 2] {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TransformFile {
+    /// World offset, applied last.
     #[serde(default)]
     pub translate: [f32; 3],
+    /// Rotation about x, then y, then z, degrees.
     #[serde(default)]
     pub rotate_deg: [f32; 3],
+    /// Scale per axis, applied first.
     #[serde(default = "unit_scale3")]
     pub scale: [f32; 3],
 }
@@ -284,20 +333,29 @@ pub enum UnseenPolicy {
     Reference,
 }
 
+/// The `plan` block: texture sizing, subdivision, reflections, glass.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlanSettings {
+    /// The texture-size formula.
     pub formula: Formula,
+    /// The smallest planned texture side.
     pub min_size: u32,
+    /// The largest planned texture side.
     pub max_size: u32,
+    /// Round planned sizes up to powers of two.
     pub power_of_two: bool,
     /// Extra levels per usage (positive: finer); overrides `TextureUsage::default_bias`.
     pub usage_bias: BTreeMap<TextureUsage, i32>,
+    /// What an unseen texture gets.
     pub unseen: UnseenPolicy,
     /// Side of the square that a procedural texture is baked at without a plan (the reference).
     pub procedural_reference_size: u32,
+    /// How terrain regions get their levels.
     pub subdivision: SubdivisionSettings,
+    /// How objects seen in mirrors are planned.
     pub reflections: ReflectionSettings,
+    /// How glass is planned.
     pub transparency: TransparencySettings,
     /// Margin drawn around every view's frustum, as a fraction of the image's width and height
     /// added on each side: geometry that far off-screen is planned as if it were on screen (like
@@ -319,9 +377,11 @@ pub enum ReflectionPolicy {
     Traced,
 }
 
+/// The `plan.reflections` block.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReflectionSettings {
+    /// How objects seen only in mirrors are planned.
     pub policy: ReflectionPolicy,
     /// Mirror bounces a traced ray may take (policy `traced`), at least 1.
     pub max_bounces: u32,
@@ -336,6 +396,7 @@ impl Default for ReflectionSettings {
     }
 }
 
+/// The `plan.transparency` block.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TransparencySettings {
@@ -366,16 +427,19 @@ pub enum LevelMetric {
     Error,
 }
 
+/// The `plan.subdivision` block.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SubdivisionSettings {
     /// How terrain regions are refined; levels count this scheme's steps.
     pub scheme: crate::subdiv::Scheme,
+    /// How a region's level is chosen.
     pub metric: LevelMetric,
     /// Rendered pixels an edge (metric `edge`) or a deviation (metric `error`) may span.
     pub pixel_error: f32,
     /// Level of regions no pixel sees, and the least any region gets.
     pub min_level: u32,
+    /// The most steps any region gets.
     pub max_level: u32,
 }
 
@@ -410,6 +474,7 @@ impl Default for PlanSettings {
 }
 
 impl PlanSettings {
+    /// The bias of `usage`: `usage_bias`'s entry, else the usage's default.
     pub fn bias(&self, usage: TextureUsage) -> i32 {
         self.usage_bias
             .get(&usage)

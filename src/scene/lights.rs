@@ -6,6 +6,7 @@ use super::format::LightsFile;
 use anyhow::{bail, Result};
 use glam::Vec3;
 
+/// The sun and the sky, as the renderer, the Cycles script and the shadow pass use them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lighting {
     /// Unit vector towards the sun.
@@ -16,6 +17,7 @@ pub struct Lighting {
     pub ambient: Vec3,
     /// Radiance of rays that miss everything, at the horizon and straight up.
     pub sky_horizon: Vec3,
+    /// Sky radiance at the zenith, linear RGB.
     pub sky_zenith: Vec3,
 }
 

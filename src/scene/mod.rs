@@ -22,72 +22,103 @@ use std::path::PathBuf;
 /// A loaded scene: every path resolved, every reference checked, every mesh in world space.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// The scene file it was loaded from (relative paths resolved against its folder).
     pub path: PathBuf,
+    /// Size of the final render.
     pub render: Resolution,
+    /// Size of the prepass raster.
     pub raster: Resolution,
     /// Every view: the scene's cameras, then the samples of its camera path.
     pub cameras: Vec<Camera>,
     /// One per camera, for reports ("camera 1", "path 0.50 s", or the camera's own name).
     pub camera_names: Vec<String>,
+    /// Every texture, the derived terrain normal maps included.
     pub textures: Vec<Texture>,
+    /// Every material.
     pub materials: Vec<Material>,
+    /// Every object, in world space.
     pub objects: Vec<Object>,
+    /// The sun and the sky.
     pub lights: Lighting,
+    /// Planning settings.
     pub plan: PlanSettings,
 }
 
+/// A texture of the scene.
 #[derive(Debug, Clone)]
 pub struct Texture {
+    /// Its unique name.
     pub name: String,
+    /// What it feeds.
     pub usage: TextureUsage,
+    /// Where its texels come from.
     pub source: TextureSource,
 }
 
+/// Where a texture's texels come from.
 #[derive(Debug, Clone)]
 pub enum TextureSource {
     /// An image on disk; its native size caps the plan (we never upscale).
     Image {
+        /// The image file.
         path: PathBuf,
+        /// Its native width.
         width: u32,
+        /// Its native height.
         height: u32,
     },
     /// A generator and its parameters, stored until the plan fixes the size to bake at;
     /// `function` is the validated generator they describe.
     Procedural {
+        /// The generator's name, as written.
         generator: String,
+        /// Its parameters, as written.
         params: serde_json::Map<String, serde_json::Value>,
+        /// The validated generator.
         function: crate::texture::Generator,
     },
     /// The normal map of terrain object `object`, derived from its height map; that map's size
     /// caps the plan (finer normals than the height map's samples carry no information).
     TerrainNormal {
+        /// The terrain object (scene index).
         object: usize,
+        /// The height map's width (the cap).
         width: u32,
+        /// The height map's height.
         height: u32,
     },
 }
 
+/// A material: textures by slot, a UV transform, glass or mirror.
 #[derive(Debug, Clone)]
 pub struct Material {
+    /// Its unique name.
     pub name: String,
     /// Slot name to index into `Scene::textures`.
     pub slots: BTreeMap<String, usize>,
+    /// Applied to UVs before every lookup.
     pub uv_transform: UvTransform,
+    /// Glass.
     pub transparent: bool,
+    /// A mirror.
     pub reflective: bool,
 }
 
 impl Material {
+    /// Whether any slot holds a texture.
     pub fn is_textured(&self) -> bool {
         !self.slots.is_empty()
     }
 }
 
+/// An object of the scene.
 #[derive(Debug, Clone)]
 pub struct Object {
+    /// Its unique name.
     pub name: String,
     /// Index into `Scene::materials`.
     pub material: usize,
+    /// Its mesh or terrain.
     pub geometry: Geometry,
     /// The terrain normal map lodplan derives for this object (index into `Scene::textures`),
     /// sampled on the terrain's own UVs, before the material's `uv_transform`.
@@ -104,8 +135,11 @@ impl Object {
     }
 }
 
+/// What an object is made of.
 #[derive(Debug, Clone)]
 pub enum Geometry {
+    /// A triangle mesh in world space.
     Mesh(TriMesh),
+    /// A height-mapped terrain.
     Terrain(Terrain),
 }

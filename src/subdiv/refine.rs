@@ -9,8 +9,11 @@ use glam::DVec3;
 /// A triangle mesh to refine, with the corners that must not move (region corners of a
 /// terrain; OpenSubdiv would otherwise round a boundary corner shared by two faces).
 pub struct Base<'a> {
+    /// Vertex positions.
     pub positions: &'a [DVec3],
+    /// Triangles over them.
     pub triangles: &'a [[u32; 3]],
+    /// Vertices to keep in place.
     pub sharp_corners: &'a [u32],
 }
 
@@ -61,4 +64,38 @@ fn opensubdiv(scheme: OsdScheme, _: &Base, _: u32) -> Result<(Vec<DVec3>, Vec<[u
     anyhow::bail!(
         "scheme {name} needs lodplan built with `--features opensubdiv` (and cmake, libclang-dev)"
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// On every build: a scheme whose library is built refines, one that is not names the
+    /// feature to enable (the default build takes the second branch for three schemes).
+    #[test]
+    fn every_scheme_refines_or_names_its_missing_feature() {
+        let (positions, triangles) = crate::subdiv::regular_grid(2, |_, _| 0.0);
+        let base = Base {
+            positions: &positions,
+            triangles: &triangles,
+            sharp_corners: &[],
+        };
+        for scheme in [
+            Scheme::Sqrt3,
+            Scheme::Sqrt3Openmesh,
+            Scheme::Loop,
+            Scheme::CatmullClark,
+        ] {
+            match subdivide(scheme, &base, 1, Smoothing::Smooth) {
+                Ok((_, t)) => {
+                    assert!(scheme.is_built(), "{scheme:?}");
+                    assert!(t.len() > triangles.len(), "{scheme:?}");
+                }
+                Err(e) => {
+                    assert!(!scheme.is_built(), "{scheme:?}: {e:#}");
+                    assert!(e.to_string().contains("--features"), "{e:#}");
+                }
+            }
+        }
+    }
 }

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+/// A subdivision scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scheme {
@@ -37,6 +38,7 @@ pub enum OsdScheme {
 }
 
 impl Scheme {
+    /// Its name on the command line and in scene files.
     pub fn name(self) -> &'static str {
         match self {
             Self::Sqrt3 => "sqrt3",
@@ -46,6 +48,7 @@ impl Scheme {
         }
     }
 
+    /// The code that refines it.
     pub fn refiner(self) -> Refiner {
         match self {
             Self::Sqrt3 => Refiner::Native,

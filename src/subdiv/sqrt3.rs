@@ -16,6 +16,7 @@ use anyhow::Result;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// How new vertices are placed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Smoothing {
     /// Kobbelt's relaxation: the limit surface is C2 (C1 at extraordinary vertices).

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Sampling {
+    /// Bilinear (the default): the four samples around a point.
     #[default]
     Bilinear,
     /// Catmull-Rom: interpolating (passes through every texel) and C1.
@@ -21,9 +22,13 @@ pub enum Sampling {
 /// kept as they are.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeightMap {
+    /// The file it was loaded from.
     pub path: PathBuf,
+    /// Samples along u.
     pub width: u32,
+    /// Samples along v.
     pub height: u32,
+    /// Row-major samples, normalized (integer formats) or as stored (EXR).
     pub values: Vec<f32>,
 }
 
@@ -86,6 +91,7 @@ impl HeightMap {
         )
     }
 
+    /// The surface at `uv` under `sampling`.
     pub fn sample(&self, uv: Vec2, sampling: Sampling) -> f32 {
         match sampling {
             Sampling::Bilinear => self.sample_bilinear(uv),
@@ -93,6 +99,7 @@ impl HeightMap {
         }
     }
 
+    /// Bilinear interpolation between the four samples around `uv`.
     pub fn sample_bilinear(&self, uv: Vec2) -> f32 {
         let (x, y) = self.texel(uv);
         let (x0, y0) = (x.floor() as i64, y.floor() as i64);
@@ -102,6 +109,7 @@ impl HeightMap {
         top * (1.0 - fy) + bottom * fy
     }
 
+    /// Catmull-Rom interpolation over the 4 x 4 samples around `uv`.
     pub fn sample_bicubic(&self, uv: Vec2) -> f32 {
         let (x, y) = self.texel(uv);
         let (x0, y0) = (x.floor() as i64, y.floor() as i64);

@@ -4,6 +4,7 @@
 mod build;
 mod heightmap;
 mod partition;
+mod stitch;
 
 pub use build::{build_terrain_mesh, estimate_triangles, TerrainMesh};
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
@@ -15,11 +16,15 @@ use glam::{DVec3, Mat4, Vec2, Vec3};
 /// A terrain object: height map, extent, and the leaf grid its regions are made of.
 #[derive(Debug, Clone)]
 pub struct Terrain {
+    /// The height map.
     pub heightmap: HeightMap,
+    /// How it is interpolated.
     pub sampling: Sampling,
     /// World extent along local x and z.
     pub size: Vec2,
+    /// World height of a sample of 1.
     pub height_scale: f32,
+    /// World height of a sample of 0.
     pub height_offset: f32,
     /// Leaves along u and v: the grid the prepass measures footprints on.
     pub leaves: [u32; 2],
@@ -27,6 +32,7 @@ pub struct Terrain {
     pub regions: Regions,
     /// Base-mesh cells (two triangles each) per region along u and v, whatever its size.
     pub cells_per_region: [u32; 2],
+    /// Local-to-world transform.
     pub transform: Mat4,
 }
 

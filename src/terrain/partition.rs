@@ -13,13 +13,18 @@ use serde::{Deserialize, Serialize};
 /// A rectangle of leaves, half-open: leaves `x0..x1` along u and `z0..z1` along v.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct LeafRect {
+    /// First leaf column.
     pub x0: u32,
+    /// First leaf row.
     pub z0: u32,
+    /// One past the last leaf column.
     pub x1: u32,
+    /// One past the last leaf row.
     pub z1: u32,
 }
 
 impl LeafRect {
+    /// The one leaf `(x, z)`.
     pub fn leaf(x: u32, z: u32) -> Self {
         Self {
             x0: x,
@@ -64,6 +69,7 @@ impl LeafRect {
 pub struct Partition {
     /// Leaves along u and v.
     pub leaves: [u32; 2],
+    /// The regions, each a rectangle of leaves.
     pub regions: Vec<LeafRect>,
 }
 

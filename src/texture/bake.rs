@@ -13,6 +13,7 @@ use std::time::Instant;
 /// Where a texture's texels come from.
 #[derive(Debug, Clone, Copy)]
 pub enum TexelSource<'a> {
+    /// A generator, synthesized at the size.
     Procedural(&'a Generator),
     /// An image file, resized to the requested size.
     Image(&'a Path),
@@ -24,10 +25,15 @@ pub enum TexelSource<'a> {
 /// size to bake it at.
 #[derive(Debug, Clone, Copy)]
 pub struct TextureRequest<'a> {
+    /// The texture's name (its file is `textures/<name>.png`).
     pub name: &'a str,
+    /// What it feeds: decides the encoding.
     pub usage: TextureUsage,
+    /// Where its texels come from.
     pub source: TexelSource<'a>,
+    /// Width to bake at.
     pub width: u32,
+    /// Height to bake at.
     pub height: u32,
 }
 
@@ -44,8 +50,11 @@ impl TextureRequest<'_> {
 /// A texture written by [`bake_textures`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BakedTexture {
+    /// The request's name.
     pub name: String,
+    /// Width as written (a resized image keeps its aspect).
     pub width: u32,
+    /// Height as written.
     pub height: u32,
     /// Relative to the bake directory.
     pub path: String,
@@ -53,6 +62,7 @@ pub struct BakedTexture {
     pub bytes: u64,
     /// Size of the PNG file.
     pub file_bytes: u64,
+    /// Time to make and encode it.
     pub millis: f64,
 }
 

@@ -1,11 +1,11 @@
-//! Procedural texture generators: registered by name, typed and validated parameters, evaluated
-//! in the texture's (u, v) unit square so that one texture at 512 and at 2048 is one function.
+//! Procedural texture generators: registered by name, typed and validated parameters (read by
+//! [`super::params`]), evaluated in the texture's (u, v) unit square so that one texture at 512 and at 2048 is one function.
 //! Values are linear RGB in [0, 1]; scalar generators return equal channels.
 
 use super::noise::{perlin, worley};
+use super::params::Params;
 use anyhow::{bail, Context, Result};
 use glam::{Vec2, Vec3};
-use serde::Deserialize;
 use serde_json::{Map, Value};
 
 /// Every generator name, as the scene's `procedural.generator` spells it.
@@ -22,16 +22,17 @@ pub const GENERATORS: &[&str] = &[
 ];
 
 /// Shared by the noise-based generators: frequency, octaves, and the seed.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NoiseParams {
     /// Lattice periods across the unit square (an integer, so the texture tiles).
     pub scale: u32,
+    /// Octaves of fBm.
     pub octaves: u32,
     /// Amplitude ratio between successive octaves.
     pub gain: f32,
     /// Frequency ratio between successive octaves (an integer, so every octave tiles).
     pub lacunarity: u32,
+    /// Permutes the noise lattice.
     pub seed: u32,
 }
 
@@ -47,245 +48,135 @@ impl Default for NoiseParams {
     }
 }
 
-impl NoiseParams {
-    fn validate(&self) -> Result<()> {
-        check_range("scale", self.scale as f32, 1.0, 4096.0)?;
-        check_range("octaves", self.octaves as f32, 1.0, 16.0)?;
-        check_range("gain", self.gain, 0.0, 1.0)?;
-        check_range("lacunarity", self.lacunarity as f32, 2.0, 4.0)?;
-        let top = self.scale as f64 * (self.lacunarity as f64).powi(self.octaves as i32 - 1);
-        if top > (1u64 << 24) as f64 {
-            bail!("scale * lacunarity^(octaves - 1) = {top} is beyond float precision");
-        }
-        Ok(())
-    }
-}
-
-/// Two linear-RGB colours to blend between.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct Palette {
-    colors: [[f32; 3]; 2],
-}
-
-impl Default for Palette {
-    fn default() -> Self {
-        Self {
-            colors: [[0.0; 3], [1.0; 3]],
-        }
-    }
-}
-
+/// A validated generator: a pure function of (u, v).
 #[derive(Debug, Clone)]
 pub enum Generator {
     /// fBm of gradient noise (`perlin` is one octave); `ridged` folds each octave to `(1 - |n|)^2`.
     Noise {
+        /// Lattice scale, octaves, gain, lacunarity, seed.
         noise: NoiseParams,
+        /// Fold each octave to `(1 - abs(n))^2`.
         ridged: bool,
     },
     /// Distance to the nearest of one jittered feature point per cell.
     Worley {
+        /// Cells across the unit square.
         cells: u32,
+        /// Permutes the feature points.
         seed: u32,
     },
+    /// Squares of two colours.
     Checker {
+        /// Squares across the unit square.
         squares: u32,
+        /// The two colours, linear RGB.
         colors: [Vec3; 2],
     },
     /// Bands across `u` (or `v` with `axis: "v"`).
     Stripes {
+        /// Stripes across the unit square.
         stripes: u32,
+        /// Bands across v instead of u.
         along_v: bool,
+        /// The two colours, linear RGB.
         colors: [Vec3; 2],
     },
     /// Sine bands along u, perturbed by fBm.
     Marble {
+        /// The fBm that perturbs the bands.
         noise: NoiseParams,
+        /// Bands across the unit square.
         stripes: u32,
+        /// How far the fBm moves the bands.
         turbulence: f32,
+        /// The two colours, linear RGB.
         colors: [Vec3; 2],
     },
     /// Rings around the square's centre, perturbed by fBm.
     Wood {
+        /// The fBm that perturbs the rings.
         noise: NoiseParams,
+        /// Rings from the centre to the edge.
         rings: f32,
+        /// How far the fBm moves the rings.
         turbulence: f32,
+        /// The two colours, linear RGB.
         colors: [Vec3; 2],
     },
     /// A tangent-space normal map from the slope of any scalar generator.
     NormalFrom {
+        /// The scalar generator whose slope makes the normals.
         source: Box<Generator>,
+        /// Slope scale.
         strength: f32,
     },
-}
-
-fn check_range(name: &str, value: f32, lo: f32, hi: f32) -> Result<()> {
-    if !(value >= lo && value <= hi) {
-        bail!("parameter {name} = {value} is outside [{lo}, {hi}]");
-    }
-    Ok(())
-}
-
-fn parse<T: serde::de::DeserializeOwned>(params: &Map<String, Value>) -> Result<T> {
-    serde_json::from_value(Value::Object(params.clone())).context("bad parameters")
-}
-
-fn colors(palette: Palette) -> Result<[Vec3; 2]> {
-    for c in palette.colors.iter().flatten() {
-        check_range("colors", *c, 0.0, 1.0)?;
-    }
-    Ok(palette.colors.map(Vec3::from))
 }
 
 impl Generator {
     /// Builds a generator from its name and parameters, with a clear error naming what exists
     /// (unknown name) or what is wrong (unknown or out-of-range parameter).
     pub fn parse(name: &str, params: &Map<String, Value>) -> Result<Self> {
-        let with = |extra: &[&str]| -> (Map<String, Value>, Map<String, Value>) {
-            let (mine, rest) = params
-                .iter()
-                .map(|(k, v)| (k.clone(), v.clone()))
-                .partition(|(k, _)| extra.contains(&k.as_str()));
-            (mine, rest)
-        };
+        let mut p = Params::new(name, params);
         let generator = match name {
             "perlin" | "fbm" | "ridged" => {
-                let mut noise: NoiseParams = parse(params)?;
+                if name == "perlin" && p.has("octaves") {
+                    bail!("perlin is one octave; use fbm for more");
+                }
+                let mut noise = p.noise()?;
                 if name == "perlin" {
-                    if params.contains_key("octaves") {
-                        bail!("perlin is one octave; use fbm for more");
-                    }
                     noise.octaves = 1;
                 }
-                noise.validate()?;
                 Generator::Noise {
                     noise,
                     ridged: name == "ridged",
                 }
             }
-            "worley" => {
-                #[derive(Deserialize)]
-                #[serde(deny_unknown_fields, default)]
-                struct P {
-                    cells: u32,
-                    seed: u32,
-                }
-                impl Default for P {
-                    fn default() -> Self {
-                        Self { cells: 16, seed: 0 }
-                    }
-                }
-                let p: P = parse(params)?;
-                check_range("cells", p.cells as f32, 1.0, 65536.0)?;
-                Generator::Worley {
-                    cells: p.cells,
-                    seed: p.seed,
-                }
-            }
-            "checker" | "stripes" => {
-                let count_name = if name == "checker" {
-                    "squares"
-                } else {
-                    "stripes"
-                };
-                let (mine, rest) = with(&[count_name, "axis"]);
-                let palette: Palette = parse(&rest)?;
-                let count = match mine.get(count_name) {
-                    None => 8,
-                    Some(v) => v
-                        .as_u64()
-                        .with_context(|| format!("{count_name} must be a whole number"))?
-                        as u32,
-                };
-                check_range(count_name, count as f32, 1.0, 65536.0)?;
-                let along_v = match mine.get("axis").map(|v| v.as_str()) {
-                    None | Some(Some("u")) => false,
-                    Some(Some("v")) if name == "stripes" => true,
-                    _ => bail!("axis must be \"u\" or \"v\" (stripes only)"),
-                };
-                let colors = colors(palette)?;
-                if name == "checker" {
-                    Generator::Checker {
-                        squares: count,
-                        colors,
-                    }
-                } else {
-                    Generator::Stripes {
-                        stripes: count,
-                        along_v,
-                        colors,
-                    }
-                }
-            }
-            "marble" | "wood" => {
-                let (mine, rest) = with(&["stripes", "rings", "turbulence", "colors"]);
-                let noise: NoiseParams = parse(&rest)?;
-                noise.validate()?;
-                let get = |k: &str, default: f64| -> Result<f32> {
-                    match mine.get(k) {
-                        None => Ok(default as f32),
-                        Some(v) => Ok(v
-                            .as_f64()
-                            .with_context(|| format!("{k} must be a number"))?
-                            as f32),
-                    }
-                };
-                let turbulence = get("turbulence", if name == "marble" { 4.0 } else { 0.15 })?;
-                check_range("turbulence", turbulence, 0.0, 100.0)?;
-                let mut palette = Map::new();
-                if let Some(c) = mine.get("colors") {
-                    palette.insert("colors".into(), c.clone());
-                }
-                let colors = colors(parse(&palette)?)?;
-                if name == "marble" {
-                    let stripes = get("stripes", 4.0)?;
-                    check_range("stripes", stripes, 1.0, 4096.0)?;
-                    Generator::Marble {
-                        noise,
-                        stripes: stripes as u32,
-                        turbulence,
-                        colors,
-                    }
-                } else {
-                    let rings = get("rings", 12.0)?;
-                    check_range("rings", rings, 0.1, 4096.0)?;
-                    Generator::Wood {
-                        noise,
-                        rings,
-                        turbulence,
-                        colors,
-                    }
-                }
-            }
+            "worley" => Generator::Worley {
+                cells: p.whole("cells", 16, 1, 65536)?,
+                seed: p.whole("seed", 0, 0, u32::MAX)?,
+            },
+            "checker" => Generator::Checker {
+                squares: p.whole("squares", 8, 1, 65536)?,
+                colors: p.colors()?,
+            },
+            "stripes" => Generator::Stripes {
+                stripes: p.whole("stripes", 8, 1, 65536)?,
+                along_v: p.choice("axis", &["u", "v"])? == "v",
+                colors: p.colors()?,
+            },
+            "marble" => Generator::Marble {
+                noise: p.noise()?,
+                stripes: p.whole("stripes", 4, 1, 4096)?,
+                turbulence: p.number("turbulence", 4.0, 0.0, 100.0)?,
+                colors: p.colors()?,
+            },
+            "wood" => Generator::Wood {
+                noise: p.noise()?,
+                rings: p.number("rings", 12.0, 0.1, 4096.0)?,
+                turbulence: p.number("turbulence", 0.15, 0.0, 100.0)?,
+                colors: p.colors()?,
+            },
             "normal_from" => {
-                let source = params.get("source").and_then(|s| s.as_object()).context(
-                    "normal_from needs \"source\": {\"generator\": ..., \"params\": {...}}",
-                )?;
-                let source_name = source
-                    .get("generator")
-                    .and_then(|g| g.as_str())
+                let shape = r#"{"generator": ..., "params": {...}}"#;
+                let source = p.object("source", shape)?;
+                if let Some(k) = source
+                    .keys()
+                    .find(|k| !["generator", "params"].contains(&k.as_str()))
+                {
+                    bail!(
+                        "unknown field `{k}` in normal_from's source (it takes generator, params)"
+                    );
+                }
+                let source_name = (source.get("generator").and_then(Value::as_str))
                     .context("normal_from's source needs a \"generator\"")?;
                 let empty = Map::new();
-                let source_params = source
-                    .get("params")
-                    .and_then(|p| p.as_object())
-                    .unwrap_or(&empty);
+                let source_params =
+                    (source.get("params").and_then(Value::as_object)).unwrap_or(&empty);
                 let inner = Generator::parse(source_name, source_params)
                     .with_context(|| format!("normal_from's source {source_name:?}"))?;
-                let strength = params
-                    .get("strength")
-                    .map_or(Some(1.0), |s| s.as_f64())
-                    .context("strength must be a number")? as f32;
-                check_range("strength", strength, 0.0, 1e4)?;
-                if let Some(k) = params
-                    .keys()
-                    .find(|k| !["source", "strength"].contains(&k.as_str()))
-                {
-                    bail!("unknown parameter {k:?} (normal_from takes source, strength)");
-                }
                 Generator::NormalFrom {
                     source: Box::new(inner),
-                    strength,
+                    strength: p.number("strength", 1.0, 0.0, 1e4)?,
                 }
             }
             other => bail!(
@@ -293,6 +184,7 @@ impl Generator {
                 GENERATORS.join(", ")
             ),
         };
+        p.finish()?;
         Ok(generator)
     }
 
@@ -471,6 +363,14 @@ mod tests {
         )
         .is_ok());
         assert!(gen("stripes", "{\"stripes\": 5, \"axis\": \"v\"}").is_ok());
+        // A parameter another generator takes: named, with the ones this one takes.
+        let err = format!("{:#}", gen("checker", "{\"axis\": \"v\"}").unwrap_err());
+        assert!(
+            err.contains("`axis`: checker takes squares, colors"),
+            "{err}"
+        );
+        let err = format!("{:#}", gen("worley", "{\"cells\": 2.5}").unwrap_err());
+        assert!(err.contains("cells must be a whole number"), "{err}");
     }
 
     #[test]

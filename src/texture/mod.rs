@@ -4,6 +4,7 @@ mod bake;
 mod encode;
 mod generators;
 mod noise;
+mod params;
 mod resize;
 mod synth;
 mod usage;

@@ -6,14 +6,23 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TextureUsage {
+    /// Base colour (sRGB).
     Diffuse,
+    /// Specular colour (sRGB).
     Specular,
+    /// Emitted colour (sRGB).
     Emission,
+    /// Opacity (linear, one channel).
     Opacity,
+    /// Normal map (linear RGB).
     Normal,
+    /// Bump height (linear, one channel).
     Bump,
+    /// Roughness (linear, one channel).
     Roughness,
+    /// Metallic (linear, one channel).
     Metallic,
+    /// Displacement height (linear, one channel).
     Displacement,
 }
 

@@ -16,11 +16,13 @@ use obvhs::BvhBuildParams;
 /// Per-triangle data the shader needs, computed once.
 #[derive(Debug, Clone, Copy)]
 pub struct TriangleShading {
+    /// Scene index of the object.
     pub object: u32,
     /// Terrain region (0 for meshes and for baked terrain, whose regions nobody asks for).
     pub region: u32,
     /// Unit geometric normal (counter-clockwise winding).
     pub normal: Vec3,
+    /// Unit shading normals at the corners.
     pub corner_normals: [Vec3; 3],
     /// UVs after the material's transform.
     pub uvs: [Vec2; 3],
@@ -29,6 +31,7 @@ pub struct TriangleShading {
     pub lod_bias: f32,
     /// World-space gradients of u and v in the triangle's plane, for bump mapping.
     pub grad_u: Vec3,
+    /// See `grad_u`.
     pub grad_v: Vec3,
     /// Signed curvature the corner normals describe, per world unit: the mean over the edges of
     /// `(n_j - n_i) . (p_j - p_i) / |p_j - p_i|^2`, which is `1/R` on a sphere of radius `R`
@@ -37,6 +40,7 @@ pub struct TriangleShading {
     pub curvature: f32,
 }
 
+/// Every object's world-space triangles with their shading data, in an obvhs CWBVH.
 pub struct SceneGeometry {
     triangles: Vec<Triangle>,
     shading: Vec<TriangleShading>,
@@ -46,8 +50,11 @@ pub struct SceneGeometry {
 /// A ray's closest hit: distance, triangle, and barycentrics of corners 1 and 2.
 #[derive(Debug, Clone, Copy)]
 pub struct Hit {
+    /// Distance along the ray (unit direction).
     pub t: f32,
+    /// Index of the triangle hit.
     pub triangle: usize,
+    /// Barycentric coordinates of corners 1 and 2.
     pub barycentric: Vec2,
 }
 
@@ -151,6 +158,7 @@ impl SceneGeometry {
         })
     }
 
+    /// Triangles in the scene.
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
     }
@@ -161,6 +169,7 @@ impl SceneGeometry {
         [t.v0.into(), t.v1.into(), t.v2.into()]
     }
 
+    /// The shading data of `triangle`.
     pub fn shading(&self, triangle: usize) -> &TriangleShading {
         &self.shading[triangle]
     }

@@ -17,6 +17,7 @@ pub struct WatertightRay {
 }
 
 impl WatertightRay {
+    /// The ray from `origin` along `direction`.
     pub fn new(origin: Vec3, direction: Vec3) -> Self {
         let kz = direction.abs().max_position();
         let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);

@@ -7,21 +7,29 @@ use anyhow::Result;
 use glam::Quat;
 use serde::{Deserialize, Serialize};
 
+/// One frame of the camera path, planned alone.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AnimationFrame {
+    /// The frame's view name.
     pub camera: String,
+    /// Its planned texture bytes.
     pub texture_bytes: u64,
+    /// Its planned terrain triangles.
     pub terrain_triangles: u64,
     /// Against the frame before.
     pub distance: PlanDistance,
 }
 
+/// The animation sweep: every frame against the union plan of the whole path.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AnimationSweep {
     /// `camera_path` or `dolly` (synthesized from the first camera).
     pub path: String,
+    /// Every frame, in time order.
     pub frames: Vec<AnimationFrame>,
+    /// Texture bytes of the union plan.
     pub union_texture_bytes: u64,
+    /// Terrain triangles of the union plan.
     pub union_terrain_triangles: u64,
     /// Leaves whose mesh density changed between consecutive frames, summed over frames.
     pub level_changes: u64,

@@ -16,21 +16,28 @@ use serde::{Deserialize, Serialize};
 /// footprint takes over and asks for the near edge again.
 pub const GRAZING_DROP_TOLERANCE: f64 = 0.1;
 
+/// One view angle of the grazing sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrazingPoint {
+    /// Angle between the view and the quad's normal, degrees.
     pub angle_deg: f32,
     /// The plane's texture: continuous requirement (`null` when infinite or unseen), planned
     /// size and source.
     pub required: Option<[f64; 2]>,
+    /// Planned `[width, height]` of the texture.
     pub planned: [u32; 2],
+    /// Where the decisive footprint was observed.
     pub source: Source,
     /// The terrain region's level and finest footprint.
     pub level: u32,
+    /// The terrain's finest world length per pixel; `null` when unseen.
     pub world_per_pixel: Option<f64>,
 }
 
+/// The grazing sweep: a textured quad and a terrain seen ever closer to edge-on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrazingSweep {
+    /// Every angle, in increasing order.
     pub points: Vec<GrazingPoint>,
     /// Every point planned the plane and the region (nothing lost, nothing infinite).
     pub all_finite: bool,

@@ -36,6 +36,7 @@ use crate::scene::{Camera, Scene};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+/// What the sweeps cover.
 #[derive(Debug, Clone)]
 pub struct StabilitySettings {
     /// Long sides of the raster sweep; the largest is the reference.
@@ -71,6 +72,7 @@ pub struct PlanDistance {
 }
 
 impl PlanDistance {
+    /// How far plan `b` is from plan `a`.
     pub fn between(a: &Plan, b: &Plan) -> Self {
         let settings = a.prepass.subdivision;
         let floor = settings.min_level as f64;
@@ -88,17 +90,24 @@ impl PlanDistance {
         Self { levels, octaves }
     }
 
+    /// At most one level and one power of two apart.
     pub fn within_one(&self) -> bool {
         self.levels <= 1.0 + 1e-9 && self.octaves <= 1.0 + 1e-9
     }
 }
 
+/// `stability.json`: all four sweeps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StabilityReport {
+    /// The scene file swept.
     pub scene: String,
+    /// Small camera moves and turns.
     pub perturbation: PerturbationSweep,
+    /// Views approaching edge-on.
     pub grazing: GrazingSweep,
+    /// Prepass raster sizes.
     pub raster: RasterSweep,
+    /// The camera path's frames.
     pub animation: AnimationSweep,
 }
 

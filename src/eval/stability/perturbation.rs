@@ -6,19 +6,27 @@ use anyhow::Result;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
+/// One perturbed view against the unperturbed plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Perturbed {
+    /// The camera perturbed.
     pub camera: String,
+    /// What changed, in words.
     pub change: String,
+    /// Its plan's distance from the unperturbed one.
     pub distance: PlanDistance,
 }
 
+/// The perturbation sweep: every camera moved and turned a little.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PerturbationSweep {
     /// World length of the moves: 0.1 % of the scene's bounding-box diagonal.
     pub step: f32,
+    /// Turn applied, degrees.
     pub turn_deg: f32,
+    /// Every perturbed view.
     pub cases: Vec<Perturbed>,
+    /// The largest distance over the cases.
     pub worst: PlanDistance,
 }
 

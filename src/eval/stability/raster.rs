@@ -5,17 +5,23 @@ use crate::scene::{Resolution, Scene};
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
+/// One prepass raster size of the raster sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RasterPoint {
+    /// The raster's long side.
     pub long_side: u32,
+    /// The raster `[width, height]`.
     pub raster: [u32; 2],
+    /// Its prepass time.
     pub prepass_ms: f64,
     /// Against the plan at the largest size.
     pub distance: PlanDistance,
 }
 
+/// The raster sweep: the same scene planned at several raster sizes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RasterSweep {
+    /// Every size, in increasing order.
     pub points: Vec<RasterPoint>,
     /// The smallest long side whose plan is within one level and one power of two of the
     /// largest's.

@@ -1,0 +1,423 @@
+//! The cost-against-error sweep: uniform subdivision at every level 0..=N with reference-size
+//! textures (what one bakes without a plan), and lodplan's plan at several `pixel_error` targets
+//! under both level metrics, each baked, rendered and measured against one reference: uniform
+//! level N with reference textures, rendered from the scene's first camera.
+
+mod report;
+
+pub use report::{
+    equal_error, Comparison, EqualError, Point, Reference, ReferenceTexture, SeriesKind,
+};
+
+use super::{
+    bake_texture_set, hausdorff, image_error, terrain_error, MipTexture, Renderer, TerrainError,
+};
+use crate::lod::{plan_loaded, PlanRun};
+use crate::mesh::geometry_bytes;
+use crate::prepass::Backend;
+use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene};
+use crate::terrain::{build_terrain_mesh, estimate_triangles, Partition, Terrain, TerrainMesh};
+use crate::texture::BakedTexture;
+use crate::trace::SceneGeometry;
+use anyhow::{bail, Context, Result};
+use image::RgbImage;
+use std::path::Path;
+use std::time::Instant;
+
+/// What the sweep covers and how much it may build.
+#[derive(Debug, Clone)]
+pub struct CompareSettings {
+    /// Highest uniform level, the reference's; default: one above the largest planned level,
+    /// at most the scene's `max_level`.
+    pub levels: Option<u32>,
+    /// The plan's targets, run under both metrics.
+    pub pixel_errors: Vec<f32>,
+    /// Surface samples per mesh for the Hausdorff distance.
+    pub hausdorff_samples: usize,
+    /// The most triangles a uniform level may have: the default reference level (one above
+    /// the largest planned) comes down to fit, so a plan that asks for more than this machine
+    /// can render is compared against the finest uniform level that it can (the report says so).
+    pub max_reference_triangles: u64,
+}
+
+/// Default of [`CompareSettings::max_reference_triangles`]: about 2 GB of renderer geometry.
+pub const MAX_REFERENCE_TRIANGLES: u64 = 12_000_000;
+
+/// Where the sweep hands its images: `(stem, image)`.
+pub type ImageSink<'a> = dyn FnMut(&str, &RgbImage) -> Result<()> + 'a;
+
+/// Runs the sweep. Textures are baked under `work` (reference and planned sets); `save` gets the
+/// reference image, every point's image, and its FLIP difference map (`<label>.diff`).
+pub fn compare(
+    scene: &Scene,
+    backend: &Backend,
+    settings: &CompareSettings,
+    work: &Path,
+    save: &mut ImageSink,
+    progress: &indicatif::ProgressBar,
+) -> Result<Comparison> {
+    let Some(camera) = scene.cameras.first() else {
+        bail!("the scene has no camera to render from");
+    };
+    if settings.pixel_errors.is_empty() {
+        bail!("no pixel-error targets to plan for");
+    }
+    let plans = plan_sweep(scene, backend, settings)?;
+    let (top, wanted) = reference_level(scene, settings, &plans)?;
+    let has_terrain = scene_has_terrain(scene);
+    progress.set_length(((top + 1) as usize + plans.len()) as u64);
+
+    // What one bakes without lodplan: every texture at its reference size.
+    let reference_sizes: Vec<[u32; 2]> = plans[0].2.textures.iter().map(|t| t.reference).collect();
+    progress.set_message("baking reference textures");
+    let (reference_set, reference_ms) =
+        timed(|| bake_texture_set(scene, &reference_sizes, &work.join("reference"), &|| {}));
+    let (reference_bakes, reference_textures) = reference_set?;
+    let texture_bytes = |bakes: &[BakedTexture]| bakes.iter().map(|b| b.bytes).sum();
+
+    progress.set_message(format!("rendering the reference (uniform level {top})"));
+    let (reference_meshes, reference_mesh_ms) =
+        timed(|| terrain_meshes(scene, |_, t| uniform(t, top)));
+    let reference_meshes = reference_meshes?;
+    let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;
+    let (reference_image, reference_render_ms) = timed(|| {
+        Renderer::new(scene, &reference_geometry, &reference_textures).render(camera, scene.render)
+    });
+    save("reference", &reference_image)?;
+    let judge = Judge {
+        scene,
+        camera,
+        reference_image: &reference_image,
+        reference_meshes: &reference_meshes,
+        samples: settings.hausdorff_samples,
+    };
+
+    let mut points = Vec::new();
+    for level in 0..=top {
+        progress.set_message(format!("uniform level {level}"));
+        let label = format!("uniform-{level}");
+        // The top uniform level is the reference itself: scored, not rendered again.
+        let (mut point, mesh_ms) = if level == top {
+            let point = judge.score(
+                &label,
+                &reference_meshes,
+                &reference_image,
+                reference_render_ms,
+                save,
+            )?;
+            (point, reference_mesh_ms)
+        } else {
+            let (meshes, mesh_ms) = timed(|| terrain_meshes(scene, |_, t| uniform(t, level)));
+            (
+                judge.measure(&label, &meshes?, &reference_textures, save)?,
+                mesh_ms,
+            )
+        };
+        point.series = SeriesKind::Uniform;
+        point.level = Some(level);
+        point.texture_bytes = texture_bytes(&reference_bakes);
+        point.bake_ms = mesh_ms + reference_ms;
+        points.push(point);
+        progress.inc(1);
+    }
+    // Plans with the same texture sizes share one bake.
+    let mut baked: Vec<BakedSet> = Vec::new();
+    for (series, pe, plan) in &plans {
+        let label = match pe {
+            Some(pe) => format!("{}-{pe}", series.name()),
+            None => series.name().to_string(),
+        };
+        progress.set_message(label.clone());
+        let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
+        let set = match baked.iter().position(|b| b.sizes == sizes) {
+            Some(i) => i,
+            None => {
+                let dir = work.join(format!("planned-{}", baked.len()));
+                let (set, ms) = timed(|| bake_texture_set(scene, &sizes, &dir, &|| {}));
+                let (bakes, textures) = set?;
+                baked.push(BakedSet {
+                    sizes,
+                    bakes,
+                    textures,
+                    ms,
+                });
+                baked.len() - 1
+            }
+        };
+        let BakedSet {
+            bakes,
+            textures,
+            ms: textures_ms,
+            ..
+        } = &baked[set];
+        let (meshes, mesh_ms) = timed(|| {
+            terrain_meshes(scene, |object, t| {
+                let o = &plan.objects[object];
+                (o.partition().unwrap_or_else(|| t.leaf_grid()), o.levels())
+            })
+        });
+        let meshes = meshes?;
+        let mut point = judge.measure(&label, &meshes, textures, save)?;
+        point.geometry_mse = if has_terrain {
+            judge.image_mse(&meshes, &reference_textures)?
+        } else {
+            point.mse
+        };
+        point.series = *series;
+        point.pixel_error = *pe;
+        point.texture_bytes = texture_bytes(bakes);
+        point.prepass_ms = plan.prepass.millis;
+        point.bake_ms = mesh_ms + textures_ms;
+        points.push(point);
+        progress.inc(1);
+    }
+    Ok(Comparison {
+        scene: scene.path.display().to_string(),
+        reference: Reference {
+            level: top,
+            wanted_level: (top < wanted).then_some(wanted),
+            render: [scene.render.width, scene.render.height],
+            camera: format!("{:?} -> {:?}", camera.eye, camera.target),
+            textures: reference_bakes
+                .iter()
+                .map(|b| ReferenceTexture {
+                    name: b.name.clone(),
+                    size: [b.width, b.height],
+                })
+                .collect(),
+        },
+        equal_error: equal_error(&points),
+        points,
+    })
+}
+
+/// A plan of the sweep: its series, its target (`None` for the reflection-policy series).
+type SweepPlan = (SeriesKind, Option<f32>, crate::lod::Plan);
+
+/// The plans of the sweep: every target under both level metrics, and with a mirror in the
+/// scene, its own settings under each reflection policy.
+fn plan_sweep(
+    scene: &Scene,
+    backend: &Backend,
+    settings: &CompareSettings,
+) -> Result<Vec<SweepPlan>> {
+    let mut plans = Vec::new();
+    for metric in [LevelMetric::Edge, LevelMetric::Error] {
+        for &pe in &settings.pixel_errors {
+            if !(pe.is_finite() && pe > 0.0) {
+                bail!("pixel-error targets must be positive, got {pe}");
+            }
+            let mut s = scene.clone();
+            s.plan.subdivision.metric = metric;
+            s.plan.subdivision.pixel_error = pe;
+            let plan = plan_loaded(&s, backend, &PlanRun::default())
+                .with_context(|| format!("plan at pixel error {pe} ({metric:?} metric)"))?;
+            let series = match metric {
+                LevelMetric::Edge => SeriesKind::PlannedEdge,
+                LevelMetric::Error => SeriesKind::PlannedError,
+            };
+            plans.push((series, Some(pe), plan));
+        }
+    }
+    // With a mirror in the scene, its own settings under each reflection policy.
+    if scene.materials.iter().any(|m| m.reflective) {
+        for policy in [
+            ReflectionPolicy::ScreenCap,
+            ReflectionPolicy::LargestMirror,
+            ReflectionPolicy::Traced,
+        ] {
+            let mut s = scene.clone();
+            s.plan.reflections.policy = policy;
+            let plan = plan_loaded(&s, backend, &PlanRun::default())
+                .with_context(|| format!("plan under reflection policy {policy:?}"))?;
+            plans.push((SeriesKind::of_policy(policy), None, plan));
+        }
+    }
+    Ok(plans)
+}
+
+/// Whether the scene has anything to subdivide: without a terrain every uniform level would be
+/// the same point.
+fn scene_has_terrain(scene: &Scene) -> bool {
+    (scene.objects.iter()).any(|o| matches!(o.geometry, Geometry::Terrain(_)))
+}
+
+/// The reference level `top` and the one the sweep wanted: one above the largest planned
+/// level (or `--levels`), at most `max_level`, brought down to fit `max_reference_triangles`.
+fn reference_level(
+    scene: &Scene,
+    settings: &CompareSettings,
+    plans: &[SweepPlan],
+) -> Result<(u32, u32)> {
+    let scheme = scene.plan.subdivision.scheme;
+    let largest_planned = plans
+        .iter()
+        .flat_map(|(_, _, p)| p.objects.iter().map(|o| o.finest_uniform_level(scheme)))
+        .max()
+        .unwrap_or(0);
+    let max_level = scene.plan.subdivision.max_level;
+    let reference_triangles = |level: u32| -> u64 {
+        scene
+            .objects
+            .iter()
+            .filter_map(|o| match &o.geometry {
+                Geometry::Terrain(t) => {
+                    Some(estimate_triangles(t, &vec![level; o.leaf_count()], scheme))
+                }
+                Geometry::Mesh(_) => None,
+            })
+            .sum()
+    };
+    let wanted = match settings.levels {
+        _ if !scene_has_terrain(scene) => 0,
+        Some(levels) => levels,
+        None => (largest_planned + 1).min(max_level),
+    };
+    let mut top = wanted;
+    while top > 0 && reference_triangles(top) > settings.max_reference_triangles {
+        top -= 1;
+    }
+    if top < wanted && settings.levels.is_some() {
+        bail!(
+            "uniform level {wanted} would need {} triangles, over the {} this sweep may build \
+             (level {top} fits); give a lower --levels",
+            reference_triangles(wanted),
+            settings.max_reference_triangles
+        );
+    }
+    Ok((top, wanted))
+}
+
+/// One set of planned textures, baked once for every plan that asks for the same sizes.
+struct BakedSet {
+    sizes: Vec<[u32; 2]>,
+    bakes: Vec<BakedTexture>,
+    textures: Vec<MipTexture>,
+    ms: f64,
+}
+
+/// Measures configurations against the reference.
+struct Judge<'a> {
+    scene: &'a Scene,
+    camera: &'a crate::scene::Camera,
+    reference_image: &'a RgbImage,
+    reference_meshes: &'a [Option<TerrainMesh>],
+    samples: usize,
+}
+
+impl Judge<'_> {
+    /// Renders and measures one configuration; the caller fills in series, sizes and times
+    /// other than rendering.
+    fn measure(
+        &self,
+        label: &str,
+        meshes: &[Option<TerrainMesh>],
+        textures: &[MipTexture],
+        save: &mut ImageSink,
+    ) -> Result<Point> {
+        let geometry = SceneGeometry::build(self.scene, &as_refs(meshes))?;
+        let (image, render_ms) = timed(|| {
+            Renderer::new(self.scene, &geometry, textures).render(self.camera, self.scene.render)
+        });
+        self.score(label, meshes, &image, render_ms, save)
+    }
+
+    /// The MSE of `meshes` rendered with `textures`, nothing saved.
+    fn image_mse(&self, meshes: &[Option<TerrainMesh>], textures: &[MipTexture]) -> Result<f64> {
+        let geometry = SceneGeometry::build(self.scene, &as_refs(meshes))?;
+        let image =
+            Renderer::new(self.scene, &geometry, textures).render(self.camera, self.scene.render);
+        Ok(super::mse(self.reference_image, &image))
+    }
+
+    /// Measures a configuration already rendered as `image`.
+    fn score(
+        &self,
+        label: &str,
+        meshes: &[Option<TerrainMesh>],
+        image: &RgbImage,
+        render_ms: f64,
+        save: &mut ImageSink,
+    ) -> Result<Point> {
+        let (error, difference) = image_error(self.reference_image, image)?;
+        save(label, image)?;
+        save(&format!("{label}.diff"), &difference)?;
+        let mut point = Point {
+            series: SeriesKind::Uniform,
+            level: None,
+            pixel_error: None,
+            label: label.to_string(),
+            geometry_bytes: 0,
+            texture_bytes: 0,
+            triangles: 0,
+            prepass_ms: 0.0,
+            bake_ms: 0.0,
+            render_ms,
+            mse: error.mse,
+            geometry_mse: error.mse,
+            psnr: error.psnr,
+            flip: error.flip,
+            hausdorff: 0.0,
+            terrain: TerrainError::default(),
+        };
+        for (index, mesh) in meshes.iter().enumerate() {
+            let (Some(mesh), Some(Some(reference)), Geometry::Terrain(terrain)) = (
+                mesh,
+                self.reference_meshes.get(index),
+                &self.scene.objects[index].geometry,
+            ) else {
+                continue;
+            };
+            let (vertices, triangles) = (mesh.mesh.positions.len(), mesh.mesh.triangles.len());
+            point.geometry_bytes += geometry_bytes(vertices, triangles);
+            point.triangles += triangles;
+            point.hausdorff =
+                point
+                    .hausdorff
+                    .max(hausdorff(&mesh.mesh, &reference.mesh, self.samples));
+            let e = terrain_error(terrain, &mesh.mesh, &self.scene.cameras, self.scene.render);
+            point.terrain.max_vertical = point.terrain.max_vertical.max(e.max_vertical);
+            point.terrain.rms_vertical = point.terrain.rms_vertical.max(e.rms_vertical);
+            point.terrain.max_screen_px = point.terrain.max_screen_px.max(e.max_screen_px);
+        }
+        Ok(point)
+    }
+}
+
+/// The baked mesh of every terrain object cut and refined as `plan(object, terrain)` says.
+fn terrain_meshes(
+    scene: &Scene,
+    plan: impl Fn(usize, &Terrain) -> (Partition, Vec<u32>),
+) -> Result<Vec<Option<TerrainMesh>>> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(index, object)| match &object.geometry {
+            Geometry::Terrain(t) => {
+                let (partition, levels) = plan(index, t);
+                build_terrain_mesh(t, &partition, &levels, scene.plan.subdivision.scheme)
+                    .with_context(|| format!("terrain {:?}", object.name))
+                    .map(Some)
+            }
+            Geometry::Mesh(_) => Ok(None),
+        })
+        .collect()
+}
+
+/// Uniform subdivision at `level`: every leaf a region.
+fn uniform(terrain: &Terrain, level: u32) -> (Partition, Vec<u32>) {
+    let grid = terrain.leaf_grid();
+    let levels = vec![level; grid.regions.len()];
+    (grid, levels)
+}
+
+fn as_refs(meshes: &[Option<TerrainMesh>]) -> Vec<Option<&TerrainMesh>> {
+    meshes.iter().map(Option::as_ref).collect()
+}
+
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let start = Instant::now();
+    let value = f();
+    (value, start.elapsed().as_secs_f64() * 1e3)
+}

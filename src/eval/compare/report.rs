@@ -1,0 +1,285 @@
+//! What `compare` reports (`compare.json`): the points of the sweep, the reference, and each
+//! plan against uniform subdivision at equal image error.
+
+use crate::eval::TerrainError;
+use crate::scene::ReflectionPolicy;
+use serde::{Deserialize, Serialize};
+
+/// Which series of the sweep a point belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SeriesKind {
+    /// Uniform subdivision at one level, reference-size textures.
+    Uniform,
+    /// The plan under the paper's `edge` metric.
+    PlannedEdge,
+    /// The plan under the default `error` metric.
+    PlannedError,
+    /// The scene's own plan under each reflection policy (scenes with a mirror only).
+    ReflectionsScreenCap,
+    /// See `ReflectionsScreenCap`.
+    ReflectionsLargestMirror,
+    /// See `ReflectionsScreenCap`.
+    ReflectionsTraced,
+}
+
+impl SeriesKind {
+    /// Every series, in the order the report lists them.
+    pub const ALL: [Self; 6] = [
+        Self::Uniform,
+        Self::PlannedEdge,
+        Self::PlannedError,
+        Self::ReflectionsScreenCap,
+        Self::ReflectionsLargestMirror,
+        Self::ReflectionsTraced,
+    ];
+
+    /// The series' name in reports and labels.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Uniform => "uniform",
+            Self::PlannedEdge => "planned-edge",
+            Self::PlannedError => "planned-error",
+            Self::ReflectionsScreenCap => "reflections-screen-cap",
+            Self::ReflectionsLargestMirror => "reflections-largest-mirror",
+            Self::ReflectionsTraced => "reflections-traced",
+        }
+    }
+
+    pub(super) fn of_policy(policy: ReflectionPolicy) -> Self {
+        match policy {
+            ReflectionPolicy::ScreenCap => Self::ReflectionsScreenCap,
+            ReflectionPolicy::LargestMirror => Self::ReflectionsLargestMirror,
+            ReflectionPolicy::Traced => Self::ReflectionsTraced,
+        }
+    }
+}
+
+/// One baked, rendered and measured configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// Its series.
+    pub series: SeriesKind,
+    /// The uniform level (uniform series).
+    pub level: Option<u32>,
+    /// The plan's target (planned series).
+    pub pixel_error: Option<f32>,
+    /// File stem of this point's images.
+    pub label: String,
+    /// Terrain geometry bytes (planned or uniform meshes).
+    pub geometry_bytes: u64,
+    /// Texture bytes as baked for this point.
+    pub texture_bytes: u64,
+    /// Terrain triangles.
+    pub triangles: usize,
+    /// Prepass time of its plan (0 for uniform points).
+    pub prepass_ms: f64,
+    /// Terrain meshes plus every texture.
+    pub bake_ms: f64,
+    /// Time to render its image.
+    pub render_ms: f64,
+    /// Mean squared error of its image against the reference (8-bit units).
+    pub mse: f64,
+    /// MSE of this point's geometry rendered with the reference textures, so that it measures
+    /// the geometry alone (for uniform points, which use those textures, `mse` itself).
+    pub geometry_mse: f64,
+    /// PSNR in dB; `null` for the reference itself (infinite).
+    pub psnr: Option<f64>,
+    /// Mean FLIP difference against the reference, 0..1.
+    pub flip: f64,
+    /// Symmetric Hausdorff distance to the reference terrain (largest over terrains), world units.
+    pub hausdorff: f64,
+    /// Height-field error of the terrain (largest over terrains).
+    pub terrain: TerrainError,
+}
+
+impl Point {
+    /// Geometry plus texture bytes.
+    pub fn memory_bytes(&self) -> u64 {
+        self.geometry_bytes + self.texture_bytes
+    }
+
+    /// Prepass, bake and render time together.
+    pub fn total_ms(&self) -> f64 {
+        self.prepass_ms + self.bake_ms + self.render_ms
+    }
+}
+
+/// What the reference is, stated in the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reference {
+    /// The uniform level the reference is.
+    pub level: u32,
+    /// The level the sweep would have used, when `max_reference_triangles` brought it down.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub wanted_level: Option<u32>,
+    /// Render size `[width, height]`.
+    pub render: [u32; 2],
+    /// The camera rendered from, as eye -> target.
+    pub camera: String,
+    /// Every texture's reference size.
+    pub textures: Vec<ReferenceTexture>,
+}
+
+/// One texture at its reference size.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceTexture {
+    /// The scene's texture name.
+    pub name: String,
+    /// `[width, height]` in texels.
+    pub size: [u32; 2],
+}
+
+/// A planned point against uniform subdivision at the same image error. The reference (uniform
+/// at the top level, MSE 0 by construction) is never a match: only the levels below it are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EqualError {
+    /// The planned point's label.
+    pub planned: String,
+    /// The cheapest uniform point whose MSE (textures as each was baked: reference sizes for
+    /// uniform, planned sizes for the plan) is no larger than the plan's; `null` when only the
+    /// reference is.
+    pub uniform: Option<String>,
+    /// Its memory (geometry + textures) over the plan's.
+    pub memory_ratio: Option<f64>,
+    /// Geometry alone, textures held equal (both at reference sizes): the cheapest uniform
+    /// level whose `geometry_mse` is no larger than the plan's, and its geometry over the plan's.
+    /// `null` without a terrain, or when only the reference is as good.
+    pub next_level: Option<String>,
+    /// That level's geometry over the plan's.
+    pub next_level_geometry_ratio: Option<f64>,
+    /// Uniform geometry at exactly the plan's `geometry_mse`, read off uniform's memory-error
+    /// curve by log-log interpolation between the two levels that bracket it, over the plan's
+    /// geometry; `null` when no two levels below the reference bracket it.
+    pub interpolated_geometry_ratio: Option<f64>,
+}
+
+/// `compare.json`: the whole sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// The scene file compared.
+    pub scene: String,
+    /// What every point is measured against.
+    pub reference: Reference,
+    /// Every uniform and planned point, uniform first.
+    pub points: Vec<Point>,
+    /// Each planned point against uniform subdivision at equal image error.
+    pub equal_error: Vec<EqualError>,
+}
+
+/// Where the sweep puts its images: called with a file stem and the image.
+/// Every planned point against the uniform points below the reference (see [`EqualError`]).
+pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
+    let reference = points
+        .iter()
+        .filter(|p| p.series == SeriesKind::Uniform)
+        .filter_map(|p| p.level)
+        .max();
+    let mut uniform: Vec<&Point> = points
+        .iter()
+        .filter(|p| p.series == SeriesKind::Uniform && p.level != reference)
+        .collect();
+    uniform.sort_by_key(|u| u.level);
+    points
+        .iter()
+        .filter(|p| p.series != SeriesKind::Uniform)
+        .map(|planned| {
+            let cheapest = |error: fn(&Point) -> f64| {
+                uniform
+                    .iter()
+                    .filter(|u| error(u) <= error(planned))
+                    .min_by_key(|u| u.memory_bytes())
+                    .copied()
+            };
+            let full = cheapest(|p| p.mse);
+            let has_geometry = planned.geometry_bytes > 0;
+            let geometry = cheapest(|p| p.geometry_mse).filter(|_| has_geometry);
+            let geometry_ratio = |bytes: f64| bytes / planned.geometry_bytes as f64;
+            EqualError {
+                planned: planned.label.clone(),
+                uniform: full.map(|u| u.label.clone()),
+                memory_ratio: full
+                    .map(|u| u.memory_bytes() as f64 / planned.memory_bytes().max(1) as f64),
+                next_level: geometry.map(|u| u.label.clone()),
+                next_level_geometry_ratio: geometry
+                    .map(|u| geometry_ratio(u.geometry_bytes as f64)),
+                interpolated_geometry_ratio: has_geometry
+                    .then(|| interpolate_geometry(&uniform, planned.geometry_mse))
+                    .flatten()
+                    .map(geometry_ratio),
+            }
+        })
+        .collect()
+}
+
+/// Uniform geometry bytes at image error `mse`, interpolated log-log between the consecutive
+/// levels (sorted by level) whose errors bracket it; `None` outside their range or where an
+/// error is 0 (no logarithm).
+fn interpolate_geometry(uniform: &[&Point], mse: f64) -> Option<f64> {
+    if mse <= 0.0 {
+        return None;
+    }
+    uniform.windows(2).find_map(|pair| {
+        let (coarse, fine) = (pair[0], pair[1]);
+        let (e0, e1) = (coarse.geometry_mse, fine.geometry_mse);
+        if !(e0 > 0.0 && e1 > 0.0 && e1 <= mse && mse <= e0) {
+            return None;
+        }
+        let (g0, g1) = (coarse.geometry_bytes as f64, fine.geometry_bytes as f64);
+        if e0 == e1 {
+            return Some(g0.min(g1));
+        }
+        let t = (mse.ln() - e0.ln()) / (e1.ln() - e0.ln());
+        Some((g0.ln() + t * (g1.ln() - g0.ln())).exp())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(series: SeriesKind, level: Option<u32>, geometry_bytes: u64, mse: f64) -> Point {
+        Point {
+            series,
+            level,
+            pixel_error: level.is_none().then_some(1.0),
+            label: format!("{}-{level:?}", series.name()),
+            geometry_bytes,
+            texture_bytes: 100,
+            triangles: 0,
+            prepass_ms: 0.0,
+            bake_ms: 0.0,
+            render_ms: 0.0,
+            mse,
+            geometry_mse: mse,
+            psnr: None,
+            flip: 0.0,
+            hausdorff: 0.0,
+            terrain: TerrainError::default(),
+        }
+    }
+
+    #[test]
+    fn equal_error_interpolates_log_log_and_never_matches_the_reference() {
+        // Uniform: 1000 bytes at MSE 16, 9000 at MSE 4, and the reference (MSE 0).
+        let uniform = |level, bytes, mse| point(SeriesKind::Uniform, Some(level), bytes, mse);
+        let points = vec![
+            uniform(0, 1000, 16.0),
+            uniform(1, 9000, 4.0),
+            uniform(2, 81000, 0.0),
+            // At MSE 8, halfway in log error: sqrt(1000 * 9000) = 3000 bytes of uniform.
+            point(SeriesKind::PlannedError, None, 1500, 8.0),
+            // Better than every level below the reference: no match.
+            point(SeriesKind::PlannedEdge, None, 20000, 1.0),
+        ];
+        let e = equal_error(&points);
+        assert_eq!(e.len(), 2);
+        let ratio = e[0].interpolated_geometry_ratio.unwrap();
+        assert!((ratio - 2.0).abs() < 1e-9, "{ratio}");
+        assert_eq!(e[0].next_level.as_deref(), Some("uniform-Some(1)"));
+        assert_eq!(e[0].next_level_geometry_ratio, Some(6.0));
+        assert_eq!(e[1].uniform, None, "the reference is not a match");
+        assert_eq!(e[1].next_level, None);
+        assert_eq!(e[1].interpolated_geometry_ratio, None);
+    }
+}

@@ -1,0 +1,114 @@
+//! The size policy: a texture's continuous requirement into its planned size and bytes.
+
+use super::plan::{TextureLimit, TexturePlan, Visibility};
+use super::texture::Requirement;
+use crate::prepass::Source;
+use crate::scene::{PlanSettings, TextureSource, UnseenPolicy};
+
+/// A texture's plan from its requirement (`None`: no pixel shows it): bias, rounding, the
+/// `[min_size, max_size]` clamp, never past an image's own size, the unseen policy.
+pub(super) fn plan_texture(
+    texture: &crate::scene::Texture,
+    requirement: Option<Requirement>,
+    settings: &PlanSettings,
+) -> TexturePlan {
+    let (kind, reference, source) = match &texture.source {
+        TextureSource::Image { width, height, .. } => {
+            ("image", [*width, *height], Some([*width, *height]))
+        }
+        TextureSource::Procedural { .. } => {
+            let r = settings.procedural_reference_size;
+            ("procedural", [r, r], None)
+        }
+        TextureSource::TerrainNormal { width, height, .. } => {
+            ("terrain-normal", [*width, *height], Some([*width, *height]))
+        }
+    };
+    let bias = settings.bias(texture.usage);
+    let mut limited_by = None;
+    let size = match requirement {
+        None => match settings.unseen {
+            UnseenPolicy::Min => [settings.min_size; 2],
+            UnseenPolicy::Reference => reference,
+        },
+        Some(req) => {
+            let factor = 2f64.powi(bias);
+            [req.width, req.height].map(|r| {
+                let (size, hit_max) = round_and_clamp(r * factor, settings);
+                if hit_max {
+                    limited_by = Some(TextureLimit::MaxSize);
+                }
+                size
+            })
+        }
+    };
+    let size = match source {
+        Some(src) if size[0] > src[0] || size[1] > src[1] => {
+            limited_by = Some(TextureLimit::Source);
+            [size[0].min(src[0]), size[1].min(src[1])]
+        }
+        _ => size,
+    };
+    let bytes_per_texel = texture.usage.bytes_per_texel();
+    let texels = |s: [u32; 2]| s[0] as u64 * s[1] as u64;
+    TexturePlan {
+        name: texture.name.clone(),
+        usage: texture.usage,
+        kind: kind.to_string(),
+        reference,
+        width: size[0],
+        height: size[1],
+        status: Visibility::of_pixels(requirement.map_or(0, |r| r.pixels)),
+        source: requirement.map_or(Source::Unseen, |r| r.source),
+        required: requirement
+            .map(|r| [r.width, r.height])
+            .filter(|r| r.iter().all(|v| v.is_finite())),
+        bias,
+        limited_by,
+        pixels: requirement.map_or(0, |r| r.pixels),
+        bytes: texels(size) * bytes_per_texel,
+        reference_bytes: texels(reference) * bytes_per_texel,
+    }
+}
+
+/// Relative slack below which a requirement counts as the integer under it: f32 derivatives
+/// carry about 1e-7 of noise, which must not turn an exact 256 into 257.
+const ROUNDING_SLACK: f64 = 1e-5;
+
+/// Rounds a continuous size up (optionally to a power of two) and clamps it to
+/// `[min_size, max_size]`; says whether `max_size` bound it. NaN counts as infinite.
+fn round_and_clamp(size: f64, settings: &PlanSettings) -> (u32, bool) {
+    let max = settings.max_size as f64;
+    if size.is_nan() || size * (1.0 - ROUNDING_SLACK) > max {
+        return (settings.max_size, true);
+    }
+    let mut rounded = (size * (1.0 - ROUNDING_SLACK)).ceil().max(1.0) as u32;
+    if settings.power_of_two {
+        rounded = rounded.next_power_of_two();
+    }
+    let hit_max = rounded > settings.max_size;
+    (rounded.clamp(settings.min_size, settings.max_size), hit_max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounding_ignores_float_noise_but_rounds_real_excess_up() {
+        let s = PlanSettings::default();
+        assert_eq!(round_and_clamp(256.0, &s), (256, false));
+        assert_eq!(round_and_clamp(256.0 * (1.0 + 1e-7), &s), (256, false));
+        assert_eq!(round_and_clamp(256.01, &s), (257, false));
+        assert_eq!(round_and_clamp(0.2, &s), (1, false));
+        assert_eq!(round_and_clamp(f64::INFINITY, &s), (16384, true));
+        assert_eq!(round_and_clamp(f64::NAN, &s), (16384, true));
+        let pow2 = PlanSettings {
+            power_of_two: true,
+            max_size: 1000,
+            ..PlanSettings::default()
+        };
+        assert_eq!(round_and_clamp(300.0, &pow2), (512, false));
+        assert_eq!(round_and_clamp(600.0, &pow2), (1000, true));
+    }
+}
