@@ -8,7 +8,7 @@
 use super::draw::{DrawList, Vertex};
 use super::frame::Frame;
 use super::StageTimings;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Context, Result};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec2};
 use std::time::Instant;
@@ -22,6 +22,15 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// What adapter it is.
     pub adapter: wgpu::AdapterInfo,
+}
+
+/// No GPU adapter opened: what a caller that asked for the GPU can fall back on (as
+/// `BackendChoice::Auto` does), found with `error.downcast_ref::<NoGpuAdapter>()`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("no GPU adapter ({reason}); install mesa-vulkan-drivers for lavapipe")]
+pub struct NoGpuAdapter {
+    /// What wgpu said.
+    pub reason: String,
 }
 
 impl GpuContext {
@@ -38,7 +47,9 @@ impl GpuContext {
             compatible_surface: None,
             apply_limit_buckets: false,
         }))
-        .map_err(|e| anyhow!("no GPU adapter ({e}); install mesa-vulkan-drivers for lavapipe"))?;
+        .map_err(|e| NoGpuAdapter {
+            reason: e.to_string(),
+        })?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("lodplan"),
             required_limits: adapter.limits(),

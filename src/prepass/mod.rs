@@ -18,6 +18,7 @@ mod traced;
 pub use draw::{DrawList, Vertex};
 pub use footprints::{Footprints, Source};
 pub use frame::{jacobian_singular_values, Frame};
+pub use gpu::NoGpuAdapter;
 pub use traced::TraceStats;
 
 use crate::scene::{Resolution, Scene};

@@ -233,3 +233,21 @@ impl BorderLines {
         points
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::BorderLines;
+
+    #[test]
+    fn a_segment_holds_the_border_vertices_strictly_between_its_ends_in_order() {
+        // A coarse segment along u from (0, 3) to (6, 3), with a finer neighbour's points at
+        // kx = 2 and 4 on it, one point off the segment (kx = 8) and one on another line.
+        let lines = BorderLines::new([(0, 3), (2, 3), (4, 3), (6, 3), (8, 3), (2, 5)].into_iter());
+        assert_eq!(lines.points_from((0, 3), (6, 3)), [(0, 3), (2, 3), (4, 3)]);
+        // Run backwards, the points come from the other end.
+        assert_eq!(lines.points_from((6, 3), (0, 3)), [(6, 3), (4, 3), (2, 3)]);
+        // Along v, on a line that holds only the segment's own ends.
+        let lines = BorderLines::new([(2, 3), (2, 5)].into_iter());
+        assert_eq!(lines.points_from((2, 5), (2, 3)), [(2, 5)]);
+    }
+}

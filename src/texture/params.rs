@@ -128,3 +128,42 @@ pub(super) fn check_range(name: &str, value: f32, lo: f32, hi: f32) -> Result<()
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Params;
+    use serde_json::{json, Map, Value};
+
+    fn map(v: Value) -> Map<String, Value> {
+        v.as_object().unwrap().clone()
+    }
+
+    #[test]
+    fn defaults_ranges_and_unknown_parameters() {
+        let given = map(json!({ "cells": 12, "gain": 0.25, "extra": 1 }));
+        let mut p = Params::new("demo", &given);
+        assert_eq!(p.whole("cells", 16, 1, 64).unwrap(), 12);
+        assert_eq!(
+            p.whole("seed", 7, 0, 100).unwrap(),
+            7,
+            "the default when absent"
+        );
+        assert_eq!(p.number("gain", 0.5, 0.0, 1.0).unwrap(), 0.25);
+        let err = p.finish().unwrap_err().to_string();
+        assert!(
+            err.contains("unknown field `extra`: demo takes cells, seed, gain"),
+            "{err}"
+        );
+
+        let bad = map(json!({ "cells": 2.5, "gain": 3, "axis": "w" }));
+        let mut p = Params::new("demo", &bad);
+        assert!(p
+            .whole("cells", 1, 1, 9)
+            .unwrap_err()
+            .to_string()
+            .contains("whole number"));
+        let err = p.number("gain", 0.5, 0.0, 1.0).unwrap_err().to_string();
+        assert!(err.contains("gain = 3 is outside [0, 1]"), "{err}");
+        assert!(p.choice("axis", &["u", "v"]).is_err());
+    }
+}

@@ -325,3 +325,29 @@ fn demo_plans_agree_between_gpu_and_cpu() {
         );
     }
 }
+
+#[test]
+fn without_an_adapter_gpu_fails_and_auto_falls_back_saying_why() {
+    // The Vulkan loader finds no driver at all: what a machine without a GPU or lavapipe sees.
+    let dir = SceneDir::new();
+    let scene = dir.write_scene(&facing_quad());
+    let run = |backend: &str| {
+        Command::new(env!("CARGO_BIN_EXE_lodplan"))
+            .args(["plan", scene.to_str().unwrap(), "--backend", backend])
+            .env("VK_ICD_FILENAMES", "/nonexistent.json")
+            .env("VK_DRIVER_FILES", "/nonexistent.json")
+            .output()
+            .unwrap()
+    };
+    let gpu = run("gpu");
+    let stderr = String::from_utf8_lossy(&gpu.stderr);
+    assert!(!gpu.status.success(), "{stderr}");
+    assert!(stderr.contains("no GPU adapter"), "{stderr}");
+    let auto = run("auto");
+    assert_success(&auto);
+    let stdout = String::from_utf8_lossy(&auto.stdout);
+    assert!(
+        stdout.contains("prepass: cpu") && stdout.contains("no GPU adapter"),
+        "{stdout}"
+    );
+}
