@@ -46,6 +46,10 @@ pub struct CompareOptions {
     /// The prepass backend.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    /// What the reports call the scene instead of its path (the demo's files live in a
+    /// temporary folder).
+    #[arg(skip)]
+    pub scene_name: Option<String>,
 }
 
 /// Parses `WIDTHxHEIGHT` (both positive).
@@ -70,6 +74,9 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
             bail!("--reference-size must be positive");
         }
         scene.plan.procedural_reference_size = size;
+    }
+    if let Some(name) = &options.scene_name {
+        scene.path = PathBuf::from(name);
     }
     Ok(scene)
 }
@@ -145,6 +152,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         render: (!full).then_some(DEMO_RENDER),
         reference_size: (!full).then_some(DEMO_REFERENCE_SIZE),
         hausdorff_samples: 200_000,
+        scene_name: Some("terrain_fixtures/demo/scene.json (bundled)".to_string()),
         max_reference_triangles: MAX_REFERENCE_TRIANGLES,
         backend,
     };
