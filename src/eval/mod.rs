@@ -15,7 +15,7 @@ mod surface;
 pub use metrics::{image_error, mse, ImageError};
 pub use mip::MipTexture;
 pub use render::{tone_map, Renderer, DEFAULT_ALBEDO};
-pub use surface::{hausdorff, terrain_error, TerrainError};
+pub use surface::{hausdorff, terrain_error, HausdorffTarget, TerrainError};
 
 use crate::bake::texture_requests;
 use crate::scene::Scene;

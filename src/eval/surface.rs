@@ -167,24 +167,56 @@ fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
 /// Symmetric Hausdorff distance between two meshes, from about `samples` surface samples on
 /// each (so a lower bound that converges from below as `samples` grows).
 pub fn hausdorff(a: &TriMesh, b: &TriMesh, samples: usize) -> f64 {
-    let one_sided = |from: &TriMesh, to: &TriMesh| {
-        let query = PointQuery::new(to);
-        let start = to
-            .positions
-            .iter()
-            .fold(Aabb::empty(), |mut bb, p| *bb.extend(Vec3A::from(*p)))
-            .diagonal()
-            .length()
-            * 1e-3;
-        surface_samples(from, samples)
-            .par_iter()
-            .map(|&p| query.distance(p, start.max(f32::MIN_POSITIVE)))
-            .reduce(|| 0.0, f32::max)
-    };
-    if a.triangles.is_empty() || b.triangles.is_empty() {
-        return 0.0;
+    HausdorffTarget::new(b, samples).distance(a)
+}
+
+/// A mesh prepared once for the Hausdorff distances of many meshes to it (`compare` measures
+/// every point against one reference): its closest-point BVH, its surface samples and its
+/// search radius, which [`hausdorff`] would otherwise rebuild for every call.
+pub struct HausdorffTarget<'a> {
+    mesh: &'a TriMesh,
+    query: PointQuery,
+    samples: Vec<Vec3>,
+    budget: usize,
+}
+
+impl<'a> HausdorffTarget<'a> {
+    /// Prepares `mesh`, sampled with `samples` surface points (as each compared mesh is).
+    pub fn new(mesh: &'a TriMesh, samples: usize) -> Self {
+        Self {
+            mesh,
+            query: PointQuery::new(mesh),
+            samples: surface_samples(mesh, samples),
+            budget: samples,
+        }
     }
-    one_sided(a, b).max(one_sided(b, a)) as f64
+
+    /// The symmetric Hausdorff distance between `other` and the target, world units: the
+    /// largest distance from a sample of either surface to the other.
+    pub fn distance(&self, other: &TriMesh) -> f64 {
+        if other.triangles.is_empty() || self.mesh.triangles.is_empty() {
+            return 0.0;
+        }
+        let to_target = farthest(&surface_samples(other, self.budget), &self.query, self.mesh);
+        let from_target = farthest(&self.samples, &PointQuery::new(other), other);
+        to_target.max(from_target) as f64
+    }
+}
+
+/// The largest distance from `points` to the mesh `query` holds (`mesh`: for the search's
+/// starting radius, a thousandth of its bounding diagonal).
+fn farthest(points: &[Vec3], query: &PointQuery, mesh: &TriMesh) -> f32 {
+    let start = mesh
+        .positions
+        .iter()
+        .fold(Aabb::empty(), |mut bb, p| *bb.extend(Vec3A::from(*p)))
+        .diagonal()
+        .length()
+        * 1e-3;
+    points
+        .par_iter()
+        .map(|&p| query.distance(p, start.max(f32::MIN_POSITIVE)))
+        .reduce(|| 0.0, f32::max)
 }
 
 /// Euclidean distance from `p` to triangle `t` (Ericson, Real-Time Collision Detection, 5.1.5).
@@ -270,5 +302,25 @@ mod tests {
         bumped.positions[4 * 9 + 4].z = 0.5;
         let d = hausdorff(&flat, &bumped, 5000);
         assert!((d - 0.5).abs() < 1e-5, "{d}");
+    }
+
+    #[test]
+    fn a_prepared_target_measures_both_ways_for_every_mesh() {
+        // One reference, several meshes: each distance is the one-off function's, and the bump
+        // is found whichever side holds it.
+        let flat = square(0.0, 8);
+        let target = HausdorffTarget::new(&flat, 5000);
+        let mut bumped = flat.clone();
+        bumped.positions[4 * 9 + 4].z = 0.5;
+        for mesh in [square(0.3, 7), bumped, square(0.0, 3)] {
+            let d = target.distance(&mesh);
+            assert_eq!(d, hausdorff(&mesh, &flat, 5000));
+        }
+        let coarse = square(0.0, 2);
+        let dent = HausdorffTarget::new(&coarse, 5000);
+        let mut dented = square(0.0, 8);
+        dented.positions[4 * 9 + 4].z = -0.25;
+        assert!((dent.distance(&dented) - 0.25).abs() < 1e-5);
+        assert_eq!(target.distance(&TriMesh::default()), 0.0);
     }
 }

@@ -10,7 +10,8 @@ pub use report::{
 };
 
 use super::{
-    bake_texture_set, hausdorff, image_error, terrain_error, MipTexture, Renderer, TerrainError,
+    bake_texture_set, image_error, terrain_error, HausdorffTarget, MipTexture, Renderer,
+    TerrainError,
 };
 use crate::lod::{plan_loaded, PlanRun};
 use crate::mesh::geometry_bytes;
@@ -88,8 +89,12 @@ pub fn compare(
         scene,
         camera,
         reference_image: &reference_image,
-        reference_meshes: &reference_meshes,
-        samples: settings.hausdorff_samples,
+        reference_surfaces: (reference_meshes.iter())
+            .map(|m| {
+                m.as_ref()
+                    .map(|m| HausdorffTarget::new(&m.mesh, settings.hausdorff_samples))
+            })
+            .collect(),
     };
 
     let mut points = Vec::new();
@@ -301,8 +306,8 @@ struct Judge<'a> {
     scene: &'a Scene,
     camera: &'a crate::scene::Camera,
     reference_image: &'a RgbImage,
-    reference_meshes: &'a [Option<TerrainMesh>],
-    samples: usize,
+    /// Per object, the reference terrain prepared for Hausdorff distances (once per sweep).
+    reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
 }
 
 impl Judge<'_> {
@@ -363,7 +368,7 @@ impl Judge<'_> {
         for (index, mesh) in meshes.iter().enumerate() {
             let (Some(mesh), Some(Some(reference)), Geometry::Terrain(terrain)) = (
                 mesh,
-                self.reference_meshes.get(index),
+                self.reference_surfaces.get(index),
                 &self.scene.objects[index].geometry,
             ) else {
                 continue;
@@ -371,10 +376,7 @@ impl Judge<'_> {
             let (vertices, triangles) = (mesh.mesh.positions.len(), mesh.mesh.triangles.len());
             point.geometry_bytes += geometry_bytes(vertices, triangles);
             point.triangles += triangles;
-            point.hausdorff =
-                point
-                    .hausdorff
-                    .max(hausdorff(&mesh.mesh, &reference.mesh, self.samples));
+            point.hausdorff = point.hausdorff.max(reference.distance(&mesh.mesh));
             let e = terrain_error(terrain, &mesh.mesh, &self.scene.cameras, self.scene.render);
             point.terrain.max_vertical = point.terrain.max_vertical.max(e.max_vertical);
             point.terrain.rms_vertical = point.terrain.rms_vertical.max(e.rms_vertical);
