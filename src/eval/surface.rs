@@ -4,8 +4,8 @@
 use crate::scene::{Camera, Resolution, TriMesh};
 use crate::terrain::Terrain;
 use glam::{Vec2, Vec3, Vec3A};
-use obvhs::aabb::Aabb;
-use obvhs::bvh2::{builder::build_bvh2_from_tris, Bvh2};
+
+use obvhs::bvh2::{builder::build_bvh2_from_tris, node::Bvh2Node, Bvh2};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use rayon::prelude::*;
@@ -119,27 +119,52 @@ impl PointQuery {
         Self { triangles, bvh }
     }
 
-    /// Distance from `p` to the mesh: boxes of growing radius until the best distance found lies
-    /// within the box searched (then no triangle outside it can be closer).
-    fn distance(&self, p: Vec3, mut radius: f32) -> f32 {
-        loop {
-            let r = Vec3A::splat(radius);
-            let pa = Vec3A::from(p);
-            let mut best = f32::INFINITY;
-            self.bvh
-                .aabb_traverse(Aabb::new(pa - r, pa + r), |bvh, node| {
-                    let node = &bvh.nodes[node as usize];
-                    for i in node.first_index..node.first_index + node.prim_count {
-                        let t = &self.triangles[bvh.primitive_indices[i as usize] as usize];
-                        best = best.min(point_triangle_distance(p, t));
-                    }
-                    true
-                });
-            if best <= radius || !radius.is_finite() {
-                return best;
+    /// Distance from `p` to the mesh: nearest-first descent of the BVH, skipping every box
+    /// farther than the best triangle found so far (exact: the minimum over the triangles that
+    /// could hold it).
+    fn distance(&self, p: Vec3) -> f32 {
+        let nodes = &self.bvh.nodes;
+        let Some(root) = nodes.first() else {
+            return f32::INFINITY;
+        };
+        let pa = Vec3A::from(p);
+        let box_distance2 = |node: &Bvh2Node| {
+            let aabb = node.aabb();
+            (aabb.min - pa)
+                .max(pa - aabb.max)
+                .max(Vec3A::ZERO)
+                .length_squared()
+        };
+        let mut best = f32::INFINITY;
+        let mut stack: Vec<(f32, u32)> = Vec::with_capacity(64);
+        stack.push((box_distance2(root), 0));
+        while let Some((d2, index)) = stack.pop() {
+            if d2 >= best * best {
+                continue;
             }
-            radius *= 4.0;
+            let node = &nodes[index as usize];
+            if node.is_leaf() {
+                for i in node.first_index..node.first_index + node.prim_count {
+                    let t = &self.triangles[self.bvh.primitive_indices[i as usize] as usize];
+                    best = best.min(point_triangle_distance(p, t));
+                }
+                continue;
+            }
+            let children = [node.first_index, node.first_index + 1]
+                .map(|c| (box_distance2(&nodes[c as usize]), c));
+            // The nearer child goes on top, so it is searched first.
+            let [near, far] = if children[0].0 <= children[1].0 {
+                children
+            } else {
+                [children[1], children[0]]
+            };
+            for child in [far, near] {
+                if child.0 < best * best {
+                    stack.push(child);
+                }
+            }
         }
+        best
     }
 }
 
@@ -197,25 +222,17 @@ impl<'a> HausdorffTarget<'a> {
         if other.triangles.is_empty() || self.mesh.triangles.is_empty() {
             return 0.0;
         }
-        let to_target = farthest(&surface_samples(other, self.budget), &self.query, self.mesh);
-        let from_target = farthest(&self.samples, &PointQuery::new(other), other);
+        let to_target = farthest(&surface_samples(other, self.budget), &self.query);
+        let from_target = farthest(&self.samples, &PointQuery::new(other));
         to_target.max(from_target) as f64
     }
 }
 
-/// The largest distance from `points` to the mesh `query` holds (`mesh`: for the search's
-/// starting radius, a thousandth of its bounding diagonal).
-fn farthest(points: &[Vec3], query: &PointQuery, mesh: &TriMesh) -> f32 {
-    let start = mesh
-        .positions
-        .iter()
-        .fold(Aabb::empty(), |mut bb, p| *bb.extend(Vec3A::from(*p)))
-        .diagonal()
-        .length()
-        * 1e-3;
+/// The largest distance from `points` to the mesh `query` holds.
+fn farthest(points: &[Vec3], query: &PointQuery) -> f32 {
     points
         .par_iter()
-        .map(|&p| query.distance(p, start.max(f32::MIN_POSITIVE)))
+        .map(|&p| query.distance(p))
         .reduce(|| 0.0, f32::max)
 }
 
