@@ -4,7 +4,6 @@
 use crate::scene::{Camera, Resolution, TriMesh};
 use crate::terrain::Terrain;
 use glam::{Vec2, Vec3, Vec3A};
-
 use obvhs::bvh2::{builder::build_bvh2_from_tris, node::Bvh2Node, Bvh2};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
@@ -196,8 +195,8 @@ pub fn hausdorff(a: &TriMesh, b: &TriMesh, samples: usize) -> f64 {
 }
 
 /// A mesh prepared once for the Hausdorff distances of many meshes to it (`compare` measures
-/// every point against one reference): its closest-point BVH, its surface samples and its
-/// search radius, which [`hausdorff`] would otherwise rebuild for every call.
+/// every point against one reference): its closest-point BVH and its surface samples, which
+/// [`hausdorff`] would otherwise rebuild for every call.
 pub struct HausdorffTarget<'a> {
     mesh: &'a TriMesh,
     query: PointQuery,

@@ -29,8 +29,13 @@ impl TriMesh {
         let text =
             std::fs::read(path).with_context(|| format!("cannot read OBJ {}", path.display()))?;
         check_face_indices(&text).with_context(|| format!("OBJ {}", path.display()))?;
-        let (models, _materials) = tobj::load_obj(path, &options)
-            .with_context(|| format!("cannot load OBJ {}", path.display()))?;
+        // The bytes already read, parsed as `tobj::load_obj` would read the file: material
+        // libraries relative to the OBJ's folder (their `usemtl` switches split models).
+        let folder = path.parent().unwrap_or(Path::new(""));
+        let (models, _materials) = tobj::load_obj_buf(&mut &text[..], &options, |mtl| {
+            tobj::load_mtl(folder.join(mtl))
+        })
+        .with_context(|| format!("cannot load OBJ {}", path.display()))?;
         let mut mesh = TriMesh::default();
         let mut uvs = Vec::new();
         let mut all_have_uvs = true;
@@ -101,8 +106,9 @@ impl TriMesh {
     /// de-duplicated by position and UV on load). A merge that would pinch (the faces around
     /// the merged vertex falling apart into several fans: two distinct vertices of the file
     /// that touch at one point) is undone, one vertex per fan, so welding never makes a
-    /// non-manifold vertex; one the file itself has stays, for [`super::check_mesh`] to name. With it, for each vertex, the UV of its first corner, or `None` when
-    /// some vertex carries two different UVs (a seam).
+    /// non-manifold vertex; one the file itself has stays, for [`super::check_mesh`] to name.
+    /// With it, for each vertex, the UV of its first corner, or `None` when some vertex carries
+    /// two different UVs (a seam).
     pub fn welded(&self) -> (Vec<DVec3>, Vec<[u32; 3]>, Option<Vec<Vec2>>) {
         let mut index = std::collections::HashMap::new();
         let mut positions = Vec::new();
@@ -125,12 +131,10 @@ impl TriMesh {
         let (corner_fan, fans) =
             super::corner_fans(positions.len(), &merged, Some(&self.triangles));
         let mut first_extra = Vec::with_capacity(fans.len());
-        let mut next = positions.len() as u32;
         for (v, &n) in fans.iter().enumerate() {
-            first_extra.push(next);
+            first_extra.push(positions.len() as u32);
             for _ in 1..n {
                 positions.push(positions[v]);
-                next += 1;
             }
         }
         let corner_vertex = |c: usize| {

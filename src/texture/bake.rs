@@ -37,16 +37,6 @@ pub struct TextureRequest<'a> {
     pub height: u32,
 }
 
-impl TextureRequest<'_> {
-    /// Rows of texels to synthesize (procedural textures only): the unit of bake progress.
-    pub fn texel_rows(&self) -> u64 {
-        match self.source {
-            TexelSource::Procedural(_) => self.height as u64,
-            _ => 0,
-        }
-    }
-}
-
 /// A texture written by [`bake_textures`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BakedTexture {
