@@ -9,6 +9,7 @@ use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Most samples along a triangle edge; keeps huge coarse triangles from costing minutes.
 const MAX_SAMPLES_PER_EDGE: u32 = 64;
@@ -118,14 +119,22 @@ impl PointQuery {
         Self { triangles, bvh }
     }
 
-    /// Distance from `p` to the mesh: nearest-first descent of the BVH, skipping every box
-    /// farther than the best triangle found so far (exact: the minimum over the triangles that
-    /// could hold it).
-    fn distance(&self, p: Vec3) -> f32 {
+    /// Distance from `p` to the mesh when it is at least `floor`, `None` when some triangle
+    /// lies nearer than `floor`. The search first tries the triangle nearest to the previous
+    /// point (`near`: consecutive samples lie side by side, so it usually settles the point at
+    /// once), then descends the BVH nearest-first, skipping every box farther than the best
+    /// triangle so far and stopping at the first leaf that brings it under `floor`. Exact: the
+    /// minimum over every triangle that could hold it, the same value whatever `floor` and
+    /// `near` are when it is returned.
+    fn distance_beyond(&self, p: Vec3, floor: f32, near: &mut Neighbourhood) -> Option<f32> {
         let nodes = &self.bvh.nodes;
-        let Some(root) = nodes.first() else {
-            return f32::INFINITY;
+        let (Some(root), Some(first)) = (nodes.first(), self.triangles.get(near.triangle)) else {
+            return Some(f32::INFINITY);
         };
+        let mut best = point_triangle_distance(p, first);
+        if best < floor {
+            return None;
+        }
         let pa = Vec3A::from(p);
         let box_distance2 = |node: &Bvh2Node| {
             let aabb = node.aabb();
@@ -134,8 +143,8 @@ impl PointQuery {
                 .max(Vec3A::ZERO)
                 .length_squared()
         };
-        let mut best = f32::INFINITY;
-        let mut stack: Vec<(f32, u32)> = Vec::with_capacity(64);
+        let stack = &mut near.stack;
+        stack.clear();
         stack.push((box_distance2(root), 0));
         while let Some((d2, index)) = stack.pop() {
             if d2 >= best * best {
@@ -144,8 +153,14 @@ impl PointQuery {
             let node = &nodes[index as usize];
             if node.is_leaf() {
                 for i in node.first_index..node.first_index + node.prim_count {
-                    let t = &self.triangles[self.bvh.primitive_indices[i as usize] as usize];
-                    best = best.min(point_triangle_distance(p, t));
+                    let t = self.bvh.primitive_indices[i as usize] as usize;
+                    let d = point_triangle_distance(p, &self.triangles[t]);
+                    if d < best {
+                        (best, near.triangle) = (d, t);
+                    }
+                }
+                if best < floor {
+                    return None;
                 }
                 continue;
             }
@@ -163,8 +178,16 @@ impl PointQuery {
                 }
             }
         }
-        best
+        Some(best)
     }
+}
+
+/// What one thread's closest-point searches carry from point to point: the triangle nearest
+/// to the last point, and the descent's stack (allocated once).
+#[derive(Default)]
+struct Neighbourhood {
+    triangle: usize,
+    stack: Vec<(f32, u32)>,
 }
 
 /// Sample points on a mesh's surface, about `budget` in all, spread by area; every vertex and
@@ -221,18 +244,35 @@ impl<'a> HausdorffTarget<'a> {
         if other.triangles.is_empty() || self.mesh.triangles.is_empty() {
             return 0.0;
         }
+        // The sweep scores the reference itself too; every sample would search to a leaf.
+        if other.triangles == self.mesh.triangles && other.positions == self.mesh.positions {
+            return 0.0;
+        }
         let to_target = farthest(&surface_samples(other, self.budget), &self.query);
         let from_target = farthest(&self.samples, &PointQuery::new(other));
         to_target.max(from_target) as f64
     }
 }
 
-/// The largest distance from `points` to the mesh `query` holds.
+/// The largest distance from `points` to the mesh `query` holds. Only the largest counts, so a
+/// point is given up as soon as the mesh has a triangle nearer than the largest distance found
+/// so far (the early break of Taha and Hanbury, "An efficient algorithm for calculating the exact
+/// Hausdorff distance", 2015): most points end at their first leaf. The result is exact and the
+/// same whatever the order the threads take the points in: the farthest point is never given up,
+/// and its distance is the full search's.
 fn farthest(points: &[Vec3], query: &PointQuery) -> f32 {
-    points
-        .par_iter()
-        .map(|&p| query.distance(p))
-        .reduce(|| 0.0, f32::max)
+    // Non-negative floats order like their bits, so the running maximum is one atomic integer.
+    let largest = AtomicU32::new(0.0f32.to_bits());
+    points.par_chunks(4096).for_each(|chunk| {
+        let mut near = Neighbourhood::default();
+        for &p in chunk {
+            let floor = f32::from_bits(largest.load(Ordering::Relaxed));
+            if let Some(d) = query.distance_beyond(p, floor, &mut near) {
+                largest.fetch_max(d.to_bits(), Ordering::Relaxed);
+            }
+        }
+    });
+    f32::from_bits(largest.into_inner())
 }
 
 /// Euclidean distance from `p` to triangle `t` (Ericson, Real-Time Collision Detection, 5.1.5).
@@ -318,6 +358,38 @@ mod tests {
         bumped.positions[4 * 9 + 4].z = 0.5;
         let d = hausdorff(&flat, &bumped, 5000);
         assert!((d - 0.5).abs() < 1e-5, "{d}");
+    }
+
+    #[test]
+    fn the_early_break_gives_the_brute_force_maximum_exactly() {
+        // A bumpy surface and points scattered above and below it, in an order that makes the
+        // running maximum grow late: the answer is the exhaustive max-min, bit for bit.
+        let mut bumpy = square(0.0, 12);
+        for (i, p) in bumpy.positions.iter_mut().enumerate() {
+            p.z = ((i * 7919) % 13) as f32 * 0.01;
+        }
+        let query = PointQuery::new(&bumpy);
+        let points: Vec<Vec3> = (0..20_000)
+            .map(|i| {
+                let h = |k: usize| ((i * k + 17) % 1009) as f32 / 1009.0;
+                Vec3::new(
+                    h(31) * 1.4 - 0.2,
+                    h(57) * 1.4 - 0.2,
+                    (h(91) - 0.5) * (i as f32 / 8e3),
+                )
+            })
+            .collect();
+        let triangles = &query.triangles;
+        let exhaustive = points
+            .iter()
+            .map(|&p| {
+                (triangles.iter())
+                    .map(|t| point_triangle_distance(p, t))
+                    .fold(f32::INFINITY, f32::min)
+            })
+            .fold(0.0f32, f32::max);
+        assert!(exhaustive > 0.5, "{exhaustive}");
+        assert_eq!(farthest(&points, &query), exhaustive);
     }
 
     #[test]
