@@ -6,6 +6,7 @@ use crate::texture::{is_colour, srgb_to_linear};
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use std::path::Path;
+use std::sync::Arc;
 
 /// One level: linear RGB, row-major from the top row (v = 1), like the baked PNGs.
 #[derive(Debug, Clone)]
@@ -15,10 +16,11 @@ struct Level {
     texels: Vec<Vec3>,
 }
 
-/// A baked texture as the renderer samples it: its mip chain, in linear light.
+/// A baked texture as the renderer samples it: its mip chain, in linear light. Shared, not
+/// copied, when cloned: a sweep hands the same texture to many points.
 #[derive(Debug, Clone)]
 pub struct MipTexture {
-    levels: Vec<Level>,
+    levels: Arc<[Level]>,
 }
 
 impl MipTexture {
@@ -54,7 +56,9 @@ impl MipTexture {
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
             levels.push(last.halved());
         }
-        Self { levels }
+        Self {
+            levels: levels.into(),
+        }
     }
 
     /// Width of the finest level.
@@ -165,7 +169,7 @@ mod tests {
         let texels: Vec<Vec3> = (0..15).map(|i| Vec3::splat(i as f32)).collect();
         let tex = MipTexture::new(5, 3, texels);
         let mean = 7.0;
-        for level in &tex.levels {
+        for level in tex.levels.iter() {
             let m: f32 = level.texels.iter().map(|t| t.x).sum::<f32>() / level.texels.len() as f32;
             assert!((m - mean).abs() < 1e-4, "{m}");
         }

@@ -21,24 +21,63 @@ use crate::bake::texture_requests;
 use crate::scene::Scene;
 use crate::texture::{bake_textures, BakedTexture};
 use anyhow::{Context, Result};
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Every texture a sweep has baked, by (scene texture, size), with its file and mip chain: a
+/// point that asks for a texture at a size already made gets a copy of the file and the shared
+/// chain instead of a second synthesis (seconds for a large procedural texture).
+#[derive(Default)]
+pub struct TextureCache {
+    made: HashMap<(usize, [u32; 2]), (BakedTexture, PathBuf, MipTexture)>,
+    /// Textures taken from the cache.
+    pub hits: usize,
+    /// Textures made.
+    pub made_count: usize,
+}
 
 /// Bakes every texture of `scene` at `sizes` (scene order) into `dir` and loads the results as
-/// mip chains, in the same order.
+/// mip chains, in the same order; what `cache` already holds is copied, what it lacks is made
+/// and added.
 pub fn bake_texture_set(
     scene: &Scene,
     sizes: &[[u32; 2]],
     dir: &Path,
+    cache: &mut TextureCache,
     on_texel_row: &(dyn Fn() + Sync),
 ) -> Result<(Vec<BakedTexture>, Vec<MipTexture>)> {
-    let baked = bake_textures(&texture_requests(scene, sizes), dir, on_texel_row)?;
-    let textures = baked
+    let requests = texture_requests(scene, sizes);
+    let missing: Vec<usize> = (0..requests.len())
+        .filter(|&i| !cache.made.contains_key(&(i, sizes[i])))
+        .collect();
+    let to_make: Vec<_> = missing.iter().map(|&i| requests[i]).collect();
+    for (&i, bake) in missing
         .iter()
-        .zip(&scene.textures)
-        .map(|(bake, texture)| {
-            MipTexture::load(&dir.join(&bake.path), texture.usage)
-                .with_context(|| format!("texture {:?}", texture.name))
-        })
-        .collect::<Result<_>>()?;
+        .zip(bake_textures(&to_make, dir, on_texel_row)?)
+    {
+        let path = dir.join(&bake.path);
+        let texture = MipTexture::load(&path, scene.textures[i].usage)
+            .with_context(|| format!("texture {:?}", scene.textures[i].name))?;
+        cache.made.insert((i, sizes[i]), (bake, path, texture));
+        cache.made_count += 1;
+    }
+    let mut baked = Vec::with_capacity(sizes.len());
+    let mut textures = Vec::with_capacity(sizes.len());
+    for (i, size) in sizes.iter().enumerate() {
+        let (bake, made_at, texture) = &cache.made[&(i, *size)];
+        let here = dir.join(&bake.path);
+        if *made_at != here {
+            if let Some(folder) = here.parent() {
+                std::fs::create_dir_all(folder)
+                    .with_context(|| format!("cannot create {}", folder.display()))?;
+            }
+            std::fs::copy(made_at, &here).with_context(|| {
+                format!("cannot copy {} to {}", made_at.display(), here.display())
+            })?;
+            cache.hits += 1;
+        }
+        baked.push(bake.clone());
+        textures.push(texture.clone());
+    }
     Ok((baked, textures))
 }

@@ -7,6 +7,7 @@ use super::params::Params;
 use anyhow::{bail, Context, Result};
 use glam::{Vec2, Vec3};
 use serde_json::{Map, Value};
+use std::f32::consts::{PI, TAU};
 
 /// Every generator name, as the scene's `procedural.generator` spells it.
 pub const GENERATORS: &[&str] = &[
@@ -188,13 +189,14 @@ impl Generator {
         Ok(generator)
     }
 
-    /// Linear RGB at `uv` for samples `spacing` apart in (u, v). The spacing drives what only a
-    /// sampled bake needs: fading out fBm octaves above the samples' Nyquist limit (they would
-    /// only alias; their filtered value is their mean, 0) and the finite-difference step of
-    /// `normal_from`.
+    /// Linear RGB at the point `uv`, for samples `spacing` apart in (u, v): what supersampled
+    /// synthesis averages. The spacing drives what only a sampled bake needs: fading out fBm
+    /// octaves above the samples' Nyquist limit (they would only alias; their filtered value is
+    /// their mean, 0) and the finite-difference step of `normal_from`.
     pub fn eval(&self, uv: Vec2, spacing: f32) -> Vec3 {
+        let band = Band::Samples(spacing);
         match self {
-            Generator::Noise { noise, ridged } => Vec3::splat(fbm(uv, noise, *ridged, spacing)),
+            Generator::Noise { noise, ridged } => Vec3::splat(fbm(uv, noise, *ridged, band)),
             Generator::Worley { cells, seed } => {
                 Vec3::splat(worley(uv * *cells as f32, *cells as i32, *seed).min(1.0))
             }
@@ -216,10 +218,8 @@ impl Generator {
                 turbulence,
                 colors,
             } => {
-                let n = fbm(uv, noise, false, spacing) - 0.5;
-                let t = uv.x * *stripes as f32 + turbulence * n;
-                let s = 0.5 + 0.5 * (std::f32::consts::TAU * t).sin();
-                colors[0].lerp(colors[1], s)
+                let t = uv.x * *stripes as f32 + turbulence * (fbm(uv, noise, false, band) - 0.5);
+                colors[0].lerp(colors[1], 0.5 + 0.5 * (TAU * t).sin())
             }
             Generator::Wood {
                 noise,
@@ -227,10 +227,9 @@ impl Generator {
                 turbulence,
                 colors,
             } => {
-                let n = fbm(uv, noise, false, spacing) - 0.5;
-                let r = uv.distance(Vec2::splat(0.5)) * rings + turbulence * n * rings;
-                let f = r - r.floor();
-                colors[0].lerp(colors[1], f * f * (3.0 - 2.0 * f))
+                let n = fbm(uv, noise, false, band) - 0.5;
+                let r = (uv.distance(Vec2::splat(0.5)) + turbulence * n) * rings;
+                colors[0].lerp(colors[1], ring_profile(r as f64) as f32)
             }
             Generator::NormalFrom { source, strength } => {
                 let h = |d: Vec2| source.eval(uv + d, spacing).x;
@@ -242,16 +241,179 @@ impl Generator {
             }
         }
     }
+
+    /// Linear RGB of one texel: the generator's mean over the `size` (u, v) box centred at
+    /// `uv`, evaluated once, band-limited by what the generator knows of its own spectrum
+    /// instead of by supersampling. fBm octaves are weighted by a box filter's response at
+    /// their frequency and faded out above the texel's Nyquist limit; checker and stripes are
+    /// integrated exactly (their square waves have closed-form integrals); marble's sine and
+    /// wood's ring profile are integrated over the range their phase sweeps across the texel
+    /// (from the phase's gradient, by differences of the band-limited fBm); Worley's distance is
+    /// smooth inside a texel and point-sampled. `normal_from` is the one generator still
+    /// supersampled (the mean of unit normals over a texel has no closed form; measured: point
+    /// sampling its slopes misses by 10 % RMS at 256), at [`super::SUPERSAMPLES`] per axis.
+    /// Measured against a 64-sample box filter, every generator is within 1 % RMS of what
+    /// 16-sample supersampling gives at 256 to 4096 texels (`tests/suite/textures.rs`).
+    pub fn texel(&self, uv: Vec2, size: Vec2) -> Vec3 {
+        let band = Band::Texel(size.max_element());
+        match self {
+            Generator::Noise { noise, ridged } => Vec3::splat(fbm(uv, noise, *ridged, band)),
+            Generator::Worley { .. } => self.eval(uv, size.max_element()),
+            Generator::Checker { squares, colors } => {
+                let n = *squares as f64;
+                let [qu, qv] =
+                    [0, 1].map(|a| square_wave_mean(uv[a] as f64 * n, size[a] as f64 * n));
+                // Colour 0 where the two axes' square waves agree.
+                let agree = (0.5 + 0.5 * qu * qv) as f32;
+                colors[1].lerp(colors[0], agree)
+            }
+            Generator::Stripes {
+                stripes,
+                along_v,
+                colors,
+            } => {
+                let a = *along_v as usize;
+                let n = *stripes as f64;
+                let q = square_wave_mean(uv[a] as f64 * n, size[a] as f64 * n);
+                colors[1].lerp(colors[0], (0.5 + 0.5 * q) as f32)
+            }
+            Generator::Marble {
+                noise,
+                stripes,
+                turbulence,
+                colors,
+            } => {
+                let (n, gradient) = fbm_and_gradient(uv, noise, size);
+                let t = uv.x * *stripes as f32 + turbulence * (n - 0.5);
+                // The phase sweeps a and b periods across the texel: the box mean of the sine
+                // is the sine times both sincs.
+                let a = (*stripes as f32 + turbulence * gradient.x) * size.x;
+                let b = turbulence * gradient.y * size.y;
+                let s = 0.5 + 0.5 * (TAU * t).sin() * sinc(a) * sinc(b);
+                colors[0].lerp(colors[1], s)
+            }
+            Generator::Wood {
+                noise,
+                rings,
+                turbulence,
+                colors,
+            } => {
+                let (n, gradient) = fbm_and_gradient(uv, noise, size);
+                let r = (uv.distance(Vec2::splat(0.5)) + turbulence * (n - 0.5)) * rings;
+                let radial = (uv - Vec2::splat(0.5)).normalize_or_zero();
+                let sweep = (radial + *turbulence * gradient) * *rings * size;
+                // A box of the phase's spread (the same variance as the texel's trapezoid).
+                let f = ring_profile_mean(r as f64, sweep.length() as f64);
+                colors[0].lerp(colors[1], f as f32)
+            }
+            Generator::NormalFrom { .. } => {
+                let s = super::SUPERSAMPLES;
+                let corner = uv - size * 0.5;
+                let mut sum = Vec3::ZERO;
+                for j in 0..s {
+                    for i in 0..s {
+                        let at = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) / s as f32;
+                        sum += self.eval(corner + at * size, size.max_element() / s as f32);
+                    }
+                }
+                sum / (s * s) as f32
+            }
+        }
+    }
 }
 
-/// fBm in [0, 1] (about): octave k has `scale * lacunarity^k` periods across the square.
-fn fbm(uv: Vec2, p: &NoiseParams, ridged: bool, spacing: f32) -> f32 {
+/// How an fBm is band-limited: for point samples `spacing` apart, or as one texel's box mean.
+#[derive(Debug, Clone, Copy)]
+enum Band {
+    /// Octaves fade out between 1/4 and 1/2 cycle per sample (the samples' Nyquist limit).
+    Samples(f32),
+    /// Each octave scaled by a box filter's response at its frequency (sinc^2 at 0.7 times it:
+    /// gradient noise's energy sits below its lattice frequency) and faded out between 1/2 and
+    /// 1 cycle per texel. Both constants measured against 64-sample box filtering: at 64 to
+    /// 4096 texels they halve the error of plain point sampling.
+    Texel(f32),
+}
+
+impl Band {
+    /// The weight of an octave of `period` lattice cells across the unit square.
+    fn weight(self, period: u32) -> f32 {
+        match self {
+            Band::Samples(spacing) => ((0.5 - period as f32 * spacing) / 0.25).clamp(0.0, 1.0),
+            Band::Texel(size) => {
+                let cycles = period as f32 * size;
+                ((1.0 - cycles) / 0.5).clamp(0.0, 1.0) * sinc(0.7 * cycles).powi(2)
+            }
+        }
+    }
+}
+
+/// `sin(pi x) / (pi x)`: a box filter's response, in cycles per box width.
+fn sinc(x: f32) -> f32 {
+    if x.abs() < 1e-6 {
+        1.0
+    } else {
+        (PI * x).sin() / (PI * x)
+    }
+}
+
+/// The mean over `[t - w/2, t + w/2]` of the square wave that is +1 on even unit intervals
+/// and -1 on odd ones, from its integral (a triangle wave); the point value when `w` is 0.
+fn square_wave_mean(t: f64, w: f64) -> f64 {
+    let integral = |t: f64| {
+        let f = t - t.floor();
+        if (t.floor() as i64).rem_euclid(2) == 0 {
+            f
+        } else {
+            1.0 - f
+        }
+    };
+    if w < 1e-9 {
+        if (t.floor() as i64).rem_euclid(2) == 0 {
+            1.0
+        } else {
+            -1.0
+        }
+    } else {
+        (integral(t + 0.5 * w) - integral(t - 0.5 * w)) / w
+    }
+}
+
+/// Wood's ring profile at phase `r`: a smoothstep over each ring.
+fn ring_profile(r: f64) -> f64 {
+    let f = r - r.floor();
+    f * f * (3.0 - 2.0 * f)
+}
+
+/// The mean of [`ring_profile`] over `[r - w/2, r + w/2]`, from its integral (each ring
+/// contributes 1/2, a partial ring `f^3 - f^4 / 2`).
+fn ring_profile_mean(r: f64, w: f64) -> f64 {
+    if w < 1e-6 {
+        return ring_profile(r);
+    }
+    let integral = |r: f64| {
+        let f = r - r.floor();
+        0.5 * r.floor() + f * f * f - 0.5 * f * f * f * f
+    };
+    (integral(r + 0.5 * w) - integral(r - 0.5 * w)) / w
+}
+
+/// A texel's band-limited fBm and its gradient in (u, v), by forward differences one texel
+/// long (the gradient of what the texel sees, not of octaves it filters out).
+fn fbm_and_gradient(uv: Vec2, noise: &NoiseParams, size: Vec2) -> (f32, Vec2) {
+    let band = Band::Texel(size.max_element());
+    let n = fbm(uv, noise, false, band);
+    let du = fbm(uv + Vec2::new(size.x, 0.0), noise, false, band) - n;
+    let dv = fbm(uv + Vec2::new(0.0, size.y), noise, false, band) - n;
+    (n, Vec2::new(du / size.x, dv / size.y))
+}
+
+/// fBm in [0, 1] (about): octave k has `scale * lacunarity^k` periods across the square,
+/// weighted as `band` says.
+fn fbm(uv: Vec2, p: &NoiseParams, ridged: bool, band: Band) -> f32 {
     let (mut sum, mut norm, mut amplitude) = (0.0, 0.0, 1.0);
     let mut period = p.scale;
     for octave in 0..p.octaves {
-        // Cycles per sample: fully in below 1/4, gone at the Nyquist limit 1/2.
-        let cycles = period as f32 * spacing;
-        let weight = ((0.5 - cycles) / 0.25).clamp(0.0, 1.0);
+        let weight = band.weight(period);
         let seed = p.seed.wrapping_add(octave.wrapping_mul(0x632b_e5ab));
         if ridged {
             // A ridged octave's filtered value is its mean; about 0.47 for gradient noise.

@@ -13,5 +13,5 @@ pub use bake::{bake_textures, BakedTexture, TexelSource, TextureRequest};
 pub use encode::{encode_png, is_colour, linear_to_srgb, srgb_to_linear};
 pub use generators::{Generator, GENERATORS};
 pub use resize::resize_image;
-pub use synth::{synthesize, SUPERSAMPLES};
+pub use synth::{synthesize, synthesize_filtered, Filter, SUPERSAMPLES};
 pub use usage::TextureUsage;

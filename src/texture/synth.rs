@@ -1,9 +1,12 @@
-//! Synthesis of a procedural texture at a planned size, band-limited by supersampling.
+//! Synthesis of a procedural texture at a planned size: each texel is the generator's mean over
+//! its footprint, so a texture baked small is the filtered function, not point samples of it,
+//! and a 512 bake is close to a 2048 bake box-filtered down to 512.
 //!
-//! Each texel is the box-filtered generator over its footprint: the mean of `SUPERSAMPLES^2`
-//! samples on a regular grid inside it (plus the generators' own fading of fBm octaves above
-//! the samples' Nyquist limit). So a texture baked small is the filtered function, not point
-//! samples of it, and a 512 bake is close to a 2048 bake box-filtered down to 512.
+//! The bake evaluates each texel once, band-limited by the generator itself
+//! ([`Generator::texel`]: fBm octaves weighted by a box filter's response and clamped at the
+//! texel's Nyquist frequency, closed-form integrals where they exist). Supersampling (the mean
+//! of a grid of point samples per texel) is kept as the slower peer it replaced, for `lodplan
+//! bench` and for the tests that hold the band-limited result to it.
 //!
 //! Row 0 of the image is the top, v = 1 (the OBJ/OpenGL convention: v grows upwards).
 
@@ -12,37 +15,87 @@ use anyhow::{bail, Result};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-/// Samples per texel along each axis.
+/// Samples per texel along each axis of the supersampled peer (16 per texel), and of the one
+/// generator that is still supersampled in the bake (`normal_from`).
 pub const SUPERSAMPLES: u32 = 4;
 
-/// Linear RGB texels, row-major from the top row. `on_row` is called once per finished row
-/// (progress reporting).
+/// How a texel is made from its generator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Filter {
+    /// One band-limited evaluation ([`Generator::texel`]): what the bake uses.
+    BandLimited,
+    /// The mean of `n x n` point samples on a regular grid inside the texel: what lodplan baked
+    /// before (`n` = [`SUPERSAMPLES`]), and with 8 the reference the tests hold both to.
+    Supersampled(u32),
+}
+
+impl Filter {
+    /// Texel (x, y) of a `width x height` texture (row 0 at the top, v = 1).
+    pub fn texel(self, generator: &Generator, x: u32, y: u32, width: u32, height: u32) -> Vec3 {
+        let size = Vec2::new(1.0 / width as f32, 1.0 / height as f32);
+        match self {
+            Filter::BandLimited => {
+                let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) * size;
+                generator.texel(Vec2::new(centre.x, 1.0 - centre.y), size)
+            }
+            Filter::Supersampled(n) => {
+                let s = n.max(1);
+                let spacing = size.max_element() / s as f32;
+                let mut sum = Vec3::ZERO;
+                for j in 0..s {
+                    for i in 0..s {
+                        let u = (x as f32 + (i as f32 + 0.5) / s as f32) * size.x;
+                        let v = 1.0 - (y as f32 + (j as f32 + 0.5) / s as f32) * size.y;
+                        sum += generator.eval(Vec2::new(u, v), spacing);
+                    }
+                }
+                sum / (s * s) as f32
+            }
+        }
+    }
+}
+
+/// Linear RGB texels, row-major from the top row, one band-limited evaluation per texel.
+/// `on_row` is called once per finished row (progress reporting).
 pub fn synthesize(
     generator: &Generator,
     width: u32,
     height: u32,
     on_row: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vec3>> {
+    synthesize_filtered(generator, width, height, Filter::BandLimited, on_row)
+}
+
+/// [`synthesize`] with any [`Filter`], rows in parallel.
+pub fn synthesize_filtered(
+    generator: &Generator,
+    width: u32,
+    height: u32,
+    filter: Filter,
+    on_row: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec3>> {
+    fill(width, height, on_row, |x, y| {
+        filter.texel(generator, x, y, width, height)
+    })
+}
+
+/// Texels `texel(x, y)` of a `width x height` texture, rows in parallel.
+fn fill(
+    width: u32,
+    height: u32,
+    on_row: &(dyn Fn() + Sync),
+    texel: impl Fn(u32, u32) -> Vec3 + Sync,
+) -> Result<Vec<Vec3>> {
     if width == 0 || height == 0 {
         bail!("cannot synthesize a {width}x{height} texture");
     }
-    let s = SUPERSAMPLES;
-    let spacing = (1.0 / (width * s) as f32).max(1.0 / (height * s) as f32);
     let mut texels = vec![Vec3::ZERO; width as usize * height as usize];
     texels
         .par_chunks_mut(width as usize)
         .enumerate()
         .for_each(|(y, row)| {
-            for (x, texel) in row.iter_mut().enumerate() {
-                let mut sum = Vec3::ZERO;
-                for j in 0..s {
-                    for i in 0..s {
-                        let u = (x as f32 + (i as f32 + 0.5) / s as f32) / width as f32;
-                        let v = 1.0 - (y as f32 + (j as f32 + 0.5) / s as f32) / height as f32;
-                        sum += generator.eval(Vec2::new(u, v), spacing);
-                    }
-                }
-                *texel = sum / (s * s) as f32;
+            for (x, t) in row.iter_mut().enumerate() {
+                *t = texel(x as u32, y as u32);
             }
             on_row();
         });

@@ -481,7 +481,8 @@ fn the_renderer_filters_a_convex_mirror_as_the_traced_plan_sizes_it() {
     let render_at = |scale: f32| {
         let sized = [planned.map(|n| ((n as f32 * scale) as u32).max(1))];
         let out = dir.path(&format!("bake-{scale}"));
-        let (_, textures) = bake_texture_set(&scene, &sized, &out, &|| {}).unwrap();
+        let (_, textures) =
+            bake_texture_set(&scene, &sized, &out, &mut Default::default(), &|| {}).unwrap();
         Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render)
     };
     let (small, same, large) = (render_at(0.25), render_at(1.0), render_at(4.0));

@@ -5,7 +5,7 @@ use glam::Vec3;
 use lodplan::bake::Manifest;
 use lodplan::lod::Plan;
 use lodplan::texture::TextureUsage;
-use lodplan::texture::{encode_png, resize_image, srgb_to_linear, synthesize, Generator};
+use lodplan::texture::{encode_png, resize_image, srgb_to_linear, synthesize, Filter, Generator};
 
 use common::demo_with;
 use std::path::Path;
@@ -40,8 +40,10 @@ fn box_down(texels: &[Vec3], n: usize, k: usize) -> Vec<Vec3> {
 #[test]
 fn a_small_bake_is_the_large_bake_filtered_down() {
     // Tolerance, measured: the 256 bake differs from the 1024 bake box-filtered to 256 by at
-    // most 1 % RMS and 4 % anywhere (of the [0, 1] range) for every noise generator (the same
-    // holds for 512 against 2048, which takes half a minute).
+    // most 1 % RMS and 5 % anywhere (of the [0, 1] range) for every noise generator (the same
+    // holds for 512 against 2048, which takes half a minute). The worst texel is Worley's
+    // (4.6 %, 0.6 % RMS): its distance has a cusp at every feature point that one evaluation
+    // per texel does not integrate (16-sample supersampling stayed under 4 %).
     for (name, params) in [
         ("fbm", "{\"octaves\": 8}"),
         ("ridged", "{\"octaves\": 6}"),
@@ -59,7 +61,62 @@ fn a_small_bake_is_the_large_bake_filtered_down() {
             worst = worst.max(d);
         }
         let rms = (sq / small.len() as f64).sqrt();
-        assert!(rms < 0.01 && worst < 0.04, "{name}: rms {rms}, max {worst}");
+        assert!(rms < 0.01 && worst < 0.05, "{name}: rms {rms}, max {worst}");
+    }
+}
+
+#[test]
+fn band_limited_texels_are_as_close_to_the_box_filter_as_supersampling() {
+    // Every generator at the sizes: one band-limited evaluation per texel is within
+    // 1 % RMS (of the [0, 1] range) of what 16-sample supersampling gives, both measured
+    // against a 64-sample box filter, on 48 x 48 texels spread over the texture.
+    let cases = [
+        ("perlin", "{}"),
+        ("fbm", "{\"octaves\": 6, \"seed\": 7}"),
+        ("fbm", "{\"octaves\": 12, \"scale\": 8}"),
+        ("ridged", "{\"octaves\": 5, \"seed\": 11}"),
+        ("worley", "{\"cells\": 24}"),
+        ("checker", "{\"squares\": 8}"),
+        ("checker", "{\"squares\": 300}"),
+        ("stripes", "{\"stripes\": 77, \"axis\": \"v\"}"),
+        ("marble", "{}"),
+        ("wood", "{}"),
+        ("normal_from", "{\"source\": {\"generator\": \"fbm\"}}"),
+    ];
+    for (name, params) in cases {
+        let g = generator(name, params);
+        for size in [256u32, 1024, 4096] {
+            let n = 48u32;
+            let (mut ours, mut supersampled) = (0.0f64, 0.0f64);
+            for j in 0..n {
+                for i in 0..n {
+                    let (x, y) = ((i * size) / n + i % 7, (j * size) / n + j % 5);
+                    let reference = Filter::Supersampled(8).texel(&g, x, y, size, size);
+                    let square = |t: Vec3| ((t - reference).length_squared() / 3.0) as f64;
+                    ours += square(Filter::BandLimited.texel(&g, x, y, size, size));
+                    supersampled += square(Filter::Supersampled(4).texel(&g, x, y, size, size));
+                }
+            }
+            let rms = |sum: f64| (sum / (n * n) as f64).sqrt();
+            let (ours, supersampled) = (rms(ours), rms(supersampled));
+            assert!(
+                ours <= supersampled + 0.01,
+                "{name} {params} at {size}: band-limited {ours:.4} RMS, 16 samples {supersampled:.4}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_bake_is_the_band_limited_filter() {
+    // `synthesize` is row-major from the top, one `Filter::BandLimited` texel each.
+    let g = generator("marble", "{}");
+    let texels = synthesize(&g, 40, 24, &|| {}).unwrap();
+    for (x, y) in [(0, 0), (39, 0), (17, 11), (0, 23), (39, 23)] {
+        assert_eq!(
+            texels[(y * 40 + x) as usize],
+            Filter::BandLimited.texel(&g, x, y, 40, 24)
+        );
     }
 }
 

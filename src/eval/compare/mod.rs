@@ -4,24 +4,22 @@
 //! level N with reference textures, rendered from the scene's first camera.
 
 mod report;
+mod reuse;
 
 pub use report::{
-    equal_error, Comparison, EqualError, Point, Reference, ReferenceTexture, SeriesKind,
+    equal_error, Comparison, EqualError, Point, Reference, ReferenceTexture, Reuse, SeriesKind,
 };
 
-use super::{
-    bake_texture_set, image_error, terrain_error, HausdorffTarget, MipTexture, Renderer,
-    TerrainError,
-};
+use super::{bake_texture_set, image_error, ImageError, MipTexture, Renderer, TextureCache};
 use crate::lod::{plan_loaded, PlanRun};
-use crate::mesh::geometry_bytes;
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene};
-use crate::terrain::{build_terrain_mesh, estimate_triangles, Partition, Terrain, TerrainMesh};
+use crate::terrain::estimate_triangles;
 use crate::texture::BakedTexture;
 use crate::trace::SceneGeometry;
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
+use reuse::{as_refs, terrain_meshes, GeometryScores, MeshKey, Sweep};
 use std::path::Path;
 use std::time::Instant;
 
@@ -70,62 +68,77 @@ pub fn compare(
 
     // What one bakes without lodplan: every texture at its reference size.
     let reference_sizes: Vec<[u32; 2]> = plans[0].2.textures.iter().map(|t| t.reference).collect();
+    let mut texture_cache = TextureCache::default();
     progress.set_message("baking reference textures");
-    let (reference_set, reference_ms) =
-        timed(|| bake_texture_set(scene, &reference_sizes, &work.join("reference"), &|| {}));
+    let reference_dir = work.join("reference");
+    let (reference_set, reference_ms) = timed(|| {
+        bake_texture_set(
+            scene,
+            &reference_sizes,
+            &reference_dir,
+            &mut texture_cache,
+            &|| {},
+        )
+    });
     let (reference_bakes, reference_textures) = reference_set?;
     let texture_bytes = |bakes: &[BakedTexture]| bakes.iter().map(|b| b.bytes).sum();
 
     progress.set_message(format!("rendering the reference (uniform level {top})"));
     let (reference_meshes, reference_mesh_ms) =
-        timed(|| terrain_meshes(scene, |_, t| uniform(t, top)));
+        timed(|| terrain_meshes(scene, &uniform_key(scene, top)));
     let reference_meshes = reference_meshes?;
     let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;
     let (reference_image, reference_render_ms) = timed(|| {
         Renderer::new(scene, &reference_geometry, &reference_textures).render(camera, scene.render)
     });
     save("reference", &reference_image)?;
-    let judge = Judge {
+    let mut sweep = Sweep::new(
         scene,
         camera,
-        reference_image: &reference_image,
-        reference_surfaces: (reference_meshes.iter())
-            .map(|m| {
-                m.as_ref()
-                    .map(|m| HausdorffTarget::new(&m.mesh, settings.hausdorff_samples))
-            })
-            .collect(),
-    };
+        &reference_image,
+        &reference_meshes,
+        settings.hausdorff_samples,
+    );
 
     let mut points = Vec::new();
     for level in 0..=top {
         progress.set_message(format!("uniform level {level}"));
         let label = format!("uniform-{level}");
         // The top uniform level is the reference itself: scored, not rendered again.
-        let (mut point, mesh_ms) = if level == top {
-            let point = judge.score(
-                &label,
-                &reference_meshes,
-                &reference_image,
-                reference_render_ms,
-                save,
-            )?;
-            (point, reference_mesh_ms)
-        } else {
-            let (meshes, mesh_ms) = timed(|| terrain_meshes(scene, |_, t| uniform(t, level)));
+        let (scores, error, difference, render_ms, mesh_ms) = if level == top {
+            let (error, difference) = image_error(&reference_image, &reference_image)?;
+            save(&label, &reference_image)?;
+            let scores = sweep.geometry_scores(&reference_meshes);
             (
-                judge.measure(&label, &meshes?, &reference_textures, save)?,
-                mesh_ms,
+                scores,
+                error,
+                difference,
+                reference_render_ms,
+                reference_mesh_ms,
+            )
+        } else {
+            let meshes = sweep.meshes(uniform_key(scene, level))?;
+            let rendered = sweep.render(meshes, &reference_sizes, &reference_textures)?;
+            let (built, rendered) = (sweep.built(meshes), sweep.rendered(rendered));
+            save(&label, &rendered.image)?;
+            let difference = rendered.difference.clone();
+            (
+                built.scores,
+                rendered.error,
+                difference,
+                rendered.ms,
+                built.ms,
             )
         };
-        point.series = SeriesKind::Uniform;
+        save(&format!("{label}.diff"), &difference)?;
+        let mut point = point_of(label, scores, error, render_ms);
         point.level = Some(level);
         point.texture_bytes = texture_bytes(&reference_bakes);
         point.bake_ms = mesh_ms + reference_ms;
         points.push(point);
         progress.inc(1);
     }
-    // Plans with the same texture sizes share one bake.
+    // Plans with the same texture sizes share one set (and each texture is made once).
     let mut baked: Vec<BakedSet> = Vec::new();
     for (series, pe, plan) in &plans {
         let label = match pe {
@@ -138,7 +151,8 @@ pub fn compare(
             Some(i) => i,
             None => {
                 let dir = work.join(format!("planned-{}", baked.len()));
-                let (set, ms) = timed(|| bake_texture_set(scene, &sizes, &dir, &|| {}));
+                let (set, ms) =
+                    timed(|| bake_texture_set(scene, &sizes, &dir, &mut texture_cache, &|| {}));
                 let (bakes, textures) = set?;
                 baked.push(BakedSet {
                     sizes,
@@ -149,33 +163,32 @@ pub fn compare(
                 baked.len() - 1
             }
         };
-        let BakedSet {
-            bakes,
-            textures,
-            ms: textures_ms,
-            ..
-        } = &baked[set];
-        let (meshes, mesh_ms) = timed(|| {
-            terrain_meshes(scene, |object, t| {
-                let o = &plan.objects[object];
-                (o.partition().unwrap_or_else(|| t.leaf_grid()), o.levels())
-            })
-        });
-        let meshes = meshes?;
-        let mut point = judge.measure(&label, &meshes, textures, save)?;
-        point.geometry_mse = if has_terrain {
-            judge.image_mse(&meshes, &reference_textures)?
-        } else {
-            point.mse
+        let set = &baked[set];
+        let meshes = sweep.meshes(plan_key(scene, plan))?;
+        let rendered = sweep.render(meshes, &set.sizes, &set.textures)?;
+        let geometry_only = match has_terrain {
+            true => Some(sweep.render(meshes, &reference_sizes, &reference_textures)?),
+            false => None,
+        };
+        let (built, rendered) = (sweep.built(meshes), sweep.rendered(rendered));
+        save(&label, &rendered.image)?;
+        save(&format!("{label}.diff"), &rendered.difference)?;
+        let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
+        point.geometry_mse = match geometry_only {
+            Some(image) => sweep.rendered(image).error.mse,
+            None => point.mse,
         };
         point.series = *series;
         point.pixel_error = *pe;
-        point.texture_bytes = texture_bytes(bakes);
+        point.texture_bytes = texture_bytes(&set.bakes);
         point.prepass_ms = plan.prepass.millis;
-        point.bake_ms = mesh_ms + textures_ms;
+        point.bake_ms = built.ms + set.ms;
         points.push(point);
         progress.inc(1);
     }
+    let mut reuse = sweep.reuse;
+    reuse.textures_made = texture_cache.made_count;
+    reuse.texture_hits = texture_cache.hits;
     Ok(Comparison {
         scene: scene.path.display().to_string(),
         reference: Reference {
@@ -193,7 +206,32 @@ pub fn compare(
         },
         equal_error: equal_error(&points),
         points,
+        reuse,
     })
+}
+
+/// A uniform point (the caller sets series, level, sizes and times other than rendering) from
+/// its scores. A reused result keeps the times of when it was made: each point says what it
+/// costs to make.
+fn point_of(label: String, scores: GeometryScores, error: ImageError, render_ms: f64) -> Point {
+    Point {
+        series: SeriesKind::Uniform,
+        level: None,
+        pixel_error: None,
+        label,
+        geometry_bytes: scores.geometry_bytes,
+        texture_bytes: 0,
+        triangles: scores.triangles,
+        prepass_ms: 0.0,
+        bake_ms: 0.0,
+        render_ms,
+        mse: error.mse,
+        geometry_mse: error.mse,
+        psnr: error.psnr,
+        flip: error.flip,
+        hausdorff: scores.hausdorff,
+        terrain: scores.terrain,
+    }
 }
 
 /// A plan of the sweep: its series, its target (`None` for the reflection-policy series).
@@ -301,121 +339,31 @@ struct BakedSet {
     ms: f64,
 }
 
-/// Measures configurations against the reference.
-struct Judge<'a> {
-    scene: &'a Scene,
-    camera: &'a crate::scene::Camera,
-    reference_image: &'a RgbImage,
-    /// Per object, the reference terrain prepared for Hausdorff distances (once per sweep).
-    reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
-}
-
-impl Judge<'_> {
-    /// Renders and measures one configuration; the caller fills in series, sizes and times
-    /// other than rendering.
-    fn measure(
-        &self,
-        label: &str,
-        meshes: &[Option<TerrainMesh>],
-        textures: &[MipTexture],
-        save: &mut ImageSink,
-    ) -> Result<Point> {
-        let geometry = SceneGeometry::build(self.scene, &as_refs(meshes))?;
-        let (image, render_ms) = timed(|| {
-            Renderer::new(self.scene, &geometry, textures).render(self.camera, self.scene.render)
-        });
-        self.score(label, meshes, &image, render_ms, save)
-    }
-
-    /// The MSE of `meshes` rendered with `textures`, nothing saved.
-    fn image_mse(&self, meshes: &[Option<TerrainMesh>], textures: &[MipTexture]) -> Result<f64> {
-        let geometry = SceneGeometry::build(self.scene, &as_refs(meshes))?;
-        let image =
-            Renderer::new(self.scene, &geometry, textures).render(self.camera, self.scene.render);
-        Ok(super::mse(self.reference_image, &image))
-    }
-
-    /// Measures a configuration already rendered as `image`.
-    fn score(
-        &self,
-        label: &str,
-        meshes: &[Option<TerrainMesh>],
-        image: &RgbImage,
-        render_ms: f64,
-        save: &mut ImageSink,
-    ) -> Result<Point> {
-        let (error, difference) = image_error(self.reference_image, image)?;
-        save(label, image)?;
-        save(&format!("{label}.diff"), &difference)?;
-        let mut point = Point {
-            series: SeriesKind::Uniform,
-            level: None,
-            pixel_error: None,
-            label: label.to_string(),
-            geometry_bytes: 0,
-            texture_bytes: 0,
-            triangles: 0,
-            prepass_ms: 0.0,
-            bake_ms: 0.0,
-            render_ms,
-            mse: error.mse,
-            geometry_mse: error.mse,
-            psnr: error.psnr,
-            flip: error.flip,
-            hausdorff: 0.0,
-            terrain: TerrainError::default(),
-        };
-        for (index, mesh) in meshes.iter().enumerate() {
-            let (Some(mesh), Some(Some(reference)), Geometry::Terrain(terrain)) = (
-                mesh,
-                self.reference_surfaces.get(index),
-                &self.scene.objects[index].geometry,
-            ) else {
-                continue;
-            };
-            let (vertices, triangles) = (mesh.mesh.positions.len(), mesh.mesh.triangles.len());
-            point.geometry_bytes += geometry_bytes(vertices, triangles);
-            point.triangles += triangles;
-            point.hausdorff = point.hausdorff.max(reference.distance(&mesh.mesh));
-            let e = terrain_error(terrain, &mesh.mesh, &self.scene.cameras, self.scene.render);
-            point.terrain.max_vertical = point.terrain.max_vertical.max(e.max_vertical);
-            point.terrain.rms_vertical = point.terrain.rms_vertical.max(e.rms_vertical);
-            point.terrain.max_screen_px = point.terrain.max_screen_px.max(e.max_screen_px);
-        }
-        Ok(point)
-    }
-}
-
-/// The baked mesh of every terrain object cut and refined as `plan(object, terrain)` says.
-fn terrain_meshes(
-    scene: &Scene,
-    plan: impl Fn(usize, &Terrain) -> (Partition, Vec<u32>),
-) -> Result<Vec<Option<TerrainMesh>>> {
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(index, object)| match &object.geometry {
+/// Uniform subdivision at `level` of every terrain: every leaf a region.
+fn uniform_key(scene: &Scene, level: u32) -> MeshKey {
+    (scene.objects.iter())
+        .map(|object| match &object.geometry {
             Geometry::Terrain(t) => {
-                let (partition, levels) = plan(index, t);
-                build_terrain_mesh(t, &partition, &levels, scene.plan.subdivision.scheme)
-                    .with_context(|| format!("terrain {:?}", object.name))
-                    .map(Some)
+                let grid = t.leaf_grid();
+                let levels = vec![level; grid.regions.len()];
+                Some((grid, levels))
             }
-            Geometry::Mesh(_) => Ok(None),
+            Geometry::Mesh(_) => None,
         })
         .collect()
 }
 
-/// Uniform subdivision at `level`: every leaf a region.
-fn uniform(terrain: &Terrain, level: u32) -> (Partition, Vec<u32>) {
-    let grid = terrain.leaf_grid();
-    let levels = vec![level; grid.regions.len()];
-    (grid, levels)
-}
-
-fn as_refs(meshes: &[Option<TerrainMesh>]) -> Vec<Option<&TerrainMesh>> {
-    meshes.iter().map(Option::as_ref).collect()
+/// The terrains as `plan` cuts and refines them.
+fn plan_key(scene: &Scene, plan: &crate::lod::Plan) -> MeshKey {
+    (scene.objects.iter().zip(&plan.objects))
+        .map(|(object, planned)| match &object.geometry {
+            Geometry::Terrain(t) => Some((
+                planned.partition().unwrap_or_else(|| t.leaf_grid()),
+                planned.levels(),
+            )),
+            Geometry::Mesh(_) => None,
+        })
+        .collect()
 }
 
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {

@@ -165,9 +165,28 @@ pub struct Comparison {
     pub points: Vec<Point>,
     /// Each planned point against uniform subdivision at equal image error.
     pub equal_error: Vec<EqualError>,
+    /// What the sweep made and what it reused.
+    pub reuse: Reuse,
 }
 
-/// Where the sweep puts its images: called with a file stem and the image.
+/// What a sweep made and what it took from its own earlier work: points whose plans agree
+/// share meshes, images and textures. A reused result keeps the times of when it was made.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Reuse {
+    /// Distinct terrain mesh sets built (the reference's not counted).
+    pub meshes_built: usize,
+    /// Points whose meshes had been built already.
+    pub mesh_hits: usize,
+    /// Distinct (meshes, textures) images rendered (the reference's not counted).
+    pub renders: usize,
+    /// Images that had been rendered already (a plan's geometry-only image is often uniform's).
+    pub render_hits: usize,
+    /// Distinct (texture, size) bakes made.
+    pub textures_made: usize,
+    /// Textures copied from an earlier bake at the same size.
+    pub texture_hits: usize,
+}
+
 /// Every planned point against the uniform points below the reference (see [`EqualError`]).
 pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
     let reference = points

@@ -1,0 +1,199 @@
+//! The sweep's work, each piece done once: every distinct set of terrain meshes (by partition
+//! and levels) is built, traced and measured once, and every distinct (meshes, textures) pair is
+//! rendered and scored once. Plans often agree (the reflection policies change no terrain, loose
+//! targets reach the same levels), and a plan's geometry-only image is uniform's image when their
+//! meshes are the same.
+
+use super::report::Reuse;
+use crate::eval::{image_error, terrain_error, HausdorffTarget, ImageError, MipTexture};
+use crate::eval::{Renderer, TerrainError};
+use crate::mesh::geometry_bytes;
+use crate::scene::{Camera, Geometry, Scene};
+use crate::terrain::{build_terrain_mesh, Partition, TerrainMesh};
+use crate::trace::SceneGeometry;
+use anyhow::{Context, Result};
+use image::RgbImage;
+use std::time::Instant;
+
+/// Per object, the partition and levels its terrain mesh is made from (`None` for a mesh
+/// object): a point's terrain, and so the identity of its meshes.
+pub(super) type MeshKey = Vec<Option<(Partition, Vec<u32>)>>;
+
+/// What a point's terrain meshes measure, whatever textures it renders with.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct GeometryScores {
+    pub geometry_bytes: u64,
+    pub triangles: usize,
+    /// Largest over terrains.
+    pub hausdorff: f64,
+    /// Largest of each field over terrains.
+    pub terrain: TerrainError,
+}
+
+/// One distinct set of terrain meshes: built, traced and measured.
+pub(super) struct BuiltMeshes {
+    key: MeshKey,
+    geometry: SceneGeometry,
+    /// Time to build the meshes, when they were built.
+    pub ms: f64,
+    pub scores: GeometryScores,
+}
+
+/// One distinct (meshes, textures) pair, rendered and scored against the reference.
+pub(super) struct Rendered {
+    meshes: usize,
+    texture_sizes: Vec<[u32; 2]>,
+    pub image: RgbImage,
+    /// FLIP's error map.
+    pub difference: RgbImage,
+    pub error: ImageError,
+    /// Time to render it, when it was rendered.
+    pub ms: f64,
+}
+
+/// Measures configurations against the reference, building and rendering each only once.
+pub(super) struct Sweep<'a> {
+    scene: &'a Scene,
+    camera: &'a Camera,
+    reference_image: &'a RgbImage,
+    /// Per object, the reference terrain prepared for Hausdorff distances.
+    reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
+    built: Vec<BuiltMeshes>,
+    rendered: Vec<Rendered>,
+    /// What was made and what was reused.
+    pub reuse: Reuse,
+}
+
+impl<'a> Sweep<'a> {
+    /// A sweep against `reference_image`, rendered from `camera` with the terrain meshes
+    /// `reference_meshes`.
+    pub fn new(
+        scene: &'a Scene,
+        camera: &'a Camera,
+        reference_image: &'a RgbImage,
+        reference_meshes: &'a [Option<TerrainMesh>],
+        hausdorff_samples: usize,
+    ) -> Self {
+        Self {
+            scene,
+            camera,
+            reference_image,
+            reference_surfaces: (reference_meshes.iter())
+                .map(|m| (m.as_ref()).map(|m| HausdorffTarget::new(&m.mesh, hausdorff_samples)))
+                .collect(),
+            built: Vec::new(),
+            rendered: Vec::new(),
+            reuse: Reuse::default(),
+        }
+    }
+
+    /// The index of the meshes made from `key`, built and measured when new.
+    pub fn meshes(&mut self, key: MeshKey) -> Result<usize> {
+        if let Some(i) = self.built.iter().position(|b| b.key == key) {
+            self.reuse.mesh_hits += 1;
+            return Ok(i);
+        }
+        let start = Instant::now();
+        let meshes = terrain_meshes(self.scene, &key)?;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let geometry = SceneGeometry::build(self.scene, &as_refs(&meshes))?;
+        let scores = self.geometry_scores(&meshes);
+        self.built.push(BuiltMeshes {
+            key,
+            geometry,
+            ms,
+            scores,
+        });
+        self.reuse.meshes_built += 1;
+        Ok(self.built.len() - 1)
+    }
+
+    /// The meshes at `index` of [`Sweep::meshes`].
+    pub fn built(&self, index: usize) -> &BuiltMeshes {
+        &self.built[index]
+    }
+
+    /// The index of the meshes at `meshes` rendered with `textures` (baked at
+    /// `texture_sizes`) and scored, rendered when new.
+    pub fn render(
+        &mut self,
+        meshes: usize,
+        texture_sizes: &[[u32; 2]],
+        textures: &[MipTexture],
+    ) -> Result<usize> {
+        let known = (self.rendered.iter())
+            .position(|r| r.meshes == meshes && r.texture_sizes == texture_sizes);
+        let index = match known {
+            Some(i) => {
+                self.reuse.render_hits += 1;
+                i
+            }
+            None => {
+                let start = Instant::now();
+                let geometry = &self.built[meshes].geometry;
+                let image = Renderer::new(self.scene, geometry, textures)
+                    .render(self.camera, self.scene.render);
+                let ms = start.elapsed().as_secs_f64() * 1e3;
+                let (error, difference) = image_error(self.reference_image, &image)?;
+                self.rendered.push(Rendered {
+                    meshes,
+                    texture_sizes: texture_sizes.to_vec(),
+                    image,
+                    difference,
+                    error,
+                    ms,
+                });
+                self.reuse.renders += 1;
+                self.rendered.len() - 1
+            }
+        };
+        Ok(index)
+    }
+
+    /// The image at `index` of [`Sweep::render`].
+    pub fn rendered(&self, index: usize) -> &Rendered {
+        &self.rendered[index]
+    }
+
+    /// Size and distance to the reference of `meshes`, per terrain.
+    pub fn geometry_scores(&self, meshes: &[Option<TerrainMesh>]) -> GeometryScores {
+        let mut scores = GeometryScores::default();
+        for (index, mesh) in meshes.iter().enumerate() {
+            let (Some(mesh), Some(Some(reference)), Geometry::Terrain(terrain)) = (
+                mesh,
+                self.reference_surfaces.get(index),
+                &self.scene.objects[index].geometry,
+            ) else {
+                continue;
+            };
+            let (vertices, triangles) = (mesh.mesh.positions.len(), mesh.mesh.triangles.len());
+            scores.geometry_bytes += geometry_bytes(vertices, triangles);
+            scores.triangles += triangles;
+            scores.hausdorff = scores.hausdorff.max(reference.distance(&mesh.mesh));
+            let e = terrain_error(terrain, &mesh.mesh, &self.scene.cameras, self.scene.render);
+            scores.terrain.max_vertical = scores.terrain.max_vertical.max(e.max_vertical);
+            scores.terrain.rms_vertical = scores.terrain.rms_vertical.max(e.rms_vertical);
+            scores.terrain.max_screen_px = scores.terrain.max_screen_px.max(e.max_screen_px);
+        }
+        scores
+    }
+}
+
+/// The terrain mesh of every terrain object, cut and refined as `key` says.
+pub(super) fn terrain_meshes(scene: &Scene, key: &MeshKey) -> Result<Vec<Option<TerrainMesh>>> {
+    (scene.objects.iter().zip(key))
+        .map(|(object, made_of)| match (&object.geometry, made_of) {
+            (Geometry::Terrain(t), Some((partition, levels))) => {
+                build_terrain_mesh(t, partition, levels, scene.plan.subdivision.scheme)
+                    .with_context(|| format!("terrain {:?}", object.name))
+                    .map(Some)
+            }
+            _ => Ok(None),
+        })
+        .collect()
+}
+
+/// The meshes as the tracer takes them.
+pub(super) fn as_refs(meshes: &[Option<TerrainMesh>]) -> Vec<Option<&TerrainMesh>> {
+    meshes.iter().map(Option::as_ref).collect()
+}
