@@ -248,8 +248,12 @@ impl<'a> HausdorffTarget<'a> {
         if other.triangles == self.mesh.triangles && other.positions == self.mesh.positions {
             return 0.0;
         }
-        let to_target = farthest(&surface_samples(other, self.budget), &self.query);
-        let from_target = farthest(&self.samples, &PointQuery::new(other));
+        // `other`'s BVH build is serial: the parallel search the other way runs beside it.
+        let (to_target, query) = rayon::join(
+            || farthest(&surface_samples(other, self.budget), &self.query),
+            || PointQuery::new(other),
+        );
+        let from_target = farthest(&self.samples, &query);
         to_target.max(from_target) as f64
     }
 }

@@ -19,7 +19,7 @@ use crate::texture::BakedTexture;
 use crate::trace::SceneGeometry;
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
-use reuse::{as_refs, terrain_meshes, GeometryScores, MeshKey, Sweep};
+use reuse::{as_refs, reference_surfaces, terrain_meshes, GeometryScores, MeshKey, Sweep};
 use std::path::Path;
 use std::time::Instant;
 
@@ -71,34 +71,32 @@ pub fn compare(
     let mut texture_cache = TextureCache::default();
     progress.set_message("baking reference textures");
     let reference_dir = work.join("reference");
-    let (reference_set, reference_ms) = timed(|| {
-        bake_texture_set(
-            scene,
-            &reference_sizes,
-            &reference_dir,
-            &mut texture_cache,
-            &|| {},
-        )
-    });
+    // The reference meshes are built serially, beside the parallel texture bake.
+    let bake_reference = || {
+        let cache = &mut texture_cache;
+        timed(|| bake_texture_set(scene, &reference_sizes, &reference_dir, cache, &|| {}))
+    };
+    let build_reference = || timed(|| terrain_meshes(scene, &uniform_key(scene, top)));
+    let ((reference_set, reference_ms), (reference_meshes, reference_mesh_ms)) =
+        rayon::join(bake_reference, build_reference);
     let (reference_bakes, reference_textures) = reference_set?;
     let texture_bytes = |bakes: &[BakedTexture]| bakes.iter().map(|b| b.bytes).sum();
+    let reference_meshes = reference_meshes?;
 
     progress.set_message(format!("rendering the reference (uniform level {top})"));
-    let (reference_meshes, reference_mesh_ms) =
-        timed(|| terrain_meshes(scene, &uniform_key(scene, top)));
-    let reference_meshes = reference_meshes?;
     let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;
-    let (reference_image, reference_render_ms) = timed(|| {
-        Renderer::new(scene, &reference_geometry, &reference_textures).render(camera, scene.render)
-    });
+    // The reference's closest-point BVH is built serially, beside the parallel render.
+    let render_reference = || {
+        timed(|| {
+            Renderer::new(scene, &reference_geometry, &reference_textures)
+                .render(camera, scene.render)
+        })
+    };
+    let prepare_surfaces = || reference_surfaces(&reference_meshes, settings.hausdorff_samples);
+    let ((reference_image, reference_render_ms), surfaces) =
+        rayon::join(render_reference, prepare_surfaces);
     save("reference", &reference_image)?;
-    let mut sweep = Sweep::new(
-        scene,
-        camera,
-        &reference_image,
-        &reference_meshes,
-        settings.hausdorff_samples,
-    );
+    let mut sweep = Sweep::new(scene, camera, &reference_image, surfaces);
 
     let mut points = Vec::new();
     for level in 0..=top {

@@ -65,22 +65,19 @@ pub(super) struct Sweep<'a> {
 }
 
 impl<'a> Sweep<'a> {
-    /// A sweep against `reference_image`, rendered from `camera` with the terrain meshes
-    /// `reference_meshes`.
+    /// A sweep against `reference_image`, rendered from `camera`, whose terrain meshes are
+    /// `reference_surfaces` ([`reference_surfaces`]).
     pub fn new(
         scene: &'a Scene,
         camera: &'a Camera,
         reference_image: &'a RgbImage,
-        reference_meshes: &'a [Option<TerrainMesh>],
-        hausdorff_samples: usize,
+        reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
     ) -> Self {
         Self {
             scene,
             camera,
             reference_image,
-            reference_surfaces: (reference_meshes.iter())
-                .map(|m| (m.as_ref()).map(|m| HausdorffTarget::new(&m.mesh, hausdorff_samples)))
-                .collect(),
+            reference_surfaces,
             built: Vec::new(),
             rendered: Vec::new(),
             reuse: Reuse::default(),
@@ -96,8 +93,12 @@ impl<'a> Sweep<'a> {
         let start = Instant::now();
         let meshes = terrain_meshes(self.scene, &key)?;
         let ms = start.elapsed().as_secs_f64() * 1e3;
-        let geometry = SceneGeometry::build(self.scene, &as_refs(&meshes))?;
-        let scores = self.geometry_scores(&meshes);
+        // The tracer's BVH build is serial: the parallel measurements run beside it.
+        let (geometry, scores) = rayon::join(
+            || SceneGeometry::build(self.scene, &as_refs(&meshes)),
+            || self.geometry_scores(&meshes),
+        );
+        let geometry = geometry?;
         self.built.push(BuiltMeshes {
             key,
             geometry,
@@ -177,6 +178,17 @@ impl<'a> Sweep<'a> {
         }
         scores
     }
+}
+
+/// Per object, its reference terrain mesh prepared for Hausdorff distances, `samples` surface
+/// samples each.
+pub(super) fn reference_surfaces(
+    meshes: &[Option<TerrainMesh>],
+    samples: usize,
+) -> Vec<Option<HausdorffTarget<'_>>> {
+    (meshes.iter())
+        .map(|m| (m.as_ref()).map(|m| HausdorffTarget::new(&m.mesh, samples)))
+        .collect()
 }
 
 /// The terrain mesh of every terrain object, cut and refined as `key` says.
