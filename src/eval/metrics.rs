@@ -6,7 +6,7 @@ use image::RgbImage;
 use serde::Serialize;
 
 /// How far an image is from a reference.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct ImageError {
     /// Mean squared error over R, G and B, on the 0..255 scale.
     pub mse: f64,

@@ -21,6 +21,7 @@ use crate::bake::texture_requests;
 use crate::scene::Scene;
 use crate::texture::{bake_textures, BakedTexture};
 use anyhow::{Context, Result};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -51,13 +52,16 @@ pub fn bake_texture_set(
         .filter(|&i| !cache.made.contains_key(&(i, sizes[i])))
         .collect();
     let to_make: Vec<_> = missing.iter().map(|&i| requests[i]).collect();
-    for (&i, bake) in missing
-        .iter()
-        .zip(bake_textures(&to_make, dir, on_texel_row)?)
-    {
-        let path = dir.join(&bake.path);
-        let texture = MipTexture::load(&path, scene.textures[i].usage)
-            .with_context(|| format!("texture {:?}", scene.textures[i].name))?;
+    let made = bake_textures(&to_make, dir, on_texel_row)?;
+    let loaded: Vec<_> = (missing.par_iter().zip(made))
+        .map(|(&i, bake)| {
+            let path = dir.join(&bake.path);
+            let texture = MipTexture::load(&path, scene.textures[i].usage)
+                .with_context(|| format!("texture {:?}", scene.textures[i].name))?;
+            Ok((i, bake, path, texture))
+        })
+        .collect::<Result<_>>()?;
+    for (i, bake, path, texture) in loaded {
         cache.made.insert((i, sizes[i]), (bake, path, texture));
         cache.made_count += 1;
     }

@@ -267,7 +267,7 @@ impl<'a> HausdorffTarget<'a> {
 fn farthest(points: &[Vec3], query: &PointQuery) -> f32 {
     // Non-negative floats order like their bits, so the running maximum is one atomic integer.
     let largest = AtomicU32::new(0.0f32.to_bits());
-    points.par_chunks(4096).for_each(|chunk| {
+    let search = |chunk: &[Vec3]| {
         let mut near = Neighbourhood::default();
         for &p in chunk {
             let floor = f32::from_bits(largest.load(Ordering::Relaxed));
@@ -275,7 +275,14 @@ fn farthest(points: &[Vec3], query: &PointQuery) -> f32 {
                 largest.fetch_max(d.to_bits(), Ordering::Relaxed);
             }
         }
-    });
+    };
+    // A few points spread over the set first: their largest distance is a floor that every
+    // chunk can break on from its first point (each would otherwise start from 0).
+    let spread: Vec<Vec3> = (points.iter().step_by((points.len() / 1024).max(1)))
+        .copied()
+        .collect();
+    spread.par_chunks(64).for_each(search);
+    points.par_chunks(4096).for_each(search);
     f32::from_bits(largest.into_inner())
 }
 

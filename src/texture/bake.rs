@@ -5,6 +5,7 @@
 use super::{encode_png, resize_image, synthesize, Generator, TextureUsage};
 use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -80,16 +81,20 @@ pub fn bake_textures(
     std::fs::create_dir_all(&folder)
         .with_context(|| format!("cannot create {}", folder.display()))?;
     let mut stems = BTreeSet::new();
+    for request in requests {
+        let stem = file_stem(request.name);
+        if !stems.insert(stem.clone()) {
+            bail!(
+                "textures {:?} and another map to the same file name {stem}.png",
+                request.name
+            );
+        }
+    }
+    // Textures in parallel too: each one's encoding is serial.
     requests
-        .iter()
+        .par_iter()
         .map(|request| {
             let stem = file_stem(request.name);
-            if !stems.insert(stem.clone()) {
-                bail!(
-                    "textures {:?} and another map to the same file name {stem}.png",
-                    request.name
-                );
-            }
             let start = Instant::now();
             let (width, height, texels) = texels(request, on_texel_row)
                 .with_context(|| format!("texture {:?}", request.name))?;

@@ -116,8 +116,8 @@ pub fn compare(
             )
         } else {
             let meshes = sweep.meshes(uniform_key(scene, level))?;
-            let rendered = sweep.render(meshes, &reference_sizes, &reference_textures)?;
-            let (built, rendered) = (sweep.built(meshes), sweep.rendered(rendered));
+            let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
+            let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
             save(&label, &rendered.image)?;
             let difference = rendered.difference.clone();
             (
@@ -163,19 +163,21 @@ pub fn compare(
         };
         let set = &baked[set];
         let meshes = sweep.meshes(plan_key(scene, plan))?;
-        let rendered = sweep.render(meshes, &set.sizes, &set.textures)?;
-        let geometry_only = match has_terrain {
-            true => Some(sweep.render(meshes, &reference_sizes, &reference_textures)?),
-            false => None,
+        // With a terrain, the same meshes with the reference textures too: geometry alone.
+        let planned: (&[[u32; 2]], &[MipTexture]) = (&set.sizes, &set.textures);
+        let geometry_only: (&[[u32; 2]], &[MipTexture]) = (&reference_sizes, &reference_textures);
+        let sets = if has_terrain {
+            vec![planned, geometry_only]
+        } else {
+            vec![planned]
         };
-        let (built, rendered) = (sweep.built(meshes), sweep.rendered(rendered));
+        let images = sweep.render(meshes, &sets)?;
+        let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
         save(&label, &rendered.image)?;
         save(&format!("{label}.diff"), &rendered.difference)?;
         let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
-        point.geometry_mse = match geometry_only {
-            Some(image) => sweep.rendered(image).error.mse,
-            None => point.mse,
-        };
+        // The last image is the geometry-only one (the planned one itself without a terrain).
+        point.geometry_mse = sweep.rendered(images[sets.len() - 1]).error.mse;
         point.series = *series;
         point.pixel_error = *pe;
         point.texture_bytes = texture_bytes(&set.bakes);

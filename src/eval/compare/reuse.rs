@@ -13,6 +13,7 @@ use crate::terrain::{build_terrain_mesh, Partition, TerrainMesh};
 use crate::trace::SceneGeometry;
 use anyhow::{Context, Result};
 use image::RgbImage;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Per object, the partition and levels its terrain mesh is made from (`None` for a mesh
@@ -114,41 +115,51 @@ impl<'a> Sweep<'a> {
         &self.built[index]
     }
 
-    /// The index of the meshes at `meshes` rendered with `textures` (baked at
-    /// `texture_sizes`) and scored, rendered when new.
+    /// For each texture set (its sizes and its textures), the index of the meshes at `meshes`
+    /// rendered with it and scored; each image rendered when new. New images are scored
+    /// together: FLIP is serial, so two of them use both cores.
     pub fn render(
         &mut self,
         meshes: usize,
-        texture_sizes: &[[u32; 2]],
-        textures: &[MipTexture],
-    ) -> Result<usize> {
-        let known = (self.rendered.iter())
-            .position(|r| r.meshes == meshes && r.texture_sizes == texture_sizes);
-        let index = match known {
-            Some(i) => {
+        sets: &[(&[[u32; 2]], &[MipTexture])],
+    ) -> Result<Vec<usize>> {
+        let mut indices = Vec::with_capacity(sets.len());
+        let mut fresh = Vec::new();
+        for &(texture_sizes, textures) in sets {
+            let known = (self.rendered.iter().enumerate())
+                .chain(
+                    fresh
+                        .iter()
+                        .enumerate()
+                        .map(|(i, r)| (self.rendered.len() + i, r)),
+                )
+                .find(|(_, r)| r.meshes == meshes && r.texture_sizes == texture_sizes);
+            if let Some((i, _)) = known {
                 self.reuse.render_hits += 1;
-                i
+                indices.push(i);
+                continue;
             }
-            None => {
-                let start = Instant::now();
-                let geometry = &self.built[meshes].geometry;
-                let image = Renderer::new(self.scene, geometry, textures)
-                    .render(self.camera, self.scene.render);
-                let ms = start.elapsed().as_secs_f64() * 1e3;
-                let (error, difference) = image_error(self.reference_image, &image)?;
-                self.rendered.push(Rendered {
-                    meshes,
-                    texture_sizes: texture_sizes.to_vec(),
-                    image,
-                    difference,
-                    error,
-                    ms,
-                });
-                self.reuse.renders += 1;
-                self.rendered.len() - 1
-            }
-        };
-        Ok(index)
+            let start = Instant::now();
+            let image = Renderer::new(self.scene, &self.built[meshes].geometry, textures)
+                .render(self.camera, self.scene.render);
+            indices.push(self.rendered.len() + fresh.len());
+            fresh.push(Rendered {
+                meshes,
+                texture_sizes: texture_sizes.to_vec(),
+                difference: RgbImage::new(0, 0),
+                error: ImageError::default(),
+                ms: start.elapsed().as_secs_f64() * 1e3,
+                image,
+            });
+            self.reuse.renders += 1;
+        }
+        let reference = self.reference_image;
+        fresh.par_iter_mut().try_for_each(|r| -> Result<()> {
+            (r.error, r.difference) = image_error(reference, &r.image)?;
+            Ok(())
+        })?;
+        self.rendered.extend(fresh);
+        Ok(indices)
     }
 
     /// The image at `index` of [`Sweep::render`].
