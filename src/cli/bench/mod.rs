@@ -1,6 +1,7 @@
 //! `lodplan bench`: timings that belong in a benchmark, never in a test. Medians over repeated
 //! runs, ratios against the peer measured in the same run.
 
+mod bandwidth;
 mod peers;
 mod prepass;
 mod sqrt3;
@@ -26,6 +27,9 @@ pub enum Suite {
 
 #[derive(Debug, Default, Serialize)]
 struct Report {
+    /// One-thread memory copy speed, the ceiling the throughputs are held against.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    copy_bandwidth: Option<bandwidth::Bandwidth>,
     #[serde(skip_serializing_if = "Option::is_none")]
     prepass: Option<prepass::PrepassReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -42,11 +46,15 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     if matches!(suite, Suite::Prepass | Suite::All) {
         report.prepass = Some(prepass::run(runs)?);
     }
+    if suite != Suite::Prepass {
+        report.copy_bandwidth = Some(bandwidth::measure(runs));
+    }
+    let copy = report.copy_bandwidth;
     if matches!(suite, Suite::Sqrt3 | Suite::All) {
-        report.sqrt3 = Some(sqrt3::run(runs)?);
+        report.sqrt3 = Some(sqrt3::run(runs, copy)?);
     }
     if matches!(suite, Suite::Synth | Suite::All) {
-        report.synth = Some(synth::run(runs)?);
+        report.synth = Some(synth::run(runs, copy)?);
     }
     if matches!(suite, Suite::Subdiv | Suite::All) {
         report.subdiv = Some(peers::run(runs)?);

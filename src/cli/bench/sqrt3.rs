@@ -3,6 +3,7 @@
 //! Base meshes: a 200 x 200 grid (80,000 triangles, open, flat domain as for terrain) and the
 //! bunny (closed, smoothed), 1..4 steps each.
 
+use super::bandwidth::{percent, Bandwidth};
 use super::{median, progress};
 use crate::mesh::TriMesh;
 use crate::subdiv::{regular_grid, sqrt3, Smoothing};
@@ -21,9 +22,11 @@ pub(super) struct Sqrt3Row {
     triangles_per_second: f64,
     /// This row's speed over the one-thread row of the same case.
     speedup: f64,
+    /// Output bytes (f64 positions, u32 triangles) per second over the one-thread copy speed.
+    of_copy_bandwidth: Option<f64>,
 }
 
-pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
+pub(super) fn run(runs: usize, copy: Option<Bandwidth>) -> Result<Vec<Sqrt3Row>> {
     let bunny = TriMesh::load_obj(&crate::cli::demo::DemoScene::write()?.bunny_path())?;
     let bunny = (
         bunny
@@ -56,12 +59,13 @@ pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
                     .build()
                     .context("cannot build a thread pool")?;
                 let mut times = Vec::new();
-                let mut output = 0;
+                let (mut output, mut output_bytes) = (0, 0);
                 for run in 0..=runs {
                     let start = Instant::now();
-                    let (_, t) = pool.install(|| sqrt3(positions, triangles, steps, *smoothing))?;
+                    let (p, t) = pool.install(|| sqrt3(positions, triangles, steps, *smoothing))?;
                     let ms = start.elapsed().as_secs_f64() * 1e3;
                     output = t.len();
+                    output_bytes = std::mem::size_of_val(&p[..]) + std::mem::size_of_val(&t[..]);
                     if run > 0 {
                         times.push(ms);
                     }
@@ -80,13 +84,15 @@ pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
                     median_ms,
                     triangles_per_second: output as f64 / (median_ms / 1e3),
                     speedup: one_thread_ms / median_ms,
+                    of_copy_bandwidth: copy
+                        .map(|c| c.fraction(output_bytes as f64 / (median_ms / 1e3))),
                 });
             }
         }
     }
     bar.finish_and_clear();
     println!(
-        "{:<14} {:>5} {:>7} {:>10} {:>10} {:>10} {:>12} {:>8}",
+        "{:<14} {:>5} {:>7} {:>10} {:>10} {:>10} {:>12} {:>8} {:>9}",
         "sqrt(3) mesh",
         "steps",
         "threads",
@@ -94,11 +100,12 @@ pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
         "out tris",
         "median ms",
         "out tris/s",
-        "speedup"
+        "speedup",
+        "of copy"
     );
     for r in &rows {
         println!(
-            "{:<14} {:>5} {:>7} {:>10} {:>10} {:>10.1} {:>12.3e} {:>7.2}x",
+            "{:<14} {:>5} {:>7} {:>10} {:>10} {:>10.1} {:>12.3e} {:>7.2}x {:>8}",
             r.mesh,
             r.steps,
             r.threads,
@@ -106,7 +113,8 @@ pub(super) fn run(runs: usize) -> Result<Vec<Sqrt3Row>> {
             r.output_triangles,
             r.median_ms,
             r.triangles_per_second,
-            r.speedup
+            r.speedup,
+            percent(r.of_copy_bandwidth)
         );
     }
     Ok(rows)

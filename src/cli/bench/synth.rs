@@ -1,6 +1,7 @@
 //! Texture synthesis throughput in megatexels per second, one thread and all threads: the
 //! band-limited bake beside the 16-sample supersampling it replaced, measured in the same run.
 
+use super::bandwidth::{percent, Bandwidth};
 use super::{median, progress};
 use crate::texture::{synthesize_filtered, Filter, Generator, SUPERSAMPLES};
 use anyhow::{Context, Result};
@@ -19,9 +20,12 @@ pub(super) struct SynthRow {
     supersampled_median_ms: f64,
     /// How many times faster the band-limited bake is.
     speedup: f64,
+    /// Band-limited output bytes (linear RGB, 3 f32 per texel) per second over the one-thread
+    /// copy speed.
+    of_copy_bandwidth: Option<f64>,
 }
 
-pub(super) fn run(runs: usize) -> Result<Vec<SynthRow>> {
+pub(super) fn run(runs: usize, copy: Option<Bandwidth>) -> Result<Vec<SynthRow>> {
     let cases = [
         ("fbm", r#"{"octaves": 6}"#),
         ("ridged", r#"{"octaves": 5}"#),
@@ -66,30 +70,34 @@ pub(super) fn run(runs: usize) -> Result<Vec<SynthRow>> {
                 megatexels_per_second: (size * size) as f64 / 1e6 / (median_ms / 1e3),
                 supersampled_median_ms,
                 speedup: supersampled_median_ms / median_ms,
+                of_copy_bandwidth: copy
+                    .map(|c| c.fraction((size * size * 12) as f64 / (median_ms / 1e3))),
             });
         }
     }
     bar.finish_and_clear();
     println!(
-        "{:<12} {:>9} {:>7} {:>10} {:>10} {:>14} {:>8}",
+        "{:<12} {:>9} {:>7} {:>10} {:>10} {:>14} {:>8} {:>9}",
         "synthesis",
         "size",
         "threads",
         "median ms",
         "Mtexel/s",
         format!("{} samples ms", SUPERSAMPLES * SUPERSAMPLES),
-        "ratio"
+        "ratio",
+        "of copy"
     );
     for r in &rows {
         println!(
-            "{:<12} {:>9} {:>7} {:>10.1} {:>10.2} {:>14.1} {:>7.1}x",
+            "{:<12} {:>9} {:>7} {:>10.1} {:>10.2} {:>14.1} {:>7.1}x {:>8}",
             r.generator,
             format!("{0}x{0}", r.size),
             r.threads,
             r.median_ms,
             r.megatexels_per_second,
             r.supersampled_median_ms,
-            r.speedup
+            r.speedup,
+            percent(r.of_copy_bandwidth)
         );
     }
     Ok(rows)
