@@ -2,7 +2,7 @@
 //! [`super::params`]), evaluated in the texture's (u, v) unit square so that one texture at 512 and at 2048 is one function.
 //! Values are linear RGB in [0, 1]; scalar generators return equal channels.
 
-use super::noise::{perlin, worley};
+use super::noise::{perlin, perlin_with_gradient, worley};
 use super::params::Params;
 use anyhow::{bail, Context, Result};
 use glam::{Vec2, Vec3};
@@ -248,7 +248,7 @@ impl Generator {
     /// their frequency and faded out above the texel's Nyquist limit; checker and stripes are
     /// integrated exactly (their square waves have closed-form integrals); marble's sine and
     /// wood's ring profile are integrated over the range their phase sweeps across the texel
-    /// (from the phase's gradient, by differences of the band-limited fBm); Worley's distance is
+    /// (from the phase's gradient: the band-limited fBm's, analytic); Worley's distance is
     /// smooth inside a texel and point-sampled. `normal_from` is the one generator still
     /// supersampled (the mean of unit normals over a texel has no closed form; measured: point
     /// sampling its slopes misses by 10 % RMS at 256), at [`super::SUPERSAMPLES`] per axis.
@@ -397,39 +397,70 @@ fn ring_profile_mean(r: f64, w: f64) -> f64 {
     (integral(r + 0.5 * w) - integral(r - 0.5 * w)) / w
 }
 
-/// A texel's band-limited fBm and its gradient in (u, v), by forward differences one texel
-/// long (the gradient of what the texel sees, not of octaves it filters out).
-fn fbm_and_gradient(uv: Vec2, noise: &NoiseParams, size: Vec2) -> (f32, Vec2) {
-    let band = Band::Texel(size.max_element());
-    let n = fbm(uv, noise, false, band);
-    let du = fbm(uv + Vec2::new(size.x, 0.0), noise, false, band) - n;
-    let dv = fbm(uv + Vec2::new(0.0, size.y), noise, false, band) - n;
-    (n, Vec2::new(du / size.x, dv / size.y))
+/// A texel's band-limited fBm (not ridged) and its gradient in (u, v), in one pass of
+/// [`perlin_with_gradient`]: the slope of what the texel sees, not of octaves it filters out.
+fn fbm_and_gradient(uv: Vec2, p: &NoiseParams, size: Vec2) -> (f32, Vec2) {
+    let (mut sum, mut slope, mut norm) = (0.0, Vec2::ZERO, 0.0);
+    for o in octaves(p, Band::Texel(size.max_element())) {
+        if o.weight > 0.0 {
+            let (n, g) = perlin_with_gradient(uv * o.period as f32, o.period as i32, o.seed);
+            sum += o.amplitude * o.weight * n;
+            slope += o.amplitude * o.weight * o.period as f32 * g;
+        }
+        norm += o.amplitude;
+    }
+    let value = 0.5 + 0.5 * sum / norm;
+    // Where the clamp holds the value, it does not move.
+    let slope = match (0.0..=1.0).contains(&value) {
+        true => 0.5 * slope / norm,
+        false => Vec2::ZERO,
+    };
+    (value.clamp(0.0, 1.0), slope)
 }
 
-/// fBm in [0, 1] (about): octave k has `scale * lacunarity^k` periods across the square,
-/// weighted as `band` says.
+/// One fBm octave.
+struct Octave {
+    /// Its band-limiting weight.
+    weight: f32,
+    amplitude: f32,
+    /// Lattice periods across the unit square.
+    period: u32,
+    seed: u32,
+}
+
+/// The octaves of `p`, weighted as `band` says: octave k has `scale * lacunarity^k` periods
+/// across the square and amplitude `gain^k`.
+fn octaves(p: &NoiseParams, band: Band) -> impl Iterator<Item = Octave> + '_ {
+    (0..p.octaves).scan((1.0f32, p.scale), move |(amplitude, period), octave| {
+        let o = Octave {
+            weight: band.weight(*period),
+            amplitude: *amplitude,
+            period: *period,
+            seed: p.seed.wrapping_add(octave.wrapping_mul(0x632b_e5ab)),
+        };
+        *amplitude *= p.gain;
+        *period = period.saturating_mul(p.lacunarity);
+        Some(o)
+    })
+}
+
+/// fBm in [0, 1] (about), over the [`octaves`] of `p` weighted as `band` says.
 fn fbm(uv: Vec2, p: &NoiseParams, ridged: bool, band: Band) -> f32 {
-    let (mut sum, mut norm, mut amplitude) = (0.0, 0.0, 1.0);
-    let mut period = p.scale;
-    for octave in 0..p.octaves {
-        let weight = band.weight(period);
-        let seed = p.seed.wrapping_add(octave.wrapping_mul(0x632b_e5ab));
+    let (mut sum, mut norm) = (0.0, 0.0);
+    for o in octaves(p, band) {
+        let noise = || perlin(uv * o.period as f32, o.period as i32, o.seed);
         if ridged {
-            // A ridged octave's filtered value is its mean; about 0.47 for gradient noise.
-            let r = if weight > 0.0 {
-                let n = perlin(uv * period as f32, period as i32, seed);
-                (1.0 - n.abs()).powi(2)
+            // A ridged octave's filtered value is its mean (`RIDGED_MEAN`).
+            let r = if o.weight > 0.0 {
+                (1.0 - noise().abs()).powi(2)
             } else {
                 0.0
             };
-            sum += amplitude * (weight * r + (1.0 - weight) * RIDGED_MEAN);
-        } else if weight > 0.0 {
-            sum += amplitude * weight * perlin(uv * period as f32, period as i32, seed);
+            sum += o.amplitude * (o.weight * r + (1.0 - o.weight) * RIDGED_MEAN);
+        } else if o.weight > 0.0 {
+            sum += o.amplitude * o.weight * noise();
         }
-        norm += amplitude;
-        amplitude *= p.gain;
-        period = period.saturating_mul(p.lacunarity);
+        norm += o.amplitude;
     }
     if ridged {
         sum / norm

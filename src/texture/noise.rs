@@ -46,6 +46,39 @@ fn fade(t: f32) -> f32 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 }
 
+/// [`perlin`] and its gradient (per lattice cell) at `p`, in one pass: the chain rule through
+/// the quintic fade, so a filter that needs the slope pays for one noise evaluation, not three.
+pub fn perlin_with_gradient(p: Vec2, period: i32, seed: u32) -> (f32, Vec2) {
+    let cell = p.floor();
+    let f = p - cell;
+    let i = [
+        (cell.x as i32).rem_euclid(period),
+        (cell.x as i32 + 1).rem_euclid(period),
+    ];
+    let j = [
+        (cell.y as i32).rem_euclid(period),
+        (cell.y as i32 + 1).rem_euclid(period),
+    ];
+    let g = |di: usize, dj: usize| GRADIENTS[(hash3(seed, i[di], j[dj]) >> 28) as usize];
+    let (g00, g10, g01, g11) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
+    let (v00, v10) = (g00.dot(f), g10.dot(f - Vec2::X));
+    let (v01, v11) = (g01.dot(f - Vec2::Y), g11.dot(f - Vec2::ONE));
+    let (u, v) = (fade(f.x), fade(f.y));
+    let (du, dv) = (fade_slope(f.x), fade_slope(f.y));
+    let bottom = v00 + u * (v10 - v00);
+    let top = v01 + u * (v11 - v01);
+    let bottom_slope = g00 + u * (g10 - g00) + Vec2::new(du * (v10 - v00), 0.0);
+    let top_slope = g01 + u * (g11 - g01) + Vec2::new(du * (v11 - v01), 0.0);
+    let slope = bottom_slope + v * (top_slope - bottom_slope) + Vec2::new(0.0, dv * (top - bottom));
+    let k = std::f32::consts::SQRT_2;
+    (k * (bottom + v * (top - bottom)), k * slope)
+}
+
+/// The derivative of [`fade`].
+fn fade_slope(t: f32) -> f32 {
+    30.0 * t * t * (t - 1.0) * (t - 1.0)
+}
+
 /// Gradient noise at `p` (in lattice cells) repeating every `period` cells; about [-1, 1].
 pub fn perlin(p: Vec2, period: i32, seed: u32) -> f32 {
     let cell = p.floor();
@@ -87,4 +120,27 @@ pub fn worley(p: Vec2, period: i32, seed: u32) -> f32 {
         }
     }
     nearest
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gradient_is_the_noise_slope() {
+        // Central differences of `perlin` agree with the analytic gradient, and the value is
+        // `perlin`'s, bit for bit.
+        for k in 0..200 {
+            let p = Vec2::new(k as f32 * 0.377 + 0.01, k as f32 * 0.213 + 0.02);
+            let (value, gradient) = perlin_with_gradient(p, 16, 5);
+            assert_eq!(value, perlin(p, 16, 5));
+            let h = 1e-3;
+            let dx = (perlin(p + Vec2::X * h, 16, 5) - perlin(p - Vec2::X * h, 16, 5)) / (2.0 * h);
+            let dy = (perlin(p + Vec2::Y * h, 16, 5) - perlin(p - Vec2::Y * h, 16, 5)) / (2.0 * h);
+            assert!(
+                (gradient - Vec2::new(dx, dy)).length() < 2e-2,
+                "{p}: {gradient} vs {dx}, {dy}"
+            );
+        }
+    }
 }
