@@ -53,15 +53,16 @@ pub fn bake_texture_set(
         .collect();
     let to_make: Vec<_> = missing.iter().map(|&i| requests[i]).collect();
     let made = bake_textures(&to_make, dir, on_texel_row)?;
-    let loaded: Vec<_> = (missing.par_iter().zip(made))
+    let loaded: Vec<Result<_>> = (missing.par_iter().zip(made))
         .map(|(&i, bake)| {
             let path = dir.join(&bake.path);
             let texture = MipTexture::load(&path, scene.textures[i].usage)
                 .with_context(|| format!("texture {:?}", scene.textures[i].name))?;
             Ok((i, bake, path, texture))
         })
-        .collect::<Result<_>>()?;
-    for (i, bake, path, texture) in loaded {
+        .collect();
+    for loaded in loaded {
+        let (i, bake, path, texture) = loaded?;
         cache.made.insert((i, sizes[i]), (bake, path, texture));
         cache.made_count += 1;
     }

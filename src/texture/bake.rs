@@ -90,8 +90,9 @@ pub fn bake_textures(
             );
         }
     }
-    // Textures in parallel too: each one's encoding is serial.
-    requests
+    // Textures in parallel too (each one's encoding is serial); every result is kept, so the
+    // error reported is the first failing request's, whatever the threads' order.
+    let results: Vec<Result<BakedTexture>> = requests
         .par_iter()
         .map(|request| {
             let stem = file_stem(request.name);
@@ -113,7 +114,8 @@ pub fn bake_textures(
                 millis: start.elapsed().as_secs_f64() * 1e3,
             })
         })
-        .collect()
+        .collect();
+    results.into_iter().collect()
 }
 
 /// The texels of one request and the size they came out at (a resized image keeps its aspect).
