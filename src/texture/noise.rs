@@ -46,21 +46,35 @@ fn fade(t: f32) -> f32 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 }
 
+/// The lattice cell around `p` (repeating every `period` cells): `p`'s offset inside it and
+/// the gradients at its corners `[00, 10, 01, 11]`.
+fn cell_gradients(p: Vec2, period: i32, seed: u32) -> (Vec2, [Vec2; 4]) {
+    let cell = p.floor();
+    let wrap = |c: f32, d: i32| (c as i32 + d).rem_euclid(period);
+    let g = |di: i32, dj: i32| {
+        GRADIENTS[(hash3(seed, wrap(cell.x, di), wrap(cell.y, dj)) >> 28) as usize]
+    };
+    (p - cell, [g(0, 0), g(1, 0), g(0, 1), g(1, 1)])
+}
+
+/// sqrt(2) brings the extremes of 2D gradient noise to about +-1.
+const PERLIN_SCALE: f32 = std::f32::consts::SQRT_2;
+
+/// Gradient noise at `p` (in lattice cells) repeating every `period` cells; about [-1, 1].
+pub fn perlin(p: Vec2, period: i32, seed: u32) -> f32 {
+    let (f, [g00, g10, g01, g11]) = cell_gradients(p, period, seed);
+    let (v00, v10) = (g00.dot(f), g10.dot(f - Vec2::X));
+    let (v01, v11) = (g01.dot(f - Vec2::Y), g11.dot(f - Vec2::ONE));
+    let (u, v) = (fade(f.x), fade(f.y));
+    let bottom = v00 + u * (v10 - v00);
+    let top = v01 + u * (v11 - v01);
+    PERLIN_SCALE * (bottom + v * (top - bottom))
+}
+
 /// [`perlin`] and its gradient (per lattice cell) at `p`, in one pass: the chain rule through
 /// the quintic fade, so a filter that needs the slope pays for one noise evaluation, not three.
 pub fn perlin_with_gradient(p: Vec2, period: i32, seed: u32) -> (f32, Vec2) {
-    let cell = p.floor();
-    let f = p - cell;
-    let i = [
-        (cell.x as i32).rem_euclid(period),
-        (cell.x as i32 + 1).rem_euclid(period),
-    ];
-    let j = [
-        (cell.y as i32).rem_euclid(period),
-        (cell.y as i32 + 1).rem_euclid(period),
-    ];
-    let g = |di: usize, dj: usize| GRADIENTS[(hash3(seed, i[di], j[dj]) >> 28) as usize];
-    let (g00, g10, g01, g11) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
+    let (f, [g00, g10, g01, g11]) = cell_gradients(p, period, seed);
     let (v00, v10) = (g00.dot(f), g10.dot(f - Vec2::X));
     let (v01, v11) = (g01.dot(f - Vec2::Y), g11.dot(f - Vec2::ONE));
     let (u, v) = (fade(f.x), fade(f.y));
@@ -70,36 +84,15 @@ pub fn perlin_with_gradient(p: Vec2, period: i32, seed: u32) -> (f32, Vec2) {
     let bottom_slope = g00 + u * (g10 - g00) + Vec2::new(du * (v10 - v00), 0.0);
     let top_slope = g01 + u * (g11 - g01) + Vec2::new(du * (v11 - v01), 0.0);
     let slope = bottom_slope + v * (top_slope - bottom_slope) + Vec2::new(0.0, dv * (top - bottom));
-    let k = std::f32::consts::SQRT_2;
-    (k * (bottom + v * (top - bottom)), k * slope)
+    (
+        PERLIN_SCALE * (bottom + v * (top - bottom)),
+        PERLIN_SCALE * slope,
+    )
 }
 
 /// The derivative of [`fade`].
 fn fade_slope(t: f32) -> f32 {
     30.0 * t * t * (t - 1.0) * (t - 1.0)
-}
-
-/// Gradient noise at `p` (in lattice cells) repeating every `period` cells; about [-1, 1].
-pub fn perlin(p: Vec2, period: i32, seed: u32) -> f32 {
-    let cell = p.floor();
-    let f = p - cell;
-    let i = [
-        (cell.x as i32).rem_euclid(period),
-        (cell.x as i32 + 1).rem_euclid(period),
-    ];
-    let j = [
-        (cell.y as i32).rem_euclid(period),
-        (cell.y as i32 + 1).rem_euclid(period),
-    ];
-    let grad = |di: usize, dj: usize| {
-        let g = GRADIENTS[(hash3(seed, i[di], j[dj]) >> 28) as usize];
-        g.dot(f - Vec2::new(di as f32, dj as f32))
-    };
-    let (u, v) = (fade(f.x), fade(f.y));
-    let bottom = grad(0, 0) + u * (grad(1, 0) - grad(0, 0));
-    let top = grad(0, 1) + u * (grad(1, 1) - grad(0, 1));
-    // sqrt(2) brings the extremes of 2D gradient noise to about +-1.
-    std::f32::consts::SQRT_2 * (bottom + v * (top - bottom))
 }
 
 /// Distance from `p` (in cells) to the nearest feature point, one per cell, repeating every
