@@ -80,10 +80,10 @@ pub fn bake_textures(
     let folder = dir.join("textures");
     std::fs::create_dir_all(&folder)
         .with_context(|| format!("cannot create {}", folder.display()))?;
-    let mut stems = BTreeSet::new();
-    for request in requests {
-        let stem = file_stem(request.name);
-        if !stems.insert(stem.clone()) {
+    let stems: Vec<String> = requests.iter().map(|r| file_stem(r.name)).collect();
+    let mut taken = BTreeSet::new();
+    for (request, stem) in requests.iter().zip(&stems) {
+        if !taken.insert(stem) {
             bail!(
                 "textures {:?} and another map to the same file name {stem}.png",
                 request.name
@@ -94,8 +94,8 @@ pub fn bake_textures(
     // error reported is the first failing request's, whatever the threads' order.
     let results: Vec<Result<BakedTexture>> = requests
         .par_iter()
-        .map(|request| {
-            let stem = file_stem(request.name);
+        .zip(&stems)
+        .map(|(request, stem)| {
             let start = Instant::now();
             let (width, height, texels) = texels(request, on_texel_row)
                 .with_context(|| format!("texture {:?}", request.name))?;

@@ -306,19 +306,23 @@ impl Generator {
                 let f = ring_profile_mean(r as f64, sweep.length() as f64);
                 colors[0].lerp(colors[1], f as f32)
             }
-            Generator::NormalFrom { .. } => {
-                let s = super::SUPERSAMPLES;
-                let corner = uv - size * 0.5;
-                let mut sum = Vec3::ZERO;
-                for j in 0..s {
-                    for i in 0..s {
-                        let at = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) / s as f32;
-                        sum += self.eval(corner + at * size, size.max_element() / s as f32);
-                    }
-                }
-                sum / (s * s) as f32
+            Generator::NormalFrom { .. } => self.supersampled(uv, size, super::SUPERSAMPLES),
+        }
+    }
+
+    /// The mean of `per_axis^2` point samples ([`Generator::eval`]) on a regular grid inside
+    /// the `size` (u, v) box centred at `uv`: a texel by supersampling.
+    pub fn supersampled(&self, uv: Vec2, size: Vec2, per_axis: u32) -> Vec3 {
+        let s = per_axis.max(1);
+        let corner = uv - size * 0.5;
+        let mut sum = Vec3::ZERO;
+        for j in 0..s {
+            for i in 0..s {
+                let at = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) / s as f32;
+                sum += self.eval(corner + at * size, size.max_element() / s as f32);
             }
         }
+        sum / (s * s) as f32
     }
 }
 
@@ -359,22 +363,19 @@ fn sinc(x: f32) -> f32 {
 /// The mean over `[t - w/2, t + w/2]` of the square wave that is +1 on even unit intervals
 /// and -1 on odd ones, from its integral (a triangle wave); the point value when `w` is 0.
 fn square_wave_mean(t: f64, w: f64) -> f64 {
+    let even = |t: f64| (t.floor() as i64).rem_euclid(2) == 0;
     let integral = |t: f64| {
         let f = t - t.floor();
-        if (t.floor() as i64).rem_euclid(2) == 0 {
+        if even(t) {
             f
         } else {
             1.0 - f
         }
     };
-    if w < 1e-9 {
-        if (t.floor() as i64).rem_euclid(2) == 0 {
-            1.0
-        } else {
-            -1.0
-        }
-    } else {
-        (integral(t + 0.5 * w) - integral(t - 0.5 * w)) / w
+    match (w < 1e-9, even(t)) {
+        (false, _) => (integral(t + 0.5 * w) - integral(t - 0.5 * w)) / w,
+        (true, true) => 1.0,
+        (true, false) => -1.0,
     }
 }
 

@@ -33,24 +33,11 @@ impl Filter {
     /// Texel (x, y) of a `width x height` texture (row 0 at the top, v = 1).
     pub fn texel(self, generator: &Generator, x: u32, y: u32, width: u32, height: u32) -> Vec3 {
         let size = Vec2::new(1.0 / width as f32, 1.0 / height as f32);
+        let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) * size;
+        let uv = Vec2::new(centre.x, 1.0 - centre.y);
         match self {
-            Filter::BandLimited => {
-                let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) * size;
-                generator.texel(Vec2::new(centre.x, 1.0 - centre.y), size)
-            }
-            Filter::Supersampled(n) => {
-                let s = n.max(1);
-                let spacing = size.max_element() / s as f32;
-                let mut sum = Vec3::ZERO;
-                for j in 0..s {
-                    for i in 0..s {
-                        let u = (x as f32 + (i as f32 + 0.5) / s as f32) * size.x;
-                        let v = 1.0 - (y as f32 + (j as f32 + 0.5) / s as f32) * size.y;
-                        sum += generator.eval(Vec2::new(u, v), spacing);
-                    }
-                }
-                sum / (s * s) as f32
-            }
+            Filter::BandLimited => generator.texel(uv, size),
+            Filter::Supersampled(n) => generator.supersampled(uv, size, n),
         }
     }
 }
@@ -74,18 +61,6 @@ pub fn synthesize_filtered(
     filter: Filter,
     on_row: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vec3>> {
-    fill(width, height, on_row, |x, y| {
-        filter.texel(generator, x, y, width, height)
-    })
-}
-
-/// Texels `texel(x, y)` of a `width x height` texture, rows in parallel.
-fn fill(
-    width: u32,
-    height: u32,
-    on_row: &(dyn Fn() + Sync),
-    texel: impl Fn(u32, u32) -> Vec3 + Sync,
-) -> Result<Vec<Vec3>> {
     if width == 0 || height == 0 {
         bail!("cannot synthesize a {width}x{height} texture");
     }
@@ -95,7 +70,7 @@ fn fill(
         .enumerate()
         .for_each(|(y, row)| {
             for (x, t) in row.iter_mut().enumerate() {
-                *t = texel(x as u32, y as u32);
+                *t = filter.texel(generator, x as u32, y as u32, width, height);
             }
             on_row();
         });

@@ -36,6 +36,7 @@ pub(super) fn run(runs: usize, copy: Option<Bandwidth>) -> Result<Vec<SynthRow>>
         ("normal_from", r#"{"source": {"generator": "fbm"}}"#),
     ];
     let size = 512u32;
+    let texel_bytes = (size * size) as usize * std::mem::size_of::<glam::Vec3>();
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads: Vec<usize> = if all > 1 { vec![1, all] } else { vec![1] };
     let bar = progress(2 * cases.len() * threads.len() * (runs + 1))?;
@@ -70,8 +71,7 @@ pub(super) fn run(runs: usize, copy: Option<Bandwidth>) -> Result<Vec<SynthRow>>
                 megatexels_per_second: (size * size) as f64 / 1e6 / (median_ms / 1e3),
                 supersampled_median_ms,
                 speedup: supersampled_median_ms / median_ms,
-                of_copy_bandwidth: copy
-                    .map(|c| c.fraction((size * size * 12) as f64 / (median_ms / 1e3))),
+                of_copy_bandwidth: copy.map(|c| c.fraction(texel_bytes as f64 / (median_ms / 1e3))),
             });
         }
     }

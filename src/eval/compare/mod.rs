@@ -103,32 +103,20 @@ pub fn compare(
         progress.set_message(format!("uniform level {level}"));
         let label = format!("uniform-{level}");
         // The top uniform level is the reference itself: scored, not rendered again.
-        let (scores, error, difference, render_ms, mesh_ms) = if level == top {
+        let (scores, error, render_ms, mesh_ms) = if level == top {
             let (error, difference) = image_error(&reference_image, &reference_image)?;
             save(&label, &reference_image)?;
+            save(&format!("{label}.diff"), &difference)?;
             let scores = sweep.geometry_scores(&reference_meshes);
-            (
-                scores,
-                error,
-                difference,
-                reference_render_ms,
-                reference_mesh_ms,
-            )
+            (scores, error, reference_render_ms, reference_mesh_ms)
         } else {
             let meshes = sweep.meshes(uniform_key(scene, level))?;
             let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
             let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
             save(&label, &rendered.image)?;
-            let difference = rendered.difference.clone();
-            (
-                built.scores,
-                rendered.error,
-                difference,
-                rendered.ms,
-                built.ms,
-            )
+            save(&format!("{label}.diff"), &rendered.difference)?;
+            (built.scores, rendered.error, rendered.ms, built.ms)
         };
-        save(&format!("{label}.diff"), &difference)?;
         let mut point = point_of(label, scores, error, render_ms);
         point.level = Some(level);
         point.texture_bytes = texture_bytes(&reference_bakes);

@@ -123,18 +123,12 @@ impl<'a> Sweep<'a> {
         meshes: usize,
         sets: &[(&[[u32; 2]], &[MipTexture])],
     ) -> Result<Vec<usize>> {
+        let first_new = self.rendered.len();
         let mut indices = Vec::with_capacity(sets.len());
-        let mut fresh = Vec::new();
         for &(texture_sizes, textures) in sets {
-            let known = (self.rendered.iter().enumerate())
-                .chain(
-                    fresh
-                        .iter()
-                        .enumerate()
-                        .map(|(i, r)| (self.rendered.len() + i, r)),
-                )
-                .find(|(_, r)| r.meshes == meshes && r.texture_sizes == texture_sizes);
-            if let Some((i, _)) = known {
+            let known = (self.rendered.iter())
+                .position(|r| r.meshes == meshes && r.texture_sizes == texture_sizes);
+            if let Some(i) = known {
                 self.reuse.render_hits += 1;
                 indices.push(i);
                 continue;
@@ -142,10 +136,11 @@ impl<'a> Sweep<'a> {
             let start = Instant::now();
             let image = Renderer::new(self.scene, &self.built[meshes].geometry, textures)
                 .render(self.camera, self.scene.render);
-            indices.push(self.rendered.len() + fresh.len());
-            fresh.push(Rendered {
+            indices.push(self.rendered.len());
+            self.rendered.push(Rendered {
                 meshes,
                 texture_sizes: texture_sizes.to_vec(),
+                // Scored below, with the other new images.
                 difference: RgbImage::new(0, 0),
                 error: ImageError::default(),
                 ms: start.elapsed().as_secs_f64() * 1e3,
@@ -154,11 +149,12 @@ impl<'a> Sweep<'a> {
             self.reuse.renders += 1;
         }
         let reference = self.reference_image;
-        fresh.par_iter_mut().try_for_each(|r| -> Result<()> {
-            (r.error, r.difference) = image_error(reference, &r.image)?;
-            Ok(())
-        })?;
-        self.rendered.extend(fresh);
+        self.rendered[first_new..]
+            .par_iter_mut()
+            .try_for_each(|r| -> Result<()> {
+                (r.error, r.difference) = image_error(reference, &r.image)?;
+                Ok(())
+            })?;
         Ok(indices)
     }
 
