@@ -11,9 +11,11 @@
 //! `Terrain::position`, so shared vertices are one vertex: no cracks, no T-junctions. Normals
 //! are the height field's ([`Terrain::normal`]), so they too agree across borders.
 
-use super::stitch::{stitch, FlatMesh, Lattice, RegionMesh};
-use super::{Partition, Terrain};
-use crate::mesh::{EdgeTable, TriMesh};
+use super::lattice::{from_steps, LatticeRegion};
+pub use super::stitch::FlatMesh;
+use super::stitch::{stitch, Lattice, ListedRegion, RegionMesh};
+use super::{LeafRect, Partition, Terrain};
+use crate::mesh::TriMesh;
 use crate::subdiv::{subdivide, Base, Scheme, Smoothing};
 use anyhow::{bail, Result};
 use glam::Vec3;
@@ -40,6 +42,17 @@ pub fn estimate_triangles(terrain: &Terrain, levels: &[u32], scheme: Scheme) -> 
         .fold(0u64, u64::saturating_add)
 }
 
+/// How regions are refined in the flat domain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refinement {
+    /// Native sqrt(3)'s result generated directly as a lattice (`terrain::lattice`): what
+    /// [`build_terrain_mesh`] uses for [`Scheme::Sqrt3`].
+    Lattice,
+    /// The scheme's own steps (native sqrt(3), or the peer library), put into the lattice's
+    /// canonical order: every other scheme, and the lattice's reference in tests and the bench.
+    Steps,
+}
+
 /// Builds the terrain cut by `partition`, at one level per region (`levels[r]` for
 /// `partition.regions[r]`) of `scheme`: refine every region, weld and stitch their borders,
 /// displace.
@@ -49,6 +62,30 @@ pub fn build_terrain_mesh(
     levels: &[u32],
     scheme: Scheme,
 ) -> Result<TerrainMesh> {
+    let flat = build_flat(terrain, partition, levels, scheme, Refinement::of(scheme))?;
+    Ok(displace(terrain, flat))
+}
+
+impl Refinement {
+    /// The fastest refinement of `scheme`.
+    pub fn of(scheme: Scheme) -> Self {
+        match scheme {
+            Scheme::Sqrt3 => Self::Lattice,
+            _ => Self::Steps,
+        }
+    }
+}
+
+/// The first half of [`build_terrain_mesh`]: every region refined by `refinement`
+/// ([`Refinement::Lattice`] only for [`Scheme::Sqrt3`]), welded and stitched, in the flat
+/// domain. Both refinements give the same mesh, byte for byte.
+pub fn build_flat(
+    terrain: &Terrain,
+    partition: &Partition,
+    levels: &[u32],
+    scheme: Scheme,
+    refinement: Refinement,
+) -> Result<FlatMesh> {
     if scheme == Scheme::Sqrt3Openmesh {
         // Seen on a flat unit square: after two steps no boundary vertex is left on y = 0.
         bail!(
@@ -62,47 +99,49 @@ pub fn build_terrain_mesh(
         partition.regions.len(),
         "one level per region"
     );
-    let regions = refine_regions(terrain, partition, levels, scheme)?;
+    assert!(
+        refinement == Refinement::Steps || scheme == Scheme::Sqrt3,
+        "the lattice is sqrt(3)'s"
+    );
     let finest = scheme.border_segments(levels.iter().copied().max().unwrap_or(0));
-    let flat = stitch(&regions, &Lattice::new(terrain, partition, finest));
-    Ok(displace(terrain, flat))
+    let lattice = Lattice::new(terrain, partition, finest);
+    let regions = (partition.regions.par_iter().zip(levels))
+        .map(|(rect, &level)| match refinement {
+            Refinement::Lattice => Ok(RegionMesh::Lattice(LatticeRegion::new(
+                &lattice.frame(rect, terrain.cells_per_region),
+                level,
+            ))),
+            Refinement::Steps => refine_by_steps(terrain, partition, rect, level, scheme, &lattice)
+                .map(RegionMesh::Listed),
+        })
+        .collect::<Result<Vec<RegionMesh>>>()?;
+    Ok(stitch(&regions, &lattice))
 }
 
-/// Every region's base grid refined to its level in the flat (u, v) domain, in parallel, with
-/// its boundary edges.
-fn refine_regions(
+/// One region's base grid refined to `level` by the scheme's steps (native sqrt(3)'s in the
+/// lattice's order).
+fn refine_by_steps(
     terrain: &Terrain,
     partition: &Partition,
-    levels: &[u32],
+    rect: &LeafRect,
+    level: u32,
     scheme: Scheme,
-) -> Result<Vec<RegionMesh>> {
-    (partition.regions.par_iter().zip(levels))
-        .map(|(rect, &level)| {
-            let (p, t, corners) = terrain.base_region(partition, rect);
-            let base = Base {
-                positions: &p,
-                triangles: &t,
-                sharp_corners: &corners,
-            };
-            let (uv, triangles) = subdivide(scheme, &base, level, Smoothing::Flat)?;
-            let edges = EdgeTable::new(&triangles)?;
-            let border = (0..edges.ends.len())
-                .filter(|&e| edges.is_boundary(e as u32))
-                .map(|e| edges.ends[e])
-                .collect();
-            Ok(RegionMesh {
-                uv,
-                triangles,
-                border,
-            })
-        })
-        .collect()
+    lattice: &Lattice,
+) -> Result<ListedRegion> {
+    let (p, t, corners) = terrain.base_region(partition, rect);
+    let base = Base {
+        positions: &p,
+        triangles: &t,
+        sharp_corners: &corners,
+    };
+    let (uv, triangles) = subdivide(scheme, &base, level, Smoothing::Flat)?;
+    from_steps(uv, triangles, lattice.units(), scheme == Scheme::Sqrt3)
 }
 
-/// The stitched flat mesh through the height map, with the continuous surface's normals, not
-/// the facets': a coarse region is shaded like a fine one wherever its positions agree with the
-/// surface.
-fn displace(terrain: &Terrain, flat: FlatMesh) -> TerrainMesh {
+/// The second half of [`build_terrain_mesh`]: the stitched flat mesh through the height map,
+/// with the continuous surface's normals, not the facets': a coarse region is shaded like a fine
+/// one wherever its positions agree with the surface.
+pub fn displace(terrain: &Terrain, flat: FlatMesh) -> TerrainMesh {
     let positions: Vec<Vec3> = flat
         .uvs
         .par_iter()

@@ -77,6 +77,7 @@ impl HeightMap {
         })
     }
 
+    #[inline]
     fn at(&self, x: i64, y: i64) -> f32 {
         let x = x.clamp(0, self.width as i64 - 1) as u32;
         let y = y.clamp(0, self.height as i64 - 1) as u32;
@@ -84,6 +85,7 @@ impl HeightMap {
     }
 
     /// Texel coordinates of (u, v), clamped to the grid.
+    #[inline]
     fn texel(&self, uv: Vec2) -> (f32, f32) {
         (
             uv.x.clamp(0.0, 1.0) * (self.width - 1) as f32,
@@ -102,7 +104,9 @@ impl HeightMap {
     /// Bilinear interpolation between the four samples around `uv`.
     pub fn sample_bilinear(&self, uv: Vec2) -> f32 {
         let (x, y) = self.texel(uv);
-        let (x0, y0) = (x.floor() as i64, y.floor() as i64);
+        // Texel coordinates are clamped to be non-negative, so truncation is `floor` (without
+        // the libm call `floor` is on targets without SSE4.1).
+        let (x0, y0) = (x as i64, y as i64);
         let (fx, fy) = (x - x0 as f32, y - y0 as f32);
         let top = self.at(x0, y0) * (1.0 - fx) + self.at(x0 + 1, y0) * fx;
         let bottom = self.at(x0, y0 + 1) * (1.0 - fx) + self.at(x0 + 1, y0 + 1) * fx;
@@ -112,7 +116,7 @@ impl HeightMap {
     /// Catmull-Rom interpolation over the 4 x 4 samples around `uv`.
     pub fn sample_bicubic(&self, uv: Vec2) -> f32 {
         let (x, y) = self.texel(uv);
-        let (x0, y0) = (x.floor() as i64, y.floor() as i64);
+        let (x0, y0) = (x as i64, y as i64);
         let (wx, wy) = (catmull_rom(x - x0 as f32), catmull_rom(y - y0 as f32));
         let mut sum = 0.0;
         for (j, wy) in wy.iter().enumerate() {

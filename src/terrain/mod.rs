@@ -3,10 +3,13 @@
 
 mod build;
 mod heightmap;
+mod lattice;
 mod partition;
 mod stitch;
 
-pub use build::{build_terrain_mesh, estimate_triangles, TerrainMesh};
+pub use build::{
+    build_flat, build_terrain_mesh, displace, estimate_triangles, FlatMesh, Refinement, TerrainMesh,
+};
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 

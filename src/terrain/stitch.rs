@@ -4,23 +4,89 @@
 //! points, several smaller neighbours' corners) becomes a fan through them ([`BorderLines`]
 //! finds them), so no T-junction is left.
 
-use super::{Partition, Terrain};
+use super::lattice::{LatticeRegion, RegionFrame};
+use super::{LeafRect, Partition, Terrain};
 use glam::{DVec3, Vec2};
 use std::collections::{BTreeSet, HashMap};
 
 /// One region after subdivision, in the flat domain.
-pub(super) struct RegionMesh {
-    /// Vertex positions in the flat (u, v) domain (z = 0).
-    pub uv: Vec<DVec3>,
+pub(super) enum RegionMesh {
+    /// Native sqrt(3): known by formula.
+    Lattice(LatticeRegion),
+    /// Made by a scheme's steps.
+    Listed(ListedRegion),
+}
+
+/// A region made by a scheme's steps: its vertices and triangles as lists.
+pub(super) struct ListedRegion {
+    /// Every vertex's lattice key (of its nearest lattice point when it is off the lattice).
+    pub keys: Vec<Key>,
+    /// Every vertex's (u, v, 0) when a scheme moves interior vertices off the lattice (Loop
+    /// and Catmull-Clark smooth within the plane); `None` when every vertex is its key.
+    pub off_lattice: Option<Vec<DVec3>>,
     /// Triangles over them.
     pub triangles: Vec<[u32; 3]>,
     /// Boundary edges `[a, b]`, directed as their triangle runs.
     pub border: Vec<[u32; 2]>,
 }
 
-/// The regions welded and stitched, before displacement.
+impl RegionMesh {
+    fn vertex_count(&self) -> usize {
+        match self {
+            Self::Lattice(l) => l.vertex_count(),
+            Self::Listed(l) => l.keys.len(),
+        }
+    }
+
+    fn triangle_count(&self) -> usize {
+        match self {
+            Self::Lattice(l) => l.triangle_count(),
+            Self::Listed(l) => l.triangles.len(),
+        }
+    }
+
+    fn key(&self, v: u32) -> Key {
+        match self {
+            Self::Lattice(l) => l.key(v),
+            Self::Listed(l) => l.keys[v as usize],
+        }
+    }
+
+    fn border(&self) -> std::borrow::Cow<'_, [[u32; 2]]> {
+        match self {
+            Self::Lattice(l) => l.border().into(),
+            Self::Listed(l) => l.border.as_slice().into(),
+        }
+    }
+
+    fn off_lattice(&self) -> Option<&[DVec3]> {
+        match self {
+            Self::Lattice(_) => None,
+            Self::Listed(l) => l.off_lattice.as_deref(),
+        }
+    }
+
+    /// Calls `f` with every vertex's key, in vertex order.
+    fn for_each_key(&self, f: impl FnMut(Key)) {
+        match self {
+            Self::Lattice(l) => l.for_each_key(f),
+            Self::Listed(l) => l.keys.iter().copied().for_each(f),
+        }
+    }
+
+    /// Calls `f` with every triangle, and whether it may have a side on the border.
+    fn for_each_triangle(&self, mut f: impl FnMut([u32; 3], bool)) {
+        match self {
+            Self::Lattice(l) => l.for_each_triangle(f),
+            Self::Listed(l) => l.triangles.iter().for_each(|&t| f(t, true)),
+        }
+    }
+}
+
+/// A terrain's regions refined, welded and stitched in the flat (u, v) domain, before
+/// displacement.
 #[derive(Debug, Default)]
-pub(super) struct FlatMesh {
+pub struct FlatMesh {
     /// Every vertex's (u, v).
     pub uvs: Vec<Vec2>,
     /// Triangles over them.
@@ -29,33 +95,47 @@ pub(super) struct FlatMesh {
     pub triangle_region: Vec<u32>,
 }
 
-/// A lattice point: integer (u, v) in units of the finest border segment.
-type Key = (i64, i64);
+/// A lattice point: integer (u, v) in units of a third of the finest border segment.
+pub(super) type Key = (i64, i64);
 
-/// The lattice every border vertex of every region lies on: a region of `w` leaves has cells of
-/// `w / C` leaves and border points at `j / segments` of a cell, and `segments` divides
-/// `finest` (both are powers of the same base), so `C * finest` units per leaf hold them all
-/// exactly.
+/// The lattice every vertex of every region lies on: a region of `w` leaves has cells of
+/// `w / C` leaves, border points at `j / segments` of a cell and an odd level's centroids at a
+/// third of its finest cells; `segments` divides `finest` (both are powers of 3), so
+/// `3 * C * finest` units per leaf hold them all exactly. Every vertex's (u, v) is computed from
+/// its key, so a vertex has one (u, v) however it was made.
 pub(super) struct Lattice {
+    /// Units per leaf along u and v.
+    per_leaf: [i64; 2],
+    /// Units across the terrain along u and v.
     units: [i64; 2],
 }
 
 impl Lattice {
     /// The lattice of `terrain` cut by `partition`, `finest` border segments per base edge.
     pub fn new(terrain: &Terrain, partition: &Partition, finest: i64) -> Self {
+        let per_leaf = [0, 1].map(|a| 3 * terrain.cells_per_region[a] as i64 * finest);
         Self {
-            units: [0, 1].map(|a| {
-                (partition.leaves[a] as i64) * (terrain.cells_per_region[a] as i64) * finest
-            }),
+            per_leaf,
+            units: [0, 1].map(|a| partition.leaves[a] as i64 * per_leaf[a]),
         }
     }
 
-    fn key_of(&self, p: DVec3) -> Key {
-        let [ux, uz] = self.units;
-        (
-            (p.x * ux as f64).round() as i64,
-            (p.y * uz as f64).round() as i64,
-        )
+    /// Units across the terrain along u and v: what scales a flat (u, v) to its key.
+    pub fn units(&self) -> [i64; 2] {
+        self.units
+    }
+
+    /// Where `rect`, cut into `cells` base cells, lies on the lattice.
+    pub fn frame(&self, rect: &LeafRect, cells: [u32; 2]) -> RegionFrame {
+        let size = rect.size();
+        RegionFrame {
+            origin: (
+                rect.x0 as i64 * self.per_leaf[0],
+                rect.z0 as i64 * self.per_leaf[1],
+            ),
+            cells,
+            cell_units: [0, 1].map(|a| size[a] as i64 * self.per_leaf[a] / cells[a] as i64),
+        }
     }
 
     fn uv_of_key(&self, (kx, kz): Key) -> Vec2 {
@@ -70,118 +150,163 @@ impl Lattice {
 /// Welds `regions` (border vertices by lattice key, interior vertices their region's alone) and
 /// stitches every border triangle against the other regions' border vertices.
 pub(super) fn stitch(regions: &[RegionMesh], lattice: &Lattice) -> FlatMesh {
-    let mut out = FlatMesh::default();
+    let total = |f: fn(&RegionMesh) -> usize| regions.iter().map(f).sum::<usize>();
+    let mut out = FlatMesh {
+        uvs: Vec::with_capacity(total(RegionMesh::vertex_count)),
+        triangles: Vec::with_capacity(total(RegionMesh::triangle_count)),
+        triangle_region: Vec::with_capacity(total(RegionMesh::triangle_count)),
+    };
     // All regions are welded first, so that a region can find its neighbours' border vertices.
     let mut welded: HashMap<Key, u32> = HashMap::new();
-    let globals: Vec<Vec<u32>> = (regions.iter())
+    let welds: Vec<Weld> = (regions.iter())
         .map(|region| weld(region, lattice, &mut out.uvs, &mut welded))
         .collect();
     let lines = BorderLines::new(welded.keys().copied());
-    for (r, region) in regions.iter().enumerate() {
+    for (r, (region, weld)) in regions.iter().zip(&welds).enumerate() {
         // Per border segment of this region, the keys of its points: its start, then every
         // other region's border vertex on it (a finer neighbour's, a smaller neighbour's
-        // corner), in order.
-        let segment_points: HashMap<[u32; 2], Vec<Key>> = (region.border.iter())
+        // corner), in order. Only segments that hold such points are kept.
+        let split_segments: HashMap<[u32; 2], Vec<Key>> = (region.border().iter())
             .map(|&[a, b]| {
-                let ends = [a, b].map(|v| lattice.key_of(region.uv[v as usize]));
+                let ends = [a, b].map(|v| region.key(v));
                 ([a, b], lines.points_from(ends[0], ends[1]))
             })
+            .filter(|(_, points)| points.len() > 1)
             .collect();
-        for tri in &region.triangles {
-            let sides = Sides {
-                region,
-                global: &globals[r],
-                segment_points: &segment_points,
-                welded: &welded,
-            };
-            for t in sides.stitch_triangle(*tri, &mut out.uvs) {
-                out.triangles.push(t);
+        let sides = Sides {
+            region,
+            lattice,
+            weld,
+            split_segments: &split_segments,
+            welded: &welded,
+        };
+        region.for_each_triangle(|tri, on_border| {
+            if on_border {
+                sides.stitch_triangle(tri, r as u32, &mut out);
+            } else {
+                out.triangles.push(tri.map(|v| weld.global[v as usize]));
                 out.triangle_region.push(r as u32);
             }
-        }
+        });
     }
     out
 }
 
-/// One region's vertices in the welded mesh, appending those it adds to `uvs`.
+/// One region's vertices in the welded mesh.
+struct Weld {
+    /// Per region vertex, its id in the welded mesh.
+    global: Vec<u32>,
+    /// Per region vertex, whether it lies on the region's border.
+    on_border: Vec<bool>,
+}
+
+/// Welds one region's vertices, appending those it adds to `uvs`.
 fn weld(
     region: &RegionMesh,
     lattice: &Lattice,
     uvs: &mut Vec<Vec2>,
     welded: &mut HashMap<Key, u32>,
-) -> Vec<u32> {
-    let mut on_border = vec![false; region.uv.len()];
-    for &[a, b] in &region.border {
+) -> Weld {
+    let mut on_border = vec![false; region.vertex_count()];
+    for &[a, b] in region.border().iter() {
         on_border[a as usize] = true;
         on_border[b as usize] = true;
     }
-    (region.uv.iter().zip(&on_border))
-        .map(|(&p, &border)| {
-            let mut push = |uv: Vec2| {
-                uvs.push(uv);
-                uvs.len() as u32 - 1
-            };
-            if border {
-                let key = lattice.key_of(p);
-                *welded
-                    .entry(key)
-                    .or_insert_with(|| push(lattice.uv_of_key(key)))
-            } else {
-                push(Vec2::new(p.x as f32, p.y as f32))
-            }
-        })
-        .collect()
+    let mut global = Vec::with_capacity(on_border.len());
+    let off_lattice = region.off_lattice();
+    let mut v = 0;
+    region.for_each_key(|key| {
+        let mut push = |uv: Vec2| {
+            uvs.push(uv);
+            uvs.len() as u32 - 1
+        };
+        global.push(if on_border[v] {
+            *welded
+                .entry(key)
+                .or_insert_with(|| push(lattice.uv_of_key(key)))
+        } else if let Some(uv) = off_lattice {
+            push(Vec2::new(uv[v].x as f32, uv[v].y as f32))
+        } else {
+            push(lattice.uv_of_key(key))
+        });
+        v += 1;
+    });
+    Weld { global, on_border }
 }
 
 /// What stitching one region's triangles needs to see.
 struct Sides<'a> {
     region: &'a RegionMesh,
-    /// The region's vertex ids in the welded mesh.
-    global: &'a [u32],
-    segment_points: &'a HashMap<[u32; 2], Vec<Key>>,
+    lattice: &'a Lattice,
+    weld: &'a Weld,
+    /// The region's border segments that other regions' vertices split.
+    split_segments: &'a HashMap<[u32; 2], Vec<Key>>,
     welded: &'a HashMap<Key, u32>,
 }
 
 impl Sides<'_> {
-    /// The triangles that replace `tri`: itself when no side holds other points, a fan
-    /// otherwise. A fan through a centroid appends that vertex to `uvs`.
-    fn stitch_triangle(&self, tri: [u32; 3], uvs: &mut Vec<Vec2>) -> Vec<[u32; 3]> {
+    /// The points that split side `k` of `tri`, when it is a border segment that holds any.
+    fn split(&self, tri: [u32; 3], k: usize) -> Option<&Vec<Key>> {
+        let (a, b) = (tri[k], tri[(k + 1) % 3]);
+        let on_border = &self.weld.on_border;
+        if on_border[a as usize] && on_border[b as usize] {
+            self.split_segments.get(&[a, b])
+        } else {
+            None
+        }
+    }
+
+    /// Appends to `out` the triangles that replace `tri`: itself when no side holds other
+    /// points, a fan otherwise. A fan through a centroid appends that vertex.
+    fn stitch_triangle(&self, tri: [u32; 3], region: u32, out: &mut FlatMesh) {
+        let global = &self.weld.global;
+        let splits = [0, 1, 2].map(|k| self.split(tri, k));
+        let mut push = |t: [u32; 3]| {
+            out.triangles.push(t);
+            out.triangle_region.push(region);
+        };
+        if splits.iter().all(Option::is_none) {
+            push(tri.map(|v| global[v as usize]));
+            return;
+        }
         // The triangle's outline, corner by corner, with inserted border points.
-        let mut outline = Vec::with_capacity(3);
-        let mut split_sides = Vec::new();
-        for k in 0..3 {
-            let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            match self.segment_points.get(&[a, b]) {
-                Some(points) if points.len() > 1 => {
-                    split_sides.push(k);
-                    outline.extend(points.iter().map(|key| self.welded[key]));
-                }
-                _ => outline.push(self.global[a as usize]),
+        let mut outline = Vec::with_capacity(6);
+        for (k, split) in splits.iter().enumerate() {
+            match split {
+                Some(points) => outline.extend(points.iter().map(|key| self.welded[key])),
+                None => outline.push(global[tri[k] as usize]),
             }
         }
         let n = outline.len();
+        let split_sides: Vec<usize> = (0..3).filter(|&k| splits[k].is_some()).collect();
         match split_sides.as_slice() {
-            [] => vec![tri.map(|v| self.global[v as usize])],
             // Points on one side: a fan from the opposite corner over the outline's pieces (the
             // two sides at the apex are the fan's own edges).
             [k] => {
-                let apex = self.global[tri[(k + 2) % 3] as usize];
+                let apex = global[tri[(k + 2) % 3] as usize];
                 (0..n)
                     .map(|i| (outline[i], outline[(i + 1) % n]))
                     .filter(|&(a, b)| a != apex && b != apex)
-                    .map(|(a, b)| [a, b, apex])
-                    .collect()
+                    .for_each(|(a, b)| push([a, b, apex]));
             }
             // Points on several sides (a one-triangle-wide region corner): a fan from the
             // centroid, which sees every outline point.
             _ => {
-                let uv = &self.region.uv;
-                let centre = tri.iter().map(|&v| uv[v as usize]).sum::<DVec3>() / 3.0;
-                uvs.push(Vec2::new(centre.x as f32, centre.y as f32));
-                let c = uvs.len() as u32 - 1;
-                (0..n)
-                    .map(|i| [outline[i], outline[(i + 1) % n], c])
-                    .collect()
+                let centre = match self.region.off_lattice() {
+                    Some(uv) => tri.iter().map(|&v| uv[v as usize]).sum::<DVec3>() / 3.0,
+                    None => {
+                        let keys = tri.map(|v| self.region.key(v));
+                        let [kx, kz] = [|k: &Key| k.0, |k: &Key| k.1]
+                            .map(|f| keys.iter().map(f).sum::<i64>() as f64);
+                        let [ux, uz] = self.lattice.units.map(|u| 3.0 * u as f64);
+                        DVec3::new(kx / ux, kz / uz, 0.0)
+                    }
+                };
+                out.uvs.push(Vec2::new(centre.x as f32, centre.y as f32));
+                let c = out.uvs.len() as u32 - 1;
+                for i in 0..n {
+                    push([outline[i], outline[(i + 1) % n], c]);
+                }
             }
         }
     }

@@ -11,7 +11,9 @@ use lodplan::mesh::EdgeTable;
 use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};
 use lodplan::subdiv::Scheme;
-use lodplan::terrain::{build_terrain_mesh, LeafRect, Partition, Terrain, TerrainMesh};
+use lodplan::terrain::{
+    build_flat, build_terrain_mesh, displace, LeafRect, Partition, Refinement, Terrain, TerrainMesh,
+};
 use serde_json::{json, Value};
 
 /// A terrain of side `size` centred on the origin, seen by `camera`.
@@ -194,6 +196,66 @@ fn regions_of_different_sizes_and_levels_are_watertight() {
         let mesh = build_terrain_mesh(&terrain, &partition, &levels, scheme).unwrap();
         assert_watertight(&mesh, what);
         assert_displaced_without_gaps(&mesh, &terrain, &[0.25, 0.5, 0.75], 80, what);
+    }
+}
+
+/// The lattice (what the bake uses for sqrt(3)) is the topological steps' mesh byte for byte:
+/// the same vertices in the same order with the same (u, v), positions and normals, the same
+/// triangles in the same order, the same regions; over regions of several sizes and aspect,
+/// base grids of 1 to 3 cells, levels 0 to 7 side by side.
+#[test]
+fn the_lattice_is_the_topological_steps_mesh() {
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 65, |u, v| {
+        (7.0 * u).sin() + (5.0 * v).cos()
+    });
+    let (_, mut terrain) = load_terrain(&dir, &terrain_scene(64.0, [4, 2], top_down(50.0)));
+    let rect = |x0, z0, x1, z1| LeafRect { x0, z0, x1, z1 };
+    let partition = Partition {
+        leaves: [4, 2],
+        regions: vec![
+            rect(0, 0, 2, 2),
+            rect(2, 0, 3, 1),
+            rect(3, 0, 4, 1),
+            rect(2, 1, 4, 2),
+        ],
+    };
+    partition.validate().unwrap();
+    let layouts: [[u32; 4]; 5] = [
+        [0; 4],
+        [1, 2, 3, 4],
+        [7, 0, 6, 1],
+        [2, 5, 4, 3],
+        [6, 6, 7, 7],
+    ];
+    for cells in [[1, 1], [2, 3], [3, 2]] {
+        terrain.cells_per_region = cells;
+        for levels in layouts {
+            let what = format!("cells {cells:?}, levels {levels:?}");
+            let build = |refinement| {
+                let flat = build_flat(&terrain, &partition, &levels, Scheme::Sqrt3, refinement);
+                displace(&terrain, flat.unwrap())
+            };
+            let (lattice, steps) = (build(Refinement::Lattice), build(Refinement::Steps));
+            assert_eq!(lattice.mesh.triangles, steps.mesh.triangles, "{what}");
+            assert_eq!(lattice.triangle_region, steps.triangle_region, "{what}");
+            let bits = |m: &TerrainMesh| {
+                let uvs = m
+                    .mesh
+                    .uvs
+                    .as_ref()
+                    .unwrap()
+                    .iter()
+                    .flat_map(|p| p.to_array());
+                (m.mesh.positions.iter().chain(&m.normals))
+                    .flat_map(|p| p.to_array())
+                    .chain(uvs)
+                    .map(f32::to_bits)
+                    .collect::<Vec<u32>>()
+            };
+            assert_eq!(bits(&lattice), bits(&steps), "{what}");
+            assert_watertight(&lattice, &what);
+        }
     }
 }
 

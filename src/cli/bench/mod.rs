@@ -6,6 +6,7 @@ mod peers;
 mod prepass;
 mod sqrt3;
 mod synth;
+mod terrain;
 
 use anyhow::Result;
 use serde::Serialize;
@@ -22,6 +23,8 @@ pub enum Suite {
     Synth,
     /// Native sqrt(3) against OpenMesh's Sqrt3T and OpenSubdiv's Loop, one core.
     Subdiv,
+    /// Terrain meshes: the lattice against sqrt(3)'s steps and OpenSubdiv's Loop, one core.
+    Terrain,
     All,
 }
 
@@ -38,6 +41,8 @@ struct Report {
     synth: Option<Vec<synth::SynthRow>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     subdiv: Option<Vec<peers::PeerRow>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    terrain: Option<Vec<terrain::TerrainRow>>,
 }
 
 pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Result<()> {
@@ -58,6 +63,9 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     }
     if matches!(suite, Suite::Subdiv | Suite::All) {
         report.subdiv = Some(peers::run(runs)?);
+    }
+    if matches!(suite, Suite::Terrain | Suite::All) {
+        report.terrain = Some(terrain::run(runs, copy)?);
     }
     if let Some(path) = json {
         super::write_json(path, &report)?;
