@@ -7,7 +7,7 @@
 use super::lattice::{LatticeRegion, RegionFrame};
 use super::{LeafRect, Partition, Terrain};
 use glam::{DVec3, Vec2};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 /// One region after subdivision, in the flat domain.
 pub(super) enum RegionMesh {
@@ -157,16 +157,16 @@ pub(super) fn stitch(regions: &[RegionMesh], lattice: &Lattice) -> FlatMesh {
         triangle_region: Vec::with_capacity(total(RegionMesh::triangle_count)),
     };
     // All regions are welded first, so that a region can find its neighbours' border vertices.
-    let mut welded: HashMap<Key, u32> = HashMap::new();
+    let mut welded: HashMap<Key, u32, KeyHashing> = HashMap::default();
     let welds: Vec<Weld> = (regions.iter())
         .map(|region| weld(region, lattice, &mut out.uvs, &mut welded))
         .collect();
-    let lines = BorderLines::new(welded.keys().copied());
+    let lines = BorderLines::new(regions);
     for (r, (region, weld)) in regions.iter().zip(&welds).enumerate() {
         // Per border segment of this region, the keys of its points: its start, then every
         // other region's border vertex on it (a finer neighbour's, a smaller neighbour's
         // corner), in order. Only segments that hold such points are kept.
-        let split_segments: HashMap<[u32; 2], Vec<Key>> = (region.border().iter())
+        let split_segments: HashMap<[u32; 2], Vec<Key>, KeyHashing> = (region.border().iter())
             .map(|&[a, b]| {
                 let ends = [a, b].map(|v| region.key(v));
                 ([a, b], lines.points_from(ends[0], ends[1]))
@@ -205,7 +205,7 @@ fn weld(
     region: &RegionMesh,
     lattice: &Lattice,
     uvs: &mut Vec<Vec2>,
-    welded: &mut HashMap<Key, u32>,
+    welded: &mut HashMap<Key, u32, KeyHashing>,
 ) -> Weld {
     let mut on_border = vec![false; region.vertex_count()];
     for &[a, b] in region.border().iter() {
@@ -240,8 +240,8 @@ struct Sides<'a> {
     lattice: &'a Lattice,
     weld: &'a Weld,
     /// The region's border segments that other regions' vertices split.
-    split_segments: &'a HashMap<[u32; 2], Vec<Key>>,
-    welded: &'a HashMap<Key, u32>,
+    split_segments: &'a HashMap<[u32; 2], Vec<Key>, KeyHashing>,
+    welded: &'a HashMap<Key, u32, KeyHashing>,
 }
 
 impl Sides<'_> {
@@ -312,50 +312,116 @@ impl Sides<'_> {
     }
 }
 
-/// Every welded border vertex, by the grid line it lies on: for finding the points that other
-/// regions put on a border segment.
+/// Every border segment's ends, by the grid line they lie on: for finding the points that other
+/// regions put on a border segment. A vertex is listed on the lines of its own segments only,
+/// which is enough: a point strictly inside another region's segment lies on a segment of its
+/// own along the same line (a partition's regions do not overlap).
+#[derive(Default)]
 struct BorderLines {
-    /// Per `kz`, the `kx` of the vertices on that line of constant v.
-    along_u: HashMap<i64, BTreeSet<i64>>,
-    /// Per `kx`, the `kz` of the vertices on that line of constant u.
-    along_v: HashMap<i64, BTreeSet<i64>>,
+    /// Per `kz`, the sorted `kx` of the segment ends on that line of constant v.
+    along_u: HashMap<i64, Vec<i64>, KeyHashing>,
+    /// Per `kx`, the sorted `kz` of the segment ends on that line of constant u.
+    along_v: HashMap<i64, Vec<i64>, KeyHashing>,
 }
 
 impl BorderLines {
-    fn new(keys: impl Iterator<Item = (i64, i64)>) -> Self {
-        let mut lines = Self {
-            along_u: HashMap::new(),
-            along_v: HashMap::new(),
-        };
-        for (kx, kz) in keys {
-            lines.along_u.entry(kz).or_default().insert(kx);
-            lines.along_v.entry(kx).or_default().insert(kz);
+    /// The lines of every border segment of every region.
+    fn new(regions: &[RegionMesh]) -> Self {
+        Self::of_segments(regions.iter().flat_map(|region| {
+            let border = region.border();
+            let ends: Vec<[Key; 2]> = (border.iter())
+                .map(|&[a, b]| [region.key(a), region.key(b)])
+                .collect();
+            ends
+        }))
+    }
+
+    /// The lines of `segments`, each `[a, b]`.
+    fn of_segments(segments: impl IntoIterator<Item = [Key; 2]>) -> Self {
+        let mut lines = Self::default();
+        for [a, b] in segments {
+            lines.add(a, b);
+        }
+        for line in lines.along_u.values_mut().chain(lines.along_v.values_mut()) {
+            line.sort_unstable();
+            line.dedup();
         }
         lines
     }
 
+    /// Lists the ends of the segment from `a` to `b` on its line.
+    fn add(&mut self, a: Key, b: Key) {
+        let (line, ends) = if a.1 == b.1 {
+            (self.along_u.entry(a.1).or_default(), [a.0, b.0])
+        } else {
+            (self.along_v.entry(a.0).or_default(), [a.1, b.1])
+        };
+        line.extend(ends);
+    }
+
     /// The points of the segment from `a` to `b` (on a line of constant u or v): `a`, then every
     /// border vertex strictly between them, in order from `a`; `b` is the next segment's.
-    fn points_from(&self, a: (i64, i64), b: (i64, i64)) -> Vec<(i64, i64)> {
+    fn points_from(&self, a: Key, b: Key) -> Vec<Key> {
         // `along_u` keys a line by its kz and holds kx; `along_v` the other way round.
         let along_u = a.1 == b.1;
         debug_assert!(along_u || a.0 == b.0, "region borders run along u or v");
-        let (line, at, from, to) = if along_u {
+        let (lines, at, from, to) = if along_u {
             (&self.along_u, a.1, a.0, b.0)
         } else {
             (&self.along_v, a.0, a.1, b.1)
         };
         let point = |along: i64| if along_u { (along, at) } else { (at, along) };
         let mut points = vec![a];
-        if let Some(set) = line.get(&at) {
-            let inner = set.range(from.min(to) + 1..from.max(to));
+        if let Some(line) = lines.get(&at) {
+            let (lo, hi) = (from.min(to), from.max(to));
+            let inner =
+                &line[line.partition_point(|&k| k <= lo)..line.partition_point(|&k| k < hi)];
             if from < to {
-                points.extend(inner.map(|&k| point(k)));
+                points.extend(inner.iter().map(|&k| point(k)));
             } else {
-                points.extend(inner.rev().map(|&k| point(k)));
+                points.extend(inner.iter().rev().map(|&k| point(k)));
             }
         }
         points
+    }
+}
+
+/// Hashing for lattice keys and vertex pairs: a multiply-rotate mix (the keys are not chosen by
+/// an adversary, so std's SipHash, built against hash flooding, only cost time: it was a large
+/// part of welding under `perf`). Deterministic, like everything else in a bake.
+type KeyHashing = std::hash::BuildHasherDefault<KeyHasher>;
+
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+
+    fn write_u64(&mut self, n: u64) {
+        self.0 = (self.0.rotate_left(26) ^ n).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+
+    fn write_i64(&mut self, n: i64) {
+        self.write_u64(n as u64);
+    }
+
+    fn write_u32(&mut self, n: u32) {
+        self.write_u64(u64::from(n));
+    }
+
+    fn write_usize(&mut self, n: usize) {
+        self.write_u64(n as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        // The high bits are the best mixed; hashbrown takes its control bits from the top.
+        self.0 ^ (self.0 >> 29)
     }
 }
 
@@ -365,14 +431,22 @@ mod tests {
 
     #[test]
     fn a_segment_holds_the_border_vertices_strictly_between_its_ends_in_order() {
-        // A coarse segment along u from (0, 3) to (6, 3), with a finer neighbour's points at
-        // kx = 2 and 4 on it, one point off the segment (kx = 8) and one on another line.
-        let lines = BorderLines::new([(0, 3), (2, 3), (4, 3), (6, 3), (8, 3), (2, 5)].into_iter());
+        // A coarse segment along u from (0, 3) to (6, 3), with a finer neighbour's segments
+        // ending at kx = 2 and 4 on it, one point off the segment (kx = 8) and a segment on
+        // another line.
+        let lines = BorderLines::of_segments([
+            [(0, 3), (6, 3)],
+            [(0, 3), (2, 3)],
+            [(2, 3), (4, 3)],
+            [(4, 3), (6, 3)],
+            [(6, 3), (8, 3)],
+            [(2, 5), (4, 5)],
+        ]);
         assert_eq!(lines.points_from((0, 3), (6, 3)), [(0, 3), (2, 3), (4, 3)]);
         // Run backwards, the points come from the other end.
         assert_eq!(lines.points_from((6, 3), (0, 3)), [(6, 3), (4, 3), (2, 3)]);
         // Along v, on a line that holds only the segment's own ends.
-        let lines = BorderLines::new([(2, 3), (2, 5)].into_iter());
+        let lines = BorderLines::of_segments([[(2, 3), (2, 5)], [(2, 5), (4, 5)]]);
         assert_eq!(lines.points_from((2, 5), (2, 3)), [(2, 5)]);
     }
 }
