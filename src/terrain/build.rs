@@ -1,13 +1,14 @@
 //! The planned terrain mesh: every region subdivided to its own level, stitched crack-free,
 //! displaced by the height map.
 //!
-//! Each region's base grid is refined with sqrt(3) in the flat (u, v) domain, independently and
-//! in parallel. sqrt(3) trisects boundary edges every second step, so after `L` steps a region
+//! Each region's base grid is refined in the flat (u, v) domain, independently: native sqrt(3)'s
+//! result is generated directly as a lattice (`lattice`), the other schemes run their steps (in
+//! parallel over regions). sqrt(3) trisects boundary edges every second step, so after `L` steps a region
 //! border has `3^floor(L/2)` segments per base edge: the finer side's border vertices always
 //! include the coarser side's. Stitching then only has to split each coarse border triangle into
 //! a fan from its inner vertex through the finer neighbour's extra border vertices. Border
-//! vertices are welded by an exact integer key (their position in units of the finest border
-//! segment), their (u, v) is recomputed from that key, and every vertex goes through the same
+//! vertices are welded by an exact integer key (their position in units of a third of the finest
+//! border segment), their (u, v) is recomputed from that key, and every vertex goes through the same
 //! `Terrain::position`, so shared vertices are one vertex: no cracks, no T-junctions. Normals
 //! are the height field's ([`Terrain::normal`]), so they too agree across borders.
 
