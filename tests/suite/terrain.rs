@@ -237,8 +237,18 @@ fn the_lattice_is_the_topological_steps_mesh() {
                 displace(&terrain, flat.unwrap())
             };
             let (lattice, steps) = (build(Refinement::Lattice), build(Refinement::Steps));
-            assert_eq!(lattice.mesh.triangles, steps.mesh.triangles, "{what}");
-            assert_eq!(lattice.triangle_region, steps.triangle_region, "{what}");
+            assert_same(
+                &lattice.mesh.triangles,
+                &steps.mesh.triangles,
+                "triangles",
+                &what,
+            );
+            assert_same(
+                &lattice.triangle_region,
+                &steps.triangle_region,
+                "regions",
+                &what,
+            );
             let bits = |m: &TerrainMesh| {
                 let uvs = m
                     .mesh
@@ -253,9 +263,21 @@ fn the_lattice_is_the_topological_steps_mesh() {
                     .map(f32::to_bits)
                     .collect::<Vec<u32>>()
             };
-            assert_eq!(bits(&lattice), bits(&steps), "{what}");
+            assert_same(&bits(&lattice), &bits(&steps), "vertex bits", &what);
             assert_watertight(&lattice, &what);
         }
+    }
+}
+
+/// Asserts two lists are equal, naming the first element where they differ (the lists are
+/// too long to print whole).
+fn assert_same<T: PartialEq + std::fmt::Debug>(a: &[T], b: &[T], name: &str, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: {name} count");
+    if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
+        panic!(
+            "{what}: {name} differ first at {i}: {:?} against {:?}",
+            a[i], b[i]
+        );
     }
 }
 
