@@ -156,21 +156,27 @@ pub(super) fn stitch(regions: &[RegionMesh], lattice: &Lattice) -> FlatMesh {
         triangles: Vec::with_capacity(total(RegionMesh::triangle_count)),
         triangle_region: Vec::with_capacity(total(RegionMesh::triangle_count)),
     };
+    // Each region's border segments, as vertex pairs and as their ends' keys: made once for
+    // welding, the border lines and the splits.
+    let borders: Vec<Vec<Segment>> = (regions.iter())
+        .map(|region| {
+            let border = region.border();
+            let segments = border.iter().map(|&e| (e, e.map(|v| region.key(v))));
+            segments.collect()
+        })
+        .collect();
     // All regions are welded first, so that a region can find its neighbours' border vertices.
     let mut welded: HashMap<Key, u32, KeyHashing> = HashMap::default();
-    let welds: Vec<Weld> = (regions.iter())
-        .map(|region| weld(region, lattice, &mut out.uvs, &mut welded))
+    let welds: Vec<Weld> = (regions.iter().zip(&borders))
+        .map(|(region, border)| weld(region, border, lattice, &mut out.uvs, &mut welded))
         .collect();
-    let lines = BorderLines::new(regions);
-    for (r, (region, weld)) in regions.iter().zip(&welds).enumerate() {
+    let lines = BorderLines::of_segments(borders.iter().flatten().map(|&(_, ends)| ends));
+    for (r, ((region, weld), border)) in regions.iter().zip(&welds).zip(&borders).enumerate() {
         // Per border segment of this region, the keys of its points: its start, then every
         // other region's border vertex on it (a finer neighbour's, a smaller neighbour's
         // corner), in order. Only segments that hold such points are kept.
-        let split_segments: HashMap<[u32; 2], Vec<Key>, KeyHashing> = (region.border().iter())
-            .map(|&[a, b]| {
-                let ends = [a, b].map(|v| region.key(v));
-                ([a, b], lines.points_from(ends[0], ends[1]))
-            })
+        let split_segments: HashMap<[u32; 2], Vec<Key>, KeyHashing> = (border.iter())
+            .map(|&(edge, [a, b])| (edge, lines.points_from(a, b)))
             .filter(|(_, points)| points.len() > 1)
             .collect();
         let sides = Sides {
@@ -192,6 +198,9 @@ pub(super) fn stitch(regions: &[RegionMesh], lattice: &Lattice) -> FlatMesh {
     out
 }
 
+/// A border segment: its vertices `[a, b]` in the region and their keys.
+type Segment = ([u32; 2], [Key; 2]);
+
 /// One region's vertices in the welded mesh.
 struct Weld {
     /// Per region vertex, its id in the welded mesh.
@@ -200,15 +209,17 @@ struct Weld {
     on_border: Vec<bool>,
 }
 
-/// Welds one region's vertices, appending those it adds to `uvs`.
+/// Welds one region's vertices (`border` its border segments), appending those it adds to
+/// `uvs`.
 fn weld(
     region: &RegionMesh,
+    border: &[Segment],
     lattice: &Lattice,
     uvs: &mut Vec<Vec2>,
     welded: &mut HashMap<Key, u32, KeyHashing>,
 ) -> Weld {
     let mut on_border = vec![false; region.vertex_count()];
-    for &[a, b] in region.border().iter() {
+    for &([a, b], _) in border {
         on_border[a as usize] = true;
         on_border[b as usize] = true;
     }
@@ -325,18 +336,7 @@ struct BorderLines {
 }
 
 impl BorderLines {
-    /// The lines of every border segment of every region.
-    fn new(regions: &[RegionMesh]) -> Self {
-        Self::of_segments(regions.iter().flat_map(|region| {
-            let border = region.border();
-            let ends: Vec<[Key; 2]> = (border.iter())
-                .map(|&[a, b]| [region.key(a), region.key(b)])
-                .collect();
-            ends
-        }))
-    }
-
-    /// The lines of `segments`, each `[a, b]`.
+    /// The lines of `segments` (every border segment of every region), each `[a, b]`.
     fn of_segments(segments: impl IntoIterator<Item = [Key; 2]>) -> Self {
         let mut lines = Self::default();
         for [a, b] in segments {

@@ -9,7 +9,7 @@ use super::bandwidth::{percent, Bandwidth};
 use super::{median, progress};
 use crate::scene::Geometry;
 use crate::subdiv::Scheme;
-use crate::terrain::{build_flat, displace, FlatMesh, LeafRect, Partition, Refinement, Terrain};
+use crate::terrain::{build_flat, displace, LeafRect, Partition, Refinement, Terrain};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::time::Instant;
@@ -110,13 +110,11 @@ pub(super) fn run(runs: usize, copy: Option<Bandwidth>) -> Result<Vec<TerrainRow
                     .triangles
                     .len())
             })?;
-            let mesh: FlatMesh = flat(terrain, Scheme::Sqrt3, level, Refinement::Lattice)?;
-            let bytes = 8 * mesh.uvs.len() + 16 * mesh.triangles.len();
-            drop(mesh);
             // Displacement consumes its flat mesh: each run's is made outside the timing.
-            let mut displace_times = Vec::new();
+            let (mut displace_times, mut bytes) = (Vec::new(), 0);
             for run in 0..=runs {
                 let mesh = flat(terrain, Scheme::Sqrt3, level, Refinement::Lattice)?;
+                bytes = 8 * mesh.uvs.len() + 16 * mesh.triangles.len();
                 let start = Instant::now();
                 std::hint::black_box(pool.install(|| displace(terrain, mesh)));
                 if run > 0 {
