@@ -1,31 +1,33 @@
 //! Edges of an indexed triangle mesh, found by sorting half-edges (no hash maps, no per-element
-//! allocation), with the one or two faces beside each.
+//! allocation) or given by a refinement that knows them, with the one or two faces beside each.
 
 use anyhow::{bail, Result};
 use rayon::prelude::*;
 
-/// Marks the missing second face of a boundary edge.
+/// Marks the missing second face of a boundary edge (and its missing second half-edge).
 pub const NO_FACE: u32 = u32::MAX;
 
-/// Every undirected edge once, in a deterministic order (by vertex pair).
-#[derive(Debug, Clone)]
+/// Every undirected edge once, in a deterministic order.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct EdgeTable {
     /// `[a, b]` as traversed by `faces[0]` (so `faces[0]` has the directed edge a -> b).
     pub ends: Vec<[u32; 2]>,
     /// The face with a -> b, and the face with b -> a (or [`NO_FACE`] on the boundary).
     pub faces: Vec<[u32; 2]>,
+    /// The edge's index k (from corner k to corner k + 1) within `faces[0]` and `faces[1]`.
+    pub corners: Vec<[u8; 2]>,
     /// Per face, the edge id of its edge k (from corner k to corner k + 1).
     pub face_edges: Vec<[u32; 3]>,
 }
 
 impl EdgeTable {
-    /// Builds the table; fails on non-manifold edges (three or more faces) and on edges that two
-    /// faces traverse in the same direction (inconsistent winding), naming the first one.
+    /// Builds the table, edges ordered by vertex pair; fails on non-manifold edges (three or
+    /// more faces) and on edges that two faces traverse in the same direction (inconsistent
+    /// winding), naming the first one.
     pub fn new(triangles: &[[u32; 3]]) -> Result<Self> {
         let half = sorted_half_edges(triangles);
-        let mut ends = Vec::with_capacity(half.len() / 2 + 1);
-        let mut faces = Vec::with_capacity(half.len() / 2 + 1);
-        let mut face_edges = vec![[0u32; 3]; triangles.len()];
+        let mut halves = Vec::with_capacity(half.len() / 2 + 1);
+        let corner = |he: u32| triangles[(he / 3) as usize][(he % 3) as usize];
         let mut i = 0;
         while i < half.len() {
             let key = half[i].0;
@@ -42,42 +44,62 @@ impl EdgeTable {
                     j - i
                 );
             }
-            let id = ends.len() as u32;
             let he = half[i].1;
-            let (f, k) = (he / 3, he % 3);
-            let t = triangles[f as usize];
-            let from = t[k as usize];
-            let to = t[(k as usize + 1) % 3];
-            let mut pair = [f, NO_FACE];
+            if a == b {
+                bail!("face {} has a repeated vertex {}", he / 3 + 1, a + 1);
+            }
+            let mut pair = [he, NO_FACE];
             if j - i == 2 {
                 let other = half[i + 1].1;
-                let (g, kg) = (other / 3, other % 3);
-                let tg = triangles[g as usize];
-                if tg[kg as usize] == from {
+                if corner(other) == corner(he) {
                     bail!(
                         "edge {}-{} is traversed in the same direction by faces {} and {} (inconsistent winding)",
-                        from + 1,
-                        to + 1,
-                        f + 1,
-                        g + 1
+                        corner(he) + 1,
+                        corner(he - he % 3 + (he % 3 + 1) % 3) + 1,
+                        he / 3 + 1,
+                        other / 3 + 1
                     );
                 }
-                pair[1] = g;
-                face_edges[g as usize][kg as usize] = id;
+                pair[1] = other;
             }
-            if from == to {
-                bail!("face {} has a repeated vertex {}", f + 1, from + 1);
-            }
-            face_edges[f as usize][k as usize] = id;
-            ends.push([from, to]);
-            faces.push(pair);
+            halves.push(pair);
             i = j;
         }
-        Ok(Self {
+        Ok(Self::from_halves(triangles, &halves))
+    }
+
+    /// The table of a mesh whose edges are already paired: per edge, its half-edges as
+    /// `3 * face + k` (the face's edge from corner k to corner k + 1), the second [`NO_FACE`] on
+    /// the boundary. Edges keep the order of `halves`. A refinement that knows how its new
+    /// triangles meet (sqrt(3)'s flip) builds the next table this way instead of sorting.
+    pub fn from_halves(triangles: &[[u32; 3]], halves: &[[u32; 2]]) -> Self {
+        let split = |he: u32| ((he / 3) as usize, (he % 3) as usize);
+        let (ends, (faces, corners)): (Vec<[u32; 2]>, (Vec<[u32; 2]>, Vec<[u8; 2]>)) = halves
+            .par_iter()
+            .map(|&[h0, h1]| {
+                let (f, k) = split(h0);
+                let t = triangles[f];
+                let (g, kg) = if h1 == NO_FACE {
+                    (NO_FACE, 0)
+                } else {
+                    (h1 / 3, (h1 % 3) as u8)
+                };
+                ([t[k], t[(k + 1) % 3]], ([f as u32, g], [k as u8, kg]))
+            })
+            .unzip();
+        let mut face_edges = vec![[0u32; 3]; triangles.len()];
+        for (e, pair) in halves.iter().enumerate() {
+            for &he in pair.iter().filter(|&&he| he != NO_FACE) {
+                let (f, k) = split(he);
+                face_edges[f][k] = e as u32;
+            }
+        }
+        Self {
             ends,
             faces,
+            corners,
             face_edges,
-        })
+        }
     }
 
     /// Whether `edge` has one face only.
