@@ -74,19 +74,22 @@ impl EdgeTable {
     /// triangles meet (sqrt(3)'s flip) builds the next table this way instead of sorting.
     pub fn from_halves(triangles: &[[u32; 3]], halves: &[[u32; 2]]) -> Self {
         let split = |he: u32| ((he / 3) as usize, (he % 3) as usize);
-        let (ends, (faces, corners)): (Vec<[u32; 2]>, (Vec<[u32; 2]>, Vec<[u8; 2]>)) = halves
-            .par_iter()
-            .map(|&[h0, h1]| {
+        let n = halves.len();
+        let (mut ends, mut faces, mut corners) = (vec![[0; 2]; n], vec![[0; 2]; n], vec![[0; 2]; n]);
+        ends.par_iter_mut()
+            .zip(faces.par_iter_mut())
+            .zip(corners.par_iter_mut())
+            .zip(halves)
+            .for_each(|(((ends, faces), corners), &[h0, h1])| {
                 let (f, k) = split(h0);
                 let t = triangles[f];
-                let (g, kg) = if h1 == NO_FACE {
-                    (NO_FACE, 0)
+                *ends = [t[k], t[(k + 1) % 3]];
+                (*faces, *corners) = if h1 == NO_FACE {
+                    ([f as u32, NO_FACE], [k as u8, 0])
                 } else {
-                    (h1 / 3, (h1 % 3) as u8)
+                    ([f as u32, h1 / 3], [k as u8, (h1 % 3) as u8])
                 };
-                ([t[k], t[(k + 1) % 3]], ([f as u32, g], [k as u8, kg]))
-            })
-            .unzip();
+            });
         let mut face_edges = vec![[0u32; 3]; triangles.len()];
         for (e, pair) in halves.iter().enumerate() {
             for &he in pair.iter().filter(|&&he| he != NO_FACE) {

@@ -2,7 +2,9 @@
 //! steps) and OpenSubdiv's Loop (1..3 levels), on the 200 x 200 grid (80,000 triangles) and the
 //! bunny, all smoothing. Median time, output triangles per second, peak resident memory of the
 //! run (Linux `VmHWM` after resetting it through `/proc/self/clear_refs`), and the throughput
-//! ratio of native over each peer. Peers missing from the build are skipped with a note.
+//! ratio of native over each peer. Configurations are timed in rounds (each once per round), so
+//! that drift in the machine's speed does not land on one side of a ratio. Peers missing from
+//! the build are skipped with a note.
 
 use super::{median, progress};
 use crate::mesh::TriMesh;
@@ -91,38 +93,43 @@ pub(super) fn run(runs: usize) -> Result<Vec<PeerRow>> {
             triangles,
             sharp_corners: &[],
         };
-        let first = rows.len();
-        for &(scheme, steps) in &plan {
-            bar.set_message(format!("{name}, {} x{steps}", scheme.name()));
-            let mut times = Vec::new();
-            let (mut output, mut peak) = (0, None);
-            for run in 0..=runs {
+        // Every configuration once per round, round after round: the machine's slow spells
+        // fall on native and peers alike, so their ratio holds where their times drift.
+        let mut times = vec![Vec::new(); plan.len()];
+        let mut outputs = vec![0; plan.len()];
+        let mut peaks: Vec<Option<f64>> = vec![None; plan.len()];
+        for round in 0..=runs {
+            for (i, &(scheme, steps)) in plan.iter().enumerate() {
+                bar.set_message(format!("{name}, {} x{steps}", scheme.name()));
                 let start = Instant::now();
                 let (result, mb) = with_peak(|| {
                     pool.install(|| subdivide(scheme, &base, steps, Smoothing::Smooth))
                 });
                 let ms = start.elapsed().as_secs_f64() * 1e3;
                 let (_, t): (Vec<DVec3>, Vec<[u32; 3]>) = result?;
-                output = t.len();
-                if run > 0 {
-                    times.push(ms);
-                    peak = match (peak, mb) {
+                outputs[i] = t.len();
+                if round > 0 {
+                    times[i].push(ms);
+                    peaks[i] = match (peaks[i], mb) {
                         (Some(p), Some(m)) => Some(f64::max(p, m)),
                         (p, m) => p.or(m),
                     };
                 }
                 bar.inc(1);
             }
-            let median_ms = median(times);
+        }
+        let first = rows.len();
+        for (i, &(scheme, steps)) in plan.iter().enumerate() {
+            let median_ms = median(std::mem::take(&mut times[i]));
             rows.push(PeerRow {
                 mesh: name.to_string(),
                 scheme: scheme.name(),
                 steps,
                 input_triangles: triangles.len(),
-                output_triangles: output,
+                output_triangles: outputs[i],
                 median_ms,
-                triangles_per_second: output as f64 / (median_ms / 1e3),
-                peak_mb: peak,
+                triangles_per_second: outputs[i] as f64 / (median_ms / 1e3),
+                peak_mb: peaks[i],
                 native_ratio: f64::NAN,
             });
         }

@@ -54,6 +54,8 @@ pub(super) struct Layout<'a> {
     pub(super) triangles: &'a [[u32; 3]],
     pub(super) old_vertices: u32,
     pub(super) vertices: u32,
+    /// Old boundary edges.
+    pub(super) boundary_edges: u32,
     trisection: Option<Trisection>,
     /// Per old edge, its first new triangle.
     pub(super) triangle_start: Offsets,
@@ -84,6 +86,7 @@ impl<'a> Layout<'a> {
             triangles,
             old_vertices,
             vertices,
+            boundary_edges: boundary,
             trisection,
             triangle_start,
         }

@@ -64,43 +64,11 @@ pub fn sqrt3(
 fn place_vertices(positions: &[DVec3], layout: &Layout, smoothing: Smoothing) -> Vec<DVec3> {
     let edges = layout.edges;
     let odd = layout.trisects();
-    // Neighbour sums: all neighbours (interior rule) and boundary neighbours (boundary rule).
-    let mut ring_sum = vec![DVec3::ZERO; positions.len()];
-    let mut valence = vec![0u32; positions.len()];
-    let mut boundary_sum = vec![DVec3::ZERO; positions.len()];
-    let mut boundary_count = vec![0u32; positions.len()];
-    if smoothing == Smoothing::Smooth {
-        for (e, &[a, b]) in edges.ends.iter().enumerate() {
-            let (a, b) = (a as usize, b as usize);
-            ring_sum[a] += positions[b];
-            ring_sum[b] += positions[a];
-            valence[a] += 1;
-            valence[b] += 1;
-            if edges.is_boundary(e as u32) {
-                boundary_sum[a] += positions[b];
-                boundary_sum[b] += positions[a];
-                boundary_count[a] += 1;
-                boundary_count[b] += 1;
-            }
-        }
-    }
-
+    let rings = (smoothing == Smoothing::Smooth).then(|| Rings::new(positions, layout));
     let mut out = vec![DVec3::ZERO; layout.vertices as usize];
     let (old, new) = out.split_at_mut(layout.old_vertices as usize);
     old.par_iter_mut().enumerate().for_each(|(v, p)| {
-        let here = positions[v];
-        *p = match smoothing {
-            Smoothing::Flat => here,
-            Smoothing::Smooth if boundary_count[v] == 0 && valence[v] > 0 => {
-                let n = valence[v] as f64;
-                let alpha = (4.0 - 2.0 * (2.0 * std::f64::consts::PI / n).cos()) / 9.0;
-                (1.0 - alpha) * here + alpha / n * ring_sum[v]
-            }
-            Smoothing::Smooth if odd && boundary_count[v] == 2 => {
-                (4.0 * boundary_sum[v] + 19.0 * here) / 27.0
-            }
-            Smoothing::Smooth => here,
-        };
+        *p = rings.as_ref().map_or(positions[v], |r| r.relaxed(positions, v, odd));
     });
     let slot = |v: u32| (v - layout.old_vertices) as usize;
     for (f, t) in layout.triangles.iter().enumerate() {
@@ -113,11 +81,11 @@ fn place_vertices(positions: &[DVec3], layout: &Layout, smoothing: Smoothing) ->
         for e in (0..edges.ends.len()).filter(|&e| edges.is_boundary(e as u32)) {
             let [a, b] = edges.ends[e];
             let (p2, p3) = (positions[a as usize], positions[b as usize]);
-            let (near, far) = match smoothing {
-                Smoothing::Flat => ((2.0 * p2 + p3) / 3.0, (p2 + 2.0 * p3) / 3.0),
-                Smoothing::Smooth => {
-                    let p1 = boundary_sum[a as usize] - p3;
-                    let p4 = boundary_sum[b as usize] - p2;
+            let (near, far) = match &rings {
+                None => ((2.0 * p2 + p3) / 3.0, (p2 + 2.0 * p3) / 3.0),
+                Some(r) => {
+                    let p1 = r.boundary_sum[a as usize] - p3;
+                    let p4 = r.boundary_sum[b as usize] - p2;
                     (
                         (p1 + 16.0 * p2 + 10.0 * p3) / 27.0,
                         (10.0 * p2 + 16.0 * p3 + p4) / 27.0,
@@ -130,6 +98,65 @@ fn place_vertices(positions: &[DVec3], layout: &Layout, smoothing: Smoothing) ->
         }
     }
     out
+}
+
+/// Each old vertex's neighbour sums: all neighbours (interior rule) and boundary neighbours
+/// (boundary rule; empty on a closed mesh).
+struct Rings {
+    sum: Vec<DVec3>,
+    valence: Vec<u32>,
+    boundary_sum: Vec<DVec3>,
+    boundary_count: Vec<u32>,
+}
+
+impl Rings {
+    fn new(positions: &[DVec3], layout: &Layout) -> Self {
+        let edges = layout.edges;
+        let n = positions.len();
+        let mut sum = vec![DVec3::ZERO; n];
+        let mut valence = vec![0u32; n];
+        for &[a, b] in &edges.ends {
+            let (a, b) = (a as usize, b as usize);
+            sum[a] += positions[b];
+            sum[b] += positions[a];
+            valence[a] += 1;
+            valence[b] += 1;
+        }
+        let (mut boundary_sum, mut boundary_count) = (Vec::new(), Vec::new());
+        if layout.boundary_edges > 0 {
+            boundary_sum = vec![DVec3::ZERO; n];
+            boundary_count = vec![0u32; n];
+            for e in (0..edges.ends.len()).filter(|&e| edges.is_boundary(e as u32)) {
+                let [a, b] = edges.ends[e].map(|v| v as usize);
+                boundary_sum[a] += positions[b];
+                boundary_sum[b] += positions[a];
+                boundary_count[a] += 1;
+                boundary_count[b] += 1;
+            }
+        }
+        Self {
+            sum,
+            valence,
+            boundary_sum,
+            boundary_count,
+        }
+    }
+
+    /// Old vertex `v` relaxed: Kobbelt's interior rule, the boundary rule on odd steps, or left
+    /// in place (boundary vertices on even steps, corners, isolated vertices).
+    fn relaxed(&self, positions: &[DVec3], v: usize, odd: bool) -> DVec3 {
+        let here = positions[v];
+        let on_boundary = self.boundary_count.get(v).copied().unwrap_or(0);
+        if on_boundary == 0 && self.valence[v] > 0 {
+            let n = self.valence[v] as f64;
+            let alpha = (4.0 - 2.0 * (2.0 * std::f64::consts::PI / n).cos()) / 9.0;
+            (1.0 - alpha) * here + alpha / n * self.sum[v]
+        } else if odd && on_boundary == 2 {
+            (4.0 * self.boundary_sum[v] + 19.0 * here) / 27.0
+        } else {
+            here
+        }
+    }
 }
 
 /// The new triangles, written in place per old edge (every interior old edge becomes the two
