@@ -75,7 +75,8 @@ impl EdgeTable {
     pub fn from_halves(triangles: &[[u32; 3]], halves: &[[u32; 2]]) -> Self {
         let split = |he: u32| ((he / 3) as usize, (he % 3) as usize);
         let n = halves.len();
-        let (mut ends, mut faces, mut corners) = (vec![[0; 2]; n], vec![[0; 2]; n], vec![[0; 2]; n]);
+        let (mut ends, mut faces, mut corners) =
+            (vec![[0; 2]; n], vec![[0; 2]; n], vec![[0; 2]; n]);
         ends.par_iter_mut()
             .zip(faces.par_iter_mut())
             .zip(corners.par_iter_mut())

@@ -2,12 +2,13 @@
 //! [`super::params`]), evaluated in the texture's (u, v) unit square so that one texture at 512 and at 2048 is one function.
 //! Values are linear RGB in [0, 1]; scalar generators return equal channels.
 
-use super::noise::{perlin, perlin_with_gradient, worley};
+use super::noise::{perlin, perlin_with_gradient, worley, Lanes};
 use super::params::Params;
 use anyhow::{bail, Context, Result};
 use glam::{Vec2, Vec3};
 use serde_json::{Map, Value};
 use std::f32::consts::{PI, TAU};
+use wide::f32x8;
 
 /// Every generator name, as the scene's `procedural.generator` spells it.
 pub const GENERATORS: &[&str] = &[
@@ -196,7 +197,9 @@ impl Generator {
     pub fn eval(&self, uv: Vec2, spacing: f32) -> Vec3 {
         let band = Band::Samples(spacing);
         match self {
-            Generator::Noise { noise, ridged } => Vec3::splat(fbm(uv, noise, *ridged, band)),
+            Generator::Noise { noise, ridged } => {
+                Vec3::splat(fbm(uv.x, uv.y, noise, *ridged, band))
+            }
             Generator::Worley { cells, seed } => {
                 Vec3::splat(worley(uv * *cells as f32, *cells as i32, *seed).min(1.0))
             }
@@ -218,7 +221,8 @@ impl Generator {
                 turbulence,
                 colors,
             } => {
-                let t = uv.x * *stripes as f32 + turbulence * (fbm(uv, noise, false, band) - 0.5);
+                let t = uv.x * *stripes as f32
+                    + turbulence * (fbm(uv.x, uv.y, noise, false, band) - 0.5);
                 colors[0].lerp(colors[1], 0.5 + 0.5 * (TAU * t).sin())
             }
             Generator::Wood {
@@ -227,7 +231,7 @@ impl Generator {
                 turbulence,
                 colors,
             } => {
-                let n = fbm(uv, noise, false, band) - 0.5;
+                let n = fbm(uv.x, uv.y, noise, false, band) - 0.5;
                 let r = (uv.distance(Vec2::splat(0.5)) + turbulence * n) * rings;
                 colors[0].lerp(colors[1], ring_profile(r as f64) as f32)
             }
@@ -257,7 +261,9 @@ impl Generator {
     pub fn texel(&self, uv: Vec2, size: Vec2) -> Vec3 {
         let band = Band::Texel(size.max_element());
         match self {
-            Generator::Noise { noise, ridged } => Vec3::splat(fbm(uv, noise, *ridged, band)),
+            Generator::Noise { noise, ridged } => {
+                Vec3::splat(fbm(uv.x, uv.y, noise, *ridged, band))
+            }
             Generator::Worley { .. } => self.eval(uv, size.max_element()),
             Generator::Checker { squares, colors } => {
                 let n = *squares as f64;
@@ -308,6 +314,18 @@ impl Generator {
             }
             Generator::NormalFrom { .. } => self.supersampled(uv, size, super::SUPERSAMPLES),
         }
+    }
+
+    /// [`Generator::texel`] for eight texels of one row (u per lane, one v), computed eight
+    /// lanes at a time, the same values bit for bit; `None` for generators without an
+    /// eight-lane path (all but the plain noise ones).
+    pub fn texels_x8(&self, u: [f32; 8], v: f32, size: Vec2) -> Option<[Vec3; 8]> {
+        let Generator::Noise { noise, ridged } = self else {
+            return None;
+        };
+        let band = Band::Texel(size.max_element());
+        let value = fbm(f32x8::from(u), f32x8::splat(v), noise, *ridged, band);
+        Some(value.to_array().map(Vec3::splat))
     }
 
     /// The mean of `per_axis^2` point samples ([`Generator::eval`]) on a regular grid inside
@@ -445,28 +463,32 @@ fn octaves(p: &NoiseParams, band: Band) -> impl Iterator<Item = Octave> + '_ {
     })
 }
 
-/// fBm in [0, 1] (about), over the [`octaves`] of `p` weighted as `band` says.
-fn fbm(uv: Vec2, p: &NoiseParams, ridged: bool, band: Band) -> f32 {
-    let (mut sum, mut norm) = (0.0, 0.0);
+/// fBm in [0, 1] (about), over the [`octaves`] of `p` weighted as `band` says; at one point, or
+/// at eight ([`Lanes`]) with the same result per lane.
+fn fbm<L: Lanes>(u: L, v: L, p: &NoiseParams, ridged: bool, band: Band) -> L {
+    let (mut sum, mut norm) = (L::splat(0.0), 0.0);
     for o in octaves(p, band) {
-        let noise = || perlin(uv * o.period as f32, o.period as i32, o.seed);
+        let period = L::splat(o.period as f32);
+        let noise = || perlin(u * period, v * period, o.period as i32, o.seed);
         if ridged {
             // A ridged octave's filtered value is its mean (`RIDGED_MEAN`).
             let r = if o.weight > 0.0 {
-                (1.0 - noise().abs()).powi(2)
+                let fold = L::splat(1.0) - noise().abs();
+                fold * fold
             } else {
-                0.0
+                L::splat(0.0)
             };
-            sum += o.amplitude * (o.weight * r + (1.0 - o.weight) * RIDGED_MEAN);
+            let faded = L::splat((1.0 - o.weight) * RIDGED_MEAN);
+            sum = sum + L::splat(o.amplitude) * (L::splat(o.weight) * r + faded);
         } else if o.weight > 0.0 {
-            sum += o.amplitude * o.weight * noise();
+            sum = sum + L::splat(o.amplitude * o.weight) * noise();
         }
         norm += o.amplitude;
     }
     if ridged {
-        sum / norm
+        sum / L::splat(norm)
     } else {
-        (0.5 + 0.5 * sum / norm).clamp(0.0, 1.0)
+        (L::splat(0.5) + L::splat(0.5) * sum / L::splat(norm)).clamp01()
     }
 }
 
@@ -489,7 +511,7 @@ mod tests {
         for y in 0..n {
             for x in 0..n {
                 let p = Vec2::new(x as f32 * 0.173, y as f32 * 0.219);
-                sum += (1.0 - perlin(p, 1 << 20, 9).abs()).powi(2) as f64;
+                sum += (1.0 - perlin(p.x, p.y, 1 << 20, 9).abs()).powi(2) as f64;
             }
         }
         let mean = sum / (n * n) as f64;

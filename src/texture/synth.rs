@@ -32,14 +32,49 @@ pub enum Filter {
 impl Filter {
     /// Texel (x, y) of a `width x height` texture (row 0 at the top, v = 1).
     pub fn texel(self, generator: &Generator, x: u32, y: u32, width: u32, height: u32) -> Vec3 {
-        let size = Vec2::new(1.0 / width as f32, 1.0 / height as f32);
-        let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) * size;
-        let uv = Vec2::new(centre.x, 1.0 - centre.y);
+        let size = texel_size(width, height);
+        let uv = Vec2::new(texel_u(x, size), texel_v(y, size));
         match self {
             Filter::BandLimited => generator.texel(uv, size),
             Filter::Supersampled(n) => generator.supersampled(uv, size, n),
         }
     }
+
+    /// Row `y` of a `width x height` texture: band-limited texels eight at a time where the
+    /// generator has an eight-lane path ([`Generator::texels_x8`], the same values as
+    /// [`Filter::texel`]), the rest one by one.
+    fn row(self, generator: &Generator, y: u32, width: u32, height: u32, row: &mut [Vec3]) {
+        let size = texel_size(width, height);
+        let v = texel_v(y, size);
+        let mut done = 0;
+        if self == Filter::BandLimited {
+            for (chunk, eight) in row.chunks_exact_mut(8).enumerate() {
+                let u = std::array::from_fn(|i| texel_u((8 * chunk + i) as u32, size));
+                let Some(texels) = generator.texels_x8(u, v, size) else {
+                    break;
+                };
+                eight.copy_from_slice(&texels);
+                done += 8;
+            }
+        }
+        for (x, t) in row.iter_mut().enumerate().skip(done) {
+            *t = self.texel(generator, x as u32, y, width, height);
+        }
+    }
+}
+
+fn texel_size(width: u32, height: u32) -> Vec2 {
+    Vec2::new(1.0 / width as f32, 1.0 / height as f32)
+}
+
+/// The u of texel column `x`'s centre.
+fn texel_u(x: u32, size: Vec2) -> f32 {
+    (x as f32 + 0.5) * size.x
+}
+
+/// The v of texel row `y`'s centre (row 0 at the top, v = 1).
+fn texel_v(y: u32, size: Vec2) -> f32 {
+    1.0 - (y as f32 + 0.5) * size.y
 }
 
 /// Linear RGB texels, row-major from the top row, one band-limited evaluation per texel.
@@ -69,9 +104,7 @@ pub fn synthesize_filtered(
         .par_chunks_mut(width as usize)
         .enumerate()
         .for_each(|(y, row)| {
-            for (x, t) in row.iter_mut().enumerate() {
-                *t = filter.texel(generator, x as u32, y as u32, width, height);
-            }
+            filter.row(generator, y as u32, width, height, row);
             on_row();
         });
     Ok(texels)

@@ -25,6 +25,33 @@ fn same_seed_same_bytes_other_seed_other_bytes() {
     assert_ne!(bake(5), bake(6));
 }
 
+/// The eight-lane rows of the noise generators are the one-texel path bit for bit, over rows
+/// whose width is not a multiple of eight (the tail runs one by one), periods from 1 to past
+/// the texel size, and the ridged fold.
+#[test]
+fn eight_lane_rows_are_the_one_texel_path_bit_for_bit() {
+    for (name, params) in [
+        ("fbm", "{\"octaves\": 8, \"scale\": 3}"),
+        ("ridged", "{\"octaves\": 6, \"scale\": 5, \"seed\": 7}"),
+        ("perlin", "{\"scale\": 1}"),
+        ("fbm", "{\"octaves\": 12, \"scale\": 16, \"lacunarity\": 3}"),
+    ] {
+        let g = generator(name, params);
+        for (width, height) in [(37, 5), (64, 9), (203, 4)] {
+            let rows = synthesize(&g, width, height, &|| {}).unwrap();
+            for (i, texel) in rows.iter().enumerate() {
+                let (x, y) = (i as u32 % width, i as u32 / width);
+                let one = Filter::BandLimited.texel(&g, x, y, width, height);
+                assert_eq!(
+                    texel.to_array().map(f32::to_bits),
+                    one.to_array().map(f32::to_bits),
+                    "{name} {params}, {width}x{height}, texel ({x}, {y})"
+                );
+            }
+        }
+    }
+}
+
 /// Box-filters `texels` (`n x n`) down by `k` per axis.
 fn box_down(texels: &[Vec3], n: usize, k: usize) -> Vec<Vec3> {
     let m = n / k;

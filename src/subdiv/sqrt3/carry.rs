@@ -19,7 +19,9 @@ pub(super) fn next_edge_table(layout: &Layout, new_triangles: &[[u32; 3]]) -> Ed
     let (edge_start, face_start) = if layout.trisects() {
         (
             // Every boundary edge is trisected (three segments), every face with one too.
-            Offsets::prefix((0..edges.ends.len()).map(|e| 1 + 2 * edges.is_boundary(e as u32) as u32)),
+            Offsets::prefix(
+                (0..edges.ends.len()).map(|e| 1 + 2 * edges.is_boundary(e as u32) as u32),
+            ),
             Offsets::prefix((0..faces).map(|f| 3 - layout.trisected_side(f).is_some() as u32)),
         )
     } else {

@@ -64,7 +64,12 @@ pub(super) struct Layout<'a> {
 impl<'a> Layout<'a> {
     /// The numbering of a step over `triangles` (with `old_vertices` vertices); `odd` steps
     /// trisect the boundary.
-    pub(super) fn new(edges: &'a EdgeTable, triangles: &'a [[u32; 3]], old_vertices: u32, odd: bool) -> Self {
+    pub(super) fn new(
+        edges: &'a EdgeTable,
+        triangles: &'a [[u32; 3]],
+        old_vertices: u32,
+        odd: bool,
+    ) -> Self {
         let boundary = (0..edges.ends.len() as u32)
             .filter(|&e| edges.is_boundary(e))
             .count() as u32;
@@ -113,7 +118,10 @@ impl<'a> Layout<'a> {
 
     /// The first of boundary edge `e`'s two trisection points (the one nearer `ends[e][0]`).
     pub(super) fn first_point(&self, e: usize) -> u32 {
-        self.trisection.as_ref().expect("an odd step with a boundary").first_point[e]
+        self.trisection
+            .as_ref()
+            .expect("an odd step with a boundary")
+            .first_point[e]
     }
 
     /// The vertex of face f's sub-triangles beside its edge k: its centroid, or for a trisected
@@ -144,7 +152,10 @@ impl<'a> Layout<'a> {
             [Some([a, cg, cf]), Some([b, cf, cg])]
         } else if self.trisected_side(f).is_some() {
             let first = self.first_point(e);
-            [Some([first, first + 1, self.triangles[f][(kf + 2) % 3]]), None]
+            [
+                Some([first, first + 1, self.triangles[f][(kf + 2) % 3]]),
+                None,
+            ]
         } else {
             [Some([a, b, self.apex(f, kf)]), None]
         }
@@ -184,7 +195,10 @@ impl Trisection {
             .map(|fe| {
                 let mut sides = (0..3u8).filter(|&k| edges.is_boundary(fe[k as usize]));
                 let side = sides.next().unwrap_or(NONE);
-                debug_assert!(sides.next().is_none(), "two boundary edges after an even step");
+                debug_assert!(
+                    sides.next().is_none(),
+                    "two boundary edges after an even step"
+                );
                 side
             })
             .collect();

@@ -18,8 +18,8 @@ mod layout;
 
 use crate::mesh::EdgeTable;
 use anyhow::Result;
-use layout::{Layout, Offsets};
 use glam::DVec3;
+use layout::{Layout, Offsets};
 use rayon::prelude::*;
 
 /// How new vertices are placed.
@@ -44,9 +44,9 @@ pub fn sqrt3(
     let mut edges = EdgeTable::new(triangles)?;
     let mut refined: Option<(Vec<DVec3>, Vec<[u32; 3]>)> = None;
     for generation in 0..steps {
-        let (p, t) = refined
-            .as_ref()
-            .map_or((positions, triangles), |(p, t)| (p.as_slice(), t.as_slice()));
+        let (p, t) = refined.as_ref().map_or((positions, triangles), |(p, t)| {
+            (p.as_slice(), t.as_slice())
+        });
         let layout = Layout::new(&edges, t, p.len() as u32, generation % 2 == 1);
         let next_positions = place_vertices(p, &layout, smoothing);
         let next_triangles = connect(&layout);
@@ -68,7 +68,9 @@ fn place_vertices(positions: &[DVec3], layout: &Layout, smoothing: Smoothing) ->
     let mut out = vec![DVec3::ZERO; layout.vertices as usize];
     let (old, new) = out.split_at_mut(layout.old_vertices as usize);
     old.par_iter_mut().enumerate().for_each(|(v, p)| {
-        *p = rings.as_ref().map_or(positions[v], |r| r.relaxed(positions, v, odd));
+        *p = rings
+            .as_ref()
+            .map_or(positions[v], |r| r.relaxed(positions, v, odd));
     });
     let slot = |v: u32| (v - layout.old_vertices) as usize;
     for (f, t) in layout.triangles.iter().enumerate() {
@@ -165,7 +167,10 @@ fn connect(layout: &Layout) -> Vec<[u32; 3]> {
     let edge_count = layout.edges.ends.len();
     let mut out = vec![[0u32; 3]; layout.triangle_start.at(edge_count) as usize];
     write_by_item(&mut out, edge_count, &layout.triangle_start, |e, slots| {
-        for (slot, t) in slots.iter_mut().zip(layout.new_triangles(e).into_iter().flatten()) {
+        for (slot, t) in slots
+            .iter_mut()
+            .zip(layout.new_triangles(e).into_iter().flatten())
+        {
             *slot = t;
         }
     });

@@ -1,6 +1,6 @@
 use super::*;
-use crate::mesh::NO_FACE;
 use crate::mesh::topology_report;
+use crate::mesh::NO_FACE;
 
 /// An n x n grid of unit squares, two triangles each, counter-clockwise in (x, y).
 fn grid(n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
@@ -169,7 +169,11 @@ fn each_step_carries_the_edge_table_sorting_would_find() {
                 if ends[0] < ends[1] || faces[1] == NO_FACE {
                     (ends, faces, corners)
                 } else {
-                    ([ends[1], ends[0]], [faces[1], faces[0]], [corners[1], corners[0]])
+                    (
+                        [ends[1], ends[0]],
+                        [faces[1], faces[0]],
+                        [corners[1], corners[0]],
+                    )
                 }
             })
             .collect();
