@@ -42,7 +42,7 @@ pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<Texture
             usage: texture.usage,
             source: match &texture.source {
                 TextureSource::Procedural { function, .. } => TexelSource::Procedural(function),
-                TextureSource::Image { path, .. } => TexelSource::Image(path),
+                TextureSource::Image { origin, .. } => TexelSource::Image(origin),
                 TextureSource::TerrainNormal { object, .. } => {
                     let Geometry::Terrain(terrain) = &scene.objects[*object].geometry else {
                         unreachable!("terrain normal maps belong to terrains (scene::load)");

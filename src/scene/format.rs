@@ -217,20 +217,25 @@ impl Default for UvTransform {
     }
 }
 
-/// An object: a mesh or a terrain, its material and its transform.
+/// An object: a mesh, a terrain or a glTF file, its material and its transform.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectFile {
-    /// Its name, unique among objects.
+    /// Its name, unique among objects (a glTF's objects are named `<name>/<node>`).
     pub name: String,
-    /// Its material's name.
-    pub material: String,
-    /// An OBJ mesh (exactly one of `mesh` and `terrain`).
-    #[serde(default)]
+    /// Its material's name (meshes and terrains; a glTF brings its own materials).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<String>,
+    /// An OBJ mesh (exactly one of `mesh`, `terrain` and `gltf`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<MeshSource>,
     /// A height-mapped terrain.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub terrain: Option<TerrainSource>,
+    /// A glTF 2.0 file (`.gltf` or `.glb`): its meshes, materials and textures, flattened to
+    /// world space and then moved by `transform`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gltf: Option<GltfSource>,
     /// Object-to-world transform (a terrain is built centred on the origin, then moved).
     #[serde(default)]
     pub transform: TransformFile,
@@ -242,6 +247,17 @@ pub struct ObjectFile {
 pub struct MeshSource {
     /// OBJ file, relative to the scene file.
     pub path: String,
+}
+
+/// A glTF 2.0 file as an object source.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfSource {
+    /// `.gltf` (with its buffers and images beside it) or `.glb`, relative to the scene file.
+    pub path: String,
+    /// Also plan for the file's cameras (after the scene's own).
+    #[serde(default)]
+    pub cameras: bool,
 }
 
 /// A height-mapped terrain on the xz plane: x in `[-size.0/2, size.0/2]`, z likewise, y up.

@@ -3,11 +3,13 @@
 use super::format::{
     CameraFile, CameraPathFile, ObjectFile, ReflectionPolicy, SceneFile, TextureFile, TransformFile,
 };
+use super::from_gltf;
 use super::{
     Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
 };
 use super::{Lighting, Resolution, TextureUsage, TriMesh};
 use crate::terrain::{adaptive_leaf_grid, Partition, Regions};
+use crate::texture::ImageOrigin;
 use anyhow::{bail, Context, Result};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
 use std::collections::BTreeMap;
@@ -19,9 +21,43 @@ pub const DEFAULT_RASTER_LONG_SIDE: u32 = 512;
 /// Loads and validates the scene at `path`. Every error names the scene file, and the element
 /// (camera, texture, material, object) and file at fault.
 pub fn load_scene(path: &Path) -> Result<Scene> {
+    if is_gltf(path) {
+        return load_gltf(path);
+    }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read scene {}", path.display()))?;
     parse(&text, path)
+}
+
+/// Whether `path` names a glTF file (`.gltf` or `.glb`) rather than a scene file.
+pub fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
+/// Render size of a glTF given directly (a scene file sets its own).
+pub const GLTF_RENDER: Resolution = Resolution {
+    width: 1920,
+    height: 1080,
+};
+
+/// A glTF given directly: the scene of one glTF object with its own cameras as the views,
+/// rendered at [`GLTF_RENDER`], every plan setting at its default.
+fn load_gltf(path: &Path) -> Result<Scene> {
+    let name = path
+        .file_stem()
+        .map_or("gltf".into(), |s| s.to_string_lossy().into_owned());
+    let file_name = path
+        .file_name()
+        .with_context(|| format!("{} names no file", path.display()))?;
+    let scene = serde_json::json!({
+        "render": GLTF_RENDER,
+        "materials": [],
+        "objects": [{"name": name, "gltf": {"path": file_name.to_string_lossy(), "cameras": true}}],
+    });
+    let file: SceneFile = serde_json::from_value(scene).context("the scene of a glTF")?;
+    resolve(file, path).with_context(|| format!("scene {}", path.display()))
 }
 
 /// A scene from JSON text, its relative paths resolved against `base` (a folder): for callers
@@ -46,14 +82,20 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
         }
         None => default_raster(file.render),
     };
-    let (cameras, camera_names) = resolve_cameras(&file)?;
-    let textures = file
+    // glTF objects first: they bring views, textures and materials of their own.
+    let imports = file
+        .objects
+        .iter()
+        .map(|o| import_gltf(o, dir).with_context(|| format!("object {:?}", o.name)))
+        .collect::<Result<Vec<_>>>()?;
+    let (cameras, camera_names) = resolve_cameras(&file, &imports)?;
+    let mut textures = file
         .textures
         .iter()
         .map(|t| resolve_texture(t, dir))
         .collect::<Result<Vec<_>>>()?;
     let texture_index = unique_names(textures.iter().map(|t| t.name.as_str()), "texture")?;
-    let materials = file
+    let mut materials = file
         .materials
         .iter()
         .map(|m| {
@@ -83,30 +125,42 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    let material_index = unique_names(materials.iter().map(|m| m.name.as_str()), "material")?;
-    unique_names(file.objects.iter().map(|o| o.name.as_str()), "object")?;
-    let objects = file
-        .objects
-        .iter()
-        .map(|o| {
-            let material = *material_index.get(o.material.as_str()).with_context(|| {
-                format!(
-                    "object {:?} names material {:?}, which is not defined",
-                    o.name, o.material
-                )
-            })?;
-            let geometry = resolve_geometry(o, dir, materials[material].is_textured())
-                .with_context(|| format!("object {:?}", o.name))?;
-            Ok(Object {
-                name: o.name.clone(),
-                material,
-                geometry,
-                normal_map: None,
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut textures = textures;
-    let mut objects = objects;
+    let material_index: BTreeMap<String, usize> =
+        unique_names(materials.iter().map(|m| m.name.as_str()), "material")?
+            .into_iter()
+            .map(|(name, i)| (name.to_string(), i))
+            .collect();
+    let mut objects = Vec::new();
+    for (o, import) in file.objects.iter().zip(imports) {
+        match import {
+            Some(import) => splice_gltf(import, &mut textures, &mut materials, &mut objects),
+            None => {
+                let name = o.material.as_deref().with_context(|| {
+                    format!(
+                        "object {:?} has no material (meshes and terrains need one)",
+                        o.name
+                    )
+                })?;
+                let material = *material_index.get(name).with_context(|| {
+                    format!(
+                        "object {:?} names material {name:?}, which is not defined",
+                        o.name
+                    )
+                })?;
+                let geometry = resolve_geometry(o, dir, materials[material].is_textured())
+                    .with_context(|| format!("object {:?}", o.name))?;
+                objects.push(Object {
+                    name: o.name.clone(),
+                    material,
+                    geometry,
+                    normal_map: None,
+                });
+            }
+        }
+    }
+    unique_names(textures.iter().map(|t| t.name.as_str()), "texture")?;
+    unique_names(materials.iter().map(|m| m.name.as_str()), "material")?;
+    unique_names(objects.iter().map(|o| o.name.as_str()), "object")?;
     add_terrain_normal_maps(&file, &mut textures, &mut objects)?;
     check_plan_settings(&file)?;
     Ok(Scene {
@@ -123,8 +177,53 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
     })
 }
 
-/// Every view of the scene with its name: the listed cameras, then the path's samples.
-fn resolve_cameras(file: &SceneFile) -> Result<(Vec<Camera>, Vec<String>)> {
+/// The glTF an object names, read (`None` for meshes and terrains).
+fn import_gltf(o: &ObjectFile, dir: &Path) -> Result<Option<from_gltf::Imported>> {
+    let Some(source) = &o.gltf else {
+        return Ok(None);
+    };
+    if o.mesh.is_some() || o.terrain.is_some() {
+        bail!("give exactly one of \"mesh\", \"terrain\" or \"gltf\"");
+    }
+    if o.material.is_some() {
+        bail!("a glTF object brings its own materials; remove \"material\"");
+    }
+    let transform = object_matrix(&o.transform)?;
+    from_gltf::import(&dir.join(&source.path), &o.name, transform, source.cameras).map(Some)
+}
+
+/// Appends an imported glTF's textures, materials and objects, renumbering its references.
+fn splice_gltf(
+    import: from_gltf::Imported,
+    textures: &mut Vec<Texture>,
+    materials: &mut Vec<Material>,
+    objects: &mut Vec<Object>,
+) {
+    let (texture_base, material_base) = (textures.len(), materials.len());
+    textures.extend(import.textures);
+    materials.extend(import.materials.into_iter().map(|mut m| {
+        m.slots.values_mut().for_each(|t| *t += texture_base);
+        m
+    }));
+    objects.extend(
+        import
+            .objects
+            .into_iter()
+            .map(|(name, material, mesh)| Object {
+                name,
+                material: material_base + material,
+                geometry: Geometry::Mesh(mesh),
+                normal_map: None,
+            }),
+    );
+}
+
+/// Every view of the scene with its name: the listed cameras, then the path's samples, then the
+/// cameras of glTF objects that ask for theirs.
+fn resolve_cameras(
+    file: &SceneFile,
+    imports: &[Option<from_gltf::Imported>],
+) -> Result<(Vec<Camera>, Vec<String>)> {
     let mut views = Vec::new();
     for (i, c) in file.cameras.iter().enumerate() {
         let name = match &c.name {
@@ -141,7 +240,20 @@ fn resolve_cameras(file: &SceneFile) -> Result<(Vec<Camera>, Vec<String>)> {
     if let Some(path) = &file.camera_path {
         views.extend(sample_camera_path(path)?);
     }
+    views.extend(
+        imports
+            .iter()
+            .flatten()
+            .flat_map(|i| i.cameras.iter().cloned()),
+    );
     if views.is_empty() {
+        if file
+            .objects
+            .iter()
+            .any(|o| o.gltf.as_ref().is_some_and(|g| g.cameras))
+        {
+            bail!("no cameras: the glTF has no camera, and a plan needs at least one view (add one to the file, or give it in a scene file's \"cameras\" with the glTF as an object)");
+        }
         bail!("no cameras: a plan needs at least one view (\"cameras\" or \"camera_path\")");
     }
     Ok(views.into_iter().unzip())
@@ -350,12 +462,12 @@ fn add_terrain_normal_maps(
 fn resolve_texture(t: &TextureFile, dir: &Path) -> Result<Texture> {
     let source = match (&t.image, &t.procedural) {
         (Some(image), None) => {
-            let path = dir.join(&image.path);
-            let (width, height) = image::image_dimensions(&path).with_context(|| {
-                format!("texture {:?}: cannot read image {}", t.name, path.display())
-            })?;
+            let origin = ImageOrigin::File(dir.join(&image.path));
+            let (width, height) = origin
+                .dimensions()
+                .with_context(|| format!("texture {:?}", t.name))?;
             TextureSource::Image {
-                path,
+                origin,
                 width,
                 height,
             }

@@ -2,6 +2,7 @@
 
 mod camera;
 mod format;
+mod from_gltf;
 mod lights;
 mod load;
 
@@ -14,7 +15,7 @@ pub use format::{
     SceneFile, SubdivisionSettings, TransparencySettings, UnseenPolicy, UvTransform,
 };
 pub use lights::{Lighting, DEFAULT_LIGHTING};
-pub use load::{load_scene, load_scene_str};
+pub use load::{is_gltf, load_scene, load_scene_str, GLTF_RENDER};
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -58,10 +59,11 @@ pub struct Texture {
 /// Where a texture's texels come from.
 #[derive(Debug, Clone)]
 pub enum TextureSource {
-    /// An image on disk; its native size caps the plan (we never upscale).
+    /// An image (a file, or bytes inside a glTF); its native size caps the plan (we never
+    /// upscale).
     Image {
-        /// The image file.
-        path: PathBuf,
+        /// Where its encoded bytes are.
+        origin: crate::texture::ImageOrigin,
         /// Its native width.
         width: u32,
         /// Its native height.

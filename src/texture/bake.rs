@@ -2,7 +2,7 @@
 //! images, a terrain's normal map from its height map. What size each gets is the caller's
 //! business (a plan, or the reference sizes a comparison bakes without one).
 
-use super::{encode_png, resize_image, synthesize, Generator, TextureUsage};
+use super::{encode_png, resize_image, synthesize, Generator, ImageOrigin, TextureUsage};
 use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
@@ -16,8 +16,8 @@ use std::time::Instant;
 pub enum TexelSource<'a> {
     /// A generator, synthesized at the size.
     Procedural(&'a Generator),
-    /// An image file, resized to the requested size.
-    Image(&'a Path),
+    /// An image, resized to the requested size.
+    Image(&'a ImageOrigin),
     /// The normal map of this terrain.
     TerrainNormal(&'a Terrain),
 }

@@ -39,14 +39,9 @@ pub fn encode_png(
     texels: &[Vec3],
 ) -> Result<Vec<u8>> {
     let quantize = |v: f32, max: f32| (v.clamp(0.0, 1.0) * max).round();
-    let image: image::DynamicImage = if is_colour(usage) || usage == TextureUsage::Normal {
-        let encode = |c: f32| {
-            if usage == TextureUsage::Normal {
-                c
-            } else {
-                linear_to_srgb(c)
-            }
-        };
+    let rgb_data = matches!(usage, TextureUsage::Normal | TextureUsage::Packed);
+    let image: image::DynamicImage = if is_colour(usage) || rgb_data {
+        let encode = |c: f32| if rgb_data { c } else { linear_to_srgb(c) };
         let raw = texels
             .iter()
             .flat_map(|t| t.to_array().map(|c| quantize(encode(c), 255.0) as u8))

@@ -3,6 +3,7 @@
 mod bake;
 mod encode;
 mod generators;
+mod image_source;
 mod noise;
 mod params;
 mod resize;
@@ -12,6 +13,7 @@ mod usage;
 pub use bake::{bake_textures, BakedTexture, TexelSource, TextureRequest};
 pub use encode::{encode_png, is_colour, linear_to_srgb, srgb_to_linear};
 pub use generators::{Generator, GENERATORS};
+pub use image_source::ImageOrigin;
 pub use resize::resize_image;
 pub use synth::{synthesize, synthesize_filtered, Filter, SUPERSAMPLES};
 pub use usage::TextureUsage;

@@ -2,24 +2,22 @@
 //! first, encoded after), as stored for data maps; Lanczos3 per axis; never upscaled.
 
 use super::encode::{is_colour, srgb_to_linear};
-use super::TextureUsage;
+use super::{ImageOrigin, TextureUsage};
 use anyhow::{bail, Context, Result};
 use fast_image_resize::{images::Image, FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
 use glam::Vec3;
-use std::path::Path;
 
-/// Decodes the image at `path` and resizes it to at most `width x height` (each axis clamped
+/// Decodes the image at `origin` and resizes it to at most `width x height` (each axis clamped
 /// to the source's: never upscaled). Returns the size and linear-RGB texels (alpha dropped).
 pub fn resize_image(
-    path: &Path,
+    origin: &ImageOrigin,
     usage: TextureUsage,
     width: u32,
     height: u32,
 ) -> Result<(u32, u32, Vec<Vec3>)> {
-    let img =
-        image::open(path).with_context(|| format!("cannot decode image {}", path.display()))?;
+    let img = origin.decode()?;
     if width == 0 || height == 0 {
-        bail!("cannot resize {} to {width}x{height}", path.display());
+        bail!("cannot resize {origin} to {width}x{height}");
     }
     let (sw, sh) = (img.width(), img.height());
     let (w, h) = (width.min(sw), height.min(sh));
@@ -52,7 +50,7 @@ pub fn resize_image(
     let options = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Lanczos3));
     Resizer::new()
         .resize(&src, &mut dst, &options)
-        .with_context(|| format!("cannot resize {}", path.display()))?;
+        .with_context(|| format!("cannot resize {origin}"))?;
     // Lanczos lobes ring below 0 and above 1 at sharp edges: clamp to the valid range.
     Ok((
         w,

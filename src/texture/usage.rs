@@ -24,6 +24,9 @@ pub enum TextureUsage {
     Metallic,
     /// Displacement height (linear, one channel).
     Displacement,
+    /// Data packed in the RGB channels, kept as stored (linear, 8 bits each): glTF's
+    /// metallic-roughness (G roughness, B metallic) and occlusion (R) maps, often one image.
+    Packed,
 }
 
 impl TextureUsage {
@@ -31,7 +34,7 @@ impl TextureUsage {
     /// normal maps as RGBA8, scalar data as 16-bit single channel.
     pub fn bytes_per_texel(self) -> u64 {
         match self {
-            Self::Diffuse | Self::Specular | Self::Emission | Self::Normal => 4,
+            Self::Diffuse | Self::Specular | Self::Emission | Self::Normal | Self::Packed => 4,
             Self::Opacity | Self::Bump | Self::Roughness | Self::Metallic | Self::Displacement => 2,
         }
     }

@@ -5,7 +5,9 @@ use glam::Vec3;
 use lodplan::bake::Manifest;
 use lodplan::lod::Plan;
 use lodplan::texture::TextureUsage;
-use lodplan::texture::{encode_png, resize_image, srgb_to_linear, synthesize, Filter, Generator};
+use lodplan::texture::{
+    encode_png, resize_image, srgb_to_linear, synthesize, Filter, Generator, ImageOrigin,
+};
 
 use common::demo_with;
 use std::path::Path;
@@ -164,7 +166,13 @@ fn downscaling_averages_in_linear_light() {
     // sRGB encodes as 188, not the 128 an sRGB-space average would give.
     // (Lanczos3 is renormalized where it is cut by the image border, so the outer two texels
     // are checked by the mean only.)
-    let (w, h, texels) = resize_image(&path, TextureUsage::Diffuse, 32, 32).unwrap();
+    let (w, h, texels) = resize_image(
+        &ImageOrigin::File(path.clone()),
+        TextureUsage::Diffuse,
+        32,
+        32,
+    )
+    .unwrap();
     assert_eq!((w, h), (32, 32));
     let interior = |i: usize| (2..30).contains(&(i % 32)) && (2..30).contains(&(i / 32));
     for (i, t) in texels.iter().enumerate().filter(|(i, _)| interior(*i)) {
@@ -180,14 +188,26 @@ fn downscaling_averages_in_linear_light() {
         decoded.get_pixel(8, 8)
     );
     // Data maps are averaged as stored: 0.5 of the stored value.
-    let (_, _, data) = resize_image(&path, TextureUsage::Roughness, 32, 32).unwrap();
+    let (_, _, data) = resize_image(
+        &ImageOrigin::File(path.clone()),
+        TextureUsage::Roughness,
+        32,
+        32,
+    )
+    .unwrap();
     assert!(data
         .iter()
         .enumerate()
         .filter(|(i, _)| interior(*i))
         .all(|(_, t)| (t.x - 0.5).abs() < 2e-3));
     // Non-power-of-two, anisotropic target: still mid grey on average, per axis sizes kept.
-    let (w, h, odd) = resize_image(&path, TextureUsage::Diffuse, 25, 9).unwrap();
+    let (w, h, odd) = resize_image(
+        &ImageOrigin::File(path.clone()),
+        TextureUsage::Diffuse,
+        25,
+        9,
+    )
+    .unwrap();
     assert_eq!((w, h), (25, 9));
     let mean = odd.iter().map(|t| t.x).sum::<f32>() / odd.len() as f32;
     assert!((mean - 0.5).abs() < 0.03, "mean {mean}");
@@ -198,7 +218,13 @@ fn downscaling_averages_in_linear_light() {
 fn images_are_never_upscaled() {
     let dir = tempfile::tempdir().unwrap();
     let path = checker_png(dir.path(), 16);
-    let (w, h, texels) = resize_image(&path, TextureUsage::Diffuse, 64, 8).unwrap();
+    let (w, h, texels) = resize_image(
+        &ImageOrigin::File(path.clone()),
+        TextureUsage::Diffuse,
+        64,
+        8,
+    )
+    .unwrap();
     assert_eq!((w, h), (16, 8), "each axis clamped to the source");
     assert_eq!(texels.len(), 16 * 8);
 }
@@ -217,7 +243,13 @@ fn zero_sized_entries_and_broken_images_are_errors() {
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     let err = format!(
         "{:#}",
-        resize_image(&truncated, TextureUsage::Diffuse, 8, 8).unwrap_err()
+        resize_image(
+            &ImageOrigin::File(truncated.clone()),
+            TextureUsage::Diffuse,
+            8,
+            8
+        )
+        .unwrap_err()
     );
     assert!(err.contains("truncated.png"), "{err}");
 }

@@ -1,0 +1,317 @@
+//! glTF materials into lodplan's: each texture slot a usage, one UV set and one UV transform
+//! per material, glass and mirrors from the material's own flags.
+
+use super::super::format::UvTransform;
+use super::super::{Material, Texture, TextureSource, TextureUsage};
+use crate::texture::ImageOrigin;
+use anyhow::{bail, Context, Result};
+use base64::Engine;
+use gltf::texture::Info;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+
+/// Roughness below which a fully metallic material (metallic factor 1) is planned as a mirror
+/// (its reflections are sharp enough to show texture detail of what it reflects).
+pub const MIRROR_ROUGHNESS: f32 = 0.05;
+
+/// A material and the glTF UV set (`TEXCOORD_n`) its textures read.
+pub(super) struct ImportedMaterial {
+    pub material: Material,
+    pub uv_set: u32,
+}
+
+/// One slot of a glTF material: lodplan's slot name, the usage, and the texture reference.
+struct Slot<'a> {
+    name: &'static str,
+    usage: TextureUsage,
+    texture: gltf::Texture<'a>,
+    tex_coord: u32,
+    transform: Option<gltf::texture::TextureTransform<'a>>,
+}
+
+/// Every material of the file in its order, then an untextured one for primitives without a
+/// material; and the textures they use.
+pub(super) fn import(
+    document: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+    folder: &Path,
+    object: &str,
+    file_label: &str,
+) -> Result<(Vec<Texture>, Vec<ImportedMaterial>)> {
+    let mut textures = Vec::new();
+    let mut texture_index: BTreeMap<(usize, TextureUsage), usize> = BTreeMap::new();
+    let mut materials = Vec::new();
+    for material in document.materials() {
+        let label = match material.name() {
+            Some(n) => format!("material {} {n:?}", material.index().unwrap_or(0)),
+            None => format!("material {}", material.index().unwrap_or(0)),
+        };
+        let imported = import_material(&material, object, &label, |slot| {
+            let image = slot.texture.source();
+            let key = (image.index(), slot.usage);
+            if let Some(&i) = texture_index.get(&key) {
+                return Ok(i);
+            }
+            let origin = image_origin(&image, buffers, folder, file_label)?;
+            let (width, height) = origin.dimensions()?;
+            let stem = image_stem(&image);
+            let taken = textures
+                .iter()
+                .any(|t: &Texture| t.name == format!("{object}/{stem}"));
+            let name = if taken {
+                format!("{object}/{stem}.{}", usage_name(slot.usage))
+            } else {
+                format!("{object}/{stem}")
+            };
+            textures.push(Texture {
+                name,
+                usage: slot.usage,
+                source: TextureSource::Image {
+                    origin,
+                    width,
+                    height,
+                },
+            });
+            texture_index.insert(key, textures.len() - 1);
+            Ok(textures.len() - 1)
+        })
+        .with_context(|| label.clone())?;
+        materials.push(imported);
+    }
+    materials.push(ImportedMaterial {
+        material: Material {
+            name: format!("{object}/default"),
+            slots: BTreeMap::new(),
+            uv_transform: UvTransform::default(),
+            transparent: false,
+            reflective: false,
+        },
+        uv_set: 0,
+    });
+    Ok((textures, materials))
+}
+
+fn import_material(
+    material: &gltf::Material,
+    object: &str,
+    label: &str,
+    mut texture_of: impl FnMut(&Slot) -> Result<usize>,
+) -> Result<ImportedMaterial> {
+    let pbr = material.pbr_metallic_roughness();
+    fn info<'a>(
+        name: &'static str,
+        usage: TextureUsage,
+        info: Option<Info<'a>>,
+    ) -> Option<Slot<'a>> {
+        info.map(|i| Slot {
+            name,
+            usage,
+            tex_coord: i.tex_coord(),
+            transform: i.texture_transform(),
+            texture: i.texture(),
+        })
+    }
+    let normal = material.normal_texture().map(|t| Slot {
+        name: "normal",
+        usage: TextureUsage::Normal,
+        tex_coord: t.tex_coord(),
+        transform: None,
+        texture: t.texture(),
+    });
+    let occlusion = material.occlusion_texture().map(|t| Slot {
+        name: "occlusion",
+        usage: TextureUsage::Packed,
+        tex_coord: t.tex_coord(),
+        transform: None,
+        texture: t.texture(),
+    });
+    let slots: Vec<Slot> = [
+        info(
+            "base_color",
+            TextureUsage::Diffuse,
+            pbr.base_color_texture(),
+        ),
+        info(
+            "metallic_roughness",
+            TextureUsage::Packed,
+            pbr.metallic_roughness_texture(),
+        ),
+        info(
+            "emissive",
+            TextureUsage::Emission,
+            material.emissive_texture(),
+        ),
+        normal,
+        occlusion,
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    // lodplan measures one UV set per object and applies one transform per material.
+    let uv_set = slots.first().map_or(0, |s| s.tex_coord);
+    let transform = slots.first().map_or(UvTransform::default(), |s| {
+        uv_transform(s.transform.as_ref())
+    });
+    for s in &slots {
+        if s.tex_coord != uv_set {
+            bail!(
+                "slot {} reads TEXCOORD_{} and slot {} TEXCOORD_{uv_set}: lodplan plans one UV set per material",
+                s.name, s.tex_coord, slots[0].name
+            );
+        }
+        if uv_transform(s.transform.as_ref()) != transform {
+            bail!(
+                "slots {} and {} have different KHR_texture_transform: lodplan applies one UV transform per material",
+                slots[0].name, s.name
+            );
+        }
+    }
+    let mut slot_textures = BTreeMap::new();
+    for s in &slots {
+        let texture = texture_of(s).with_context(|| format!("slot {}", s.name))?;
+        slot_textures.insert(s.name.to_string(), texture);
+    }
+    let transmission = material
+        .transmission()
+        .is_some_and(|t| t.transmission_factor() > 0.0);
+    let transparent = material.alpha_mode() == gltf::material::AlphaMode::Blend || transmission;
+    let marked_mirror = material
+        .extras()
+        .as_ref()
+        .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
+        .and_then(|v| v.pointer("/lodplan/mirror").and_then(|m| m.as_bool()));
+    let polished = pbr.metallic_factor() >= 1.0 && pbr.roughness_factor() < MIRROR_ROUGHNESS;
+    let name = match material.name() {
+        Some(n) => format!("{object}/{n}"),
+        None => format!("{object}/{label}"),
+    };
+    Ok(ImportedMaterial {
+        material: Material {
+            name,
+            slots: slot_textures,
+            uv_transform: transform,
+            transparent,
+            reflective: marked_mirror.unwrap_or(polished),
+        },
+        uv_set,
+    })
+}
+
+/// `KHR_texture_transform` (`uv' = T R S uv` in glTF's v-down UVs, rotation counter-clockwise
+/// by `rotation` radians as the specification's matrix `[[cos, sin], [-sin, cos]]` writes it)
+/// in lodplan's v-up UVs: conjugating by the flip `F(u, v) = (u, 1 - v)` turns the rotation's
+/// sign around and moves the offset, giving `R(rotation) S uv + (ox + sy sin r, 1 - oy - sy cos r)`
+/// (tested against the flip applied to points).
+pub(super) fn uv_transform(t: Option<&gltf::texture::TextureTransform>) -> UvTransform {
+    let Some(t) = t else {
+        return UvTransform::default();
+    };
+    let ([ox, oy], r, [sx, sy]) = (t.offset(), t.rotation(), t.scale());
+    UvTransform {
+        scale: [sx, sy],
+        rotation_deg: r.to_degrees(),
+        offset: [ox + sy * r.sin(), 1.0 - oy - sy * r.cos()],
+    }
+}
+
+/// Where image `image`'s bytes are: a file beside the glTF, a `data:` URI, or a buffer view.
+fn image_origin(
+    image: &gltf::Image,
+    buffers: &[gltf::buffer::Data],
+    folder: &Path,
+    file_label: &str,
+) -> Result<ImageOrigin> {
+    let label = match image.name() {
+        Some(n) => format!("{file_label} image {} {n:?}", image.index()),
+        None => format!("{file_label} image {}", image.index()),
+    };
+    match image.source() {
+        gltf::image::Source::Uri { uri, .. } => {
+            if let Some(data) = uri.strip_prefix("data:") {
+                let (_, encoded) = data
+                    .split_once(";base64,")
+                    .with_context(|| format!("{label}: a data URI that is not base64"))?;
+                let bytes = base64::engine::general_purpose::STANDARD
+                    .decode(encoded)
+                    .with_context(|| format!("{label}: its base64 does not decode"))?;
+                Ok(ImageOrigin::Embedded {
+                    bytes: bytes.into(),
+                    label,
+                })
+            } else {
+                let decoded = percent_decode(uri);
+                let path = folder.join(&decoded);
+                if !path.is_file() {
+                    bail!("{label}: file {} does not exist", path.display());
+                }
+                Ok(ImageOrigin::File(path))
+            }
+        }
+        gltf::image::Source::View { view, .. } => {
+            let data = &buffers[view.buffer().index()];
+            let range = view.offset()..view.offset() + view.length();
+            let bytes = data.get(range).with_context(|| {
+                format!(
+                    "{label}: buffer view {} lies outside its buffer",
+                    view.index()
+                )
+            })?;
+            Ok(ImageOrigin::Embedded {
+                bytes: Arc::from(bytes),
+                label,
+            })
+        }
+    }
+}
+
+/// A URI's `%XX` escapes decoded (glTF URIs are URI-encoded: `my%20image.png`).
+fn percent_decode(uri: &str) -> String {
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = |b: u8| (b as char).to_digit(16);
+        match (
+            bytes[i],
+            bytes.get(i + 1).and_then(|&b| hex(b)),
+            bytes.get(i + 2).and_then(|&b| hex(b)),
+        ) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (b, _, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// A short name for an image: its name, else its file stem, else `image N`.
+fn image_stem(image: &gltf::Image) -> String {
+    let from_uri = match image.source() {
+        gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => Path::new(uri)
+            .file_stem()
+            .map(|s| percent_decode(&s.to_string_lossy())),
+        _ => None,
+    };
+    image
+        .name()
+        .map(|n| {
+            Path::new(n)
+                .file_stem()
+                .map_or(n.to_string(), |s| s.to_string_lossy().into_owned())
+        })
+        .or(from_uri)
+        .unwrap_or_else(|| format!("image {}", image.index()))
+}
+
+fn usage_name(usage: TextureUsage) -> String {
+    serde_json::to_value(usage)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
