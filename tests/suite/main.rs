@@ -8,6 +8,7 @@ mod cli;
 mod compare;
 mod cycles;
 mod eval;
+mod gltf;
 mod gpu_mip_oracle;
 mod partition;
 mod peers;

@@ -266,7 +266,7 @@ fn image_origin(
 }
 
 /// A URI's `%XX` escapes decoded (glTF URIs are URI-encoded: `my%20image.png`).
-fn percent_decode(uri: &str) -> String {
+pub(super) fn percent_decode(uri: &str) -> String {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;

@@ -87,7 +87,7 @@ fn primitive_mesh(
         Some(i) => i.into_u32().collect(),
         None => (0..n).collect(),
     };
-    if indices.len() % 3 != 0 {
+    if !indices.len().is_multiple_of(3) {
         bail!("{} indices do not make whole triangles", indices.len());
     }
     if let Some(bad) = indices.iter().find(|&&i| i >= n) {

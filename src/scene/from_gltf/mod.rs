@@ -71,8 +71,20 @@ fn import_document(
     {
         bail!("requires extension {missing}, which lodplan does not read (compressed meshes: decompress them first, e.g. with `gltf-transform copy`)");
     }
-    let gltf = gltf::Gltf::from_slice(&bytes).context("invalid glTF")?;
+    let gltf = gltf::Gltf::from_slice(&bytes).context("it breaks the glTF 2.0 rules")?;
     let folder = path.parent().unwrap_or(Path::new("."));
+    for buffer in gltf.document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = buffer.source() {
+            let path = folder.join(materials::percent_decode(uri));
+            if !uri.starts_with("data:") && !path.is_file() {
+                bail!(
+                    "buffer {}: file {} does not exist",
+                    buffer.index(),
+                    path.display()
+                );
+            }
+        }
+    }
     let buffers = gltf::import_buffers(&gltf.document, Some(folder), gltf.blob.clone())
         .context("cannot load its buffers")?;
     let file_label = path
