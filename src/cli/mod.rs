@@ -33,7 +33,7 @@ pub struct Cli {
 pub enum Command {
     /// Run the prepass on a scene and print (and write) the plan.
     Plan {
-        /// Scene description (JSON).
+        /// Scene description (JSON), or a glTF 2.0 file (.gltf, .glb) whose cameras are the views.
         scene: PathBuf,
         /// Where to write the plan JSON.
         #[arg(short, long)]
@@ -44,7 +44,7 @@ pub enum Command {
     },
     /// Plan, then write the planned terrain meshes (OBJ + PLY), a uniform reference and a manifest.
     Bake {
-        /// Scene description (JSON).
+        /// Scene description (JSON), or a glTF 2.0 file (.gltf, .glb) whose cameras are the views.
         scene: PathBuf,
         /// How to plan and bake.
         #[command(flatten)]
@@ -53,7 +53,7 @@ pub enum Command {
     /// Render a scene with the textures and terrain of a `bake` directory (the evaluation
     /// renderer, from the first camera) to a PNG.
     Render {
-        /// Scene description (JSON).
+        /// Scene description (JSON), or a glTF 2.0 file (.gltf, .glb) whose cameras are the views.
         scene: PathBuf,
         /// A directory written by `lodplan bake`.
         #[arg(long)]
@@ -68,7 +68,7 @@ pub enum Command {
     /// Bake, render and measure uniform subdivision and the plan at several targets against a
     /// reference: compare.json, compare.md, charts (PNG + SVG) and images.
     Compare {
-        /// Scene description (JSON).
+        /// Scene description (JSON), or a glTF 2.0 file (.gltf, .glb) whose cameras are the views.
         scene: PathBuf,
         /// What to sweep.
         #[command(flatten)]
@@ -90,7 +90,7 @@ pub enum Command {
     /// Sweep camera perturbations, grazing angles, raster sizes and an animation, and measure
     /// how much the plan moves: stability.json and charts (PNG + SVG).
     Stability {
-        /// Scene description (JSON).
+        /// Scene description (JSON), or a glTF 2.0 file (.gltf, .glb) whose cameras are the views.
         scene: PathBuf,
         /// What to sweep and how to plan.
         #[command(flatten)]
