@@ -14,6 +14,9 @@ pub struct Manifest {
     pub scene: String,
     /// The plan the bake followed, relative to the bake directory.
     pub plan: String,
+    /// The bake as a glTF 2.0 scene (beside its `.bin`), relative to the bake directory.
+    #[serde(default)]
+    pub gltf: String,
     /// Every texture of the scene, in scene order.
     pub textures: Vec<TextureBake>,
     /// Every terrain object (meshes are not baked).

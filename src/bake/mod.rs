@@ -2,19 +2,23 @@
 //! texture at its planned size, and the [`Manifest`] that lists them. The command (`lodplan
 //! bake`) adds the staging directory, the plan file and the summary it prints.
 
+mod gltf_out;
 mod manifest;
+
+pub use gltf_out::GLTF_FILE;
 
 pub use manifest::{
     Manifest, NormalMapBake, ObjectBake, RegionBake, TextureBake, Totals, UniformBake,
 };
 
 use crate::lod::{Plan, RegionPlan};
-use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply};
+use crate::mesh::{area_weighted_normals, geometry_bytes, topology_report, write_obj, write_ply};
 use crate::scene::{Geometry, Scene, TextureSource};
 use crate::subdiv::Scheme;
 use crate::terrain::{build_terrain_mesh, estimate_triangles, Terrain, TerrainMesh};
 use crate::texture::{bake_textures, TexelSource, TextureRequest};
 use anyhow::{bail, Context, Result};
+use gltf_out::{GltfScene, MeshData};
 use std::io::BufWriter;
 use std::path::Path;
 use std::time::Instant;
@@ -69,9 +73,25 @@ pub fn bake(
     let start = Instant::now();
     let mut objects = Vec::new();
     let mut normal_maps = Vec::new();
+    let mut gltf = GltfScene::default();
+    // Terrain meshes are added with their normal map's path once the textures are baked.
+    let mut terrain_meshes = Vec::new();
     for (index, object) in scene.objects.iter().enumerate() {
-        let Geometry::Terrain(terrain) = &object.geometry else {
-            continue;
+        let terrain = match &object.geometry {
+            Geometry::Terrain(terrain) => terrain,
+            Geometry::Mesh(mesh) => {
+                let normals = area_weighted_normals(&mesh.positions, &mesh.triangles);
+                gltf.add_mesh(MeshData {
+                    name: &object.name,
+                    material: object.material,
+                    positions: &mesh.positions,
+                    normals: &normals,
+                    uvs: mesh.uvs.as_deref(),
+                    triangles: &mesh.triangles,
+                    object_space_normal_map: None,
+                });
+                continue;
+            }
         };
         let object_plan = &plan.objects[index];
         let levels = object_plan.levels();
@@ -120,6 +140,7 @@ pub fn bake(
             normal_map: None,
         });
         normal_maps.push(object.normal_map);
+        terrain_meshes.push((index, planned));
     }
     let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
     let baked = bake_textures(&texture_requests(scene, &sizes), dir, on_texel_row)?;
@@ -135,6 +156,20 @@ pub fn bake(
             encoding: "8-bit linear RGB = (n + 1) / 2, +Y up (OpenGL-style)".to_string(),
         });
     }
+    for ((index, mesh), bake) in terrain_meshes.iter().zip(&objects) {
+        let object = &scene.objects[*index];
+        gltf.add_mesh(MeshData {
+            name: &object.name,
+            material: object.material,
+            positions: &mesh.mesh.positions,
+            normals: &mesh.normals,
+            uvs: mesh.mesh.uvs.as_deref(),
+            triangles: &mesh.mesh.triangles,
+            object_space_normal_map: bake.normal_map.as_ref().map(|n| n.path.as_str()),
+        });
+    }
+    drop(terrain_meshes);
+    gltf.write(scene, &textures, dir)?;
     if settings.reproducible {
         textures.iter_mut().for_each(|t| t.millis = 0.0);
     }
@@ -154,6 +189,7 @@ pub fn bake(
     Ok(Manifest {
         scene: scene.path.display().to_string(),
         plan: "plan.json".to_string(),
+        gltf: GLTF_FILE.to_string(),
         textures,
         objects,
         totals,
