@@ -177,3 +177,21 @@ pub fn bake_cpu(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Outpu
         .output()
         .unwrap()
 }
+
+/// Blender on `PATH`, or `None` (with a note); with `LODPLAN_REQUIRE_CYCLES` set (by
+/// `./scripts/test`, which installs Blender as root) a missing Blender fails instead.
+pub fn blender() -> Option<PathBuf> {
+    let found = std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|p| p.join("blender"))
+            .find(|p| p.is_file())
+    });
+    if found.is_none() {
+        assert!(
+            std::env::var_os("LODPLAN_REQUIRE_CYCLES").is_none(),
+            "LODPLAN_REQUIRE_CYCLES is set but no `blender` is on PATH"
+        );
+        eprintln!("skipped: no blender on PATH (Debian package `blender`)");
+    }
+    found
+}

@@ -13,22 +13,6 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn blender() -> Option<PathBuf> {
-    let found = std::env::var_os("PATH").and_then(|paths| {
-        std::env::split_paths(&paths)
-            .map(|p| p.join("blender"))
-            .find(|p| p.is_file())
-    });
-    if found.is_none() {
-        assert!(
-            std::env::var_os("LODPLAN_REQUIRE_CYCLES").is_none(),
-            "LODPLAN_REQUIRE_CYCLES is set but no `blender` is on PATH"
-        );
-        eprintln!("skipped: no blender on PATH (Debian package `blender`)");
-    }
-    found
-}
-
 fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> image::RgbImage {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/cycles_render.py");
     let output = Command::new(blender)

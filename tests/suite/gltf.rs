@@ -500,3 +500,100 @@ fn a_baked_gltf_replans_to_the_sizes_it_holds() {
         }
     }
 }
+
+/// Blender's own glTF importer reads the baked glTF of the demo (terrain, OBJ meshes, mirror,
+/// procedural textures) and of the controller with the meshes, triangles, cameras and image
+/// sizes the bake wrote.
+#[test]
+fn blender_imports_the_baked_gltf_as_baked() {
+    let Some(blender) = blender() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let demo = demo_with(dir.path(), |_| {});
+    for (name, scene) in [
+        ("demo", demo),
+        ("controller", fixtures().join("controller.json")),
+    ] {
+        let out = dir.path().join(name);
+        let manifest = bake_to(&scene, &out);
+        let report_path = dir.path().join(format!("{name}.blender.json"));
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/blender_import_gltf.py");
+        let output = std::process::Command::new(&blender)
+            .args(["-b", "--factory-startup", "-noaudio", "-P"])
+            .arg(&script)
+            .arg("--")
+            .arg(out.join(&manifest.gltf))
+            .arg(&report_path)
+            .output()
+            .unwrap();
+        assert_success(&output);
+        let report: Value =
+            serde_json::from_str(&std::fs::read_to_string(&report_path).unwrap()).unwrap();
+        let loaded = load_scene(&scene).unwrap();
+        // Every object a mesh of its own, with its triangles (a terrain's: the planned bake's).
+        let meshes = report["meshes"].as_object().unwrap();
+        assert_eq!(meshes.len(), loaded.objects.len(), "{name}: {meshes:?}");
+        for object in &loaded.objects {
+            let want = match &object.geometry {
+                lodplan::scene::Geometry::Mesh(m) => m.triangles.len(),
+                lodplan::scene::Geometry::Terrain(_) => {
+                    manifest
+                        .objects
+                        .iter()
+                        .find(|o| o.name == object.name)
+                        .unwrap()
+                        .triangles
+                }
+            };
+            assert_eq!(
+                meshes[&object.name].as_u64(),
+                Some(want as u64),
+                "{name}: {}",
+                object.name
+            );
+        }
+        let mut cameras: Vec<String> = loaded.camera_names.clone();
+        cameras.sort();
+        assert_eq!(report["cameras"], json!(cameras), "{name}");
+        let mut sizes: Vec<[u64; 2]> = report["images"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|s| [s[0].as_u64().unwrap(), s[1].as_u64().unwrap()])
+            .collect();
+        // Blender loads the images materials use (data maps glTF has no slot for are in
+        // extras): those, at their baked sizes.
+        let gltf: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(&manifest.gltf)).unwrap())
+                .unwrap();
+        let mut used = std::collections::BTreeSet::new();
+        for m in gltf["materials"].as_array().unwrap() {
+            let pbr = &m["pbrMetallicRoughness"];
+            for info in [
+                &pbr["baseColorTexture"],
+                &pbr["metallicRoughnessTexture"],
+                &m["normalTexture"],
+                &m["occlusionTexture"],
+                &m["emissiveTexture"],
+            ] {
+                if let Some(t) = info["index"].as_u64() {
+                    used.insert(gltf["textures"][t as usize]["source"].as_u64().unwrap() as usize);
+                }
+            }
+        }
+        let mut baked: Vec<[u64; 2]> = used
+            .iter()
+            .map(|&i| {
+                [
+                    manifest.textures[i].width as u64,
+                    manifest.textures[i].height as u64,
+                ]
+            })
+            .collect();
+        sizes.sort();
+        baked.sort();
+        assert!(!baked.is_empty(), "{name}: no material uses a texture");
+        assert_eq!(sizes, baked, "{name}: image sizes as Blender read them");
+    }
+}
