@@ -10,7 +10,7 @@ use crate::common;
 use common::*;
 use lodplan::bake::Manifest;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> image::RgbImage {
