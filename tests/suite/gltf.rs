@@ -597,3 +597,41 @@ fn blender_imports_the_baked_gltf_as_baked() {
         assert_eq!(sizes, baked, "{name}: image sizes as Blender read them");
     }
 }
+
+/// glTF does not ask for unique names: two materials called the same and two nodes called the
+/// same still load, as distinct materials and objects.
+#[test]
+fn repeated_gltf_names_are_made_unique() {
+    let dir = SceneDir::new();
+    write_png(&dir.path("tex.png"));
+    let mut gltf = quad_gltf(
+        "tex.png",
+        [0.0; 3],
+        [1.0; 3],
+        ([0.0, 0.0], 0.0, [1.0, 1.0]),
+        Some([0.0, 0.0, 3.0]),
+    );
+    let material = gltf["materials"][0].clone();
+    gltf["materials"].as_array_mut().unwrap().push(material);
+    let mut mesh = gltf["meshes"][0].clone();
+    mesh["primitives"][0]["material"] = json!(1);
+    gltf["meshes"].as_array_mut().unwrap().push(mesh);
+    gltf["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "name": "quad", "mesh": 1, "translation": [1, 0, 0] }));
+    gltf["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!(3));
+    let path = dir.write("quad.gltf", &gltf.to_string());
+    let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e:#}"));
+    let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["quad/quad", "quad/quad~3"]);
+    assert_ne!(scene.objects[0].material, scene.objects[1].material);
+    assert_eq!(
+        scene.textures.len(),
+        1,
+        "one image in one usage is one texture"
+    );
+}

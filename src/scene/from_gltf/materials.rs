@@ -56,14 +56,14 @@ pub(super) fn import(
             let origin = image_origin(&image, buffers, folder, file_label)?;
             let (width, height) = origin.dimensions()?;
             let stem = image_stem(&image);
-            let taken = textures
-                .iter()
-                .any(|t: &Texture| t.name == format!("{object}/{stem}"));
-            let name = if taken {
-                format!("{object}/{stem}.{}", usage_name(slot.usage))
-            } else {
-                format!("{object}/{stem}")
-            };
+            // The same image in another usage, or another image of the same name: suffixed.
+            let mut name = format!("{object}/{stem}");
+            if textures.iter().any(|t: &Texture| t.name == name) {
+                name = format!("{object}/{stem}.{}", usage_name(slot.usage));
+            }
+            if textures.iter().any(|t: &Texture| t.name == name) {
+                name = format!("{name}~{}", image.index());
+            }
             textures.push(Texture {
                 name,
                 usage: slot.usage,
@@ -77,6 +77,14 @@ pub(super) fn import(
             Ok(textures.len() - 1)
         })
         .with_context(|| label.clone())?;
+        let mut imported = imported;
+        // glTF does not ask names to be unique; lodplan's scenes do.
+        if materials
+            .iter()
+            .any(|m: &ImportedMaterial| m.material.name == imported.material.name)
+        {
+            imported.material.name = format!("{}~{}", imported.material.name, materials.len());
+        }
         materials.push(imported);
     }
     materials.push(ImportedMaterial {
