@@ -32,6 +32,9 @@ pub struct BakeSettings {
     pub max_memory_gb: f64,
     /// Write 0 for every time, so that the same plan gives the same manifest.
     pub reproducible: bool,
+    /// The texture file format; `None`: resized images keep their format's family, the rest
+    /// is PNG.
+    pub texture_format: Option<crate::texture::TextureFormat>,
 }
 
 /// The requests that bake every texture of `scene` at `sizes` (scene order, one per texture).
@@ -143,7 +146,8 @@ pub fn bake(
         terrain_meshes.push((index, planned));
     }
     let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
-    let baked = bake_textures(&texture_requests(scene, &sizes), dir, on_texel_row)?;
+    let requests = texture_requests(scene, &sizes);
+    let baked = bake_textures(&requests, dir, settings.texture_format, on_texel_row)?;
     let mut textures: Vec<TextureBake> = (baked.into_iter().zip(&plan.textures))
         .map(|(baked, planned)| TextureBake::new(baked, planned.reference_bytes))
         .collect();

@@ -26,6 +26,11 @@ pub struct BakeOptions {
     /// Refuse bakes whose estimated geometry exceeds this many GB (10^9 bytes).
     #[arg(long, default_value_t = 8.0)]
     pub max_memory_gb: f64,
+    /// Texture files: png, jpeg (colour, normal and packed maps; scalar data stays 16-bit PNG)
+    /// or exr (scalar data maps as float; the rest PNG). Default: a resized image keeps its own
+    /// format's family (JPEG stays JPEG), everything else is PNG.
+    #[arg(long, value_enum)]
+    pub texture_format: Option<crate::texture::TextureFormat>,
     /// The planning options it shares with `plan`.
     #[command(flatten)]
     pub plan: PlanOptions,
@@ -42,6 +47,7 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
         uniform: options.uniform,
         max_memory_gb: options.max_memory_gb,
         reproducible: options.plan.reproducible,
+        texture_format: options.texture_format,
     };
     let manifest = bake(&scene, &plan, out.path(), &settings, &|| bar.inc(1))?;
     bar.finish_and_clear();

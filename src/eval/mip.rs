@@ -2,7 +2,7 @@
 //! sampled trilinearly with repeat addressing, as a GPU would with the same LOD.
 
 use crate::texture::TextureUsage;
-use crate::texture::{is_colour, srgb_to_linear};
+use crate::texture::{is_colour, srgb_to_linear, stores_linear};
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use std::path::Path;
@@ -28,8 +28,9 @@ impl MipTexture {
     pub fn load(path: &Path, usage: TextureUsage) -> Result<Self> {
         let img =
             image::open(path).with_context(|| format!("cannot decode image {}", path.display()))?;
+        let srgb = is_colour(usage) && !stores_linear(&img);
         let decode = |c: f32| {
-            if is_colour(usage) {
+            if srgb {
                 srgb_to_linear(c)
             } else {
                 c

@@ -2,7 +2,9 @@
 //! images, a terrain's normal map from its height map. What size each gets is the caller's
 //! business (a plan, or the reference sizes a comparison bakes without one).
 
-use super::{encode_png, resize_image, synthesize, Generator, ImageOrigin, TextureUsage};
+use super::{
+    encode, resize_image, synthesize, Generator, ImageOrigin, TextureFormat, TextureUsage,
+};
 use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
@@ -51,7 +53,7 @@ pub struct BakedTexture {
     pub path: String,
     /// In-memory size (uncompressed, no mip chain, at [`TextureUsage::bytes_per_texel`]).
     pub bytes: u64,
-    /// Size of the PNG file.
+    /// Size of the file.
     pub file_bytes: u64,
     /// Time to make and encode it.
     pub millis: f64,
@@ -70,11 +72,14 @@ fn file_stem(name: &str) -> String {
         .collect()
 }
 
-/// Writes `textures/<name>.png` under `dir` for every request, in order. `on_texel_row` is
-/// called per finished row of synthesis (progress).
+/// Writes `textures/<name>.<ext>` under `dir` for every request, in order: in `format` where
+/// given (as [`TextureFormat::for_usage`] allows), else a resized image in its own format's
+/// family and everything else as PNG. `on_texel_row` is called per finished row of synthesis
+/// (progress).
 pub fn bake_textures(
     requests: &[TextureRequest],
     dir: &Path,
+    format: Option<TextureFormat>,
     on_texel_row: &(dyn Fn() + Sync),
 ) -> Result<Vec<BakedTexture>> {
     let folder = dir.join("textures");
@@ -85,7 +90,7 @@ pub fn bake_textures(
     for (request, stem) in requests.iter().zip(&stems) {
         if !taken.insert(stem) {
             bail!(
-                "textures {:?} and another map to the same file name {stem}.png",
+                "textures {:?} and another map to the same file name {stem}",
                 request.name
             );
         }
@@ -99,10 +104,15 @@ pub fn bake_textures(
             let start = Instant::now();
             let (width, height, texels) = texels(request, on_texel_row)
                 .with_context(|| format!("texture {:?}", request.name))?;
-            let png = encode_png(request.usage, width, height, &texels)?;
-            let relative = format!("textures/{stem}.png");
+            let native = match request.source {
+                TexelSource::Image(origin) => TextureFormat::family_of(origin.format()),
+                _ => TextureFormat::Png,
+            };
+            let file_format = format.unwrap_or(native).for_usage(request.usage);
+            let bytes = encode(request.usage, file_format, width, height, &texels)?;
+            let relative = format!("textures/{stem}.{}", file_format.extension());
             let path = dir.join(&relative);
-            std::fs::write(&path, &png)
+            std::fs::write(&path, &bytes)
                 .with_context(|| format!("cannot write {}", path.display()))?;
             Ok(BakedTexture {
                 name: request.name.to_string(),
@@ -110,7 +120,7 @@ pub fn bake_textures(
                 height,
                 path: relative,
                 bytes: width as u64 * height as u64 * request.usage.bytes_per_texel(),
-                file_bytes: png.len() as u64,
+                file_bytes: bytes.len() as u64,
                 millis: start.elapsed().as_secs_f64() * 1e3,
             })
         })

@@ -1,9 +1,111 @@
-//! Texture files: colour as 8-bit sRGB, normal maps as 8-bit linear RGB, scalar data as 16-bit
-//! linear grayscale, all PNG.
+//! Texture files: colour as 8-bit sRGB, normal and packed maps as 8-bit linear RGB (PNG or
+//! JPEG), scalar data as 16-bit linear grayscale PNG or 32-bit float EXR.
 
 use super::TextureUsage;
 use anyhow::{Context, Result};
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// The file format of a baked texture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureFormat {
+    /// PNG: 8-bit RGB for colour, normal and packed maps, 16-bit grayscale for scalar data.
+    Png,
+    /// JPEG (quality 92) for colour, normal and packed maps; scalar data stays 16-bit PNG (JPEG
+    /// holds 8 bits, which would band).
+    Jpeg,
+    /// 32-bit float EXR for scalar data maps (bump, roughness, displacement, ...); colour,
+    /// normal and packed maps stay PNG (glTF and most renderers read those as 8-bit images).
+    Exr,
+}
+
+impl TextureFormat {
+    /// The file extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Png => "png",
+            Self::Jpeg => "jpg",
+            Self::Exr => "exr",
+        }
+    }
+
+    /// The format a texture of `usage` is written in when `self` is asked for: JPEG only holds
+    /// the 8-bit maps, EXR only the scalar data maps; the rest falls back to PNG.
+    pub fn for_usage(self, usage: TextureUsage) -> Self {
+        match self {
+            Self::Jpeg if usage.is_scalar() => Self::Png,
+            Self::Exr if !usage.is_scalar() => Self::Png,
+            format => format,
+        }
+    }
+
+    /// The family of an encoded image's format (JPEG, EXR, else PNG): what a resized image
+    /// texture is written as unless the bake is told otherwise.
+    pub fn family_of(format: Option<image::ImageFormat>) -> Self {
+        match format {
+            Some(image::ImageFormat::Jpeg) => Self::Jpeg,
+            Some(image::ImageFormat::OpenExr) => Self::Exr,
+            _ => Self::Png,
+        }
+    }
+}
+
+/// Whether a decoded image stores linear values: float images (EXR) do, 8- and 16-bit images
+/// hold colour in sRGB.
+pub fn stores_linear(image: &image::DynamicImage) -> bool {
+    matches!(
+        image,
+        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)
+    )
+}
+
+/// The file bytes of linear-RGB texels of `usage` in `format` (see [`TextureFormat`]).
+pub fn encode(
+    usage: TextureUsage,
+    format: TextureFormat,
+    width: u32,
+    height: u32,
+    texels: &[Vec3],
+) -> Result<Vec<u8>> {
+    match format.for_usage(usage) {
+        TextureFormat::Png => encode_png(usage, width, height, texels),
+        TextureFormat::Jpeg => {
+            let raw = rgb8(usage, texels);
+            let mut bytes = Vec::new();
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 92)
+                .encode(&raw, width, height, image::ExtendedColorType::Rgb8)
+                .context("cannot encode JPEG")?;
+            Ok(bytes)
+        }
+        TextureFormat::Exr => {
+            let raw: Vec<f32> = texels.iter().flat_map(|t| [t.x; 3]).collect();
+            let image = image::Rgb32FImage::from_raw(width, height, raw)
+                .context("texel count does not match the size")?;
+            let mut bytes = Vec::new();
+            image::DynamicImage::from(image)
+                .write_to(
+                    &mut std::io::Cursor::new(&mut bytes),
+                    image::ImageFormat::OpenExr,
+                )
+                .context("cannot encode EXR")?;
+            Ok(bytes)
+        }
+    }
+}
+
+/// 8-bit RGB: colour sRGB-encoded, normal and packed maps as stored.
+fn rgb8(usage: TextureUsage, texels: &[Vec3]) -> Vec<u8> {
+    let linear = matches!(usage, TextureUsage::Normal | TextureUsage::Packed);
+    let encode = |c: f32| if linear { c } else { linear_to_srgb(c) };
+    texels
+        .iter()
+        .flat_map(|t| {
+            t.to_array()
+                .map(|c| (encode(c).clamp(0.0, 1.0) * 255.0).round() as u8)
+        })
+        .collect()
+}
 
 /// The sRGB transfer function (IEC 61966-2-1), linear to encoded.
 pub fn linear_to_srgb(c: f32) -> f32 {
@@ -39,14 +141,8 @@ pub fn encode_png(
     texels: &[Vec3],
 ) -> Result<Vec<u8>> {
     let quantize = |v: f32, max: f32| (v.clamp(0.0, 1.0) * max).round();
-    let rgb_data = matches!(usage, TextureUsage::Normal | TextureUsage::Packed);
-    let image: image::DynamicImage = if is_colour(usage) || rgb_data {
-        let encode = |c: f32| if rgb_data { c } else { linear_to_srgb(c) };
-        let raw = texels
-            .iter()
-            .flat_map(|t| t.to_array().map(|c| quantize(encode(c), 255.0) as u8))
-            .collect();
-        image::RgbImage::from_raw(width, height, raw)
+    let image: image::DynamicImage = if !usage.is_scalar() {
+        image::RgbImage::from_raw(width, height, rgb8(usage, texels))
             .context("texel count does not match the size")?
             .into()
     } else {

@@ -36,6 +36,14 @@ impl ImageOrigin {
         }
     }
 
+    /// Its encoding, from the file's extension or the bytes' signature.
+    pub fn format(&self) -> Option<image::ImageFormat> {
+        match self {
+            Self::File(path) => image::ImageFormat::from_path(path).ok(),
+            Self::Embedded { bytes, .. } => image::guess_format(bytes).ok(),
+        }
+    }
+
     /// The decoded image.
     pub fn decode(&self) -> Result<image::DynamicImage> {
         match self {

@@ -11,7 +11,9 @@ mod synth;
 mod usage;
 
 pub use bake::{bake_textures, BakedTexture, TexelSource, TextureRequest};
-pub use encode::{encode_png, is_colour, linear_to_srgb, srgb_to_linear};
+pub use encode::{
+    encode, encode_png, is_colour, linear_to_srgb, srgb_to_linear, stores_linear, TextureFormat,
+};
 pub use generators::{Generator, GENERATORS};
 pub use image_source::ImageOrigin;
 pub use resize::resize_image;

@@ -1,7 +1,7 @@
 //! Image textures resized to their planned size: in linear light for colour (sRGB decoded
 //! first, encoded after), as stored for data maps; Lanczos3 per axis; never upscaled.
 
-use super::encode::{is_colour, srgb_to_linear};
+use super::encode::{is_colour, srgb_to_linear, stores_linear};
 use super::{ImageOrigin, TextureUsage};
 use anyhow::{bail, Context, Result};
 use fast_image_resize::{images::Image, FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
@@ -21,8 +21,9 @@ pub fn resize_image(
     }
     let (sw, sh) = (img.width(), img.height());
     let (w, h) = (width.min(sw), height.min(sh));
+    let srgb = is_colour(usage) && !stores_linear(&img);
     let decode = |c: f32| {
-        if is_colour(usage) {
+        if srgb {
             srgb_to_linear(c)
         } else {
             c

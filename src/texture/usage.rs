@@ -34,9 +34,18 @@ impl TextureUsage {
     /// normal maps as RGBA8, scalar data as 16-bit single channel.
     pub fn bytes_per_texel(self) -> u64 {
         match self {
-            Self::Diffuse | Self::Specular | Self::Emission | Self::Normal | Self::Packed => 4,
-            Self::Opacity | Self::Bump | Self::Roughness | Self::Metallic | Self::Displacement => 2,
+            _ if self.is_scalar() => 2,
+            _ => 4,
         }
+    }
+
+    /// Whether it holds one scalar per texel (stored as one 16-bit or float channel) rather
+    /// than an RGB triple.
+    pub fn is_scalar(self) -> bool {
+        matches!(
+            self,
+            Self::Opacity | Self::Bump | Self::Roughness | Self::Metallic | Self::Displacement
+        )
     }
 
     /// Default bias in mip levels (positive: finer). Bump and normal maps feed derivatives of

@@ -346,3 +346,90 @@ fn bad_texture_inputs_fail_cleanly_without_output() {
         "{stderr}"
     );
 }
+
+/// Baked texture files: a JPEG input stays JPEG unless told otherwise, `--texture-format png`
+/// makes PNGs, and `--texture-format exr` writes the scalar data maps as float EXR holding what
+/// the 16-bit PNGs hold (to their quantization), which the renderer reads back.
+#[test]
+fn texture_files_follow_their_input_and_the_format_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let controller =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/gltf/controller.json");
+    let extensions = |out: &Path, extra: &[&str], scene: &Path| -> Manifest {
+        common::assert_success(&common::bake_cpu(scene, out, extra));
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap()
+    };
+    let jpeg = extensions(&dir.path().join("jpeg"), &[], &controller);
+    assert!(
+        jpeg.textures.iter().all(|t| t.path.ends_with(".jpg")),
+        "{:?}",
+        jpeg.textures
+    );
+    let png = extensions(
+        &dir.path().join("png"),
+        &["--texture-format", "png"],
+        &controller,
+    );
+    assert!(
+        png.textures.iter().all(|t| t.path.ends_with(".png")),
+        "{:?}",
+        png.textures
+    );
+    for t in &jpeg.textures {
+        let img = image::open(dir.path().join("jpeg").join(&t.path)).unwrap();
+        assert_eq!(
+            (img.width(), img.height()),
+            (t.width, t.height),
+            "{}",
+            t.name
+        );
+    }
+
+    let demo = demo_with(dir.path(), |_| {});
+    let as_png = extensions(&dir.path().join("demo-png"), &[], &demo);
+    let as_exr = extensions(
+        &dir.path().join("demo-exr"),
+        &["--texture-format", "exr"],
+        &demo,
+    );
+    let scene = lodplan::scene::load_scene(&demo).unwrap();
+    for (t, (p, e)) in scene
+        .textures
+        .iter()
+        .zip(as_png.textures.iter().zip(&as_exr.textures))
+    {
+        if !t.usage.is_scalar() {
+            assert!(e.path.ends_with(".png"), "{}: {}", t.name, e.path);
+            continue;
+        }
+        assert!(e.path.ends_with(".exr"), "{}: {}", t.name, e.path);
+        let a = image::open(dir.path().join("demo-png").join(&p.path))
+            .unwrap()
+            .to_luma32f();
+        let b = image::open(dir.path().join("demo-exr").join(&e.path))
+            .unwrap()
+            .to_rgb32f();
+        let worst = a
+            .pixels()
+            .zip(b.pixels())
+            .map(|(x, y)| (x[0] - y[0]).abs())
+            .fold(0.0, f32::max);
+        assert!(
+            worst <= 0.6 / 65535.0,
+            "{}: EXR and 16-bit PNG differ by {worst}",
+            t.name
+        );
+    }
+    let image = dir.path().join("exr.png");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args([
+            "render",
+            demo.to_str().unwrap(),
+            "--bake",
+            dir.path().join("demo-exr").to_str().unwrap(),
+        ])
+        .args(["--render", "160x90", "-o", image.to_str().unwrap()])
+        .output()
+        .unwrap();
+    common::assert_success(&output);
+}

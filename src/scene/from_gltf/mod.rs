@@ -18,17 +18,16 @@ use anyhow::{bail, Context, Result};
 use glam::Mat4;
 use std::path::Path;
 
-/// The extensions lodplan reads (the first three) or may ignore without changing what a plan
+/// The extensions lodplan reads (the first two) or may ignore without changing what a plan
 /// needs (lights: the scene's own sun and sky light the shadow pass; the other material
 /// extensions change shading, not where textures are sampled). A file requiring any other is
 /// refused by name.
-const UNDERSTOOD_EXTENSIONS: [&str; 6] = [
+const UNDERSTOOD_EXTENSIONS: [&str; 5] = [
     "KHR_texture_transform",
     "KHR_materials_transmission",
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
     "KHR_materials_ior",
-    "KHR_materials_volume",
 ];
 
 /// What a glTF file adds to a scene; materials index `textures`, objects index `materials`.
