@@ -3,7 +3,7 @@
 //! business (a plan, or the reference sizes a comparison bakes without one).
 
 use super::{
-    encode, resize_image, synthesize, Generator, ImageOrigin, TextureFormat, TextureUsage,
+    encode, resize_image, synthesize, Generator, ImageOrigin, Resized, TextureFormat, TextureUsage,
 };
 use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
@@ -73,7 +73,7 @@ fn file_stem(name: &str) -> String {
 }
 
 /// Writes `textures/<name>.<ext>` under `dir` for every request, in order: in `format` where
-/// given (as [`TextureFormat::for_usage`] allows), else a resized image in its own format's
+/// given (as [`TextureFormat::for_texture`] allows), else a resized image in its own format's
 /// family and everything else as PNG. `on_texel_row` is called per finished row of synthesis
 /// (progress).
 pub fn bake_textures(
@@ -102,14 +102,24 @@ pub fn bake_textures(
         .zip(&stems)
         .map(|(request, stem)| {
             let start = Instant::now();
-            let (width, height, texels) = texels(request, on_texel_row)
+            let made = texels(request, on_texel_row)
                 .with_context(|| format!("texture {:?}", request.name))?;
+            let (width, height) = (made.width, made.height);
             let native = match request.source {
                 TexelSource::Image(origin) => TextureFormat::family_of(origin.format()),
                 _ => TextureFormat::Png,
             };
-            let file_format = format.unwrap_or(native).for_usage(request.usage);
-            let bytes = encode(request.usage, file_format, width, height, &texels)?;
+            let file_format = format
+                .unwrap_or(native)
+                .for_texture(request.usage, made.alpha.is_some());
+            let bytes = encode(
+                request.usage,
+                file_format,
+                width,
+                height,
+                &made.texels,
+                made.alpha.as_deref(),
+            )?;
             let relative = format!("textures/{stem}.{}", file_format.extension());
             let path = dir.join(&relative);
             std::fs::write(&path, &bytes)
@@ -129,25 +139,22 @@ pub fn bake_textures(
 }
 
 /// The texels of one request and the size they came out at (a resized image keeps its aspect).
-fn texels(
-    request: &TextureRequest,
-    on_texel_row: &(dyn Fn() + Sync),
-) -> Result<(u32, u32, Vec<glam::Vec3>)> {
+fn texels(request: &TextureRequest, on_texel_row: &(dyn Fn() + Sync)) -> Result<Resized> {
     let (width, height) = (request.width, request.height);
+    let opaque = |texels| Resized {
+        width,
+        height,
+        texels,
+        alpha: None,
+    };
     Ok(match request.source {
-        TexelSource::Procedural(function) => (
-            width,
-            height,
-            synthesize(function, width, height, on_texel_row)?,
-        ),
-        TexelSource::Image(path) => resize_image(path, request.usage, width, height)?,
+        TexelSource::Procedural(function) => {
+            opaque(synthesize(function, width, height, on_texel_row)?)
+        }
+        TexelSource::Image(origin) => resize_image(origin, request.usage, width, height)?,
         TexelSource::TerrainNormal(terrain) => {
             let normals = terrain.normal_map(width, height);
-            (
-                width,
-                height,
-                normals.iter().map(|n| *n * 0.5 + 0.5).collect(),
-            )
+            opaque(normals.iter().map(|n| *n * 0.5 + 0.5).collect())
         }
     })
 }

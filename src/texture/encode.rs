@@ -30,11 +30,12 @@ impl TextureFormat {
         }
     }
 
-    /// The format a texture of `usage` is written in when `self` is asked for: JPEG only holds
-    /// the 8-bit maps, EXR only the scalar data maps; the rest falls back to PNG.
-    pub fn for_usage(self, usage: TextureUsage) -> Self {
+    /// The format a texture of `usage` (with alpha or not) is written in when `self` is asked
+    /// for: JPEG only holds the 8-bit maps without alpha, EXR only the scalar data maps; the
+    /// rest falls back to PNG.
+    pub fn for_texture(self, usage: TextureUsage, alpha: bool) -> Self {
         match self {
-            Self::Jpeg if usage.is_scalar() => Self::Png,
+            Self::Jpeg if usage.is_scalar() || alpha => Self::Png,
             Self::Exr if !usage.is_scalar() => Self::Png,
             format => format,
         }
@@ -60,16 +61,18 @@ pub fn stores_linear(image: &image::DynamicImage) -> bool {
     )
 }
 
-/// The file bytes of linear-RGB texels of `usage` in `format` (see [`TextureFormat`]).
+/// The file bytes of linear-RGB texels of `usage` (and their straight alpha, when they have it)
+/// in `format` (see [`TextureFormat`]).
 pub fn encode(
     usage: TextureUsage,
     format: TextureFormat,
     width: u32,
     height: u32,
     texels: &[Vec3],
+    alpha: Option<&[f32]>,
 ) -> Result<Vec<u8>> {
-    match format.for_usage(usage) {
-        TextureFormat::Png => encode_png(usage, width, height, texels),
+    match format.for_texture(usage, alpha.is_some()) {
+        TextureFormat::Png => png(usage, width, height, texels, alpha),
         TextureFormat::Jpeg => {
             let raw = rgb8(usage, texels);
             let mut bytes = Vec::new();
@@ -140,8 +143,29 @@ pub fn encode_png(
     height: u32,
     texels: &[Vec3],
 ) -> Result<Vec<u8>> {
+    png(usage, width, height, texels, None)
+}
+
+/// [`encode_png`] with alpha: 8-bit RGBA for the RGB maps that have it.
+fn png(
+    usage: TextureUsage,
+    width: u32,
+    height: u32,
+    texels: &[Vec3],
+    alpha: Option<&[f32]>,
+) -> Result<Vec<u8>> {
     let quantize = |v: f32, max: f32| (v.clamp(0.0, 1.0) * max).round();
-    let image: image::DynamicImage = if !usage.is_scalar() {
+    let image: image::DynamicImage = if let (false, Some(alpha)) = (usage.is_scalar(), alpha) {
+        let rgb = rgb8(usage, texels);
+        let raw = rgb
+            .chunks_exact(3)
+            .zip(alpha)
+            .flat_map(|(c, &a)| [c[0], c[1], c[2], quantize(a, 255.0) as u8])
+            .collect();
+        image::RgbaImage::from_raw(width, height, raw)
+            .context("texel count does not match the size")?
+            .into()
+    } else if !usage.is_scalar() {
         image::RgbImage::from_raw(width, height, rgb8(usage, texels))
             .context("texel count does not match the size")?
             .into()

@@ -16,6 +16,6 @@ pub use encode::{
 };
 pub use generators::{Generator, GENERATORS};
 pub use image_source::ImageOrigin;
-pub use resize::resize_image;
+pub use resize::{resize_image, Resized};
 pub use synth::{synthesize, synthesize_filtered, Filter, SUPERSAMPLES};
 pub use usage::TextureUsage;

@@ -166,7 +166,12 @@ fn downscaling_averages_in_linear_light() {
     // sRGB encodes as 188, not the 128 an sRGB-space average would give.
     // (Lanczos3 is renormalized where it is cut by the image border, so the outer two texels
     // are checked by the mean only.)
-    let (w, h, texels) = resize_image(
+    let lodplan::texture::Resized {
+        width: w,
+        height: h,
+        texels,
+        ..
+    } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
         32,
@@ -188,7 +193,7 @@ fn downscaling_averages_in_linear_light() {
         decoded.get_pixel(8, 8)
     );
     // Data maps are averaged as stored: 0.5 of the stored value.
-    let (_, _, data) = resize_image(
+    let lodplan::texture::Resized { texels: data, .. } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Roughness,
         32,
@@ -201,7 +206,12 @@ fn downscaling_averages_in_linear_light() {
         .filter(|(i, _)| interior(*i))
         .all(|(_, t)| (t.x - 0.5).abs() < 2e-3));
     // Non-power-of-two, anisotropic target: still mid grey on average, per axis sizes kept.
-    let (w, h, odd) = resize_image(
+    let lodplan::texture::Resized {
+        width: w,
+        height: h,
+        texels: odd,
+        ..
+    } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
         25,
@@ -214,11 +224,64 @@ fn downscaling_averages_in_linear_light() {
     assert!((srgb_to_linear(188.0 / 255.0) - 0.5).abs() < 3e-3);
 }
 
+/// An image with alpha is resized premultiplied in linear light: an opaque red half beside a
+/// green half at alpha 1/255 gives, where the two meet, red at partial alpha, never the
+/// brown a straight average would give; the alpha is the coverage, and the PNG keeps it.
+#[test]
+fn alpha_is_kept_and_resized_premultiplied() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("half.png");
+    image::RgbaImage::from_fn(64, 64, |x, _| {
+        if x < 32 {
+            image::Rgba([255, 0, 0, 255])
+        } else {
+            image::Rgba([0, 255, 0, 1])
+        }
+    })
+    .save(&path)
+    .unwrap();
+    let resized = resize_image(&ImageOrigin::File(path), TextureUsage::Diffuse, 16, 16).unwrap();
+    let alpha = resized.alpha.clone().expect("the source has alpha");
+    for (i, (t, a)) in resized.texels.iter().zip(&alpha).enumerate() {
+        if *a > 0.02 {
+            assert!(
+                t.y < 0.01 && t.x > 0.99,
+                "texel {i}: {t} at alpha {a}: the green leaked in"
+            );
+        }
+    }
+    let mean: f32 = alpha.iter().sum::<f32>() / alpha.len() as f32;
+    assert!(
+        (mean - 0.5).abs() < 0.02,
+        "mean alpha {mean} (half the image is opaque)"
+    );
+    let bytes = lodplan::texture::encode(
+        TextureUsage::Diffuse,
+        lodplan::texture::TextureFormat::Jpeg,
+        16,
+        16,
+        &resized.texels,
+        Some(&alpha),
+    )
+    .unwrap();
+    let decoded = image::load_from_memory(&bytes).unwrap();
+    assert!(
+        decoded.color().has_alpha(),
+        "JPEG asked for, PNG with alpha written"
+    );
+    assert_eq!(decoded.to_rgba8().get_pixel(0, 0).0[3], 255);
+}
+
 #[test]
 fn images_are_never_upscaled() {
     let dir = tempfile::tempdir().unwrap();
     let path = checker_png(dir.path(), 16);
-    let (w, h, texels) = resize_image(
+    let lodplan::texture::Resized {
+        width: w,
+        height: h,
+        texels,
+        ..
+    } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
         64,
