@@ -46,6 +46,9 @@ pub struct CompareOptions {
     /// The prepass backend.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    /// Plan, render and measure for this view only (a camera's name).
+    #[arg(long)]
+    pub camera: Option<String>,
     /// What the reports call the scene instead of its path (the demo's files live in a
     /// temporary folder).
     #[arg(skip)]
@@ -66,6 +69,9 @@ pub fn parse_resolution(s: &str) -> Result<Resolution, String> {
 /// Loads the scene with the size overrides applied.
 fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
     let mut scene = load_scene(scene_path)?;
+    if let Some(name) = &options.camera {
+        scene.keep_view(name)?;
+    }
     if let Some(render) = options.render {
         scene.render = render;
     }
@@ -155,6 +161,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         scene_name: Some("terrain_fixtures/demo/scene.json (bundled)".to_string()),
         max_reference_triangles: MAX_REFERENCE_TRIANGLES,
         backend,
+        camera: None,
     };
     let demo = super::demo::DemoScene::write()?;
     let c = run_compare(&demo.scene_path(), &options)?;

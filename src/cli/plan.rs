@@ -32,6 +32,9 @@ pub struct PlanOptions {
     /// Also report each view's own requirement (the plan is their maximum).
     #[arg(long)]
     pub per_view: bool,
+    /// Plan for this view only (a camera's name, as reports give it: a glTF camera's name).
+    #[arg(long)]
+    pub camera: Option<String>,
 }
 
 impl PlanOptions {
@@ -58,6 +61,9 @@ impl PlanOptions {
                 anyhow::bail!("--pixel-error must be positive, got {pe}");
             }
             scene.plan.subdivision.pixel_error = pe;
+        }
+        if let Some(name) = &self.camera {
+            scene.keep_view(name)?;
         }
         Ok(())
     }

@@ -45,6 +45,26 @@ pub struct Scene {
     pub plan: PlanSettings,
 }
 
+impl Scene {
+    /// Keeps only the view called `name` (`--camera`); fails, listing the views, when there is
+    /// none of that name.
+    pub fn keep_view(&mut self, name: &str) -> anyhow::Result<()> {
+        let Some(i) = self.camera_names.iter().position(|n| n == name) else {
+            anyhow::bail!(
+                "no view called {name:?}; the scene's views: {}",
+                self.camera_names
+                    .iter()
+                    .map(|n| format!("{n:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        };
+        self.cameras = vec![self.cameras[i]];
+        self.camera_names = vec![self.camera_names[i].clone()];
+        Ok(())
+    }
+}
+
 /// A texture of the scene.
 #[derive(Debug, Clone)]
 pub struct Texture {

@@ -635,3 +635,68 @@ fn repeated_gltf_names_are_made_unique() {
         "one image in one usage is one texture"
     );
 }
+
+/// `--camera NAME` plans for that view alone (a second glTF camera far away would need less);
+/// a name that is not a view is refused with the views listed, nothing written.
+#[test]
+fn camera_selects_one_view_by_name() {
+    let dir = SceneDir::new();
+    write_png(&dir.path("tex.png"));
+    let mut gltf = quad_gltf(
+        "tex.png",
+        [0.0; 3],
+        [1.0; 3],
+        ([0.0, 0.0], 0.0, [1.0, 1.0]),
+        Some([0.0, 0.0, 3.0]),
+    );
+    gltf["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "name": "far", "camera": 0, "translation": [0, 0, 30] }));
+    gltf["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!(3));
+    let path = dir.write("quad.gltf", &gltf.to_string());
+    let plan_with = |extra: &[&str], out: &str| {
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+            .args([
+                "plan",
+                path.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "--reproducible",
+                "-o",
+            ])
+            .arg(dir.path(out))
+            .args(extra)
+            .output()
+            .unwrap();
+        (output, dir.path(out))
+    };
+    let read =
+        |p: &Path| -> Plan { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    let (both, both_path) = plan_with(&[], "both.json");
+    assert_success(&both);
+    let (far, far_path) = plan_with(&["--camera", "far"], "far.json");
+    assert_success(&far);
+    let (near, near_path) = plan_with(&["--camera", "view"], "near.json");
+    assert_success(&near);
+    let (b, f, n) = (read(&both_path), read(&far_path), read(&near_path));
+    assert_eq!(
+        b.textures[0].width, n.textures[0].width,
+        "the near view decides"
+    );
+    assert!(
+        f.textures[0].width < n.textures[0].width,
+        "the far view needs less"
+    );
+    let (missing, missing_path) = plan_with(&["--camera", "nowhere"], "missing.json");
+    assert!(!missing.status.success());
+    assert!(!missing_path.exists());
+    let error = String::from_utf8_lossy(&missing.stderr);
+    assert!(
+        error.contains("\"nowhere\"") && error.contains("\"view\", \"far\""),
+        "{error}"
+    );
+}
