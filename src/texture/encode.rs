@@ -85,14 +85,7 @@ pub fn encode(
             let raw: Vec<f32> = texels.iter().flat_map(|t| [t.x; 3]).collect();
             let image = image::Rgb32FImage::from_raw(width, height, raw)
                 .context("texel count does not match the size")?;
-            let mut bytes = Vec::new();
-            image::DynamicImage::from(image)
-                .write_to(
-                    &mut std::io::Cursor::new(&mut bytes),
-                    image::ImageFormat::OpenExr,
-                )
-                .context("cannot encode EXR")?;
-            Ok(bytes)
+            file_bytes(&image.into(), image::ImageFormat::OpenExr)
         }
     }
 }
@@ -178,12 +171,14 @@ fn png(
             .context("texel count does not match the size")?
             .into()
     };
+    file_bytes(&image, image::ImageFormat::Png)
+}
+
+/// `image` encoded in `format`, in memory.
+fn file_bytes(image: &image::DynamicImage, format: image::ImageFormat) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     image
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .context("cannot encode PNG")?;
+        .write_to(&mut std::io::Cursor::new(&mut bytes), format)
+        .with_context(|| format!("cannot encode {format:?}"))?;
     Ok(bytes)
 }

@@ -107,6 +107,22 @@ fn quad_gltf(
     gltf
 }
 
+/// A scene folder with `tex.png` and the quad glTF over it, untransformed, with a camera
+/// (`view`) 3 units in front: the base the error and naming cases edit.
+fn plain_quad_with_camera() -> (SceneDir, Value) {
+    let dir = SceneDir::new();
+    write_png(&dir.path("tex.png"));
+    let identity = ([0.0, 0.0], 0.0, [1.0, 1.0]);
+    let gltf = quad_gltf(
+        "tex.png",
+        [0.0; 3],
+        [1.0; 3],
+        identity,
+        Some([0.0, 0.0, 3.0]),
+    );
+    (dir, gltf)
+}
+
 /// A 64 x 48 PNG with a gradient, so that a wrong UV shows.
 fn write_png(path: &Path) {
     let img = image::RgbImage::from_fn(64, 48, |x, y| {
@@ -273,15 +289,7 @@ fn plan_cli(scene: &Path, output: &Path) -> std::process::Output {
 /// Runs `lodplan plan` on a broken copy of the quad glTF and returns its error, checking that it
 /// failed and wrote nothing.
 fn refused(edit: Breakage) -> String {
-    let dir = SceneDir::new();
-    write_png(&dir.path("tex.png"));
-    let mut gltf = quad_gltf(
-        "tex.png",
-        [0.0; 3],
-        [1.0; 3],
-        ([0.0, 0.0], 0.0, [1.0, 1.0]),
-        Some([0.0, 0.0, 3.0]),
-    );
+    let (dir, mut gltf) = plain_quad_with_camera();
     edit(&mut gltf);
     let path = dir.write("quad.gltf", &gltf.to_string());
     let plan = dir.path("plan.json");
@@ -294,15 +302,7 @@ fn refused(edit: Breakage) -> String {
 #[test]
 fn a_gltf_given_directly_plans_from_its_cameras_and_bad_files_are_refused_by_name() {
     // Intact, with a camera: it plans from that camera.
-    let dir = SceneDir::new();
-    write_png(&dir.path("tex.png"));
-    let gltf = quad_gltf(
-        "tex.png",
-        [0.0; 3],
-        [1.0; 3],
-        ([0.0, 0.0], 0.0, [1.0, 1.0]),
-        Some([0.0, 0.0, 3.0]),
-    );
+    let (dir, gltf) = plain_quad_with_camera();
     let path = dir.write("quad.gltf", &gltf.to_string());
     let plan = dir.path("plan.json");
     assert_success(&plan_cli(&path, &plan));
@@ -602,15 +602,7 @@ fn blender_imports_the_baked_gltf_as_baked() {
 /// same still load, as distinct materials and objects.
 #[test]
 fn repeated_gltf_names_are_made_unique() {
-    let dir = SceneDir::new();
-    write_png(&dir.path("tex.png"));
-    let mut gltf = quad_gltf(
-        "tex.png",
-        [0.0; 3],
-        [1.0; 3],
-        ([0.0, 0.0], 0.0, [1.0, 1.0]),
-        Some([0.0, 0.0, 3.0]),
-    );
+    let (dir, mut gltf) = plain_quad_with_camera();
     let material = gltf["materials"][0].clone();
     gltf["materials"].as_array_mut().unwrap().push(material);
     let mut mesh = gltf["meshes"][0].clone();
@@ -640,15 +632,7 @@ fn repeated_gltf_names_are_made_unique() {
 /// a name that is not a view is refused with the views listed, nothing written.
 #[test]
 fn camera_selects_one_view_by_name() {
-    let dir = SceneDir::new();
-    write_png(&dir.path("tex.png"));
-    let mut gltf = quad_gltf(
-        "tex.png",
-        [0.0; 3],
-        [1.0; 3],
-        ([0.0, 0.0], 0.0, [1.0, 1.0]),
-        Some([0.0, 0.0, 3.0]),
-    );
+    let (dir, mut gltf) = plain_quad_with_camera();
     gltf["nodes"]
         .as_array_mut()
         .unwrap()
