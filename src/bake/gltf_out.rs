@@ -8,10 +8,11 @@
 //! referee, in the tests).
 
 use super::TextureBake;
-use crate::scene::{Material, Scene, TextureUsage, UvTransform};
+use crate::scene::{AlphaMode, Material, Scene, TextureUsage, UvTransform, DEFAULT_IOR};
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use serde_json::{json, Map, Value};
+use std::collections::BTreeSet;
 use std::path::Path;
 
 /// The glTF file's name in the bake directory (and `.bin` beside it).
@@ -126,7 +127,7 @@ impl GltfScene {
     /// Writes `scene.gltf` and `scene.bin` into `dir`: the meshes added, the scene's materials
     /// with `textures` (the bake's, in scene order) and its cameras.
     pub fn write(mut self, scene: &Scene, textures: &[TextureBake], dir: &Path) -> Result<()> {
-        let mut extensions = std::collections::BTreeSet::new();
+        let mut extensions = BTreeSet::new();
         let images: Vec<Value> = textures
             .iter()
             .map(|t| json!({ "uri": t.path, "name": t.name }))
@@ -192,18 +193,15 @@ impl GltfScene {
     }
 }
 
-/// A scene material as a glTF one: slots by usage (base colour, normal, metallic-roughness,
-/// occlusion, emission), `uv_transform` as `KHR_texture_transform` on each, glass as
-/// `KHR_materials_transmission`, mirrors as polished metal. Slots glTF has no place for (bump,
-/// roughness, opacity and the other single-channel data maps) are listed in
-/// `extras.lodplan.maps` by slot name.
-fn material(
-    m: &Material,
-    scene: &Scene,
-    extensions: &mut std::collections::BTreeSet<&'static str>,
-) -> Value {
+/// A scene material as a glTF one: its shading factors as it came (`scene::Shading`), slots by
+/// usage (base colour, normal, metallic-roughness, occlusion, emission), `uv_transform` as
+/// `KHR_texture_transform` on each, transmission and IOR as their extensions. A mirror is also
+/// marked in `extras.lodplan.mirror`, so planning the baked scene finds it whatever its
+/// factors. Slots glTF has no place for (bump, roughness, opacity and the other single-channel
+/// data maps) are listed in `extras.lodplan.maps` by slot name.
+fn material(m: &Material, scene: &Scene, extensions: &mut BTreeSet<&'static str>) -> Value {
     let transform = khr_texture_transform(m.uv_transform);
-    let info = |texture: usize, extensions: &mut std::collections::BTreeSet<&'static str>| {
+    let info = |texture: usize, extensions: &mut BTreeSet<&'static str>| {
         let mut i = json!({ "index": texture });
         if let Some(t) = &transform {
             i["extensions"] = json!({ "KHR_texture_transform": t });
@@ -211,41 +209,79 @@ fn material(
         }
         i
     };
-    let mut pbr = json!({ "metallicFactor": 0.0, "roughnessFactor": 0.5 });
-    let mut out = json!({ "name": m.name, "pbrMetallicRoughness": {} });
+    let s = &m.shading;
+    let mut pbr = json!({
+        "baseColorFactor": s.base_color,
+        "metallicFactor": s.metallic,
+        "roughnessFactor": s.roughness,
+    });
+    let mut out = json!({ "name": m.name });
     let mut other = Map::new();
     for (slot, &texture) in &m.slots {
         match scene.textures[texture].usage {
             TextureUsage::Diffuse => pbr["baseColorTexture"] = info(texture, extensions),
-            TextureUsage::Normal => out["normalTexture"] = info(texture, extensions),
-            TextureUsage::Emission => {
-                out["emissiveTexture"] = info(texture, extensions);
-                out["emissiveFactor"] = json!([1.0, 1.0, 1.0]);
+            TextureUsage::Normal => {
+                out["normalTexture"] = info(texture, extensions);
+                out["normalTexture"]["scale"] = json!(s.normal_scale);
             }
+            TextureUsage::Emission => out["emissiveTexture"] = info(texture, extensions),
             TextureUsage::Packed if slot == "occlusion" => {
-                out["occlusionTexture"] = info(texture, extensions)
+                out["occlusionTexture"] = info(texture, extensions);
+                out["occlusionTexture"]["strength"] = json!(s.occlusion_strength);
             }
             TextureUsage::Packed => {
                 pbr["metallicRoughnessTexture"] = info(texture, extensions);
-                pbr["metallicFactor"] = json!(1.0);
-                pbr["roughnessFactor"] = json!(1.0);
             }
             _ => {
                 other.insert(slot.clone(), json!(texture));
             }
         }
     }
-    if m.reflective {
-        pbr["metallicFactor"] = json!(1.0);
-        pbr["roughnessFactor"] = json!(0.0);
-    }
-    if m.transparent {
-        out["extensions"] = json!({ "KHR_materials_transmission": { "transmissionFactor": 1.0 } });
-        extensions.insert("KHR_materials_transmission");
-    }
     out["pbrMetallicRoughness"] = pbr;
+    out["emissiveFactor"] = json!(s.emissive);
+    match s.alpha {
+        AlphaMode::Opaque => {}
+        AlphaMode::Mask { cutoff } => {
+            out["alphaMode"] = json!("MASK");
+            out["alphaCutoff"] = json!(cutoff);
+        }
+        AlphaMode::Blend => out["alphaMode"] = json!("BLEND"),
+    }
+    if s.double_sided {
+        out["doubleSided"] = json!(true);
+    }
+    let mut material_extensions = Map::new();
+    let mut extend = |name: &'static str, value: Value| {
+        extensions.insert(name);
+        material_extensions.insert(name.into(), value);
+    };
+    if s.transmission > 0.0 {
+        extend(
+            "KHR_materials_transmission",
+            json!({ "transmissionFactor": s.transmission }),
+        );
+    }
+    if s.ior != DEFAULT_IOR {
+        extend("KHR_materials_ior", json!({ "ior": s.ior }));
+    }
+    if s.emissive_strength != 1.0 {
+        extend(
+            "KHR_materials_emissive_strength",
+            json!({ "emissiveStrength": s.emissive_strength }),
+        );
+    }
+    if !material_extensions.is_empty() {
+        out["extensions"] = Value::Object(material_extensions);
+    }
+    let mut lodplan = Map::new();
+    if m.reflective {
+        lodplan.insert("mirror".into(), json!(true));
+    }
     if !other.is_empty() {
-        out["extras"] = json!({ "lodplan": { "maps": other } });
+        lodplan.insert("maps".into(), Value::Object(other));
+    }
+    if !lodplan.is_empty() {
+        out["extras"] = json!({ "lodplan": lodplan });
     }
     out
 }

@@ -5,7 +5,7 @@ use super::format::{
 };
 use super::from_gltf;
 use super::{
-    Camera, Geometry, HeightMap, Material, Object, Scene, Terrain, Texture, TextureSource,
+    Camera, Geometry, HeightMap, Material, Object, Scene, Shading, Terrain, Texture, TextureSource,
 };
 use super::{Lighting, Resolution, TextureUsage, TriMesh};
 use crate::terrain::{adaptive_leaf_grid, Partition, Regions};
@@ -116,12 +116,20 @@ fn resolve(file: SceneFile, path: &Path) -> Result<Scene> {
             if !finite {
                 bail!("material {:?}: uv_transform must be finite", m.name);
             }
+            let shading = Shading::of_scene_material(
+                m.transparent,
+                m.reflective,
+                slots
+                    .iter()
+                    .map(|(slot, &t)| (slot.as_str(), textures[t].usage)),
+            );
             Ok(Material {
                 name: m.name.clone(),
                 slots,
                 uv_transform: uv,
                 transparent: m.transparent,
                 reflective: m.reflective,
+                shading,
             })
         })
         .collect::<Result<Vec<_>>>()?;

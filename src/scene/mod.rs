@@ -5,6 +5,7 @@ mod format;
 mod from_gltf;
 mod lights;
 mod load;
+mod shading;
 
 pub use crate::mesh::TriMesh;
 pub use crate::terrain::{HeightMap, Terrain};
@@ -16,6 +17,7 @@ pub use format::{
 };
 pub use lights::{Lighting, DEFAULT_LIGHTING};
 pub use load::{is_gltf, load_scene, load_scene_str, GLTF_RENDER};
+pub use shading::{AlphaMode, Shading, DEFAULT_IOR};
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -124,6 +126,8 @@ pub struct Material {
     pub transparent: bool,
     /// A mirror.
     pub reflective: bool,
+    /// Its shading factors, carried to the baked glTF.
+    pub shading: Shading,
 }
 
 impl Material {

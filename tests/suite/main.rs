@@ -9,6 +9,7 @@ mod compare;
 mod cycles;
 mod eval;
 mod gltf;
+mod gltf_out;
 mod gpu_mip_oracle;
 mod partition;
 mod peers;

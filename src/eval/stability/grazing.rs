@@ -2,7 +2,7 @@
 use super::plan;
 use crate::prepass::{Backend, Source};
 use crate::scene::{
-    Camera, Geometry, HeightMap, Material, Object, PlanSettings, Scene, Terrain, Texture,
+    Camera, Geometry, HeightMap, Material, Object, PlanSettings, Scene, Shading, Terrain, Texture,
     TextureSource, TextureUsage, TriMesh, UvTransform,
 };
 use anyhow::Result;
@@ -102,6 +102,7 @@ pub(super) fn grazing(
         uv_transform: UvTransform::default(),
         transparent: false,
         reflective: false,
+        shading: Shading::of_scene_material(false, false, [("diffuse", TextureUsage::Diffuse)]),
     };
     let mut points = Vec::new();
     for &angle in angles {

@@ -2,7 +2,9 @@
 //! per material, glass and mirrors from the material's own flags.
 
 use super::super::format::UvTransform;
-use super::super::{Material, Texture, TextureSource, TextureUsage};
+use super::super::{
+    AlphaMode, Material, Shading, Texture, TextureSource, TextureUsage, DEFAULT_IOR,
+};
 use crate::texture::ImageOrigin;
 use anyhow::{bail, Context, Result};
 use base64::Engine;
@@ -14,6 +16,22 @@ use std::sync::Arc;
 /// Roughness below which a fully metallic material (metallic factor 1) is planned as a mirror
 /// (its reflections are sharp enough to show texture detail of what it reflects).
 pub const MIRROR_ROUGHNESS: f32 = 0.05;
+
+/// The specification's default material (for primitives without one): white, metal 1,
+/// roughness 1.
+const DEFAULT_SHADING: Shading = Shading {
+    base_color: [1.0; 4],
+    metallic: 1.0,
+    roughness: 1.0,
+    emissive: [0.0; 3],
+    emissive_strength: 1.0,
+    transmission: 0.0,
+    ior: DEFAULT_IOR,
+    alpha: AlphaMode::Opaque,
+    double_sided: false,
+    normal_scale: 1.0,
+    occlusion_strength: 1.0,
+};
 
 /// A material and the glTF UV set (`TEXCOORD_n`) its textures read.
 pub(super) struct ImportedMaterial {
@@ -94,6 +112,7 @@ pub(super) fn import(
             uv_transform: UvTransform::default(),
             transparent: false,
             reflective: false,
+            shading: DEFAULT_SHADING,
         },
         uv_set: 0,
     });
@@ -180,10 +199,8 @@ fn import_material(
         let texture = texture_of(s).with_context(|| format!("slot {}", s.name))?;
         slot_textures.insert(s.name.to_string(), texture);
     }
-    let transmission = material
-        .transmission()
-        .is_some_and(|t| t.transmission_factor() > 0.0);
-    let transparent = material.alpha_mode() == gltf::material::AlphaMode::Blend || transmission;
+    let shading = shading(material);
+    let transparent = shading.alpha == AlphaMode::Blend || shading.transmission > 0.0;
     let marked_mirror = material
         .extras()
         .as_ref()
@@ -201,9 +218,36 @@ fn import_material(
             uv_transform: transform,
             transparent,
             reflective: marked_mirror.unwrap_or(polished),
+            shading,
         },
         uv_set,
     })
+}
+
+/// The material's factors as the file gives them (the specification's defaults where absent).
+fn shading(material: &gltf::Material) -> Shading {
+    let pbr = material.pbr_metallic_roughness();
+    Shading {
+        base_color: pbr.base_color_factor(),
+        metallic: pbr.metallic_factor(),
+        roughness: pbr.roughness_factor(),
+        emissive: material.emissive_factor(),
+        emissive_strength: material.emissive_strength().unwrap_or(1.0),
+        transmission: material
+            .transmission()
+            .map_or(0.0, |t| t.transmission_factor()),
+        ior: material.ior().unwrap_or(DEFAULT_IOR),
+        alpha: match material.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask {
+                cutoff: material.alpha_cutoff().unwrap_or(0.5),
+            },
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        },
+        double_sided: material.double_sided(),
+        normal_scale: material.normal_texture().map_or(1.0, |t| t.scale()),
+        occlusion_strength: material.occlusion_texture().map_or(1.0, |t| t.strength()),
+    }
 }
 
 /// `KHR_texture_transform` (`uv' = T R S uv` in glTF's v-down UVs, rotation counter-clockwise

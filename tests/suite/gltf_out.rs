@@ -1,0 +1,332 @@
+//! glTF 2.0 output: the baked `scene.gltf` passes the Khronos validator, loads in Blender as
+//! baked, replans to the sizes it holds, and carries the input's materials as they came.
+
+use super::gltf::{fixtures, plain_quad_with_camera, plan_of};
+use crate::common;
+use common::*;
+use lodplan::scene::load_scene;
+use serde_json::{json, Value};
+use std::path::Path;
+
+fn khronos_validator(file: &Path) -> Option<(u64, Vec<String>)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let module = root.join(".tools/gltf-validator/node_modules/gltf-validator");
+    if !module.join("package.json").exists() {
+        if std::env::var("LODPLAN_REQUIRE_REFEREE").as_deref() == Ok("1") {
+            panic!(
+                "LODPLAN_REQUIRE_REFEREE=1 but {} is missing",
+                module.display()
+            );
+        }
+        eprintln!(
+            "glTF validator skipped: no {} (./scripts/test installs it)",
+            module.display()
+        );
+        return None;
+    }
+    let output = std::process::Command::new("node")
+        .arg(root.join("tests/validate_gltf.js"))
+        .arg(&module)
+        .arg(file)
+        .output()
+        .expect("node runs");
+    assert_success(&output);
+    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
+    let messages = report["messages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap().to_string());
+    Some((report["errors"].as_u64().unwrap(), messages.collect()))
+}
+
+fn bake_to(scene: &Path, out: &Path) -> lodplan::bake::Manifest {
+    assert_success(&bake_cpu(scene, out, &[]));
+    serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn every_baked_gltf_passes_the_khronos_validator() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = demo_with(dir.path(), |_| {});
+    for (name, scene) in [
+        ("demo", demo),
+        (
+            "texture_transform",
+            fixtures().join("texture_transform.json"),
+        ),
+        ("controller", fixtures().join("controller.json")),
+    ] {
+        let out = dir.path().join(name);
+        let manifest = bake_to(&scene, &out);
+        let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) else {
+            return;
+        };
+        assert_eq!(errors, 0, "{name}: {messages:#?}");
+    }
+}
+
+/// Planning the baked glTF (same render size, its own cameras) asks for the sizes it holds:
+/// the cameras, meshes, UVs and transforms came back as they went out.
+#[test]
+fn a_baked_gltf_replans_to_the_sizes_it_holds() {
+    for scene in ["texture_transform.json", "controller.json"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("bake");
+        let manifest = bake_to(&fixtures().join(scene), &out);
+        let original: Value =
+            serde_json::from_str(&std::fs::read_to_string(fixtures().join(scene)).unwrap())
+                .unwrap();
+        let again = dir.path().join("again.json");
+        std::fs::write(
+            &again,
+            json!({ "render": original["render"], "materials": [],
+                    "objects": [{ "name": "baked", "gltf": { "path": "bake/scene.gltf", "cameras": true } }] })
+            .to_string(),
+        )
+        .unwrap();
+        let loaded = load_scene(&again).unwrap();
+        let first = load_scene(&fixtures().join(scene)).unwrap();
+        assert_eq!(loaded.cameras.len(), 1, "{scene}");
+        let (a, b) = (loaded.cameras[0], first.cameras[0]);
+        assert!(
+            (a.eye - b.eye).length() < 1e-5,
+            "{scene}: eye {} vs {}",
+            a.eye,
+            b.eye
+        );
+        let (da, db) = (
+            (a.target - a.eye).normalize(),
+            (b.target - b.eye).normalize(),
+        );
+        assert!(
+            da.dot(db) > 1.0 - 1e-6,
+            "{scene}: view direction {da} vs {db}"
+        );
+        // Every mesh's UVs and every material's transform come back as they went out.
+        assert_eq!(loaded.objects.len(), first.objects.len(), "{scene}");
+        for (a, b) in loaded.objects.iter().zip(&first.objects) {
+            let (lodplan::scene::Geometry::Mesh(ma), lodplan::scene::Geometry::Mesh(mb)) =
+                (&a.geometry, &b.geometry)
+            else {
+                panic!("{scene}: meshes came back as something else");
+            };
+            let (ua, ub) = (ma.uvs.as_ref().unwrap(), mb.uvs.as_ref().unwrap());
+            let worst = ua
+                .iter()
+                .zip(ub)
+                .map(|(p, q)| (*p - *q).length())
+                .fold(0.0, f32::max);
+            assert!(worst < 1e-6, "{scene}, {}: UVs moved by {worst}", b.name);
+            let (ta, tb) = (
+                loaded.materials[a.material].uv_transform,
+                first.materials[b.material].uv_transform,
+            );
+            let moved = (0..2)
+                .map(|k| (ta.scale[k] - tb.scale[k]).abs() + (ta.offset[k] - tb.offset[k]).abs())
+                .sum::<f32>()
+                + (ta.rotation_deg - tb.rotation_deg).abs();
+            assert!(
+                moved < 1e-4,
+                "{scene}, {}: uv_transform {ta:?} came back as {tb:?}",
+                b.name
+            );
+        }
+        let plan = plan_of(&again);
+        assert_eq!(plan.textures.len(), manifest.textures.len(), "{scene}");
+        let last = |name: &str| name.rsplit('/').next().unwrap().to_string();
+        for t in &plan.textures {
+            let baked = manifest
+                .textures
+                .iter()
+                .find(|b| last(&b.name) == last(&t.name))
+                .unwrap();
+            for (got, held) in [(t.width, baked.width), (t.height, baked.height)] {
+                assert!(
+                    got <= held && got + 1 >= held,
+                    "{scene}: {} replans at {got}, holds {held}",
+                    t.name
+                );
+            }
+        }
+    }
+}
+
+/// Blender's own glTF importer reads the baked glTF of the demo (terrain, OBJ meshes, mirror,
+/// procedural textures) and of the controller with the meshes, triangles, cameras and image
+/// sizes the bake wrote.
+#[test]
+fn blender_imports_the_baked_gltf_as_baked() {
+    let Some(blender) = blender() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let demo = demo_with(dir.path(), |_| {});
+    for (name, scene) in [
+        ("demo", demo),
+        ("controller", fixtures().join("controller.json")),
+    ] {
+        let out = dir.path().join(name);
+        let manifest = bake_to(&scene, &out);
+        let report_path = dir.path().join(format!("{name}.blender.json"));
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/blender_import_gltf.py");
+        let output = std::process::Command::new(&blender)
+            .args(["-b", "--factory-startup", "-noaudio", "-P"])
+            .arg(&script)
+            .arg("--")
+            .arg(out.join(&manifest.gltf))
+            .arg(&report_path)
+            .output()
+            .unwrap();
+        assert_success(&output);
+        let report: Value =
+            serde_json::from_str(&std::fs::read_to_string(&report_path).unwrap()).unwrap();
+        let loaded = load_scene(&scene).unwrap();
+        // Every object a mesh of its own, with its triangles (a terrain's: the planned bake's).
+        let meshes = report["meshes"].as_object().unwrap();
+        assert_eq!(meshes.len(), loaded.objects.len(), "{name}: {meshes:?}");
+        for object in &loaded.objects {
+            let want = match &object.geometry {
+                lodplan::scene::Geometry::Mesh(m) => m.triangles.len(),
+                lodplan::scene::Geometry::Terrain(_) => {
+                    manifest
+                        .objects
+                        .iter()
+                        .find(|o| o.name == object.name)
+                        .unwrap()
+                        .triangles
+                }
+            };
+            assert_eq!(
+                meshes[&object.name].as_u64(),
+                Some(want as u64),
+                "{name}: {}",
+                object.name
+            );
+        }
+        let mut cameras: Vec<String> = loaded.camera_names.clone();
+        cameras.sort();
+        assert_eq!(report["cameras"], json!(cameras), "{name}");
+        let mut sizes: Vec<[u64; 2]> = report["images"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|s| [s[0].as_u64().unwrap(), s[1].as_u64().unwrap()])
+            .collect();
+        // Blender loads the images materials use (data maps glTF has no slot for are in
+        // extras): those, at their baked sizes.
+        let gltf: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(&manifest.gltf)).unwrap())
+                .unwrap();
+        let mut used = std::collections::BTreeSet::new();
+        for m in gltf["materials"].as_array().unwrap() {
+            let pbr = &m["pbrMetallicRoughness"];
+            for info in [
+                &pbr["baseColorTexture"],
+                &pbr["metallicRoughnessTexture"],
+                &m["normalTexture"],
+                &m["occlusionTexture"],
+                &m["emissiveTexture"],
+            ] {
+                if let Some(t) = info["index"].as_u64() {
+                    used.insert(gltf["textures"][t as usize]["source"].as_u64().unwrap() as usize);
+                }
+            }
+        }
+        let mut baked: Vec<[u64; 2]> = used
+            .iter()
+            .map(|&i| {
+                [
+                    manifest.textures[i].width as u64,
+                    manifest.textures[i].height as u64,
+                ]
+            })
+            .collect();
+        sizes.sort();
+        baked.sort();
+        assert!(!baked.is_empty(), "{name}: no material uses a texture");
+        assert_eq!(sizes, baked, "{name}: image sizes as Blender read them");
+    }
+}
+
+/// What lodplan does not plan passes through the bake as it came: a glTF material's factors,
+/// alpha mode and cut-off, double-sidedness and emissive strength reach the baked glTF and load
+/// back equal. `MASK` stays a cut-out (planned opaque), `BLEND` a blend (planned as glass, but
+/// not rewritten as transmission); a scene file's glass is written as transmission.
+#[test]
+fn material_factors_and_alpha_modes_pass_through_the_bake() {
+    let (dir, mut gltf) = plain_quad_with_camera();
+    let cut_out = &mut gltf["materials"][0];
+    cut_out["pbrMetallicRoughness"]["baseColorFactor"] = json!([0.5, 0.25, 1.0, 0.75]);
+    cut_out["pbrMetallicRoughness"]["metallicFactor"] = json!(0.25);
+    cut_out["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.75);
+    cut_out["emissiveFactor"] = json!([0.125, 0.25, 0.5]);
+    cut_out["alphaMode"] = json!("MASK");
+    cut_out["alphaCutoff"] = json!(0.25);
+    cut_out["doubleSided"] = json!(true);
+    cut_out["extensions"] =
+        json!({ "KHR_materials_emissive_strength": { "emissiveStrength": 4.0 } });
+    let mut blend = cut_out.clone();
+    blend["name"] = json!("blend");
+    blend["alphaMode"] = json!("BLEND");
+    blend.as_object_mut().unwrap().remove("alphaCutoff");
+    gltf["materials"].as_array_mut().unwrap().push(blend);
+    gltf["extensionsUsed"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!("KHR_materials_emissive_strength"));
+    let mut mesh = gltf["meshes"][0].clone();
+    mesh["primitives"][0]["material"] = json!(1);
+    gltf["meshes"].as_array_mut().unwrap().push(mesh);
+    gltf["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "name": "blended", "mesh": 1, "translation": [0.5, 0, 0.5] }));
+    gltf["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!(3));
+    dir.write("quad.gltf", &gltf.to_string());
+    // Beside it, a scene file's pane of glass.
+    let scene = dir.write(
+        "scene.json",
+        &json!({ "render": { "width": 320, "height": 240 },
+                 "materials": [{ "name": "glass", "transparent": true }],
+                 "objects": [
+                     { "name": "q", "gltf": { "path": "quad.gltf", "cameras": true } },
+                     { "name": "pane", "material": "glass", "mesh": { "path": "quad.obj" },
+                       "transform": { "translate": [0, 0, 1] } }] })
+        .to_string(),
+    );
+    let original = load_scene(&scene).unwrap_or_else(|e| panic!("{e:#}"));
+    let flags: Vec<bool> = original.materials.iter().map(|m| m.transparent).collect();
+    // The scene file's glass, then the glTF's two and its default material.
+    assert_eq!(flags, [true, false, true, false]);
+    let out = dir.path("bake");
+    let manifest = bake_to(&scene, &out);
+    let written: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join(&manifest.gltf)).unwrap()).unwrap();
+    let materials = &written["materials"];
+    assert_eq!(materials[1]["alphaMode"], "MASK");
+    assert_eq!(materials[1]["alphaCutoff"], 0.25);
+    assert_eq!(materials[2]["alphaMode"], "BLEND");
+    for m in [&materials[1], &materials[2]] {
+        assert!(
+            m["extensions"]["KHR_materials_transmission"].is_null(),
+            "{m}"
+        );
+    }
+    assert_eq!(
+        materials[0]["extensions"]["KHR_materials_transmission"]["transmissionFactor"],
+        1.0
+    );
+    // Loaded back, every material shades as it did (names gain the new object's prefix).
+    let again = load_scene(&out.join(&manifest.gltf)).unwrap_or_else(|e| panic!("{e:#}"));
+    for (before, after) in original.materials.iter().zip(&again.materials) {
+        assert_eq!(before.shading, after.shading, "{}", before.name);
+        assert_eq!(before.transparent, after.transparent, "{}", before.name);
+    }
+    if let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) {
+        assert_eq!(errors, 0, "{messages:#?}");
+    }
+}
