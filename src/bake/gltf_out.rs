@@ -7,10 +7,10 @@
 //! `gltf-json` structs would add more ceremony than checking (the Khronos validator is the
 //! referee, in the tests).
 
-use super::TextureBake;
+use super::{NormalMapBake, TextureBake};
 use crate::scene::{AlphaMode, Material, Scene, TextureUsage, UvTransform, DEFAULT_IOR};
 use anyhow::{Context, Result};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -33,6 +33,9 @@ pub(super) struct GltfScene {
     accessors: Vec<Value>,
     meshes: Vec<Value>,
     nodes: Vec<Value>,
+    /// (mesh, its material, its tangent-space normal map's path): each gets a material of its
+    /// own, the scene's with the map wired.
+    normal_mapped: Vec<(usize, usize, String)>,
 }
 
 /// One object's mesh for [`GltfScene::add_mesh`]: world-space vertices and lodplan's UVs.
@@ -42,11 +45,14 @@ pub(super) struct MeshData<'a> {
     pub positions: &'a [Vec3],
     /// Unit length.
     pub normals: &'a [Vec3],
+    /// glTF's `TANGENT` (xyz unit, w the handedness), where a normal map needs them.
+    pub tangents: Option<&'a [Vec4]>,
     pub uvs: Option<&'a [Vec2]>,
     pub triangles: &'a [[u32; 3]],
-    /// A terrain's object-space normal map (bake-relative path): glTF's `normalTexture` is
-    /// tangent-space, so it is named in the node's `extras.lodplan` instead of wired.
-    pub object_space_normal_map: Option<&'a str>,
+    /// A terrain's normal map: its tangent-space file is wired as the `normalTexture` (the
+    /// normals and tangents are its frame), its object-space file named in the node's
+    /// `extras.lodplan` for renderers that take object-space maps.
+    pub normal_map: Option<&'a NormalMapBake>,
 }
 
 impl GltfScene {
@@ -68,6 +74,13 @@ impl GltfScene {
             "NORMAL".into(),
             self.accessor(normal, count, "VEC3", FLOAT, None),
         );
+        if let Some(tangents) = mesh.tangents {
+            let tangent = self.push(bytemuck::cast_slice(tangents), ARRAY_BUFFER);
+            attributes.insert(
+                "TANGENT".into(),
+                self.accessor(tangent, count, "VEC4", FLOAT, None),
+            );
+        }
         if let Some(uvs) = mesh.uvs {
             let flipped: Vec<Vec2> = uvs.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect();
             let uv = self.push(bytemuck::cast_slice(&flipped), ARRAY_BUFFER);
@@ -88,9 +101,12 @@ impl GltfScene {
             "name": mesh.name,
             "primitives": [{ "attributes": attributes, "indices": indices, "material": mesh.material }],
         }));
-        let mut node = json!({ "name": mesh.name, "mesh": self.meshes.len() - 1 });
-        if let Some(path) = mesh.object_space_normal_map {
-            node["extras"] = json!({ "lodplan": { "object_space_normal_map": path } });
+        let index = self.meshes.len() - 1;
+        let mut node = json!({ "name": mesh.name, "mesh": index });
+        if let Some(map) = mesh.normal_map {
+            node["extras"] = json!({ "lodplan": { "object_space_normal_map": map.path } });
+            self.normal_mapped
+                .push((index, mesh.material, map.tangent_path.clone()));
         }
         self.nodes.push(node);
     }
@@ -128,17 +144,40 @@ impl GltfScene {
     /// with `textures` (the bake's, in scene order) and its cameras.
     pub fn write(mut self, scene: &Scene, textures: &[TextureBake], dir: &Path) -> Result<()> {
         let mut extensions = BTreeSet::new();
-        let images: Vec<Value> = textures
+        let mut images: Vec<Value> = textures
             .iter()
             .map(|t| json!({ "uri": t.path, "name": t.name }))
             .collect();
-        let texture_refs: Vec<Value> = (0..textures.len())
-            .map(|i| json!({ "source": i, "sampler": 0 }))
-            .collect();
-        let materials: Vec<Value> = scene
+        let mut materials: Vec<Value> = scene
             .materials
             .iter()
             .map(|m| material(m, scene, &mut extensions))
+            .collect();
+        // A normal-mapped mesh's material: the scene's, wired in place when the mesh is its only
+        // user, else a copy of its own.
+        let users = |material: usize| {
+            let uses = |m: &&Value| m["primitives"][0]["material"] == json!(material);
+            self.meshes.iter().filter(uses).count()
+        };
+        let sole: Vec<bool> = (self.normal_mapped.iter())
+            .map(|&(_, base, _)| users(base) == 1)
+            .collect();
+        for ((mesh, base, path), sole) in self.normal_mapped.iter().zip(sole) {
+            let wired = json!({ "index": images.len() });
+            images.push(json!({ "uri": path }));
+            if sole {
+                materials[*base]["normalTexture"] = wired;
+                continue;
+            }
+            let mut own = materials[*base].clone();
+            let object = self.meshes[*mesh]["name"].as_str().unwrap_or_default();
+            own["name"] = json!(format!("{} ({object})", scene.materials[*base].name));
+            own["normalTexture"] = wired;
+            self.meshes[*mesh]["primitives"][0]["material"] = json!(materials.len());
+            materials.push(own);
+        }
+        let texture_refs: Vec<Value> = (0..images.len())
+            .map(|i| json!({ "source": i, "sampler": 0 }))
             .collect();
         let aspect = scene.render.width as f32 / scene.render.height as f32;
         let mut cameras = Vec::new();

@@ -16,7 +16,7 @@ use crate::mesh::{area_weighted_normals, geometry_bytes, topology_report, write_
 use crate::scene::{Geometry, Scene, TextureSource};
 use crate::subdiv::Scheme;
 use crate::terrain::{build_terrain_mesh, estimate_triangles, Terrain, TerrainMesh};
-use crate::texture::{bake_textures, TexelSource, TextureRequest};
+use crate::texture::{bake_textures, NormalSpace, TexelSource, TextureRequest, TextureUsage};
 use anyhow::{bail, Context, Result};
 use gltf_out::{GltfScene, MeshData};
 use std::io::BufWriter;
@@ -54,7 +54,7 @@ pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<Texture
                     let Geometry::Terrain(terrain) = &scene.objects[*object].geometry else {
                         unreachable!("terrain normal maps belong to terrains (scene::load)");
                     };
-                    TexelSource::TerrainNormal(terrain)
+                    TexelSource::TerrainNormal(terrain, NormalSpace::World)
                 }
             },
             width,
@@ -89,9 +89,10 @@ pub fn bake(
                     material: object.material,
                     positions: &mesh.positions,
                     normals: &normals,
+                    tangents: None,
                     uvs: mesh.uvs.as_deref(),
                     triangles: &mesh.triangles,
-                    object_space_normal_map: None,
+                    normal_map: None,
                 });
                 continue;
             }
@@ -146,8 +147,25 @@ pub fn bake(
         terrain_meshes.push((index, planned));
     }
     let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
-    let requests = texture_requests(scene, &sizes);
-    let baked = bake_textures(&requests, dir, settings.texture_format, on_texel_row)?;
+    let mut requests = texture_requests(scene, &sizes);
+    // Each terrain normal map once more in its terrain's tangent frame: glTF's normalTexture.
+    let tangent_names: Vec<String> = (normal_maps.iter().flatten())
+        .map(|&t| format!("{}.tangent", scene.textures[t].name))
+        .collect();
+    for (&t, name) in normal_maps.iter().flatten().zip(&tangent_names) {
+        let world = requests[t];
+        let TexelSource::TerrainNormal(terrain, _) = world.source else {
+            unreachable!("a terrain's normal map is a terrain normal texture (scene::load)");
+        };
+        requests.push(TextureRequest {
+            name,
+            usage: TextureUsage::Normal,
+            source: TexelSource::TerrainNormal(terrain, NormalSpace::Tangent),
+            ..world
+        });
+    }
+    let mut baked = bake_textures(&requests, dir, settings.texture_format, on_texel_row)?;
+    let mut tangent_maps = baked.split_off(scene.textures.len()).into_iter();
     let mut textures: Vec<TextureBake> = (baked.into_iter().zip(&plan.textures))
         .map(|(baked, planned)| TextureBake::new(baked, planned.reference_bytes))
         .collect();
@@ -158,18 +176,33 @@ pub fn bake(
             height: textures[t].height,
             space: "object".to_string(),
             encoding: "8-bit linear RGB = (n + 1) / 2, +Y up (OpenGL-style)".to_string(),
+            tangent_path: tangent_maps.next().expect("one per normal map").path,
         });
     }
     for ((index, mesh), bake) in terrain_meshes.iter().zip(&objects) {
         let object = &scene.objects[*index];
+        let Geometry::Terrain(terrain) = &object.geometry else {
+            unreachable!("terrain_meshes holds terrains");
+        };
+        // With a normal map, the mesh carries the frame the tangent-space map is in.
+        let frame = terrain.tangent_frame();
+        let count = mesh.mesh.positions.len();
+        let (normals, tangents) = match &bake.normal_map {
+            Some(_) => (
+                vec![frame.normal; count],
+                Some(vec![frame.tangent.extend(frame.handedness); count]),
+            ),
+            None => (mesh.normals.clone(), None),
+        };
         gltf.add_mesh(MeshData {
             name: &object.name,
             material: object.material,
             positions: &mesh.mesh.positions,
-            normals: &mesh.normals,
+            normals: &normals,
+            tangents: tangents.as_deref(),
             uvs: mesh.mesh.uvs.as_deref(),
             triangles: &mesh.mesh.triangles,
-            object_space_normal_map: bake.normal_map.as_ref().map(|n| n.path.as_str()),
+            normal_map: bake.normal_map.as_ref(),
         });
     }
     drop(terrain_meshes);

@@ -6,12 +6,14 @@ mod heightmap;
 mod lattice;
 mod partition;
 mod stitch;
+mod tangent;
 
 pub use build::{
     build_flat, build_terrain_mesh, displace, estimate_triangles, FlatMesh, Refinement, TerrainMesh,
 };
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
+pub use tangent::TangentFrame;
 
 use crate::mesh::TriMesh;
 use glam::{DVec3, Mat4, Vec2, Vec3};

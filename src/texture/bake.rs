@@ -20,8 +20,18 @@ pub enum TexelSource<'a> {
     Procedural(&'a Generator),
     /// An image, resized to the requested size.
     Image(&'a ImageOrigin),
-    /// The normal map of this terrain.
-    TerrainNormal(&'a Terrain),
+    /// The normal map of this terrain: world normals, or in the terrain's tangent frame
+    /// ([`Terrain::tangent_frame`]) for glTF's `normalTexture`.
+    TerrainNormal(&'a Terrain, NormalSpace),
+}
+
+/// The coordinates a terrain normal map's texels are in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NormalSpace {
+    /// lodplan's world (the OBJ/PLY's coordinates).
+    World,
+    /// The terrain's flat tangent frame.
+    Tangent,
 }
 
 /// One texture to bake: what it is called, what it feeds, where its texels come from and the
@@ -152,8 +162,14 @@ fn texels(request: &TextureRequest, on_texel_row: &(dyn Fn() + Sync)) -> Result<
             opaque(synthesize(function, width, height, on_texel_row)?)
         }
         TexelSource::Image(origin) => resize_image(origin, request.usage, width, height)?,
-        TexelSource::TerrainNormal(terrain) => {
-            let normals = terrain.normal_map(width, height);
+        TexelSource::TerrainNormal(terrain, space) => {
+            let mut normals = terrain.normal_map(width, height);
+            if space == NormalSpace::Tangent {
+                let frame = terrain.tangent_frame();
+                normals
+                    .iter_mut()
+                    .for_each(|n| *n = frame.to_tangent_space(*n));
+            }
             opaque(normals.iter().map(|n| *n * 0.5 + 0.5).collect())
         }
     })

@@ -10,7 +10,7 @@ mod resize;
 mod synth;
 mod usage;
 
-pub use bake::{bake_textures, BakedTexture, TexelSource, TextureRequest};
+pub use bake::{bake_textures, BakedTexture, NormalSpace, TexelSource, TextureRequest};
 pub use encode::{
     encode, encode_png, is_colour, linear_to_srgb, srgb_to_linear, stores_linear, TextureFormat,
 };

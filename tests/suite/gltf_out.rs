@@ -4,6 +4,7 @@
 use super::gltf::{fixtures, plain_quad_with_camera, plan_of};
 use crate::common;
 use common::*;
+use glam::{Vec3, Vec4};
 use lodplan::scene::load_scene;
 use serde_json::{json, Value};
 use std::path::Path;
@@ -204,6 +205,35 @@ fn blender_imports_the_baked_gltf_as_baked() {
                 object.name
             );
         }
+        // Blender wires each terrain's tangent-space map, and its own tangent space (MikkTSpace
+        // from the normals and UVs) is the frame the map was baked in.
+        let maps = report["normal_maps"].as_object().unwrap();
+        for object in &loaded.objects {
+            let lodplan::scene::Geometry::Terrain(terrain) = &object.geometry else {
+                continue;
+            };
+            let seen = &maps[&object.name];
+            let image = seen["image"].as_str().unwrap();
+            assert!(image.contains("tangent"), "{name}: Blender wired {image}");
+            let frame = terrain.tangent_frame();
+            for (axis, want) in [
+                ("tangent", frame.tangent),
+                ("bitangent", frame.bitangent),
+                ("normal", frame.normal),
+            ] {
+                let v = &seen[axis];
+                let got = Vec3::new(
+                    v[0].as_f64().unwrap() as f32,
+                    v[1].as_f64().unwrap() as f32,
+                    v[2].as_f64().unwrap() as f32,
+                );
+                assert!(
+                    got.normalize().dot(want) > 0.999,
+                    "{name}, {}: Blender's {axis} {got} against the map's {want}",
+                    object.name
+                );
+            }
+        }
         let mut cameras: Vec<String> = loaded.camera_names.clone();
         cameras.sort();
         assert_eq!(report["cameras"], json!(cameras), "{name}");
@@ -236,10 +266,9 @@ fn blender_imports_the_baked_gltf_as_baked() {
         let mut baked: Vec<[u64; 2]> = used
             .iter()
             .map(|&i| {
-                [
-                    manifest.textures[i].width as u64,
-                    manifest.textures[i].height as u64,
-                ]
+                let uri = gltf["images"][i]["uri"].as_str().unwrap();
+                let (w, h) = image::image_dimensions(out.join(uri)).unwrap();
+                [w as u64, h as u64]
             })
             .collect();
         sizes.sort();
@@ -329,4 +358,67 @@ fn material_factors_and_alpha_modes_pass_through_the_bake() {
     if let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) {
         assert_eq!(errors, 0, "{messages:#?}");
     }
+}
+
+/// The baked glTF's terrain carries its normal map in tangent space on the frame its NORMAL and
+/// TANGENT attributes give (glTF's bitangent rule, `cross(normal, tangent) * w`): decoded there,
+/// every texel is the object-space map's normal, to the two maps' 8-bit rounding.
+#[test]
+fn a_terrain_normal_map_in_tangent_space_gives_back_its_world_normals() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bake");
+    let manifest = bake_to(&demo_with(dir.path(), |_| {}), &out);
+    let terrain = &manifest.objects[0];
+    let world_map = terrain
+        .normal_map
+        .as_ref()
+        .expect("the demo's terrain has a normal map");
+    let (document, buffers, _) = gltf::import(out.join(&manifest.gltf)).unwrap();
+    let node = document
+        .nodes()
+        .find(|n| n.name() == Some(terrain.name.as_str()))
+        .unwrap();
+    let primitive = node.mesh().unwrap().primitives().next().unwrap();
+    let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+    let normals: Vec<[f32; 3]> = reader.read_normals().unwrap().collect();
+    let tangents: Vec<[f32; 4]> = reader.read_tangents().unwrap().collect();
+    assert!(
+        normals.iter().all(|n| *n == normals[0]),
+        "one frame for the mesh"
+    );
+    assert!(tangents.iter().all(|t| *t == tangents[0]));
+    let n = Vec3::from(normals[0]);
+    let t = Vec4::from(tangents[0]);
+    let b = n.cross(t.truncate()) * t.w;
+    let wired = primitive
+        .material()
+        .normal_texture()
+        .unwrap()
+        .texture()
+        .source();
+    let gltf::image::Source::Uri { uri, .. } = wired.source() else {
+        panic!("the normal map is a file");
+    };
+    let decode = |path: &Path| -> Vec<Vec3> {
+        let img = image::open(path).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (world_map.width, world_map.height));
+        img.pixels()
+            .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 127.5 - 1.0)
+            .collect()
+    };
+    let world = decode(&out.join(&world_map.path));
+    let tangent = decode(&out.join(uri));
+    let mut worst = 0.0f32;
+    for (w, m) in world.iter().zip(&tangent) {
+        let back = t.truncate() * m.x + b * m.y + n * m.z;
+        worst = worst.max((back - *w).abs().max_element());
+    }
+    assert!(worst <= 2.0 / 127.5, "decoded {worst} from the world map");
+    // The map is not flat: the test would see a wrong frame.
+    let tilted = tangent.iter().filter(|m| m.z < 0.95).count();
+    assert!(
+        tilted * 20 > tangent.len(),
+        "{tilted} of {} texels tilted",
+        tangent.len()
+    );
 }
