@@ -234,6 +234,19 @@ fn blender_imports_the_baked_gltf_as_baked() {
                 );
             }
         }
+        // Every material a mesh uses, by its name.
+        let gltf: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(&manifest.gltf)).unwrap())
+                .unwrap();
+        let blender_materials = report["materials"].as_array().unwrap();
+        for mesh in gltf["meshes"].as_array().unwrap() {
+            let m = mesh["primitives"][0]["material"].as_u64().unwrap() as usize;
+            let material = &gltf["materials"][m]["name"];
+            assert!(
+                blender_materials.contains(material),
+                "{name}: {material} not among {blender_materials:?}"
+            );
+        }
         let mut cameras: Vec<String> = loaded.camera_names.clone();
         cameras.sort();
         assert_eq!(report["cameras"], json!(cameras), "{name}");
@@ -245,9 +258,6 @@ fn blender_imports_the_baked_gltf_as_baked() {
             .collect();
         // Blender loads the images materials use (data maps glTF has no slot for are in
         // extras): those, at their baked sizes.
-        let gltf: Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join(&manifest.gltf)).unwrap())
-                .unwrap();
         let mut used = std::collections::BTreeSet::new();
         for m in gltf["materials"].as_array().unwrap() {
             let pbr = &m["pbrMetallicRoughness"];
