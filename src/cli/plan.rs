@@ -35,6 +35,10 @@ pub struct PlanOptions {
     /// Plan for this view only (a camera's name, as reports give it: a glTF camera's name).
     #[arg(long)]
     pub camera: Option<String>,
+    /// Fit textures and terrain geometry into this many MB (10^6 bytes), giving up the detail
+    /// whose loss is predicted to cost the least image error per byte.
+    #[arg(long)]
+    pub budget_mb: Option<f64>,
 }
 
 impl PlanOptions {
@@ -42,7 +46,8 @@ impl PlanOptions {
     pub fn planner(&self) -> Result<Planner> {
         Ok(Planner::open(self.backend)?
             .reproducible(self.reproducible)
-            .per_view(self.per_view))
+            .per_view(self.per_view)
+            .budget_bytes(budget_bytes(self.budget_mb)?))
     }
 
     /// Applies the command-line overrides to a loaded scene.
@@ -67,6 +72,17 @@ impl PlanOptions {
         }
         Ok(())
     }
+}
+
+/// `--budget-mb` in bytes, refused unless positive and finite.
+pub(super) fn budget_bytes(mb: Option<f64>) -> Result<Option<u64>> {
+    mb.map(|mb| {
+        if !(mb.is_finite() && mb > 0.0) {
+            anyhow::bail!("--budget-mb must be a positive number of MB, got {mb}");
+        }
+        Ok((mb * 1e6).round() as u64)
+    })
+    .transpose()
 }
 
 /// Loads the scene at `path` and plans it: the library form of `lodplan plan`.
@@ -205,6 +221,18 @@ fn print_plan(plan: &Plan) {
             leaves[0],
             leaves[1],
             plan.prepass.subdivision.metric
+        );
+    }
+    if let Some(b) = &plan.budget {
+        let regions = b.given_up.iter().filter(|g| g.item.contains('#')).count();
+        println!(
+            "budget {:.3} MB: needs {:.3} MB, planned {:.3} MB (smallest possible {:.3} MB; textures without mip chains, terrain as baked); {} textures and {regions} regions made coarser, predicted {:.4} levels short per pixel",
+            megabytes(b.budget_bytes),
+            megabytes(b.need_bytes),
+            megabytes(b.planned_bytes),
+            megabytes(b.minimum_bytes),
+            b.given_up.len() - regions,
+            b.predicted_error
         );
     }
     for view in plan.views.iter().flatten() {

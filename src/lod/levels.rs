@@ -37,6 +37,8 @@ pub enum LevelLimit {
     MaxLevel,
     /// The height map's texel spacing.
     Heightmap,
+    /// `--budget-mb`: made coarser to fit (see the plan's `budget`).
+    Budget,
 }
 
 /// What lodplan decided for one region, with both metrics' answers.

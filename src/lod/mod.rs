@@ -1,5 +1,6 @@
 //! Level of detail: from the prepass's footprints to a plan (texture sizes, subdivision levels).
 
+mod budget;
 mod levels;
 mod partition;
 mod plan;
@@ -8,6 +9,7 @@ mod run;
 mod size;
 mod texture;
 
+pub use budget::{fit_budget, BudgetReport, GivenUp};
 pub use levels::{
     leaf_needs, object_footprints, region_levels, LeafNeed, LevelLimit, RegionFootprint, RegionPlan,
 };

@@ -24,6 +24,9 @@ pub struct Plan {
     /// element-wise maximum.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub views: Option<Vec<ViewPlan>>,
+    /// What `--budget-mb` gave up to fit, when a budget was set.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub budget: Option<super::budget::BudgetReport>,
 }
 
 /// What one view alone asks for.
@@ -150,6 +153,8 @@ pub enum TextureLimit {
     MaxSize,
     /// The image's own size: lodplan never upscales.
     Source,
+    /// `--budget-mb`: made coarser to fit (see the plan's `budget`).
+    Budget,
 }
 
 /// One texture's plan.

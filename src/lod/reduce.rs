@@ -172,5 +172,6 @@ pub fn build_plan(
         objects,
         totals,
         views,
+        budget: None,
     }
 }

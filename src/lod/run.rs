@@ -59,6 +59,12 @@ impl Planner {
         self
     }
 
+    /// Fit every plan into `bytes` of textures and terrain geometry (`None`: no budget).
+    pub fn budget_bytes(mut self, bytes: Option<u64>) -> Self {
+        self.run.budget_bytes = bytes;
+        self
+    }
+
     /// The opened backend.
     pub fn backend(&self) -> &Backend {
         &self.backend
@@ -91,6 +97,8 @@ pub struct PlanRun {
     pub reproducible: bool,
     /// Keep each view's own plan.
     pub per_view: bool,
+    /// Fit textures and terrain geometry into this many bytes (`--budget-mb`).
+    pub budget_bytes: Option<u64>,
 }
 
 impl PlanRun {
@@ -126,6 +134,10 @@ pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Pl
         stages: Stages::new(output.timings, 0.0),
     };
     let mut plan = build_plan(scene, &output, info, run.per_view);
+    if let Some(budget) = run.budget_bytes {
+        plan = super::fit_budget(scene, &output.views, plan, budget)
+            .with_context(|| format!("budget for {}", scene.path.display()))?;
+    }
     if run.reproducible {
         plan.prepass.millis = 0.0;
         plan.prepass.stages = Stages::default();

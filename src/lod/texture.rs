@@ -149,15 +149,15 @@ pub fn texture_requirements(
 /// own UVs, whose derivatives are the measured ones mapped back through the inverse of the
 /// material's linear UV transform (exact: the transform is affine).
 #[derive(Debug, Clone, Copy)]
-struct Usage {
-    texture: usize,
+pub(super) struct Usage {
+    pub(super) texture: usize,
     /// `[a, b, c, d]` of the row-major 2x2 map applied to `(du, dv)`; `None` is the identity.
     untransform: Option<[f32; 4]>,
 }
 
 impl Usage {
     /// The footprint's derivatives `[du/dx, dv/dx, du/dy, dv/dy]` in this usage's UVs.
-    fn map(&self, d: &[f32; 4]) -> [f32; 4] {
+    pub(super) fn map(&self, d: &[f32; 4]) -> [f32; 4] {
         match self.untransform {
             None => *d,
             Some([a, b, c, e]) => [
@@ -171,14 +171,14 @@ impl Usage {
 }
 
 /// Every usage of every object, flat, with each object's list.
-struct Usages {
+pub(super) struct Usages {
     list: Vec<Usage>,
     /// Per object (scene order), indices into `list`.
     by_object: Vec<Vec<usize>>,
 }
 
 impl Usages {
-    fn of(scene: &Scene) -> Self {
+    pub(super) fn of(scene: &Scene) -> Self {
         let mut list = Vec::new();
         let by_object = scene
             .objects
@@ -213,20 +213,24 @@ impl Usages {
         Self { list, by_object }
     }
 
-    fn of_object(&self, object: usize) -> &[usize] {
+    pub(super) fn of_object(&self, object: usize) -> &[usize] {
         self.by_object.get(object).map_or(&[], Vec::as_slice)
+    }
+
+    pub(super) fn usage(&self, index: usize) -> &Usage {
+        &self.list[index]
     }
 }
 
 /// `rho` of a pixel for a texture of size `size`: its footprint in texels along the longer of
 /// the two screen axes (squared lengths in f64 cannot overflow on f32 derivatives).
-fn footprint_in_texels([dudx, dvdx, dudy, dvdy]: [f64; 4], [w, h]: [f64; 2]) -> f64 {
+pub(super) fn footprint_in_texels([dudx, dvdx, dudy, dvdy]: [f64; 4], [w, h]: [f64; 2]) -> f64 {
     let x = (dudx * w).powi(2) + (dvdx * h).powi(2);
     let y = (dudy * w).powi(2) + (dvdy * h).powi(2);
     x.max(y).sqrt()
 }
 
-fn finite(d: &[f32; 4]) -> Option<[f64; 4]> {
+pub(super) fn finite(d: &[f32; 4]) -> Option<[f64; 4]> {
     d.iter().all(|v| v.is_finite()).then(|| d.map(f64::from))
 }
 

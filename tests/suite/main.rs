@@ -4,6 +4,7 @@
 mod common;
 
 mod bake;
+mod budget;
 mod cli;
 mod compare;
 mod cycles;

@@ -1,0 +1,244 @@
+//! Fitting a memory budget (`--budget-mb`): from the unconstrained plan, take the step with the
+//! least predicted error per byte saved (one power of two off a texture, one level off a
+//! terrain region) until textures and terrain geometry fit.
+//!
+//! The prediction (`spare`): a pixel that has `s` levels of detail to spare at the plan loses
+//! `k - s` levels when its item is `k` steps coarser, weighted by where it was seen. A texture
+//! step halves the texel density (one mip level); a region step multiplies the position error
+//! by the edge shrink (`edge` metric) or its square (`error`), so a pixel whose own footprint
+//! is `f` times the region's worst has `log f / log shrink` (or half that) levels to spare. A
+//! level of either is one unit: the model ranks steps, it does not claim an image error. Steps
+//! of equal cost per byte go by name, so a scene and a budget give one plan, bit for bit.
+
+mod spare;
+
+use super::plan::{Plan, TextureLimit};
+use super::LevelLimit;
+use crate::mesh::geometry_bytes;
+use crate::prepass::Footprints;
+use crate::scene::{Geometry, Scene};
+use crate::terrain::{estimate_triangles, Terrain};
+use anyhow::{bail, Result};
+use serde::{Deserialize, Serialize};
+use spare::{spare_levels, Spare};
+
+/// What fitting a budget did to a plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BudgetReport {
+    /// The budget asked for.
+    pub budget_bytes: u64,
+    /// The unconstrained plan's textures and terrain geometry.
+    pub need_bytes: u64,
+    /// This plan's (at most the budget).
+    pub planned_bytes: u64,
+    /// The smallest plan there is: every texture at `min_size`, every region at `min_level`.
+    pub minimum_bytes: u64,
+    /// Whether texture bytes count a mip chain: no, the texels at the planned size as the
+    /// renderer holds them uncompressed (`TexturePlan::bytes`); terrain geometry as baked
+    /// (f32 position, normal and UV per vertex, u32 indices; estimated before stitching).
+    pub mip_chains: bool,
+    /// Levels short per rendered pixel (all views), summed over what the pixel shows:
+    /// 0 for the unconstrained plan.
+    pub predicted_error: f64,
+    /// What was given up, in the order of [`BudgetItem`] names.
+    pub given_up: Vec<GivenUp>,
+}
+
+/// One texture or region made coarser.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GivenUp {
+    /// A texture's name, or a region's `<object>#<index>`.
+    pub item: String,
+    /// Powers of two off a texture, levels off a region.
+    pub steps: u32,
+    /// Bytes it saved.
+    pub bytes_saved: u64,
+    /// Its share of the predicted error (before the per-pixel normalization).
+    pub predicted_error: f64,
+}
+
+/// A texture or region the budget can make coarser: its bytes and its size or level at each
+/// number of steps off (index 0: the plan's), and its spare levels.
+struct BudgetItem {
+    name: String,
+    target: Target,
+    bytes: Vec<u64>,
+    coarser: Vec<Coarser>,
+    spare: Spare,
+}
+
+/// A texture's size or a region's level.
+#[derive(Debug, Clone, Copy)]
+enum Coarser {
+    Size([u32; 2]),
+    Level(u32),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Target {
+    Texture(usize),
+    Region { object: usize, region: usize },
+}
+
+impl BudgetItem {
+    /// Predicted error per byte saved of its next step, `None` when it has none left.
+    fn next_cost(&self, steps: usize) -> Option<f64> {
+        let saved = self.bytes[steps].checked_sub(*self.bytes.get(steps + 1)?)?;
+        let extra = self.spare.error(steps as u32 + 1) - self.spare.error(steps as u32);
+        Some(extra / saved.max(1) as f64)
+    }
+}
+
+/// The plan for at most `budget_bytes`: `plan` unchanged when it fits, else coarsened step by
+/// step; refused when even the smallest plan does not fit. `views` are the prepass's footprints
+/// the plan was made from.
+pub fn fit_budget(
+    scene: &Scene,
+    views: &[Vec<Footprints>],
+    mut plan: Plan,
+    budget_bytes: u64,
+) -> Result<Plan> {
+    let items = budget_items(scene, views, &plan);
+    let total =
+        |steps: &[usize]| -> u64 { items.iter().zip(steps).map(|(i, &k)| i.bytes[k]).sum() };
+    let mut steps = vec![0usize; items.len()];
+    let need_bytes = total(&steps);
+    let minimum: Vec<usize> = items.iter().map(|i| i.bytes.len() - 1).collect();
+    let minimum_bytes = total(&minimum);
+    if budget_bytes < minimum_bytes {
+        bail!(
+            "a budget of {:.3} MB is below the smallest plan of this scene, {:.3} MB (every texture at {} texels, every terrain region at level {})",
+            budget_bytes as f64 / 1e6,
+            minimum_bytes as f64 / 1e6,
+            scene.plan.min_size,
+            scene.plan.subdivision.min_level
+        );
+    }
+    let mut current = need_bytes;
+    while current > budget_bytes {
+        let (best, _) = (items.iter().enumerate())
+            .filter_map(|(i, item)| item.next_cost(steps[i]).map(|c| (i, c)))
+            .min_by(|(a, ca), (b, cb)| {
+                ca.total_cmp(cb)
+                    .then_with(|| items[*a].name.cmp(&items[*b].name))
+                    .then_with(|| items[*a].target.cmp(&items[*b].target))
+            })
+            .expect("the minimum fits, so a step is left");
+        current -= items[best].bytes[steps[best]] - items[best].bytes[steps[best] + 1];
+        steps[best] += 1;
+    }
+    // The last step may have overshot: give back, best error saved per byte first, every step
+    // that still fits and saves any error.
+    loop {
+        let back = (items.iter().enumerate())
+            .filter(|(i, item)| {
+                steps[*i] > 0
+                    && current + item.bytes[steps[*i] - 1] - item.bytes[steps[*i]] <= budget_bytes
+            })
+            .map(|(i, item)| (i, item.next_cost(steps[i] - 1).unwrap_or(0.0)))
+            .filter(|&(_, gain)| gain > 0.0)
+            .max_by(|(a, ca), (b, cb)| {
+                ca.total_cmp(cb)
+                    .then_with(|| items[*b].name.cmp(&items[*a].name))
+                    .then_with(|| items[*b].target.cmp(&items[*a].target))
+            });
+        let Some((i, _)) = back else { break };
+        steps[i] -= 1;
+        current += items[i].bytes[steps[i]] - items[i].bytes[steps[i] + 1];
+    }
+    let pixels = (scene.render.width as f64) * (scene.render.height as f64) * views.len() as f64;
+    let mut given_up = Vec::new();
+    let mut predicted = 0.0;
+    for (item, &k) in items.iter().zip(&steps) {
+        if k == 0 {
+            continue;
+        }
+        let error = item.spare.error(k as u32);
+        predicted += error;
+        given_up.push(GivenUp {
+            item: item.name.clone(),
+            steps: k as u32,
+            bytes_saved: item.bytes[0] - item.bytes[k],
+            predicted_error: error,
+        });
+        apply(&mut plan, item.target, item.coarser[k], item.bytes[k]);
+    }
+    given_up.sort_by(|a, b| a.item.cmp(&b.item));
+    plan.totals.texture_bytes = plan.textures.iter().map(|t| t.bytes).sum();
+    plan.budget = Some(BudgetReport {
+        budget_bytes,
+        need_bytes,
+        planned_bytes: current,
+        minimum_bytes,
+        mip_chains: false,
+        predicted_error: predicted / pixels.max(1.0),
+        given_up,
+    });
+    Ok(plan)
+}
+
+/// Every texture and every terrain region of `plan`, with the bytes of each step off.
+fn budget_items(scene: &Scene, views: &[Vec<Footprints>], plan: &Plan) -> Vec<BudgetItem> {
+    let (texture_spare, region_spare) = spare_levels(scene, views, plan);
+    let mut items = Vec::new();
+    for ((t, texture), spare) in plan.textures.iter().enumerate().zip(texture_spare) {
+        let per_texel = texture.usage.bytes_per_texel();
+        let floor = scene.plan.min_size;
+        let mut sizes = vec![[texture.width, texture.height]];
+        while let Some(&size) = sizes.last().filter(|s| s.iter().any(|&s| s > floor)) {
+            sizes.push(size.map(|s| s.div_ceil(2).max(floor).min(s)));
+        }
+        items.push(BudgetItem {
+            name: texture.name.clone(),
+            target: Target::Texture(t),
+            bytes: (sizes.iter())
+                .map(|s| s[0] as u64 * s[1] as u64 * per_texel)
+                .collect(),
+            coarser: sizes.into_iter().map(Coarser::Size).collect(),
+            spare,
+        });
+    }
+    let settings = &scene.plan.subdivision;
+    for (object, (o, spares)) in plan.objects.iter().zip(region_spare).enumerate() {
+        let Geometry::Terrain(terrain) = &scene.objects[object].geometry else {
+            continue;
+        };
+        for (region, (r, spare)) in o.regions.iter().zip(spares).enumerate() {
+            let levels: Vec<u32> = (settings.min_level.min(r.level)..=r.level).rev().collect();
+            items.push(BudgetItem {
+                name: format!("{}#{region}", o.name),
+                target: Target::Region { object, region },
+                bytes: (levels.iter())
+                    .map(|&level| region_bytes(terrain, level, settings.scheme))
+                    .collect(),
+                coarser: levels.into_iter().map(Coarser::Level).collect(),
+                spare,
+            });
+        }
+    }
+    items
+}
+
+/// One region's geometry at `level` as baked (a refined grid has about half as many vertices
+/// as triangles).
+fn region_bytes(terrain: &Terrain, level: u32, scheme: crate::subdiv::Scheme) -> u64 {
+    let triangles = estimate_triangles(terrain, &[level], scheme) as usize;
+    geometry_bytes(triangles / 2, triangles)
+}
+
+/// Puts `target`'s coarser size or level into the plan.
+fn apply(plan: &mut Plan, target: Target, coarser: Coarser, bytes: u64) {
+    match (target, coarser) {
+        (Target::Texture(t), Coarser::Size([width, height])) => {
+            let texture = &mut plan.textures[t];
+            (texture.width, texture.height, texture.bytes) = (width, height, bytes);
+            texture.limited_by = Some(TextureLimit::Budget);
+        }
+        (Target::Region { object, region }, Coarser::Level(level)) => {
+            let region = &mut plan.objects[object].regions[region];
+            region.level = level;
+            region.limited_by = Some(LevelLimit::Budget);
+        }
+        _ => unreachable!("a texture has sizes, a region levels"),
+    }
+}
