@@ -49,6 +49,14 @@ pub struct CompareOptions {
     /// Plan, render and measure for this view only (a camera's name).
     #[arg(long)]
     pub camera: Option<String>,
+    /// Budgets (MB) for the `budget` series: per budget the `--budget-mb` plan and two
+    /// baselines at the same memory (a global bias on the unconstrained plan; reference
+    /// textures under a global mip bias with uniform subdivision).
+    #[arg(long, value_delimiter = ',')]
+    pub budgets: Vec<f64>,
+    /// The plan written as plan.json fits this budget, which the `budget` series also measures.
+    #[arg(long)]
+    pub budget_mb: Option<f64>,
     /// What the reports call the scene instead of its path (the demo's files live in a
     /// temporary folder).
     #[arg(skip)]
@@ -94,6 +102,7 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
     if let Some(reason) = planner.fallback_reason() {
         eprintln!("prepass on the CPU: {reason}");
     }
+    let planner = planner.budget_bytes(super::plan::budget_bytes(options.budget_mb)?);
     // The plan at the scene's own settings, as `lodplan plan` would write it.
     let plan = planner.plan(&scene)?;
     write_json(&out.path().join("plan.json"), &plan)?;
@@ -105,6 +114,7 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
         pixel_errors: options.pixel_errors.clone(),
         hausdorff_samples: options.hausdorff_samples,
         max_reference_triangles: options.max_reference_triangles,
+        budgets_mb: budgets(options),
     };
     let work = out.path().join("work");
     let progress = indicatif::ProgressBar::new(0).with_style(
@@ -137,6 +147,19 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
     Ok(comparison)
 }
 
+/// `--budgets` with `--budget-mb` among them, ascending, each once.
+fn budgets(options: &CompareOptions) -> Vec<f64> {
+    let mut all: Vec<f64> = options
+        .budgets
+        .iter()
+        .chain(&options.budget_mb)
+        .copied()
+        .collect();
+    all.sort_by(f64::total_cmp);
+    all.dedup();
+    all
+}
+
 /// Default sizes of `lodplan demo`: small enough for a few minutes on two cores.
 const DEMO_RENDER: Resolution = Resolution {
     width: 640,
@@ -162,6 +185,8 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         max_reference_triangles: MAX_REFERENCE_TRIANGLES,
         backend,
         camera: None,
+        budgets: Vec::new(),
+        budget_mb: None,
     };
     let demo = super::demo::DemoScene::write()?;
     let c = run_compare(&demo.scene_path(), &options)?;
@@ -297,7 +322,62 @@ pub fn markdown(c: &Comparison) -> String {
             ratio(e.next_level_geometry_ratio),
         );
     }
+    budget_table(c, &mut s);
     s
+}
+
+/// Per budget, the budget plan beside its baselines at the same memory, and how well the
+/// prediction ranks the plans.
+fn budget_table(c: &Comparison, s: &mut String) {
+    let mut budgets: Vec<f64> = c.points.iter().filter_map(|p| p.budget_mb).collect();
+    budgets.sort_by(f64::total_cmp);
+    budgets.dedup();
+    if budgets.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\nBudgets: per budget the `--budget-mb` plan, the unconstrained plan under one global bias \
+         (`budget-mip-bias`), and reference textures under a global mip bias with uniform subdivision \
+         (`budget-uniform`), each at most the budget (memory as built: terrain geometry plus textures \
+         without mip chains).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| budget MB | budget: MB, MSE, FLIP, predicted | mip bias: MB, MSE, FLIP | uniform: MB, MSE, FLIP |"
+    );
+    let _ = writeln!(s, "|---:|---|---|---|");
+    for b in budgets {
+        let cell = |kind: SeriesKind| {
+            c.points
+                .iter()
+                .find(|p| p.series == kind && p.budget_mb == Some(b))
+                .map_or("-".to_string(), |p| {
+                    let predicted = p
+                        .predicted_error
+                        .map_or(String::new(), |e| format!(", {e:.4}"));
+                    format!(
+                        "{:.3}, {:.3}, {:.4}{predicted}",
+                        megabytes(p.memory_bytes()),
+                        p.mse,
+                        p.flip
+                    )
+                })
+        };
+        let _ = writeln!(
+            s,
+            "| {b} | {} | {} | {} |",
+            cell(SeriesKind::Budget),
+            cell(SeriesKind::BudgetMipBias),
+            cell(SeriesKind::BudgetUniform)
+        );
+    }
+    if let Some(rho) = c.budget_rank_correlation {
+        let _ = writeln!(
+            s,
+            "\nSpearman's rho of predicted error against measured MSE over the budget plans: {rho:.3}"
+        );
+    }
 }
 
 fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
@@ -347,6 +427,23 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
             pareto: true,
         }
         .write(dir, "geometry_vs_error")?;
+    }
+    let budget_series = series_by(
+        |p| p.budget_mb.is_some(),
+        |p| p.budget_mb.unwrap_or(0.0),
+        |p| p.mse,
+    );
+    if !budget_series.is_empty() {
+        Chart {
+            title: "Image error against memory budget",
+            x_label: "budget (MB, log)",
+            y_label: "image error (MSE on 0-255, log)",
+            series: budget_series,
+            x_scale: Scale::Log,
+            y_scale: Scale::Log,
+            pareto: false,
+        }
+        .write(dir, "error_vs_budget")?;
     }
     Chart {
         title: "Time against image error",

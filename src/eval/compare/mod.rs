@@ -3,11 +3,13 @@
 //! under both level metrics, each baked, rendered and measured against one reference: uniform
 //! level N with reference textures, rendered from the scene's first camera.
 
+mod budget;
 mod report;
 mod reuse;
 
 pub use report::{
-    equal_error, Comparison, EqualError, Point, Reference, ReferenceTexture, Reuse, SeriesKind,
+    budget_rank_correlation, equal_error, Comparison, EqualError, Point, Reference,
+    ReferenceTexture, Reuse, SeriesKind,
 };
 
 use super::{bake_texture_set, image_error, ImageError, MipTexture, Renderer, TextureCache};
@@ -37,6 +39,8 @@ pub struct CompareSettings {
     /// the largest planned) comes down to fit, so a plan that asks for more than this machine
     /// can render is compared against the finest uniform level that it can (the report says so).
     pub max_reference_triangles: u64,
+    /// Budgets (MB) of the `budget` series and its baselines; none: no such series.
+    pub budgets_mb: Vec<f64>,
 }
 
 /// Default of [`CompareSettings::max_reference_triangles`]: about 2 GB of renderer geometry.
@@ -64,7 +68,8 @@ pub fn compare(
     let plans = plan_sweep(scene, backend, settings)?;
     let (top, wanted) = reference_level(scene, settings, &plans)?;
     let has_terrain = scene_has_terrain(scene);
-    progress.set_length(((top + 1) as usize + plans.len()) as u64);
+    let candidates = budget::candidates(scene, backend, &settings.budgets_mb)?;
+    progress.set_length(((top + 1) as usize + plans.len() + candidates.len()) as u64);
 
     // What one bakes without lodplan: every texture at its reference size.
     let reference_sizes: Vec<[u32; 2]> = plans[0].2.textures.iter().map(|t| t.reference).collect();
@@ -125,37 +130,21 @@ pub fn compare(
         progress.inc(1);
     }
     // Plans with the same texture sizes share one set (and each texture is made once).
-    let mut baked: Vec<BakedSet> = Vec::new();
-    for (series, pe, plan) in &plans {
-        let label = match pe {
-            Some(pe) => format!("{}-{pe}", series.name()),
-            None => series.name().to_string(),
-        };
+    let mut sets = TextureSets {
+        baked: Vec::new(),
+        cache: texture_cache,
+        work,
+    };
+    let reference_set: (&[[u32; 2]], &[MipTexture]) = (&reference_sizes, &reference_textures);
+    let mut measure = |label: String, sizes: Vec<[u32; 2]>, key: MeshKey| -> Result<Point> {
         progress.set_message(label.clone());
-        let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
-        let set = match baked.iter().position(|b| b.sizes == sizes) {
-            Some(i) => i,
-            None => {
-                let dir = work.join(format!("planned-{}", baked.len()));
-                let (set, ms) =
-                    timed(|| bake_texture_set(scene, &sizes, &dir, &mut texture_cache, &|| {}));
-                let (bakes, textures) = set?;
-                baked.push(BakedSet {
-                    sizes,
-                    bakes,
-                    textures,
-                    ms,
-                });
-                baked.len() - 1
-            }
-        };
-        let set = &baked[set];
-        let meshes = sweep.meshes(plan_key(scene, plan))?;
+        let set = sets.of(scene, sizes)?;
+        let set = &sets.baked[set];
+        let meshes = sweep.meshes(key)?;
         // With a terrain, the same meshes with the reference textures too: geometry alone.
         let planned: (&[[u32; 2]], &[MipTexture]) = (&set.sizes, &set.textures);
-        let geometry_only: (&[[u32; 2]], &[MipTexture]) = (&reference_sizes, &reference_textures);
         let sets = if has_terrain {
-            vec![planned, geometry_only]
+            vec![planned, reference_set]
         } else {
             vec![planned]
         };
@@ -166,14 +155,37 @@ pub fn compare(
         let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
         // The last image is the geometry-only one (the planned one itself without a terrain).
         point.geometry_mse = sweep.rendered(images[sets.len() - 1]).error.mse;
+        point.texture_bytes = texture_bytes(&set.bakes);
+        point.bake_ms = built.ms + set.ms;
+        progress.inc(1);
+        Ok(point)
+    };
+    for (series, pe, plan) in &plans {
+        let label = match pe {
+            Some(pe) => format!("{}-{pe}", series.name()),
+            None => series.name().to_string(),
+        };
+        let sizes = plan.textures.iter().map(|t| [t.width, t.height]).collect();
+        let mut point = measure(label, sizes, plan_key(scene, plan))?;
         point.series = *series;
         point.pixel_error = *pe;
-        point.texture_bytes = texture_bytes(&set.bakes);
         point.prepass_ms = plan.prepass.millis;
-        point.bake_ms = built.ms + set.ms;
         points.push(point);
-        progress.inc(1);
     }
+    for candidate in candidates {
+        let label = format!("{}-{}", candidate.series.name(), candidate.budget_mb);
+        let key = match &candidate.geometry {
+            budget::Geometry::Planned(plan) => plan_key(scene, plan),
+            budget::Geometry::Uniform(level) => uniform_key(scene, *level),
+        };
+        let mut point = measure(label, candidate.sizes, key)?;
+        point.series = candidate.series;
+        point.budget_mb = Some(candidate.budget_mb);
+        point.predicted_error = candidate.predicted_error;
+        point.prepass_ms = candidate.prepass_ms;
+        points.push(point);
+    }
+    let texture_cache = sets.cache;
     let mut reuse = sweep.reuse;
     reuse.textures_made = texture_cache.made_count;
     reuse.texture_hits = texture_cache.hits;
@@ -193,6 +205,7 @@ pub fn compare(
                 .collect(),
         },
         equal_error: equal_error(&points),
+        budget_rank_correlation: budget_rank_correlation(&points),
         points,
         reuse,
     })
@@ -219,6 +232,8 @@ fn point_of(label: String, scores: GeometryScores, error: ImageError, render_ms:
         flip: error.flip,
         hausdorff: scores.hausdorff,
         terrain: scores.terrain,
+        budget_mb: None,
+        predicted_error: None,
     }
 }
 
@@ -325,6 +340,33 @@ struct BakedSet {
     bakes: Vec<BakedTexture>,
     textures: Vec<MipTexture>,
     ms: f64,
+}
+
+/// The sweep's texture sets, each distinct set of sizes baked once (under `work`), each
+/// (texture, size) made once.
+struct TextureSets<'a> {
+    baked: Vec<BakedSet>,
+    cache: TextureCache,
+    work: &'a Path,
+}
+
+impl TextureSets<'_> {
+    /// The index of the set at `sizes`, baked when new.
+    fn of(&mut self, scene: &Scene, sizes: Vec<[u32; 2]>) -> Result<usize> {
+        if let Some(i) = self.baked.iter().position(|b| b.sizes == sizes) {
+            return Ok(i);
+        }
+        let dir = self.work.join(format!("planned-{}", self.baked.len()));
+        let (set, ms) = timed(|| bake_texture_set(scene, &sizes, &dir, &mut self.cache, &|| {}));
+        let (bakes, textures) = set?;
+        self.baked.push(BakedSet {
+            sizes,
+            bakes,
+            textures,
+            ms,
+        });
+        Ok(self.baked.len() - 1)
+    }
 }
 
 /// Uniform subdivision at `level` of every terrain: every leaf a region.

@@ -21,17 +21,26 @@ pub enum SeriesKind {
     ReflectionsLargestMirror,
     /// See `ReflectionsScreenCap`.
     ReflectionsTraced,
+    /// `--budget-mb` at each of `--budgets`.
+    Budget,
+    /// The unconstrained plan under one global bias, at the same memory.
+    BudgetMipBias,
+    /// Reference textures under a global mip bias with uniform subdivision, at the same memory.
+    BudgetUniform,
 }
 
 impl SeriesKind {
     /// Every series, in the order the report lists them.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 9] = [
         Self::Uniform,
         Self::PlannedEdge,
         Self::PlannedError,
         Self::ReflectionsScreenCap,
         Self::ReflectionsLargestMirror,
         Self::ReflectionsTraced,
+        Self::Budget,
+        Self::BudgetMipBias,
+        Self::BudgetUniform,
     ];
 
     /// The series' name in reports and labels.
@@ -43,6 +52,9 @@ impl SeriesKind {
             Self::ReflectionsScreenCap => "reflections-screen-cap",
             Self::ReflectionsLargestMirror => "reflections-largest-mirror",
             Self::ReflectionsTraced => "reflections-traced",
+            Self::Budget => "budget",
+            Self::BudgetMipBias => "budget-mip-bias",
+            Self::BudgetUniform => "budget-uniform",
         }
     }
 
@@ -91,6 +103,12 @@ pub struct Point {
     pub hausdorff: f64,
     /// Height-field error of the terrain (largest over terrains).
     pub terrain: TerrainError,
+    /// The budget it was made for (budget series).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub budget_mb: Option<f64>,
+    /// The budget plan's predicted error (`budget` series).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub predicted_error: Option<f64>,
 }
 
 impl Point {
@@ -165,6 +183,10 @@ pub struct Comparison {
     pub points: Vec<Point>,
     /// Each planned point against uniform subdivision at equal image error.
     pub equal_error: Vec<EqualError>,
+    /// Spearman's rank correlation of the `budget` points' predicted error with their measured
+    /// MSE (1: the prediction orders the plans as the images do); `null` with fewer than two.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub budget_rank_correlation: Option<f64>,
     /// What the sweep made and what it reused.
     pub reuse: Reuse,
 }
@@ -231,6 +253,43 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
         .collect()
 }
 
+/// Spearman's rho between the `budget` points' predicted error and measured MSE (ties get
+/// their mean rank).
+pub fn budget_rank_correlation(points: &[Point]) -> Option<f64> {
+    let pairs: Vec<(f64, f64)> = (points.iter())
+        .filter(|p| p.series == SeriesKind::Budget)
+        .filter_map(|p| Some((p.predicted_error?, p.mse)))
+        .collect();
+    if pairs.len() < 2 {
+        return None;
+    }
+    let ranks = |values: Vec<f64>| -> Vec<f64> {
+        let mut order: Vec<usize> = (0..values.len()).collect();
+        order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+        let mut ranks = vec![0.0; values.len()];
+        let mut i = 0;
+        while i < order.len() {
+            let mut j = i;
+            while j + 1 < order.len() && values[order[j + 1]] == values[order[i]] {
+                j += 1;
+            }
+            for &k in &order[i..=j] {
+                ranks[k] = (i + j) as f64 / 2.0;
+            }
+            i = j + 1;
+        }
+        ranks
+    };
+    let a = ranks(pairs.iter().map(|p| p.0).collect());
+    let b = ranks(pairs.iter().map(|p| p.1).collect());
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (ma, mb) = (mean(&a), mean(&b));
+    let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let var = |v: &[f64], m: f64| v.iter().map(|x| (x - m).powi(2)).sum::<f64>();
+    let denominator = (var(&a, ma) * var(&b, mb)).sqrt();
+    (denominator > 0.0).then(|| cov / denominator)
+}
+
 /// Uniform geometry bytes at image error `mse`, interpolated log-log between the consecutive
 /// levels (sorted by level) whose errors bracket it; `None` outside their range or where an
 /// error is 0 (no logarithm).
@@ -275,7 +334,26 @@ mod tests {
             flip: 0.0,
             hausdorff: 0.0,
             terrain: TerrainError::default(),
+            budget_mb: None,
+            predicted_error: None,
         }
+    }
+
+    #[test]
+    fn budget_rank_correlation_is_spearmans_rho_with_mean_ranks_for_ties() {
+        let budget = |predicted: f64, mse: f64| Point {
+            predicted_error: Some(predicted),
+            ..point(SeriesKind::Budget, None, 0, mse)
+        };
+        let same_order = [budget(0.0, 1.0), budget(0.5, 2.0), budget(2.0, 9.0)];
+        assert_eq!(budget_rank_correlation(&same_order), Some(1.0));
+        let reversed = [budget(0.0, 9.0), budget(0.5, 2.0), budget(2.0, 1.0)];
+        assert_eq!(budget_rank_correlation(&reversed), Some(-1.0));
+        // Ranks (0, 1.5, 1.5) against (0, 1, 2): rho = 1.5 / sqrt(1.5 * 2).
+        let tie = [budget(0.0, 1.0), budget(1.0, 2.0), budget(1.0, 3.0)];
+        let rho = budget_rank_correlation(&tie).unwrap();
+        assert!((rho - 1.5 / 3f64.sqrt()).abs() < 1e-12, "{rho}");
+        assert_eq!(budget_rank_correlation(&same_order[..1]), None);
     }
 
     #[test]

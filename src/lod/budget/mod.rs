@@ -226,6 +226,19 @@ fn region_bytes(terrain: &Terrain, level: u32, scheme: crate::subdiv::Scheme) ->
     geometry_bytes(triangles / 2, triangles)
 }
 
+/// A terrain's geometry as baked with one level per region (`levels`), as the budget counts
+/// it: what baselines at the same memory are chosen with.
+pub fn estimated_geometry_bytes(
+    terrain: &Terrain,
+    levels: &[u32],
+    scheme: crate::subdiv::Scheme,
+) -> u64 {
+    levels
+        .iter()
+        .map(|&l| region_bytes(terrain, l, scheme))
+        .sum()
+}
+
 /// Puts `target`'s coarser size or level into the plan.
 fn apply(plan: &mut Plan, target: Target, coarser: Coarser, bytes: u64) {
     match (target, coarser) {
