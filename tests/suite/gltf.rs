@@ -123,6 +123,28 @@ pub(crate) fn plain_quad_with_camera() -> (SceneDir, Value) {
     (dir, gltf)
 }
 
+/// Adds to `gltf` (from [`plain_quad_with_camera`]) a second mesh, the quad with `material`,
+/// and a root node `name` at `translation` that shows it.
+pub(crate) fn add_quad_instance(
+    gltf: &mut Value,
+    material: usize,
+    name: &str,
+    translation: [f32; 3],
+) {
+    let mut mesh = gltf["meshes"][0].clone();
+    mesh["primitives"][0]["material"] = json!(material);
+    let meshes = gltf["meshes"].as_array_mut().unwrap();
+    meshes.push(mesh);
+    let mesh = meshes.len() - 1;
+    let nodes = gltf["nodes"].as_array_mut().unwrap();
+    nodes.push(json!({ "name": name, "mesh": mesh, "translation": translation }));
+    let node = nodes.len() - 1;
+    gltf["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!(node));
+}
+
 /// A 64 x 48 PNG with a gradient, so that a wrong UV shows.
 fn write_png(path: &Path) {
     let img = image::RgbImage::from_fn(64, 48, |x, y| {
@@ -364,17 +386,7 @@ fn repeated_gltf_names_are_made_unique() {
     let (dir, mut gltf) = plain_quad_with_camera();
     let material = gltf["materials"][0].clone();
     gltf["materials"].as_array_mut().unwrap().push(material);
-    let mut mesh = gltf["meshes"][0].clone();
-    mesh["primitives"][0]["material"] = json!(1);
-    gltf["meshes"].as_array_mut().unwrap().push(mesh);
-    gltf["nodes"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!({ "name": "quad", "mesh": 1, "translation": [1, 0, 0] }));
-    gltf["scenes"][0]["nodes"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!(3));
+    add_quad_instance(&mut gltf, 1, "quad", [1.0, 0.0, 0.0]);
     let path = dir.write("quad.gltf", &gltf.to_string());
     let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e:#}"));
     let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();

@@ -1,7 +1,7 @@
 //! glTF 2.0 output: the baked `scene.gltf` passes the Khronos validator, loads in Blender as
 //! baked, replans to the sizes it holds, and carries the input's materials as they came.
 
-use super::gltf::{fixtures, plain_quad_with_camera, plan_of};
+use super::gltf::{add_quad_instance, fixtures, plain_quad_with_camera, plan_of};
 use crate::common;
 use common::*;
 use glam::{Vec3, Vec4};
@@ -314,17 +314,7 @@ fn material_factors_and_alpha_modes_pass_through_the_bake() {
         .as_array_mut()
         .unwrap()
         .push(json!("KHR_materials_emissive_strength"));
-    let mut mesh = gltf["meshes"][0].clone();
-    mesh["primitives"][0]["material"] = json!(1);
-    gltf["meshes"].as_array_mut().unwrap().push(mesh);
-    gltf["nodes"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!({ "name": "blended", "mesh": 1, "translation": [0.5, 0, 0.5] }));
-    gltf["scenes"][0]["nodes"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!(3));
+    add_quad_instance(&mut gltf, 1, "blended", [0.5, 0.0, 0.5]);
     dir.write("quad.gltf", &gltf.to_string());
     // Beside it, a scene file's pane of glass.
     let scene = dir.write(
