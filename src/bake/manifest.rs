@@ -25,6 +25,10 @@ pub struct Manifest {
     pub totals: Totals,
     /// Wall time of the bake (0 with `--reproducible`).
     pub bake_ms: f64,
+    /// The process's peak resident memory when the bake was done (Linux's `VmHWM`; 0 with
+    /// `--reproducible` or where the system does not say): what a bake of this size needs.
+    #[serde(default)]
+    pub peak_rss_bytes: u64,
 }
 
 impl Manifest {

@@ -218,10 +218,10 @@ pub fn bake(
         triangles: objects.iter().map(|o| o.triangles).sum(),
         reference_triangles: objects.iter().map(|o| o.uniform.triangles).sum(),
     };
-    let bake_ms = if settings.reproducible {
-        0.0
+    let (bake_ms, peak_rss_bytes) = if settings.reproducible {
+        (0.0, 0)
     } else {
-        start.elapsed().as_secs_f64() * 1e3
+        (start.elapsed().as_secs_f64() * 1e3, peak_rss_bytes())
     };
     Ok(Manifest {
         scene: scene.path.display().to_string(),
@@ -231,7 +231,19 @@ pub fn bake(
         objects,
         totals,
         bake_ms,
+        peak_rss_bytes,
     })
+}
+
+/// The process's peak resident set so far (`VmHWM` in `/proc/self/status`), 0 where there is
+/// no such file.
+fn peak_rss_bytes() -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    (status.lines())
+        .find_map(|line| line.strip_prefix("VmHWM:"))
+        .and_then(|rest| rest.trim().strip_suffix("kB"))
+        .and_then(|kb| kb.trim().parse::<u64>().ok())
+        .map_or(0, |kb| kb * 1024)
 }
 
 /// Refuses a bake whose geometry estimate passes the limit, before allocating any of it.

@@ -79,6 +79,12 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
         }
     }
     let totals = &manifest.totals;
+    if manifest.peak_rss_bytes > 0 {
+        println!(
+            "peak memory (resident): {:.1} MB",
+            megabytes(manifest.peak_rss_bytes)
+        );
+    }
     println!(
         "texture memory: reference {:.3} MB, planned {:.3} MB ({:.2}x)",
         megabytes(totals.reference_texture_bytes),

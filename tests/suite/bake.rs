@@ -23,6 +23,13 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
     let m = Manifest::load(&out).unwrap();
     let terrain = &m.objects[0];
     assert_eq!(terrain.name, "terrain");
+    // The process held the uniform reference mesh at once: its peak memory is at least that.
+    assert!(
+        m.peak_rss_bytes >= terrain.uniform.bytes,
+        "peak {} B under the uniform mesh's {} B",
+        m.peak_rss_bytes,
+        terrain.uniform.bytes
+    );
     let regions = &terrain.regions;
     let leaves = terrain.leaves.map(f64::from);
     let width = |r: &RegionBake| (r.uv_rect[2] - r.uv_rect[0]) as f64;
