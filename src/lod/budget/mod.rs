@@ -57,14 +57,14 @@ pub struct GivenUp {
     pub predicted_error: f64,
 }
 
-/// A texture or region the budget can make coarser: its bytes and its size or level at each
-/// number of steps off (index 0: the plan's), and its spare levels.
+/// A texture or region the budget can make coarser: its bytes, its size or level and its
+/// predicted error at each number of steps off (index 0: the plan's).
 struct BudgetItem {
     name: String,
     target: Target,
     bytes: Vec<u64>,
     coarser: Vec<Coarser>,
-    spare: Spare,
+    errors: Vec<f64>,
 }
 
 /// A texture's size or a region's level.
@@ -84,7 +84,7 @@ impl BudgetItem {
     /// Predicted error per byte saved of its next step, `None` when it has none left.
     fn next_cost(&self, steps: usize) -> Option<f64> {
         let saved = self.bytes[steps].checked_sub(*self.bytes.get(steps + 1)?)?;
-        let extra = self.spare.error(steps as u32 + 1) - self.spare.error(steps as u32);
+        let extra = self.errors[steps + 1] - self.errors[steps];
         Some(extra / saved.max(1) as f64)
     }
 }
@@ -153,7 +153,7 @@ pub fn fit_budget(
         if k == 0 {
             continue;
         }
-        let error = item.spare.error(k as u32);
+        let error = item.errors[k];
         predicted += error;
         given_up.push(GivenUp {
             item: item.name.clone(),
@@ -194,8 +194,8 @@ fn budget_items(scene: &Scene, views: &[Vec<Footprints>], plan: &Plan) -> Vec<Bu
             bytes: (sizes.iter())
                 .map(|s| s[0] as u64 * s[1] as u64 * per_texel)
                 .collect(),
+            errors: errors(&spare, sizes.len()),
             coarser: sizes.into_iter().map(Coarser::Size).collect(),
-            spare,
         });
     }
     let settings = &scene.plan.subdivision;
@@ -211,12 +211,17 @@ fn budget_items(scene: &Scene, views: &[Vec<Footprints>], plan: &Plan) -> Vec<Bu
                 bytes: (levels.iter())
                     .map(|&level| region_bytes(terrain, level, settings.scheme))
                     .collect(),
+                errors: errors(&spare, levels.len()),
                 coarser: levels.into_iter().map(Coarser::Level).collect(),
-                spare,
             });
         }
     }
     items
+}
+
+/// The predicted error of 0, 1, ... `count - 1` steps off.
+fn errors(spare: &Spare, count: usize) -> Vec<f64> {
+    (0..count as u32).map(|k| spare.error(k)).collect()
 }
 
 /// One region's geometry at `level` as baked (a refined grid has about half as many vertices
