@@ -6,7 +6,9 @@
 //! its own pixels. Bottom-up, each node keeps whichever is cheaper in triangles: itself at its
 //! own level, or its quadrants' best partitions; a tie keeps the node (fewer regions, fewer
 //! stitches). Every region, whatever the choice, meets every one of its leaves' bounds, so the
-//! choice moves cost, never the guarantee.
+//! choice moves cost, never the guarantee; except that a node whose own level `max_level` caps
+//! cannot meet them, and it is split whatever the cost (its quadrants' cells are smaller, so
+//! they can): the cap is for ground too close for any mesh, not for a region made too large.
 
 use super::levels::{region_plan, LeafNeed};
 use crate::scene::SubdivisionSettings;
@@ -44,9 +46,10 @@ fn cheapest(
     needs: &[LeafNeed],
     settings: &SubdivisionSettings,
 ) -> (u64, Vec<LeafRect>) {
-    let level = region_plan(terrain, grid, 0, rect, needs, settings).level;
+    let plan = region_plan(terrain, grid, 0, rect, needs, settings);
+    let capped = plan.limited_by == Some(super::LevelLimit::MaxLevel);
     let [cx, cz] = terrain.cells_per_region.map(u64::from);
-    let own = 2 * cx * cz * settings.scheme.triangles_per_base_triangle(level);
+    let own = 2 * cx * cz * settings.scheme.triangles_per_base_triangle(plan.level);
     if rect.size() == [1, 1] {
         return (own, vec![*rect]);
     }
@@ -58,7 +61,7 @@ fn cheapest(
             all.extend(r);
             (cost.saturating_add(c), all)
         });
-    if split_cost < own {
+    if split_cost < own || capped {
         (split_cost, split)
     } else {
         (own, vec![*rect])

@@ -342,3 +342,28 @@ fn several_views_plan_each_region_at_the_largest_of_their_levels() {
     }
     assert!(differ > 10, "the two views ask for different regions");
 }
+
+/// `max_level` caps ground too close for any mesh, not regions made too large: under a low cap
+/// the quadtree splits a node whose own level the cap would bound (merged, the whole ground fit
+/// one capped region at level 5), so a region is capped only where a single leaf is.
+#[test]
+fn the_quadtree_never_merges_into_a_capped_region() {
+    let dir = SceneDir::new();
+    for (name, mut value) in [("hills", hills_scene(&dir)), ("ground", ground_scene(&dir))] {
+        value["plan"]["subdivision"]["max_level"] = json!(3);
+        let scene = load_scene(&dir.write_scene(&value)).unwrap();
+        let planned = plan(&scene);
+        let regions = &planned.objects[0].regions;
+        assert!(regions.len() > 4, "{name}: {} regions", regions.len());
+        for r in regions {
+            if r.limited_by == Some(lodplan::lod::LevelLimit::MaxLevel) {
+                assert_eq!(
+                    r.leaves.size(),
+                    [1, 1],
+                    "{name}: capped region {:?}",
+                    r.leaves
+                );
+            }
+        }
+    }
+}
