@@ -2,6 +2,7 @@
 //! images, a terrain's normal map from its height map. What size each gets is the caller's
 //! business (a plan, or the reference sizes a comparison bakes without one).
 
+use super::banded::write_png_in_bands;
 use super::{
     encode, resize_image, synthesize, Generator, ImageOrigin, Resized, TextureFormat, TextureUsage,
 };
@@ -112,6 +113,32 @@ pub fn bake_textures(
         .zip(&stems)
         .map(|(request, stem)| {
             let start = Instant::now();
+            let done = |width, height, relative: String, file_bytes| BakedTexture {
+                name: request.name.to_string(),
+                width,
+                height,
+                path: relative,
+                bytes: width as u64 * height as u64 * request.usage.bytes_per_texel(),
+                file_bytes,
+                millis: start.elapsed().as_secs_f64() * 1e3,
+            };
+            // A procedural PNG is synthesized and written band by band: bounded memory.
+            if let TexelSource::Procedural(generator) = request.source {
+                let png = TextureFormat::Png;
+                if format.unwrap_or(png).for_texture(request.usage, false) == png {
+                    let relative = format!("textures/{stem}.png");
+                    let size = [request.width, request.height];
+                    let file_bytes = write_png_in_bands(
+                        &dir.join(&relative),
+                        generator,
+                        request.usage,
+                        size,
+                        on_texel_row,
+                    )
+                    .with_context(|| format!("texture {:?}", request.name))?;
+                    return Ok(done(size[0], size[1], relative, file_bytes));
+                }
+            }
             let made = texels(request, on_texel_row)
                 .with_context(|| format!("texture {:?}", request.name))?;
             let (width, height) = (made.width, made.height);
@@ -134,15 +161,7 @@ pub fn bake_textures(
             let path = dir.join(&relative);
             std::fs::write(&path, &bytes)
                 .with_context(|| format!("cannot write {}", path.display()))?;
-            Ok(BakedTexture {
-                name: request.name.to_string(),
-                width,
-                height,
-                path: relative,
-                bytes: width as u64 * height as u64 * request.usage.bytes_per_texel(),
-                file_bytes: bytes.len() as u64,
-                millis: start.elapsed().as_secs_f64() * 1e3,
-            })
+            Ok(done(width, height, relative, bytes.len() as u64))
         })
         .collect();
     results.into_iter().collect()

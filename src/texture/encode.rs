@@ -91,7 +91,7 @@ pub fn encode(
 }
 
 /// 8-bit RGB: colour sRGB-encoded, normal and packed maps as stored.
-fn rgb8(usage: TextureUsage, texels: &[Vec3]) -> Vec<u8> {
+pub(super) fn rgb8(usage: TextureUsage, texels: &[Vec3]) -> Vec<u8> {
     let linear = matches!(usage, TextureUsage::Normal | TextureUsage::Packed);
     let encode = |c: f32| if linear { c } else { linear_to_srgb(c) };
     texels

@@ -1,6 +1,7 @@
 //! Textures: procedural synthesis and image resizing at the planned size, and their files.
 
 mod bake;
+mod banded;
 mod encode;
 mod generators;
 mod image_source;

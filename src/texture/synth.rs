@@ -100,12 +100,43 @@ pub fn synthesize_filtered(
         bail!("cannot synthesize a {width}x{height} texture");
     }
     let mut texels = vec![Vec3::ZERO; width as usize * height as usize];
-    texels
-        .par_chunks_mut(width as usize)
+    rows_filtered(generator, width, height, 0, filter, &mut texels, on_row);
+    Ok(texels)
+}
+
+/// Rows `first..` of [`synthesize`]'s texels, as many as `out` holds (whole rows), in parallel.
+pub(super) fn synthesize_rows(
+    generator: &Generator,
+    width: u32,
+    height: u32,
+    first: u32,
+    out: &mut [Vec3],
+    on_row: &(dyn Fn() + Sync),
+) {
+    rows_filtered(
+        generator,
+        width,
+        height,
+        first,
+        Filter::BandLimited,
+        out,
+        on_row,
+    );
+}
+
+fn rows_filtered(
+    generator: &Generator,
+    width: u32,
+    height: u32,
+    first: u32,
+    filter: Filter,
+    out: &mut [Vec3],
+    on_row: &(dyn Fn() + Sync),
+) {
+    out.par_chunks_mut(width as usize)
         .enumerate()
         .for_each(|(y, row)| {
-            filter.row(generator, y as u32, width, height, row);
+            filter.row(generator, first + y as u32, width, height, row);
             on_row();
         });
-    Ok(texels)
 }

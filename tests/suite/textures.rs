@@ -496,3 +496,66 @@ fn texture_files_follow_their_input_and_the_format_flag() {
         .unwrap();
     common::assert_success(&output);
 }
+
+/// A procedural texture is baked band by band: its file decodes to the image the whole-image
+/// encoder makes of the same texels (colour and 16-bit scalar data, over more than one band),
+/// and an 8192 x 8192 bake (805 MB of f32 texels whole) peaks well under that.
+#[test]
+fn procedural_textures_bake_in_bands_with_bounded_memory() {
+    use lodplan::texture::{bake_textures, TexelSource, TextureRequest};
+    let dir = tempfile::tempdir().unwrap();
+    let g = generator("fbm", "{}");
+    // 1100 x 1000: a band is 1 M texels, so this is one band and a part.
+    let (w, h) = (1100, 1000);
+    for usage in [TextureUsage::Diffuse, TextureUsage::Bump] {
+        let request = TextureRequest {
+            name: "t",
+            usage,
+            source: TexelSource::Procedural(&g),
+            width: w,
+            height: h,
+        };
+        let baked = bake_textures(&[request], dir.path(), None, &|| {}).unwrap();
+        let banded = image::open(dir.path().join(&baked[0].path)).unwrap();
+        let whole = encode_png(usage, w, h, &synthesize(&g, w, h, &|| {}).unwrap()).unwrap();
+        let whole = image::load_from_memory(&whole).unwrap();
+        assert_eq!(banded.color(), whole.color(), "{usage:?}");
+        assert!(
+            banded.as_bytes() == whole.as_bytes(),
+            "{usage:?}: the same image"
+        );
+        assert_eq!(
+            baked[0].file_bytes,
+            std::fs::metadata(dir.path().join(&baked[0].path))
+                .unwrap()
+                .len()
+        );
+    }
+    let scene = dir.path().join("big.json");
+    std::fs::write(dir.path().join("quad.obj"), common::QUAD_OBJ).unwrap();
+    std::fs::write(
+        &scene,
+        serde_json::json!({
+            "render": { "width": 64, "height": 64 },
+            "cameras": [{ "eye": [0, 0, 2], "target": [0, 0, 0], "fov_y_deg": 60 }],
+            "textures": [{ "name": "paint", "usage": "diffuse",
+                           "procedural": { "generator": "fbm", "params": {} } }],
+            "materials": [{ "name": "m", "textures": { "diffuse": "paint" } }],
+            "objects": [{ "name": "quad", "material": "m", "mesh": { "path": "quad.obj" } }],
+            "plan": { "min_size": 8192, "max_size": 8192 }
+        })
+        .to_string(),
+    )
+    .unwrap();
+    let out = dir.path().join("bake");
+    common::assert_success(&bake(&scene, &out));
+    let manifest = Manifest::load(&out).unwrap();
+    assert_eq!(manifest.textures[0].width, 8192);
+    let whole = 8192u64 * 8192 * 12;
+    assert!(
+        manifest.peak_rss_bytes < whole / 2,
+        "peak {} MB against {} MB of texels",
+        manifest.peak_rss_bytes / 1_000_000,
+        whole / 1_000_000
+    );
+}
