@@ -40,7 +40,7 @@ pub struct BudgetReport {
     /// Levels short per rendered pixel (all views), summed over what the pixel shows:
     /// 0 for the unconstrained plan.
     pub predicted_error: f64,
-    /// What was given up, in the order of [`BudgetItem`] names.
+    /// What was given up, sorted by item name.
     pub given_up: Vec<GivenUp>,
 }
 
