@@ -100,8 +100,8 @@ pub struct ObjectBake {
     pub leaves: [u32; 2],
     /// Per region of the plan's partition: its level and what it holds.
     pub regions: Vec<RegionBake>,
-    /// The uniform reference bake of the same terrain.
-    pub uniform: UniformBake,
+    /// The uniform reference bake of the same terrain (`null` with `--no-uniform`).
+    pub uniform: Option<UniformBake>,
     /// The terrain's normal map, for both meshes (`null` with `"normal_map": false`).
     pub normal_map: Option<NormalMapBake>,
 }
@@ -169,10 +169,10 @@ pub struct Totals {
     pub reference_texture_bytes: u64,
     /// Planned terrain geometry bytes.
     pub geometry_bytes: u64,
-    /// Uniform reference geometry bytes.
+    /// Uniform reference geometry bytes (0 with `--no-uniform`).
     pub reference_geometry_bytes: u64,
     /// Planned terrain triangles.
     pub triangles: usize,
-    /// Uniform reference triangles.
+    /// Uniform reference triangles (0 with `--no-uniform`).
     pub reference_triangles: usize,
 }

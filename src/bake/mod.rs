@@ -26,8 +26,8 @@ use std::time::Instant;
 /// What a bake may do beyond following the plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BakeSettings {
-    /// Level of the uniform reference (default: the plan's finest, on the leaf grid).
-    pub uniform: Option<u32>,
+    /// The uniform reference written beside the plan.
+    pub uniform: UniformReference,
     /// Refuse a bake whose estimated geometry exceeds this many GB (10^9 bytes).
     pub max_memory_gb: f64,
     /// Write 0 for every time, so that the same plan gives the same manifest.
@@ -35,6 +35,18 @@ pub struct BakeSettings {
     /// The texture file format; `None`: resized images keep their format's family, the rest
     /// is PNG.
     pub texture_format: Option<crate::texture::TextureFormat>,
+}
+
+/// Which uniform reference a bake writes beside the planned meshes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UniformReference {
+    /// The plan's finest level on the leaf grid (what one would bake without a plan).
+    Finest,
+    /// This level on the leaf grid.
+    Level(u32),
+    /// None: a large terrain's uniform reference can dwarf its plan (the demo's at 1920 x 1080
+    /// is 24x its triangles), and a bake for rendering does not need it.
+    Skip,
 }
 
 /// The requests that bake every texture of `scene` at `sizes` (scene order, one per texture).
@@ -103,23 +115,44 @@ pub fn bake(
             .partition()
             .context("the plan of a terrain has no leaf grid")?;
         let scheme = scene.plan.subdivision.scheme;
-        let uniform = settings
-            .uniform
-            .unwrap_or_else(|| object_plan.finest_uniform_level(scheme));
+        let uniform = match settings.uniform {
+            UniformReference::Finest => Some(object_plan.finest_uniform_level(scheme)),
+            UniformReference::Level(level) => Some(level),
+            UniformReference::Skip => None,
+        };
         let uniform_grid = terrain.leaf_grid();
-        let uniform_levels = vec![uniform; uniform_grid.regions.len()];
-        for (what, levels) in [("planned", &levels), ("uniform", &uniform_levels)] {
+        let uniform_levels = uniform.map(|level| vec![level; uniform_grid.regions.len()]);
+        check_memory(terrain, &levels, scheme, settings.max_memory_gb)
+            .with_context(|| format!("planned bake of terrain {:?}", object.name))?;
+        if let Some(levels) = &uniform_levels {
             check_memory(terrain, levels, scheme, settings.max_memory_gb)
-                .with_context(|| format!("{what} bake of terrain {:?}", object.name))?;
+                .with_context(|| format!("uniform bake of terrain {:?}", object.name))?;
         }
         let planned = build_terrain_mesh(terrain, &partition, &levels, scheme)?;
-        let reference = build_terrain_mesh(terrain, &uniform_grid, &uniform_levels, scheme)?;
         let name = &object.name;
         let files = |suffix: &str| (format!("{name}{suffix}.obj"), format!("{name}{suffix}.ply"));
         let (obj, ply) = files("");
         write_mesh(dir, &obj, &ply, &planned)?;
-        let (uobj, uply) = files(".uniform");
-        write_mesh(dir, &uobj, &uply, &reference)?;
+        let uniform = match (uniform, &uniform_levels) {
+            (Some(level), Some(levels)) => {
+                let reference = build_terrain_mesh(terrain, &uniform_grid, levels, scheme)?;
+                let (uobj, uply) = files(".uniform");
+                write_mesh(dir, &uobj, &uply, &reference)?;
+                let (vertices, triangles) = (
+                    reference.mesh.positions.len(),
+                    reference.mesh.triangles.len(),
+                );
+                Some(UniformBake {
+                    level,
+                    obj: uobj,
+                    ply: uply,
+                    vertices,
+                    triangles,
+                    bytes: geometry_bytes(vertices, triangles),
+                })
+            }
+            _ => None,
+        };
         objects.push(ObjectBake {
             name: name.clone(),
             obj,
@@ -130,17 +163,7 @@ pub fn bake(
             topology: topology_report(planned.mesh.positions.len(), &planned.mesh.triangles)?,
             leaves: partition.leaves,
             regions: region_rows(&planned, &object_plan.regions),
-            uniform: UniformBake {
-                level: uniform,
-                obj: uobj,
-                ply: uply,
-                vertices: reference.mesh.positions.len(),
-                triangles: reference.mesh.triangles.len(),
-                bytes: geometry_bytes(
-                    reference.mesh.positions.len(),
-                    reference.mesh.triangles.len(),
-                ),
-            },
+            uniform,
             normal_map: None,
         });
         normal_maps.push(object.normal_map);
@@ -214,9 +237,13 @@ pub fn bake(
         texture_bytes: textures.iter().map(|t| t.bytes).sum(),
         reference_texture_bytes: textures.iter().map(|t| t.reference_bytes).sum(),
         geometry_bytes: objects.iter().map(|o| o.bytes).sum(),
-        reference_geometry_bytes: objects.iter().map(|o| o.uniform.bytes).sum(),
+        reference_geometry_bytes: (objects.iter().flat_map(|o| &o.uniform))
+            .map(|u| u.bytes)
+            .sum(),
         triangles: objects.iter().map(|o| o.triangles).sum(),
-        reference_triangles: objects.iter().map(|o| o.uniform.triangles).sum(),
+        reference_triangles: (objects.iter().flat_map(|o| &o.uniform))
+            .map(|u| u.triangles)
+            .sum(),
     };
     let (bake_ms, peak_rss_bytes) = if settings.reproducible {
         (0.0, 0)

@@ -3,7 +3,7 @@
 use super::plan::PlanOptions;
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
-use crate::bake::{bake, BakeSettings, Manifest};
+use crate::bake::{bake, BakeSettings, Manifest, UniformReference};
 use crate::scene::load_scene;
 use anyhow::Result;
 use std::path::Path;
@@ -17,6 +17,9 @@ pub struct BakeOptions {
     /// Level of the uniform reference bake (default: the largest planned level).
     #[arg(long)]
     pub uniform: Option<u32>,
+    /// Write no uniform reference (it can be many times the plan's size).
+    #[arg(long, conflicts_with = "uniform")]
+    pub no_uniform: bool,
     /// Replace an existing output directory.
     #[arg(long)]
     pub force: bool,
@@ -44,7 +47,11 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows())
         .with_message("synthesizing textures");
     let settings = BakeSettings {
-        uniform: options.uniform,
+        uniform: match (options.no_uniform, options.uniform) {
+            (true, _) => UniformReference::Skip,
+            (false, Some(level)) => UniformReference::Level(level),
+            (false, None) => UniformReference::Finest,
+        },
         max_memory_gb: options.max_memory_gb,
         reproducible: options.plan.reproducible,
         texture_format: options.texture_format,
@@ -97,16 +104,21 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
             levels.iter().min().unwrap_or(&0),
             levels.iter().max().unwrap_or(&0),
         );
+        let uniform = o.uniform.as_ref().map_or(String::new(), |u| {
+            format!(
+                "; uniform level {}: {} triangles, {:.3} MB ({:.2}x)",
+                u.level,
+                u.triangles,
+                megabytes(u.bytes),
+                u.bytes as f64 / o.bytes.max(1) as f64
+            )
+        });
         println!(
-            "terrain {:?}: {} regions at levels {min}..{max}: {} triangles, {:.3} MB; uniform level {}: {} triangles, {:.3} MB ({:.2}x)",
+            "terrain {:?}: {} regions at levels {min}..{max}: {} triangles, {:.3} MB{uniform}",
             o.name,
             o.regions.len(),
             o.triangles,
             megabytes(o.bytes),
-            o.uniform.level,
-            o.uniform.triangles,
-            megabytes(o.uniform.bytes),
-            o.uniform.bytes as f64 / o.bytes.max(1) as f64
         );
     }
 }

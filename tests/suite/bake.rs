@@ -23,12 +23,16 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
     let m = Manifest::load(&out).unwrap();
     let terrain = &m.objects[0];
     assert_eq!(terrain.name, "terrain");
+    let uniform = terrain
+        .uniform
+        .as_ref()
+        .expect("a uniform reference by default");
     // The process held the uniform reference mesh at once: its peak memory is at least that.
     assert!(
-        m.peak_rss_bytes >= terrain.uniform.bytes,
+        m.peak_rss_bytes >= uniform.bytes,
         "peak {} B under the uniform mesh's {} B",
         m.peak_rss_bytes,
-        terrain.uniform.bytes
+        uniform.bytes
     );
     let regions = &terrain.regions;
     let leaves = terrain.leaves.map(f64::from);
@@ -56,7 +60,7 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
         })
         .max()
         .unwrap();
-    assert_eq!(terrain.uniform.level, planned_max);
+    assert_eq!(uniform.level, planned_max);
     let sum: usize = regions.iter().map(|r| r.triangles).sum();
     assert_eq!(sum, terrain.triangles, "regions partition the triangles");
     let totals = &m.totals;
@@ -69,11 +73,7 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
     // The OBJ loads (tobj) with the manifest's counts, and is watertight but for the border.
     for (obj, vertices, triangles) in [
         (&terrain.obj, terrain.vertices, terrain.triangles),
-        (
-            &terrain.uniform.obj,
-            terrain.uniform.vertices,
-            terrain.uniform.triangles,
-        ),
+        (&uniform.obj, uniform.vertices, uniform.triangles),
     ] {
         let path = out.join(obj);
         let (models, _) = tobj::load_obj(
@@ -152,5 +152,38 @@ fn existing_output_needs_force_and_bakes_are_reproducible() {
         leftovers,
         ["bake", "scene.json"],
         "no staging directories left behind"
+    );
+}
+
+/// `--no-uniform` writes the planned meshes alone: no uniform files, no uniform in the
+/// manifest, reference totals 0; the planned mesh is the default bake's, byte for byte.
+#[test]
+fn no_uniform_bakes_the_plan_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let (with, without) = (dir.path().join("with"), dir.path().join("without"));
+    common::assert_success(&bake(&with, &["--reproducible"]));
+    common::assert_success(&bake(&without, &["--reproducible", "--no-uniform"]));
+    let m = Manifest::load(&without).unwrap();
+    assert_eq!(m.objects[0].uniform, None);
+    assert_eq!(
+        (
+            m.totals.reference_triangles,
+            m.totals.reference_geometry_bytes
+        ),
+        (0, 0)
+    );
+    assert!(!without.join("terrain.uniform.obj").exists());
+    assert!(!without.join("terrain.uniform.ply").exists());
+    assert_eq!(
+        std::fs::read(with.join("terrain.ply")).unwrap(),
+        std::fs::read(without.join("terrain.ply")).unwrap()
+    );
+    let both = bake(
+        &dir.path().join("both"),
+        &["--no-uniform", "--uniform", "2"],
+    );
+    assert!(
+        !both.status.success(),
+        "--no-uniform and --uniform conflict"
     );
 }

@@ -37,7 +37,11 @@ fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> 
 /// triangle count.
 fn bake_uniform(scene: &Path, out: &Path, level: u64) -> u64 {
     assert_success(&bake_cpu(scene, out, &["--uniform", &level.to_string()]));
-    Manifest::load(out).unwrap().objects[0].uniform.triangles as u64
+    Manifest::load(out).unwrap().objects[0]
+        .uniform
+        .as_ref()
+        .unwrap()
+        .triangles as u64
 }
 
 #[test]
@@ -63,7 +67,7 @@ fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
     assert_success(&bake_cpu(&scene_path, &planned, &[]));
     let m = Manifest::load(&planned).unwrap();
     let object = &m.objects[0];
-    let finest = object.uniform.level as u64;
+    let finest = object.uniform.as_ref().unwrap().level as u64;
     let plan_triangles = object.triangles as u64;
     let reference = dir.path("reference");
     bake_uniform(&scene_path, &reference, finest + 1);
