@@ -115,16 +115,16 @@ pub fn bake(
             .partition()
             .context("the plan of a terrain has no leaf grid")?;
         let scheme = scene.plan.subdivision.scheme;
-        let uniform = match settings.uniform {
+        let uniform_level = match settings.uniform {
             UniformReference::Finest => Some(object_plan.finest_uniform_level(scheme)),
             UniformReference::Level(level) => Some(level),
             UniformReference::Skip => None,
         };
         let uniform_grid = terrain.leaf_grid();
-        let uniform_levels = uniform.map(|level| vec![level; uniform_grid.regions.len()]);
+        let uniform_levels = uniform_level.map(|l| (l, vec![l; uniform_grid.regions.len()]));
         check_memory(terrain, &levels, scheme, settings.max_memory_gb)
             .with_context(|| format!("planned bake of terrain {:?}", object.name))?;
-        if let Some(levels) = &uniform_levels {
+        if let Some((_, levels)) = &uniform_levels {
             check_memory(terrain, levels, scheme, settings.max_memory_gb)
                 .with_context(|| format!("uniform bake of terrain {:?}", object.name))?;
         }
@@ -133,26 +133,24 @@ pub fn bake(
         let files = |suffix: &str| (format!("{name}{suffix}.obj"), format!("{name}{suffix}.ply"));
         let (obj, ply) = files("");
         write_mesh(dir, &obj, &ply, &planned)?;
-        let uniform = match (uniform, &uniform_levels) {
-            (Some(level), Some(levels)) => {
-                let reference = build_terrain_mesh(terrain, &uniform_grid, levels, scheme)?;
-                let (uobj, uply) = files(".uniform");
-                write_mesh(dir, &uobj, &uply, &reference)?;
-                let (vertices, triangles) = (
-                    reference.mesh.positions.len(),
-                    reference.mesh.triangles.len(),
-                );
-                Some(UniformBake {
-                    level,
-                    obj: uobj,
-                    ply: uply,
-                    vertices,
-                    triangles,
-                    bytes: geometry_bytes(vertices, triangles),
-                })
-            }
-            _ => None,
-        };
+        let uniform = (uniform_levels.map(|(level, levels)| -> Result<UniformBake> {
+            let reference = build_terrain_mesh(terrain, &uniform_grid, &levels, scheme)?;
+            let (uobj, uply) = files(".uniform");
+            write_mesh(dir, &uobj, &uply, &reference)?;
+            let (vertices, triangles) = (
+                reference.mesh.positions.len(),
+                reference.mesh.triangles.len(),
+            );
+            Ok(UniformBake {
+                level,
+                obj: uobj,
+                ply: uply,
+                vertices,
+                triangles,
+                bytes: geometry_bytes(vertices, triangles),
+            })
+        }))
+        .transpose()?;
         objects.push(ObjectBake {
             name: name.clone(),
             obj,
