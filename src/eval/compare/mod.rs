@@ -143,18 +143,18 @@ pub fn compare(
         let meshes = sweep.meshes(key)?;
         // With a terrain, the same meshes with the reference textures too: geometry alone.
         let planned: (&[[u32; 2]], &[MipTexture]) = (&set.sizes, &set.textures);
-        let sets = if has_terrain {
+        let renders = if has_terrain {
             vec![planned, reference_set]
         } else {
             vec![planned]
         };
-        let images = sweep.render(meshes, &sets)?;
+        let images = sweep.render(meshes, &renders)?;
         let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
         save(&label, &rendered.image)?;
         save(&format!("{label}.diff"), &rendered.difference)?;
         let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
         // The last image is the geometry-only one (the planned one itself without a terrain).
-        point.geometry_mse = sweep.rendered(images[sets.len() - 1]).error.mse;
+        point.geometry_mse = sweep.rendered(images[renders.len() - 1]).error.mse;
         point.texture_bytes = texture_bytes(&set.bakes);
         point.bake_ms = built.ms + set.ms;
         progress.inc(1);
