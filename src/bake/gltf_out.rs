@@ -33,8 +33,8 @@ pub(super) struct GltfScene {
     accessors: Vec<Value>,
     meshes: Vec<Value>,
     nodes: Vec<Value>,
-    /// (mesh, its material, its tangent-space normal map's path): each gets a material of its
-    /// own, the scene's with the map wired.
+    /// (mesh, its material, its tangent-space normal map's path): the map is wired into the
+    /// material, or into a copy of it when other meshes share it.
     normal_mapped: Vec<(usize, usize, String)>,
 }
 

@@ -9,7 +9,7 @@ mod run;
 mod size;
 mod texture;
 
-pub use budget::{estimated_geometry_bytes, fit_budget, BudgetReport, GivenUp};
+pub use budget::{coarser_size, estimated_geometry_bytes, fit_budget, BudgetReport, GivenUp};
 pub use levels::{
     leaf_needs, object_footprints, region_levels, LeafNeed, LevelLimit, RegionFootprint, RegionPlan,
 };

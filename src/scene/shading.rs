@@ -49,6 +49,22 @@ pub struct Shading {
 }
 
 impl Shading {
+    /// glTF's default material (the specification's, for a primitive without one): white,
+    /// metal 1, roughness 1, opaque, no emission.
+    pub const GLTF_DEFAULT: Self = Shading {
+        base_color: [1.0; 4],
+        metallic: 1.0,
+        roughness: 1.0,
+        emissive: [0.0; 3],
+        emissive_strength: 1.0,
+        transmission: 0.0,
+        ior: DEFAULT_IOR,
+        alpha: AlphaMode::Opaque,
+        double_sided: false,
+        normal_scale: 1.0,
+        occlusion_strength: 1.0,
+    };
+
     /// A scene file's material: white, dielectric, roughness 0.5 (glTF's defaults where they
     /// make sense, and a neutral surface where they would not: glTF's default roughness 1 on a
     /// metal of 1); glass transmits fully; a mirror is polished metal; a metallic-roughness
@@ -59,17 +75,10 @@ impl Shading {
         slots: impl IntoIterator<Item = (&'a str, TextureUsage)>,
     ) -> Self {
         let mut shading = Shading {
-            base_color: [1.0; 4],
             metallic: 0.0,
             roughness: 0.5,
-            emissive: [0.0; 3],
-            emissive_strength: 1.0,
             transmission: if transparent { 1.0 } else { 0.0 },
-            ior: DEFAULT_IOR,
-            alpha: AlphaMode::Opaque,
-            double_sided: false,
-            normal_scale: 1.0,
-            occlusion_strength: 1.0,
+            ..Self::GLTF_DEFAULT
         };
         for (slot, usage) in slots {
             match usage {

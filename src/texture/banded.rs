@@ -2,7 +2,7 @@
 //! memory is bounded by the band, not by the texture: a 16k x 16k texture is 3.2 GB of f32
 //! texels whole, 12 MB a band.
 
-use super::encode::rgb8;
+use super::encode::{gray16, rgb8};
 use super::{Generator, TextureUsage};
 use anyhow::{Context, Result};
 use glam::Vec3;
@@ -47,8 +47,9 @@ pub(super) fn write_png_in_bands(
         let texels = &mut band[..count * width as usize];
         super::synth::synthesize_rows(generator, width, height, first, texels, on_row);
         let bytes: Vec<u8> = if scalar {
-            (texels.iter())
-                .flat_map(|t| ((t.x.clamp(0.0, 1.0) * 65535.0).round() as u16).to_be_bytes())
+            gray16(texels)
+                .iter()
+                .flat_map(|v| v.to_be_bytes())
                 .collect()
         } else {
             rgb8(usage, texels)

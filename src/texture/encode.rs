@@ -103,6 +103,13 @@ pub(super) fn rgb8(usage: TextureUsage, texels: &[Vec3]) -> Vec<u8> {
         .collect()
 }
 
+/// 16-bit grayscale of scalar data (the red channel, clamped to [0, 1]).
+pub(super) fn gray16(texels: &[Vec3]) -> Vec<u16> {
+    (texels.iter())
+        .map(|t| (t.x.clamp(0.0, 1.0) * 65535.0).round() as u16)
+        .collect()
+}
+
 /// The sRGB transfer function (IEC 61966-2-1), linear to encoded.
 pub fn linear_to_srgb(c: f32) -> f32 {
     if c <= 0.003_130_8 {
@@ -147,13 +154,12 @@ fn png(
     texels: &[Vec3],
     alpha: Option<&[f32]>,
 ) -> Result<Vec<u8>> {
-    let quantize = |v: f32, max: f32| (v.clamp(0.0, 1.0) * max).round();
     let image: image::DynamicImage = if let (false, Some(alpha)) = (usage.is_scalar(), alpha) {
         let rgb = rgb8(usage, texels);
         let raw = rgb
             .chunks_exact(3)
             .zip(alpha)
-            .flat_map(|(c, &a)| [c[0], c[1], c[2], quantize(a, 255.0) as u8])
+            .flat_map(|(c, &a)| [c[0], c[1], c[2], (a.clamp(0.0, 1.0) * 255.0).round() as u8])
             .collect();
         image::RgbaImage::from_raw(width, height, raw)
             .context("texel count does not match the size")?
@@ -163,10 +169,7 @@ fn png(
             .context("texel count does not match the size")?
             .into()
     } else {
-        let raw = texels
-            .iter()
-            .map(|t| quantize(t.x, 65535.0) as u16)
-            .collect();
+        let raw = gray16(texels);
         image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(width, height, raw)
             .context("texel count does not match the size")?
             .into()

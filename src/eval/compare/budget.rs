@@ -7,7 +7,7 @@
 //! unconstrained plan's share of the memory and the finest uniform level that fits the rest.
 
 use super::report::SeriesKind;
-use crate::lod::{estimated_geometry_bytes, plan_loaded, Plan, PlanRun};
+use crate::lod::{coarser_size, estimated_geometry_bytes, plan_loaded, Plan, PlanRun};
 use crate::prepass::Backend;
 use crate::scene::{Geometry as ObjectGeometry, Scene};
 use anyhow::{bail, Context, Result};
@@ -86,15 +86,9 @@ fn sizes_of(plan: &Plan) -> Vec<[u32; 2]> {
     plan.textures.iter().map(|t| [t.width, t.height]).collect()
 }
 
-/// `size` halved `k` times, no side below `floor` (nor grown to it).
+/// `size` `k` powers of two coarser, as the budget steps it.
 fn halved(size: [u32; 2], k: u32, floor: u32) -> [u32; 2] {
-    size.map(|s| {
-        let mut s2 = s;
-        for _ in 0..k {
-            s2 = s2.div_ceil(2).max(floor).min(s2);
-        }
-        s2
-    })
+    (0..k).fold(size, |s, _| coarser_size(s, floor))
 }
 
 fn texture_bytes(free: &Plan, sizes: &[[u32; 2]]) -> u64 {

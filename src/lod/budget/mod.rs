@@ -186,7 +186,7 @@ fn budget_items(scene: &Scene, views: &[Vec<Footprints>], plan: &Plan) -> Vec<Bu
         let floor = scene.plan.min_size;
         let mut sizes = vec![[texture.width, texture.height]];
         while let Some(&size) = sizes.last().filter(|s| s.iter().any(|&s| s > floor)) {
-            sizes.push(size.map(|s| s.div_ceil(2).max(floor).min(s)));
+            sizes.push(coarser_size(size, floor));
         }
         items.push(BudgetItem {
             name: texture.name.clone(),
@@ -217,6 +217,12 @@ fn budget_items(scene: &Scene, views: &[Vec<Footprints>], plan: &Plan) -> Vec<Bu
         }
     }
     items
+}
+
+/// A texture one power of two coarser: each side halved (rounded up), none below `floor` nor
+/// grown to it.
+pub fn coarser_size(size: [u32; 2], floor: u32) -> [u32; 2] {
+    size.map(|s| s.div_ceil(2).max(floor).min(s))
 }
 
 /// The predicted error of 0, 1, ... `count - 1` steps off.

@@ -17,22 +17,6 @@ use std::sync::Arc;
 /// (its reflections are sharp enough to show texture detail of what it reflects).
 pub const MIRROR_ROUGHNESS: f32 = 0.05;
 
-/// The specification's default material (for primitives without one): white, metal 1,
-/// roughness 1.
-const DEFAULT_SHADING: Shading = Shading {
-    base_color: [1.0; 4],
-    metallic: 1.0,
-    roughness: 1.0,
-    emissive: [0.0; 3],
-    emissive_strength: 1.0,
-    transmission: 0.0,
-    ior: DEFAULT_IOR,
-    alpha: AlphaMode::Opaque,
-    double_sided: false,
-    normal_scale: 1.0,
-    occlusion_strength: 1.0,
-};
-
 /// A material and the glTF UV set (`TEXCOORD_n`) its textures read.
 pub(super) struct ImportedMaterial {
     pub material: Material,
@@ -112,7 +96,7 @@ pub(super) fn import(
             uv_transform: UvTransform::default(),
             transparent: false,
             reflective: false,
-            shading: DEFAULT_SHADING,
+            shading: Shading::GLTF_DEFAULT,
         },
         uv_set: 0,
     });
