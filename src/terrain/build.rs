@@ -15,6 +15,7 @@
 use super::lattice::{from_steps, LatticeRegion};
 pub use super::stitch::FlatMesh;
 use super::stitch::{stitch, Lattice, ListedRegion, RegionMesh};
+use super::tile::with_neighbours;
 use super::{LeafRect, Partition, Terrain};
 use crate::mesh::TriMesh;
 use crate::subdiv::{subdivide, Base, Scheme, Smoothing};
@@ -63,7 +64,29 @@ pub fn build_terrain_mesh(
     levels: &[u32],
     scheme: Scheme,
 ) -> Result<TerrainMesh> {
-    let flat = build_flat(terrain, partition, levels, scheme, Refinement::of(scheme))?;
+    let all: Vec<u32> = (0..partition.regions.len() as u32).collect();
+    build_terrain_tile(terrain, partition, levels, scheme, &all)
+}
+
+/// The triangles of `tile` (region indices, ascending) of the terrain [`build_terrain_mesh`]
+/// builds, exactly as there: only the tile's regions and their neighbours are refined (the
+/// neighbours for their border vertices), so a tile costs its own size, and tiles meet with
+/// bit-identical border vertices.
+pub fn build_terrain_tile(
+    terrain: &Terrain,
+    partition: &Partition,
+    levels: &[u32],
+    scheme: Scheme,
+    tile: &[u32],
+) -> Result<TerrainMesh> {
+    let flat = build_flat_tile(
+        terrain,
+        partition,
+        levels,
+        scheme,
+        Refinement::of(scheme),
+        tile,
+    )?;
     Ok(displace(terrain, flat))
 }
 
@@ -87,6 +110,19 @@ pub fn build_flat(
     scheme: Scheme,
     refinement: Refinement,
 ) -> Result<FlatMesh> {
+    let all: Vec<u32> = (0..partition.regions.len() as u32).collect();
+    build_flat_tile(terrain, partition, levels, scheme, refinement, &all)
+}
+
+/// [`build_flat`]'s triangles of the regions in `tile` (ascending).
+fn build_flat_tile(
+    terrain: &Terrain,
+    partition: &Partition,
+    levels: &[u32],
+    scheme: Scheme,
+    refinement: Refinement,
+    tile: &[u32],
+) -> Result<FlatMesh> {
     if scheme == Scheme::Sqrt3Openmesh {
         // Seen on a flat unit square: after two steps no boundary vertex is left on y = 0.
         bail!(
@@ -104,19 +140,26 @@ pub fn build_flat(
         refinement == Refinement::Steps || scheme == Scheme::Sqrt3,
         "the lattice is sqrt(3)'s"
     );
+    // The whole terrain's finest level, so that every tile's lattice is the same.
     let finest = scheme.border_segments(levels.iter().copied().max().unwrap_or(0));
     let lattice = Lattice::new(terrain, partition, finest);
-    let regions = (partition.regions.par_iter().zip(levels))
-        .map(|(rect, &level)| match refinement {
-            Refinement::Lattice => Ok(RegionMesh::Lattice(LatticeRegion::new(
-                &lattice.frame(rect, terrain.cells_per_region),
-                level,
-            ))),
-            Refinement::Steps => refine_by_steps(terrain, partition, rect, level, scheme, &lattice)
-                .map(RegionMesh::Listed),
+    let (ids, emitted) = with_neighbours(partition, tile);
+    let regions = (ids.par_iter())
+        .map(|&r| {
+            let (rect, level) = (&partition.regions[r as usize], levels[r as usize]);
+            match refinement {
+                Refinement::Lattice => Ok(RegionMesh::Lattice(LatticeRegion::new(
+                    &lattice.frame(rect, terrain.cells_per_region),
+                    level,
+                ))),
+                Refinement::Steps => {
+                    refine_by_steps(terrain, partition, rect, level, scheme, &lattice)
+                        .map(RegionMesh::Listed)
+                }
+            }
         })
         .collect::<Result<Vec<RegionMesh>>>()?;
-    Ok(stitch(&regions, &lattice))
+    Ok(stitch(&regions, &ids, &emitted, &lattice))
 }
 
 /// One region's base grid refined to `level` by the scheme's steps (native sqrt(3)'s in the

@@ -7,13 +7,16 @@ mod lattice;
 mod partition;
 mod stitch;
 mod tangent;
+mod tile;
 
 pub use build::{
-    build_flat, build_terrain_mesh, displace, estimate_triangles, FlatMesh, Refinement, TerrainMesh,
+    build_flat, build_terrain_mesh, build_terrain_tile, displace, estimate_triangles, FlatMesh,
+    Refinement, TerrainMesh,
 };
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 pub use tangent::TangentFrame;
+pub use tile::{tiles, Tile};
 
 use crate::mesh::TriMesh;
 use glam::{DVec3, Mat4, Vec2, Vec3};

@@ -148,9 +148,24 @@ impl Lattice {
 }
 
 /// Welds `regions` (border vertices by lattice key, interior vertices their region's alone) and
-/// stitches every border triangle against the other regions' border vertices.
-pub(super) fn stitch(regions: &[RegionMesh], lattice: &Lattice) -> FlatMesh {
-    let total = |f: fn(&RegionMesh) -> usize| regions.iter().map(f).sum::<usize>();
+/// stitches every border triangle of the emitted ones against the other regions' border
+/// vertices. `ids[i]` is region `i`'s index in the partition (its triangles' region);
+/// `emitted[i]` says whether its triangles are wanted: a tile emits its own regions and lists
+/// its neighbours only for their border vertices, which is all stitching needs of them, so a
+/// tile's triangles are the whole terrain's (`terrain::tile`). Only the vertices the emitted
+/// triangles use are kept, in the order they were welded.
+pub(super) fn stitch(
+    regions: &[RegionMesh],
+    ids: &[u32],
+    emitted: &[bool],
+    lattice: &Lattice,
+) -> FlatMesh {
+    let total = |f: fn(&RegionMesh) -> usize| {
+        (regions.iter().zip(emitted))
+            .filter(|(_, &e)| e)
+            .map(|(r, _)| f(r))
+            .sum::<usize>()
+    };
     let mut out = FlatMesh {
         uvs: Vec::with_capacity(total(RegionMesh::vertex_count)),
         triangles: Vec::with_capacity(total(RegionMesh::triangle_count)),
@@ -167,11 +182,19 @@ pub(super) fn stitch(regions: &[RegionMesh], lattice: &Lattice) -> FlatMesh {
         .collect();
     // All regions are welded first, so that a region can find its neighbours' border vertices.
     let mut welded: HashMap<Key, u32, KeyHashing> = HashMap::default();
-    let welds: Vec<Weld> = (regions.iter().zip(&borders))
-        .map(|(region, border)| weld(region, border, lattice, &mut out.uvs, &mut welded))
+    let welds: Vec<Option<Weld>> = (regions.iter().zip(&borders).zip(emitted))
+        .map(|((region, border), &emitted)| {
+            if emitted {
+                Some(weld(region, border, lattice, &mut out.uvs, &mut welded))
+            } else {
+                weld_border(border, lattice, &mut out.uvs, &mut welded);
+                None
+            }
+        })
         .collect();
     let lines = BorderLines::of_segments(borders.iter().flatten().map(|&(_, ends)| ends));
-    for (r, ((region, weld), border)) in regions.iter().zip(&welds).zip(&borders).enumerate() {
+    for (((region, weld), border), &id) in regions.iter().zip(&welds).zip(&borders).zip(ids) {
+        let Some(weld) = weld else { continue };
         // Per border segment of this region, the keys of its points: its start, then every
         // other region's border vertex on it (a finer neighbour's, a smaller neighbour's
         // corner), in order. Only segments that hold such points are kept.
@@ -188,14 +211,42 @@ pub(super) fn stitch(regions: &[RegionMesh], lattice: &Lattice) -> FlatMesh {
         };
         region.for_each_triangle(|tri, on_border| {
             if on_border {
-                sides.stitch_triangle(tri, r as u32, &mut out);
+                sides.stitch_triangle(tri, id, &mut out);
             } else {
                 out.triangles.push(tri.map(|v| weld.global[v as usize]));
-                out.triangle_region.push(r as u32);
+                out.triangle_region.push(id);
             }
         });
     }
-    out
+    if emitted.iter().all(|&e| e) {
+        // Every vertex belongs to an emitted region's triangles.
+        return out;
+    }
+    drop_unused_vertices(out)
+}
+
+/// Keeps the vertices that triangles use, in their order.
+fn drop_unused_vertices(mut mesh: FlatMesh) -> FlatMesh {
+    let mut new_id = vec![u32::MAX; mesh.uvs.len()];
+    for t in &mesh.triangles {
+        for &v in t {
+            new_id[v as usize] = 0;
+        }
+    }
+    let mut kept = 0u32;
+    let mut uvs = Vec::with_capacity(mesh.uvs.len());
+    for (id, uv) in new_id.iter_mut().zip(&mesh.uvs) {
+        if *id == 0 {
+            *id = kept;
+            kept += 1;
+            uvs.push(*uv);
+        }
+    }
+    for t in &mut mesh.triangles {
+        *t = t.map(|v| new_id[v as usize]);
+    }
+    mesh.uvs = uvs;
+    mesh
 }
 
 /// A border segment: its vertices `[a, b]` in the region and their keys.
@@ -243,6 +294,23 @@ fn weld(
         v += 1;
     });
     Weld { global, on_border }
+}
+
+/// Welds a neighbour's border vertices only: the points a tile's own border triangles may need.
+fn weld_border(
+    border: &[Segment],
+    lattice: &Lattice,
+    uvs: &mut Vec<Vec2>,
+    welded: &mut HashMap<Key, u32, KeyHashing>,
+) {
+    for &(_, ends) in border {
+        for key in ends {
+            welded.entry(key).or_insert_with(|| {
+                uvs.push(lattice.uv_of_key(key));
+                uvs.len() as u32 - 1
+            });
+        }
+    }
 }
 
 /// What stitching one region's triangles needs to see.

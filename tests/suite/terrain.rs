@@ -12,7 +12,8 @@ use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::{
-    build_flat, build_terrain_mesh, displace, LeafRect, Partition, Refinement, Terrain, TerrainMesh,
+    build_flat, build_terrain_mesh, build_terrain_tile, displace, tiles, LeafRect, Partition,
+    Refinement, Terrain, TerrainMesh,
 };
 use serde_json::{json, Value};
 
@@ -196,7 +197,59 @@ fn regions_of_different_sizes_and_levels_are_watertight() {
         let mesh = build_terrain_mesh(&terrain, &partition, &levels, scheme).unwrap();
         assert_watertight(&mesh, what);
         assert_displaced_without_gaps(&mesh, &terrain, &[0.25, 0.5, 0.75], 80, what);
+        for side in [1, 2] {
+            assert_tiles_are_the_whole(&terrain, &partition, &levels, scheme, &mesh, side, what);
+        }
     }
+}
+
+/// Every tile of `side` leaves, built alone, holds exactly the whole mesh's triangles of its
+/// regions, in the same order, with bit-identical vertices.
+fn assert_tiles_are_the_whole(
+    terrain: &Terrain,
+    partition: &Partition,
+    levels: &[u32],
+    scheme: Scheme,
+    whole: &TerrainMesh,
+    side: u32,
+    what: &str,
+) {
+    let corners = |m: &TerrainMesh, t: &[u32; 3]| {
+        t.map(|v| {
+            let (p, n) = (m.mesh.positions[v as usize], m.normals[v as usize]);
+            [p.to_array(), n.to_array()].map(|a| a.map(f32::to_bits))
+        })
+    };
+    let mut triangles = 0;
+    for tile in tiles(partition, Some(side)) {
+        let built = build_terrain_tile(terrain, partition, levels, scheme, &tile.regions).unwrap();
+        let own = |r: &u32| tile.regions.contains(r);
+        let expected: Vec<_> = (whole.mesh.triangles.iter().zip(&whole.triangle_region))
+            .filter(|(_, r)| own(r))
+            .map(|(t, &r)| (corners(whole, t), r))
+            .collect();
+        let got: Vec<_> = (built.mesh.triangles.iter().zip(&built.triangle_region))
+            .map(|(t, &r)| (corners(&built, t), r))
+            .collect();
+        assert!(
+            got == expected,
+            "{what}: tile {:?} of side {side} differs from the whole mesh",
+            tile.cell
+        );
+        let used: std::collections::HashSet<u32> =
+            built.mesh.triangles.iter().flatten().copied().collect();
+        assert_eq!(
+            used.len(),
+            built.mesh.positions.len(),
+            "{what}: unused vertices"
+        );
+        triangles += got.len();
+    }
+    assert_eq!(
+        triangles,
+        whole.mesh.triangles.len(),
+        "{what}: tiles miss triangles"
+    );
 }
 
 /// The lattice (what the bake uses for sqrt(3)) is the topological steps' mesh byte for byte:
