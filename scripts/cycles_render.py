@@ -105,13 +105,16 @@ def main():
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     for bake in manifest["objects"]:
-        obj_file = bake["obj"] if args.mesh == "planned" else bake["uniform"]["obj"]
-        path = os.path.join(args.bake, obj_file)
+        mesh = bake if args.mesh == "planned" else bake["uniform"]
         before = set(bpy.data.objects)
-        bpy.ops.wm.obj_import(filepath=path, forward_axis="Y", up_axis="Z")
+        # One OBJ per tile; tiles share their border vertices exactly, so they meet seamlessly.
+        for tile in mesh["tiles"]:
+            path = os.path.join(args.bake, tile["obj"])
+            count = len(bpy.data.objects)
+            bpy.ops.wm.obj_import(filepath=path, forward_axis="Y", up_axis="Z")
+            if len(bpy.data.objects) == count:
+                fail(f"Blender imported nothing from {path}")
         imported = [o for o in bpy.data.objects if o not in before]
-        if not imported:
-            fail(f"Blender imported nothing from {path}")
         normal = bake.get("normal_map")
         normal_path = os.path.join(args.bake, normal["path"]) if normal else None
         mat = terrain_material(bake["name"], normal_path)

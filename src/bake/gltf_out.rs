@@ -7,7 +7,7 @@
 //! `gltf-json` structs would add more ceremony than checking (the Khronos validator is the
 //! referee, in the tests).
 
-use super::{NormalMapBake, TextureBake};
+use super::{NormalMapBake, TextureBake, TileBake};
 use crate::scene::{AlphaMode, Material, Scene, TextureUsage, UvTransform, DEFAULT_IOR};
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3, Vec4};
@@ -25,11 +25,16 @@ const UNSIGNED_INT: u32 = 5125;
 const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
-/// A glTF scene being assembled: one binary buffer, and the JSON arrays that point into it.
+/// A glTF scene being assembled: the meshes' binary buffer (`scene.bin`), the terrain tiles'
+/// buffers (one file each, written when the tile was baked), and the JSON arrays that point
+/// into them.
 #[derive(Default)]
 pub(super) struct GltfScene {
     bin: Vec<u8>,
-    views: Vec<Value>,
+    /// `(uri, byteLength)` of every tile's buffer, in order.
+    tile_buffers: Vec<(String, usize)>,
+    /// Buffer views, each with its tile buffer (`None`: `scene.bin`, which is listed last).
+    views: Vec<(Option<usize>, Value)>,
     accessors: Vec<Value>,
     meshes: Vec<Value>,
     nodes: Vec<Value>,
@@ -38,21 +43,113 @@ pub(super) struct GltfScene {
     normal_mapped: Vec<(usize, usize, String)>,
 }
 
-/// One object's mesh for [`GltfScene::add_mesh`]: world-space vertices and lodplan's UVs.
+/// One mesh object for [`GltfScene::add_mesh`]: world-space vertices and lodplan's UVs.
 pub(super) struct MeshData<'a> {
     pub name: &'a str,
     pub material: usize,
     pub positions: &'a [Vec3],
     /// Unit length.
     pub normals: &'a [Vec3],
-    /// glTF's `TANGENT` (xyz unit, w the handedness), where a normal map needs them.
-    pub tangents: Option<&'a [Vec4]>,
     pub uvs: Option<&'a [Vec2]>,
     pub triangles: &'a [[u32; 3]],
-    /// A terrain's normal map: its tangent-space file is wired as the `normalTexture` (the
-    /// normals and tangents are its frame), its object-space file named in the node's
+}
+
+/// One terrain for [`GltfScene::add_terrain`]: its planned tiles, whose buffers are written.
+pub(super) struct TerrainData<'a> {
+    pub name: &'a str,
+    pub material: usize,
+    pub tiles: &'a [TileBake],
+    /// The terrain's normal map: its tangent-space file is wired as the `normalTexture` (the
+    /// tiles' normals and tangents are its frame), its object-space file named in the node's
     /// `extras.lodplan` for renderers that take object-space maps.
     pub normal_map: Option<&'a NormalMapBake>,
+}
+
+/// What a tile's glTF buffer holds, in order: positions, normals, tangents (with a normal
+/// map), UVs (v down), indices; every section's length is a multiple of 4 bytes, so no padding.
+struct TileLayout {
+    vertices: usize,
+    triangles: usize,
+    tangents: bool,
+}
+
+/// One section of a [`TileLayout`].
+struct Section {
+    name: &'static str,
+    offset: usize,
+    length: usize,
+    count: usize,
+    kind: &'static str,
+    component: u32,
+    target: u32,
+}
+
+impl TileLayout {
+    fn sections(&self) -> Vec<Section> {
+        let v = self.vertices;
+        let mut list = vec![("POSITION", v, "VEC3", 12), ("NORMAL", v, "VEC3", 12)];
+        if self.tangents {
+            list.push(("TANGENT", v, "VEC4", 16));
+        }
+        list.push(("TEXCOORD_0", v, "VEC2", 8));
+        list.push(("indices", 3 * self.triangles, "SCALAR", 4));
+        let mut offset = 0;
+        (list.into_iter())
+            .map(|(name, count, kind, size)| {
+                let section = Section {
+                    name,
+                    offset,
+                    length: count * size,
+                    count,
+                    kind,
+                    component: if name == "indices" {
+                        UNSIGNED_INT
+                    } else {
+                        FLOAT
+                    },
+                    target: if name == "indices" {
+                        ELEMENT_ARRAY_BUFFER
+                    } else {
+                        ARRAY_BUFFER
+                    },
+                };
+                offset += section.length;
+                section
+            })
+            .collect()
+    }
+
+    fn byte_length(&self) -> usize {
+        self.sections().last().map_or(0, |s| s.offset + s.length)
+    }
+}
+
+/// Writes one tile's glTF buffer to `path` as [`TileLayout`] lays it out; `tangent`: the
+/// constant tangent (with handedness) of a normal-mapped terrain, whose `normals` are then its
+/// frame's. Streamed: nothing of the tile is copied whole.
+pub(super) fn write_tile_buffer(
+    path: &Path,
+    mesh: &crate::mesh::TriMesh,
+    normals: &[Vec3],
+    tangent: Option<Vec4>,
+) -> Result<()> {
+    let write = || -> std::io::Result<()> {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+        use std::io::Write;
+        out.write_all(bytemuck::cast_slice(&mesh.positions))?;
+        out.write_all(bytemuck::cast_slice(normals))?;
+        if let Some(t) = tangent {
+            for _ in 0..mesh.positions.len() {
+                out.write_all(bytemuck::bytes_of(&t))?;
+            }
+        }
+        for t in mesh.uvs.as_deref().unwrap_or_default() {
+            out.write_all(bytemuck::bytes_of(&Vec2::new(t.x, 1.0 - t.y)))?;
+        }
+        out.write_all(bytemuck::cast_slice(&mesh.triangles))?;
+        out.flush()
+    };
+    write().with_context(|| format!("cannot write {}", path.display()))
 }
 
 impl GltfScene {
@@ -74,13 +171,6 @@ impl GltfScene {
             "NORMAL".into(),
             self.accessor(normal, count, "VEC3", FLOAT, None),
         );
-        if let Some(tangents) = mesh.tangents {
-            let tangent = self.push(bytemuck::cast_slice(tangents), ARRAY_BUFFER);
-            attributes.insert(
-                "TANGENT".into(),
-                self.accessor(tangent, count, "VEC4", FLOAT, None),
-            );
-        }
         if let Some(uvs) = mesh.uvs {
             let flipped: Vec<Vec2> = uvs.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect();
             let uv = self.push(bytemuck::cast_slice(&flipped), ARRAY_BUFFER);
@@ -97,18 +187,9 @@ impl GltfScene {
             UNSIGNED_INT,
             None,
         );
-        self.meshes.push(json!({
-            "name": mesh.name,
-            "primitives": [{ "attributes": attributes, "indices": indices, "material": mesh.material }],
-        }));
-        let index = self.meshes.len() - 1;
-        let mut node = json!({ "name": mesh.name, "mesh": index });
-        if let Some(map) = mesh.normal_map {
-            node["extras"] = json!({ "lodplan": { "object_space_normal_map": map.path } });
-            self.normal_mapped
-                .push((index, mesh.material, map.tangent_path.clone()));
-        }
-        self.nodes.push(node);
+        let primitive =
+            json!({ "attributes": attributes, "indices": indices, "material": mesh.material });
+        self.add_node(mesh.name, mesh.material, vec![primitive], None);
     }
 
     /// Appends `bytes` as a buffer view (4-byte aligned) and returns its index.
@@ -116,10 +197,76 @@ impl GltfScene {
         let offset = self.bin.len();
         self.bin.extend_from_slice(bytes);
         self.bin.resize(self.bin.len().next_multiple_of(4), 0);
-        self.views.push(json!({
-            "buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target
-        }));
+        self.views.push((
+            None,
+            json!({ "byteOffset": offset, "byteLength": bytes.len(), "target": target }),
+        ));
         self.views.len() - 1
+    }
+
+    /// Appends a terrain whose tiles' buffers were written by [`write_tile_buffer`]: one mesh
+    /// with one primitive per tile, as a node of its own.
+    pub fn add_terrain(&mut self, terrain: TerrainData) {
+        let mut primitives = Vec::new();
+        for tile in terrain.tiles {
+            let layout = TileLayout {
+                vertices: tile.vertices,
+                triangles: tile.triangles,
+                tangents: terrain.normal_map.is_some(),
+            };
+            let buffer = self.tile_buffers.len();
+            let bin = tile.bin.clone().expect("a planned tile has a glTF buffer");
+            self.tile_buffers.push((bin, layout.byte_length()));
+            let mut attributes = Map::new();
+            let mut indices = Value::Null;
+            for section in layout.sections() {
+                self.views.push((
+                    Some(buffer),
+                    json!({ "byteOffset": section.offset, "byteLength": section.length,
+                            "target": section.target }),
+                ));
+                let view = self.views.len() - 1;
+                let bounds = (section.name == "POSITION")
+                    .then(|| (Vec3::from(tile.bounds[0]), Vec3::from(tile.bounds[1])));
+                let accessor =
+                    self.accessor(view, section.count, section.kind, section.component, bounds);
+                match section.name {
+                    "indices" => indices = accessor,
+                    name => {
+                        attributes.insert(name.into(), accessor);
+                    }
+                }
+            }
+            primitives.push(json!({
+                "attributes": attributes, "indices": indices, "material": terrain.material
+            }));
+        }
+        self.add_node(
+            terrain.name,
+            terrain.material,
+            primitives,
+            terrain.normal_map,
+        );
+    }
+
+    /// Appends a mesh of `primitives` and its node.
+    fn add_node(
+        &mut self,
+        name: &str,
+        material: usize,
+        primitives: Vec<Value>,
+        normal_map: Option<&NormalMapBake>,
+    ) {
+        self.meshes
+            .push(json!({ "name": name, "primitives": primitives }));
+        let index = self.meshes.len() - 1;
+        let mut node = json!({ "name": name, "mesh": index });
+        if let Some(map) = normal_map {
+            node["extras"] = json!({ "lodplan": { "object_space_normal_map": map.path } });
+            self.normal_mapped
+                .push((index, material, map.tangent_path.clone()));
+        }
+        self.nodes.push(node);
     }
 
     fn accessor(
@@ -156,8 +303,9 @@ impl GltfScene {
         // A normal-mapped mesh's material: the scene's, wired in place when the mesh is its only
         // user, else a copy of its own.
         let users = |material: usize| {
-            let uses = |m: &&Value| m["primitives"][0]["material"] == json!(material);
-            self.meshes.iter().filter(uses).count()
+            let primitives = self.meshes.iter().flat_map(|m| m["primitives"].as_array());
+            let uses = |p: &&Value| p["material"] == json!(material);
+            primitives.flatten().filter(uses).count()
         };
         let sole: Vec<bool> = (self.normal_mapped.iter())
             .map(|&(_, base, _)| users(base) == 1)
@@ -173,7 +321,13 @@ impl GltfScene {
             let object = self.meshes[*mesh]["name"].as_str().unwrap_or_default();
             own["name"] = json!(format!("{} ({object})", scene.materials[*base].name));
             own["normalTexture"] = wired;
-            self.meshes[*mesh]["primitives"][0]["material"] = json!(materials.len());
+            for p in self.meshes[*mesh]["primitives"]
+                .as_array_mut()
+                .into_iter()
+                .flatten()
+            {
+                p["material"] = json!(materials.len());
+            }
             materials.push(own);
         }
         let texture_refs: Vec<Value> = (0..images.len())
@@ -198,6 +352,21 @@ impl GltfScene {
                                     "translation": camera.eye.to_array(),
                                     "rotation": rotation.to_array() }));
         }
+        // The tiles' buffers, then `scene.bin` when any mesh is in it (glTF refuses an empty
+        // buffer).
+        let mut buffers: Vec<Value> = (self.tile_buffers.iter())
+            .map(|(uri, length)| json!({ "uri": uri, "byteLength": length }))
+            .collect();
+        if !self.bin.is_empty() {
+            buffers.push(json!({ "uri": BIN_FILE, "byteLength": self.bin.len() }));
+        }
+        let scene_bin = self.tile_buffers.len();
+        let views: Vec<Value> = (self.views.into_iter())
+            .map(|(buffer, mut view)| {
+                view["buffer"] = json!(buffer.unwrap_or(scene_bin));
+                view
+            })
+            .collect();
         let mut gltf = json!({
             "asset": { "version": "2.0", "generator": concat!("lodplan ", env!("CARGO_PKG_VERSION")) },
             "scene": 0,
@@ -206,8 +375,8 @@ impl GltfScene {
             "meshes": self.meshes,
             "materials": materials,
             "accessors": self.accessors,
-            "bufferViews": self.views,
-            "buffers": [{ "uri": BIN_FILE, "byteLength": self.bin.len() }],
+            "bufferViews": views,
+            "buffers": buffers,
             "samplers": [{ "wrapS": 10497, "wrapT": 10497 }],
         });
         if !images.is_empty() {
@@ -220,10 +389,11 @@ impl GltfScene {
         if !extensions.is_empty() {
             gltf["extensionsUsed"] = json!(extensions);
         }
-        for (name, bytes) in [
-            (BIN_FILE, self.bin),
-            (GLTF_FILE, serde_json::to_vec_pretty(&gltf)?),
-        ] {
+        let mut files = vec![(GLTF_FILE, serde_json::to_vec_pretty(&gltf)?)];
+        if !self.bin.is_empty() {
+            files.push((BIN_FILE, self.bin));
+        }
+        for (name, bytes) in files {
             let path = dir.join(name);
             std::fs::write(&path, bytes)
                 .with_context(|| format!("cannot write {}", path.display()))?;

@@ -21,12 +21,16 @@ pub struct Manifest {
     pub textures: Vec<TextureBake>,
     /// Every terrain object (meshes are not baked).
     pub objects: Vec<ObjectBake>,
+    /// Tile side in leaves (`lodplan bake --tile-leaves`): each terrain mesh is written one
+    /// file set per tile, so a bake holds one tile at a time; `null`: one per terrain.
+    pub tile_leaves: Option<u32>,
     /// Sums over textures and terrains.
     pub totals: Totals,
-    /// Wall time of the bake (0 with `--reproducible`).
+    /// Wall time of the bake, summed over its shards when merged (0 with `--reproducible`).
     pub bake_ms: f64,
     /// The process's peak resident memory when the bake was done (Linux's `VmHWM`; 0 with
-    /// `--reproducible` or where the system does not say): what a bake of this size needs.
+    /// `--reproducible` or where the system does not say): what a bake of this size needs; the
+    /// largest shard's when merged.
     #[serde(default)]
     pub peak_rss_bytes: u64,
 }
@@ -79,23 +83,22 @@ impl TextureBake {
     }
 }
 
-/// One terrain: its planned mesh, per region what it holds, and its uniform reference.
+/// One terrain: its planned mesh (as tiles), per region what it holds, and its uniform
+/// reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectBake {
     /// The scene's object name.
     pub name: String,
-    /// The planned mesh as OBJ, relative to the bake directory.
-    pub obj: String,
-    /// The same mesh as binary little-endian PLY.
-    pub ply: String,
-    /// Vertices of the planned mesh.
+    /// The planned mesh, one file set per tile (one tile unless the bake was tiled); tiles
+    /// share their border vertices bit for bit, so loading all of them gives the crack-free
+    /// mesh.
+    pub tiles: Vec<TileBake>,
+    /// Vertices of the planned mesh as written: a vertex on a tile border counts in each tile.
     pub vertices: usize,
     /// Triangles of the planned mesh.
     pub triangles: usize,
-    /// Geometry bytes as lodplan counts them (`mesh::geometry_bytes`).
+    /// Geometry bytes as lodplan counts them (`mesh::geometry_bytes`), over the tiles.
     pub bytes: u64,
-    /// Topological counts of the planned mesh (watertight but for the outer border).
-    pub topology: TopologyReport,
     /// The leaf grid the regions' rectangles count in.
     pub leaves: [u32; 2],
     /// Per region of the plan's partition: its level and what it holds.
@@ -104,6 +107,32 @@ pub struct ObjectBake {
     pub uniform: Option<UniformBake>,
     /// The terrain's normal map, for both meshes (`null` with `"normal_map": false`).
     pub normal_map: Option<NormalMapBake>,
+}
+
+/// One tile of a terrain mesh: its files and what it holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TileBake {
+    /// Its column and row in the tile grid.
+    pub cell: [u32; 2],
+    /// The regions it holds (indices into the plan's regions; for the uniform reference, leaf
+    /// indices).
+    pub regions: Vec<u32>,
+    /// The mesh as OBJ, relative to the bake directory.
+    pub obj: String,
+    /// The same mesh as binary little-endian PLY.
+    pub ply: String,
+    /// The same mesh as the glTF scene's buffer (planned meshes only).
+    pub bin: Option<String>,
+    /// Vertices of the tile.
+    pub vertices: usize,
+    /// Triangles of the tile.
+    pub triangles: usize,
+    /// Geometry bytes of the tile.
+    pub bytes: u64,
+    /// Topological counts of the tile (watertight but for its outer border).
+    pub topology: TopologyReport,
+    /// Lower and upper corner of its positions.
+    pub bounds: [[f32; 3]; 2],
 }
 
 /// How a renderer wires a terrain normal map.
@@ -148,11 +177,9 @@ pub struct RegionBake {
 pub struct UniformBake {
     /// The level, on the leaf grid (default: the plan's finest).
     pub level: u32,
-    /// The mesh as OBJ, relative to the bake directory.
-    pub obj: String,
-    /// The same mesh as binary little-endian PLY.
-    pub ply: String,
-    /// Vertices of the uniform mesh.
+    /// The mesh, one file set per tile (no glTF buffer).
+    pub tiles: Vec<TileBake>,
+    /// Vertices of the uniform mesh as written.
     pub vertices: usize,
     /// Triangles of the uniform mesh.
     pub triangles: usize,

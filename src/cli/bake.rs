@@ -1,32 +1,72 @@
-//! `lodplan bake`: plan, then write the planned terrain meshes (and their uniform reference).
+//! `lodplan bake` and `lodplan merge`: plan (or read a plan), then write the planned terrain
+//! meshes (and their uniform reference) and textures; one shard of a sharded plan; the merge.
 
 use super::plan::PlanOptions;
 use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
-use crate::bake::{bake, BakeSettings, Manifest, UniformReference};
+use crate::bake::{bake, bake_shard, merge_shards, shard_dir_name, BakeSettings, Manifest};
+use crate::lod::{BakeLayout, Plan, UniformReference};
 use crate::scene::load_scene;
-use anyhow::Result;
-use std::path::Path;
+use anyhow::{bail, Result};
+use std::path::{Path, PathBuf};
 
-/// Options of `lodplan bake`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct BakeOptions {
-    /// Output directory (meshes, manifest.json, plan.json).
-    #[arg(long)]
-    pub out: std::path::PathBuf,
+/// How a bake cuts and writes its terrains: shared by `bake` and `plan --shards`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct LayoutOptions {
+    /// Bake each terrain in square tiles of this many leaves, one OBJ/PLY/glTF buffer each, so
+    /// that memory follows the tile, not the terrain (default: one file set per terrain).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub tile_leaves: Option<u32>,
     /// Level of the uniform reference bake (default: the largest planned level).
     #[arg(long)]
     pub uniform: Option<u32>,
     /// Write no uniform reference (it can be many times the plan's size).
     #[arg(long, conflicts_with = "uniform")]
     pub no_uniform: bool,
+}
+
+impl LayoutOptions {
+    /// The layout these options ask for.
+    pub fn layout(&self) -> BakeLayout {
+        BakeLayout {
+            tile_leaves: self.tile_leaves,
+            uniform: match (self.no_uniform, self.uniform) {
+                (true, _) => UniformReference::Skip,
+                (false, Some(level)) => UniformReference::Level(level),
+                (false, None) => UniformReference::Finest,
+            },
+        }
+    }
+
+    fn given(&self) -> bool {
+        self.tile_leaves.is_some() || self.uniform.is_some() || self.no_uniform
+    }
+}
+
+/// Options of `lodplan bake`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BakeOptions {
+    /// Output directory (meshes, manifest.json, plan.json); with `--shard`, the bake directory
+    /// the shards share (this one goes into its `shard-K-of-N/`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Bake this plan file (from `lodplan plan -o`) instead of planning the scene.
+    #[arg(long = "plan", value_name = "PLAN")]
+    pub plan_file: Option<PathBuf>,
+    /// Bake only shard K of N of the plan file's shard table (`lodplan plan --shards N`), then
+    /// `lodplan merge` the bake directory.
+    #[arg(long, value_parser = parse_shard, requires = "plan_file")]
+    pub shard: Option<[u32; 2]>,
+    /// Tiling and the uniform reference.
+    #[command(flatten)]
+    pub layout: LayoutOptions,
     /// Replace an existing output directory.
     #[arg(long)]
     pub force: bool,
     /// Print one row per texture.
     #[arg(long)]
     pub verbose: bool,
-    /// Refuse bakes whose estimated geometry exceeds this many GB (10^9 bytes).
+    /// Refuse tiles whose estimated geometry exceeds this many GB (10^9 bytes).
     #[arg(long, default_value_t = 8.0)]
     pub max_memory_gb: f64,
     /// Texture files: png, jpeg (colour, normal and packed maps; scalar data stays 16-bit PNG)
@@ -39,23 +79,68 @@ pub struct BakeOptions {
     pub plan: PlanOptions,
 }
 
+/// `K/N` with 1 <= K <= N.
+fn parse_shard(text: &str) -> Result<[u32; 2], String> {
+    let parsed = text
+        .split_once('/')
+        .and_then(|(k, n)| Some([k.trim().parse().ok()?, n.trim().parse().ok()?]));
+    match parsed {
+        Some([k, n]) if (1..=n).contains(&k) => Ok([k, n]),
+        _ => Err(format!(
+            "expected K/N with 1 <= K <= N (e.g. 3/8), got {text:?}"
+        )),
+    }
+}
+
 pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
-    let out = StagedDir::new(&options.out, options.force)?;
     let mut scene = load_scene(scene_path)?;
-    options.plan.apply(&mut scene)?;
-    let plan = options.plan.planner()?.plan(&scene)?;
+    let plan = match &options.plan_file {
+        Some(path) => {
+            if let Some(flag) = options.plan.overrides().first() {
+                bail!("--plan bakes that plan as it is; {flag} does not apply to it");
+            }
+            Plan::load(path, &scene)?
+        }
+        None => {
+            options.plan.apply(&mut scene)?;
+            options.plan.planner()?.plan(&scene)?
+        }
+    };
     let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows())
         .with_message("synthesizing textures");
     let settings = BakeSettings {
-        uniform: match (options.no_uniform, options.uniform) {
-            (true, _) => UniformReference::Skip,
-            (false, Some(level)) => UniformReference::Level(level),
-            (false, None) => UniformReference::Finest,
-        },
+        layout: options.layout.layout(),
         max_memory_gb: options.max_memory_gb,
         reproducible: options.plan.reproducible,
         texture_format: options.texture_format,
     };
+    if let Some(shard) = options.shard {
+        if options.layout.given() {
+            bail!("--shard bakes with the layout its plan's shard table names; drop --tile-leaves, --uniform and --no-uniform");
+        }
+        let fragment = bake_shard(&scene, &plan, shard, &options.out, &settings, &|| {
+            bar.inc(1)
+        })?;
+        bar.finish_and_clear();
+        if fragment.peak_rss_bytes > 0 {
+            println!(
+                "peak memory (resident): {:.1} MB",
+                megabytes(fragment.peak_rss_bytes)
+            );
+        }
+        println!(
+            "shard {}/{}: {} items baked into {}",
+            shard[0],
+            shard[1],
+            fragment.items.len(),
+            options
+                .out
+                .join(shard_dir_name(shard[0], shard[1]))
+                .display()
+        );
+        return Ok(());
+    }
+    let out = StagedDir::new(&options.out, options.force)?;
     let manifest = bake(&scene, &plan, out.path(), &settings, &|| bar.inc(1))?;
     bar.finish_and_clear();
     write_json(&out.path().join("plan.json"), &plan)?;
@@ -63,6 +148,13 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     print_bake(&manifest, options.verbose);
     out.publish()?;
     println!("baked into {}", options.out.display());
+    Ok(())
+}
+
+pub(super) fn run_merge(dir: &Path) -> Result<()> {
+    let (manifest, _) = merge_shards(dir)?;
+    print_bake(&manifest, false);
+    println!("merged into {}", dir.display());
     Ok(())
 }
 
@@ -113,8 +205,12 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
                 u.bytes as f64 / o.bytes.max(1) as f64
             )
         });
+        let tiles = match o.tiles.len() {
+            1 => String::new(),
+            n => format!(" in {n} tiles"),
+        };
         println!(
-            "terrain {:?}: {} regions at levels {min}..{max}: {} triangles, {:.3} MB{uniform}",
+            "terrain {:?}: {} regions at levels {min}..{max}{tiles}: {} triangles, {:.3} MB{uniform}",
             o.name,
             o.regions.len(),
             o.triangles,

@@ -41,6 +41,9 @@ pub enum Command {
         /// How to plan.
         #[command(flatten)]
         options: PlanOptions,
+        /// How to cut the bake into shards.
+        #[command(flatten)]
+        sharding: plan::ShardOptions,
     },
     /// Plan, then write the planned terrain meshes (OBJ + PLY), a uniform reference and a manifest.
     Bake {
@@ -49,6 +52,12 @@ pub enum Command {
         /// How to plan and bake.
         #[command(flatten)]
         options: bake::BakeOptions,
+    },
+    /// Merge the shards a sharded bake wrote into its directory (`bake --shard K/N`): checks that
+    /// every shard is there, from the same plan and complete, then writes the bake's manifest.
+    Merge {
+        /// The bake directory the shards wrote into.
+        dir: PathBuf,
     },
     /// Render a scene with the textures and terrain of a `bake` directory (the evaluation
     /// renderer, from the first camera) to a PNG.
@@ -148,7 +157,9 @@ pub fn run(cli: Cli) -> Result<()> {
             scene,
             output,
             options,
-        } => plan::run_plan(&scene, output.as_deref(), &options),
+            sharding,
+        } => plan::run_plan(&scene, output.as_deref(), &options, &sharding),
+        Command::Merge { dir } => bake::run_merge(&dir),
         Command::Render {
             scene,
             bake,

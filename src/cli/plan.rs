@@ -1,7 +1,7 @@
 //! `lodplan plan` and `lodplan demo`: prepass, plan, table, JSON.
 
 use super::megabytes;
-use crate::lod::{ObjectCap, Plan, Planner, RegionPlan, Visibility};
+use crate::lod::{split_into_shards, ObjectCap, Plan, Planner, RegionPlan, Visibility};
 use crate::prepass::{BackendChoice, Source};
 use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene};
 use anyhow::Result;
@@ -42,6 +42,22 @@ pub struct PlanOptions {
 }
 
 impl PlanOptions {
+    /// The planning overrides given, as flags: what a plan read from a file cannot take.
+    pub fn overrides(&self) -> Vec<&'static str> {
+        [
+            (self.formula.is_some(), "--formula"),
+            (self.metric.is_some(), "--metric"),
+            (self.pixel_error.is_some(), "--pixel-error"),
+            (self.reflections.is_some(), "--reflections"),
+            (self.per_view, "--per-view"),
+            (self.camera.is_some(), "--camera"),
+            (self.budget_mb.is_some(), "--budget-mb"),
+        ]
+        .into_iter()
+        .filter_map(|(given, flag)| given.then_some(flag))
+        .collect()
+    }
+
     /// The planner these options ask for: the backend, reproducible timings, per-view levels.
     pub fn planner(&self) -> Result<Planner> {
         Ok(Planner::open(self.backend)?
@@ -92,9 +108,43 @@ pub fn plan_scene(path: &Path, options: &PlanOptions) -> Result<Plan> {
     options.planner()?.plan(&scene)
 }
 
-pub(super) fn run_plan(scene: &Path, output: Option<&Path>, options: &PlanOptions) -> Result<()> {
-    let plan = plan_scene(scene, options)?;
+/// How `lodplan plan` cuts the bake into shards.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ShardOptions {
+    /// Cut the bake into this many shards balanced by predicted bytes, written into the plan
+    /// with its hash, for `lodplan bake --plan P --shard K/N` and `lodplan merge`.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub shards: Option<u32>,
+    /// How the shards' bake is tiled, and its uniform reference.
+    #[command(flatten)]
+    pub layout: super::bake::LayoutOptions,
+}
+
+pub(super) fn run_plan(
+    scene_path: &Path,
+    output: Option<&Path>,
+    options: &PlanOptions,
+    sharding: &ShardOptions,
+) -> Result<()> {
+    let mut scene = load_scene(scene_path)?;
+    options.apply(&mut scene)?;
+    let mut plan = options.planner()?.plan(&scene)?;
+    if let Some(count) = sharding.shards {
+        let table = split_into_shards(&scene, &plan, sharding.layout.layout(), count);
+        plan.shards = Some(table);
+    }
     print_plan(&plan);
+    if let Some(table) = &plan.shards {
+        for (k, shard) in table.shards.iter().enumerate() {
+            println!(
+                "shard {}/{}: {} items, {:.3} MB predicted",
+                k + 1,
+                table.shards.len(),
+                shard.items.len(),
+                megabytes(shard.predicted_bytes)
+            );
+        }
+    }
     if let Some(path) = output {
         super::write_json(path, &plan)?;
         println!("plan written to {}", path.display());

@@ -45,11 +45,24 @@ pub fn run_render(
             Geometry::Terrain(terrain) => {
                 let entry = (manifest.objects.iter().find(|e| e.name == o.name))
                     .ok_or_else(|| missing("objects", &o.name))?;
-                let path = bake.join(&entry.obj);
-                let mesh = TriMesh::load_obj(&path)?;
-                let Some(uvs) = &mesh.uvs else {
-                    bail!("{} has no UVs: not a lodplan terrain bake", path.display());
-                };
+                // The tiles side by side: their border vertices are bit-identical, so the
+                // tracer's watertight test sees no seam.
+                let mut mesh = TriMesh::default();
+                let mut uvs = Vec::new();
+                for tile in &entry.tiles {
+                    let path = bake.join(&tile.obj);
+                    let part = TriMesh::load_obj(&path)?;
+                    let Some(part_uvs) = part.uvs else {
+                        bail!("{} has no UVs: not a lodplan terrain bake", path.display());
+                    };
+                    let offset = mesh.positions.len() as u32;
+                    mesh.triangles
+                        .extend(part.triangles.iter().map(|t| t.map(|v| v + offset)));
+                    mesh.positions.extend(part.positions);
+                    uvs.extend(part_uvs);
+                }
+                mesh.uvs = Some(uvs);
+                let uvs = mesh.uvs.as_ref().expect("set above");
                 // The height field's normals, as the bake wrote them.
                 let normals = uvs.iter().map(|&uv| terrain.normal(uv)).collect();
                 Ok(Some(TerrainMesh {

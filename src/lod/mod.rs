@@ -6,6 +6,7 @@ mod partition;
 mod plan;
 mod reduce;
 mod run;
+mod shards;
 mod size;
 mod texture;
 
@@ -20,4 +21,8 @@ pub use plan::{
 };
 pub use reduce::build_plan;
 pub use run::{plan_loaded, PlanRun, Planner};
+pub use shards::{
+    bake_items, plan_hash, split_into_shards, BakeItem, BakeLayout, Shard, ShardTable,
+    UniformReference,
+};
 pub use texture::{texture_requirements, Requirement};

@@ -27,6 +27,9 @@ pub struct Plan {
     /// What `--budget-mb` gave up to fit, when a budget was set.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub budget: Option<super::budget::BudgetReport>,
+    /// The bake cut into shards (`lodplan plan --shards N`), with this plan's hash.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub shards: Option<super::shards::ShardTable>,
 }
 
 /// What one view alone asks for.
@@ -273,6 +276,84 @@ impl ObjectPlan {
 }
 
 impl Plan {
+    /// Reads a plan file written by `lodplan plan` for `scene` and checks that it fits it (the
+    /// same textures and objects, in order; every terrain's regions tiling its leaf grid; sizes
+    /// and levels in range), so that a bake from it never fails half way.
+    pub fn load(path: &std::path::Path, scene: &crate::scene::Scene) -> anyhow::Result<Self> {
+        use anyhow::Context;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read plan {}", path.display()))?;
+        let plan: Plan = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a lodplan plan", path.display()))?;
+        plan.check_fits(scene).with_context(|| {
+            format!(
+                "plan {} does not fit scene {}",
+                path.display(),
+                scene.path.display()
+            )
+        })?;
+        Ok(plan)
+    }
+
+    fn check_fits(&self, scene: &crate::scene::Scene) -> anyhow::Result<()> {
+        use anyhow::{bail, Context};
+        let names = |a: Vec<&str>, b: Vec<&str>, what: &str| {
+            if a != b {
+                bail!("its {what} are {a:?}, the scene's {b:?}");
+            }
+            Ok(())
+        };
+        names(
+            self.textures.iter().map(|t| t.name.as_str()).collect(),
+            scene.textures.iter().map(|t| t.name.as_str()).collect(),
+            "textures",
+        )?;
+        names(
+            self.objects.iter().map(|o| o.name.as_str()).collect(),
+            scene.objects.iter().map(|o| o.name.as_str()).collect(),
+            "objects",
+        )?;
+        let max_size = scene.plan.max_size.max(1);
+        for t in &self.textures {
+            if t.width == 0 || t.height == 0 || t.width > max_size || t.height > max_size {
+                bail!(
+                    "texture {:?} is {}x{}, outside 1..={max_size}",
+                    t.name,
+                    t.width,
+                    t.height
+                );
+            }
+        }
+        let max_level = scene.plan.subdivision.max_level;
+        for (o, object) in self.objects.iter().zip(&scene.objects) {
+            let crate::scene::Geometry::Terrain(terrain) = &object.geometry else {
+                continue;
+            };
+            let partition = o
+                .partition()
+                .with_context(|| format!("terrain {:?} has no leaf grid", o.name))?;
+            if partition.leaves != terrain.leaves {
+                bail!(
+                    "terrain {:?} has {:?} leaves, the scene's {:?}",
+                    o.name,
+                    partition.leaves,
+                    terrain.leaves
+                );
+            }
+            partition
+                .validate()
+                .map_err(|e| anyhow::anyhow!("terrain {:?}: {e}", o.name))?;
+            if let Some(r) = o.regions.iter().find(|r| r.level > max_level) {
+                bail!(
+                    "terrain {:?} has a region at level {} past max_level {max_level}",
+                    o.name,
+                    r.level
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// Rows of texels that baking this plan synthesizes (the unit of its progress bar).
     pub fn procedural_texel_rows(&self) -> u64 {
         self.textures

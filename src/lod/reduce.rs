@@ -173,5 +173,6 @@ pub fn build_plan(
         totals,
         views,
         budget: None,
+        shards: None,
     }
 }

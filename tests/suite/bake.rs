@@ -72,8 +72,8 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
 
     // The OBJ loads (tobj) with the manifest's counts, and is watertight but for the border.
     for (obj, vertices, triangles) in [
-        (&terrain.obj, terrain.vertices, terrain.triangles),
-        (&uniform.obj, uniform.vertices, uniform.triangles),
+        (&terrain.tiles[0].obj, terrain.vertices, terrain.triangles),
+        (&uniform.tiles[0].obj, uniform.vertices, uniform.triangles),
     ] {
         let path = out.join(obj);
         let (models, _) = tobj::load_obj(
@@ -110,7 +110,7 @@ fn bake_writes_loadable_meshes_and_a_manifest_that_matches_them() {
         }
     }
     // The PLY header states the same counts.
-    let ply = std::fs::read(out.join(&terrain.ply)).unwrap();
+    let ply = std::fs::read(out.join(&terrain.tiles[0].ply)).unwrap();
     let header = String::from_utf8_lossy(&ply[..400]);
     assert!(
         header.contains(&format!("element vertex {}\n", terrain.vertices)),

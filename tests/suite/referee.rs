@@ -77,11 +77,12 @@ fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
         let out = scene_dir.join("bake");
         let manifest = bake(&scene, &out);
         for object in manifest["objects"].as_array().unwrap() {
-            let topology = &object["topology"];
-            let planned = out.join(object["obj"].as_str().unwrap());
-            let uniform = out.join(object["uniform"]["obj"].as_str().unwrap());
+            let tile = &object["tiles"][0];
+            let topology = &tile["topology"];
+            let planned = out.join(tile["obj"].as_str().unwrap());
+            let uniform = out.join(object["uniform"]["tiles"][0]["obj"].as_str().unwrap());
             for file in ["obj", "ply"] {
-                meshes.push(out.join(object[file].as_str().unwrap()));
+                meshes.push(out.join(tile[file].as_str().unwrap()));
                 expected.push(topology.clone());
             }
             let load = |p: &Path| TriMesh::load_obj(p).unwrap();

@@ -1,0 +1,183 @@
+//! Baking one terrain tile: built with its neighbours' borders only, written as OBJ, PLY and
+//! (for the plan's mesh) its glTF buffer, then dropped, so a bake holds one tile at a time.
+
+use super::gltf_out::write_tile_buffer;
+use super::{RegionBake, TileBake};
+use crate::lod::{BakeLayout, Plan, RegionPlan};
+use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply};
+use crate::scene::{Geometry, Scene};
+use crate::subdiv::Scheme;
+use crate::terrain::{build_terrain_tile, estimate_triangles, tiles, Terrain, TerrainMesh};
+use anyhow::{bail, Context, Result};
+use glam::Vec3;
+use std::io::BufWriter;
+use std::path::Path;
+
+/// A baked tile, as a shard's fragment lists it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BakedTile {
+    /// The terrain's index in the scene's objects.
+    pub object: usize,
+    /// The uniform reference's tile rather than the plan's.
+    pub uniform: bool,
+    /// Its files and counts.
+    pub tile: TileBake,
+    /// Per region it holds (planned tiles only), what the manifest lists.
+    pub regions: Vec<RegionBake>,
+}
+
+/// Builds and writes the tile at `cell` of terrain `object` (the plan's mesh, or the uniform
+/// reference's) into `dir`; refuses one whose estimate passes `max_memory_gb`.
+pub(super) fn bake_tile(
+    scene: &Scene,
+    plan: &Plan,
+    layout: &BakeLayout,
+    (object, cell, uniform): (usize, [u32; 2], bool),
+    dir: &Path,
+    max_memory_gb: f64,
+) -> Result<BakedTile> {
+    let o = &scene.objects[object];
+    let Geometry::Terrain(terrain) = &o.geometry else {
+        bail!("object {:?} is not a terrain: it has no tiles", o.name);
+    };
+    let object_plan = &plan.objects[object];
+    let scheme = scene.plan.subdivision.scheme;
+    let (partition, levels) = if uniform {
+        let level = (layout.uniform_level(scene, plan, object))
+            .context("the bake has no uniform reference")?;
+        let grid = terrain.leaf_grid();
+        let count = grid.regions.len();
+        (grid, vec![level; count])
+    } else {
+        let partition =
+            (object_plan.partition()).context("the plan of a terrain has no leaf grid")?;
+        (partition, object_plan.levels())
+    };
+    let tile = (tiles(&partition, layout.tile_leaves).into_iter())
+        .find(|t| t.cell == cell)
+        .with_context(|| format!("terrain {:?} has no tile {cell:?}", o.name))?;
+    let tile_levels: Vec<u32> = tile.regions.iter().map(|&r| levels[r as usize]).collect();
+    let what = if uniform { "uniform" } else { "planned" };
+    check_memory(terrain, &tile_levels, scheme, max_memory_gb)
+        .with_context(|| format!("{what} bake of terrain {:?}, tile {cell:?}", o.name))?;
+    let mesh = build_terrain_tile(terrain, &partition, &levels, scheme, &tile.regions)?;
+    let stem = format!(
+        "{}{}{}",
+        o.name,
+        if uniform { ".uniform" } else { "" },
+        layout
+            .tile_leaves
+            .map_or(String::new(), |_| format!(".tile-{}-{}", cell[0], cell[1]))
+    );
+    let (obj, ply) = (format!("{stem}.obj"), format!("{stem}.ply"));
+    write_mesh(dir, &obj, &ply, &mesh)?;
+    let bin = (!uniform)
+        .then(|| -> Result<String> {
+            let bin = format!("{stem}.bin");
+            // With a normal map, the mesh carries the frame the tangent-space map is in.
+            let frame = terrain.tangent_frame();
+            let count = mesh.mesh.positions.len();
+            let (normals, tangent) = match o.normal_map {
+                Some(_) => (
+                    vec![frame.normal; count],
+                    Some(frame.tangent.extend(frame.handedness)),
+                ),
+                None => (mesh.normals.clone(), None),
+            };
+            write_tile_buffer(&dir.join(&bin), &mesh.mesh, &normals, tangent)?;
+            Ok(bin)
+        })
+        .transpose()?;
+    let (vertices, triangles) = (mesh.mesh.positions.len(), mesh.mesh.triangles.len());
+    let bounds = (mesh.mesh.positions.iter()).fold(
+        [Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)],
+        |[lo, hi], &p| [lo.min(p), hi.max(p)],
+    );
+    let regions = if uniform {
+        Vec::new()
+    } else {
+        region_rows(&mesh, &tile.regions, &object_plan.regions)
+    };
+    Ok(BakedTile {
+        object,
+        uniform,
+        tile: TileBake {
+            cell,
+            obj,
+            ply,
+            bin,
+            vertices,
+            triangles,
+            bytes: geometry_bytes(vertices, triangles),
+            topology: topology_report(vertices, &mesh.mesh.triangles)?,
+            bounds: bounds.map(|corner| corner.to_array()),
+            regions: tile.regions,
+        },
+        regions,
+    })
+}
+
+/// Refuses a tile whose geometry estimate passes the limit, before allocating any of it.
+fn check_memory(terrain: &Terrain, levels: &[u32], scheme: Scheme, max_gb: f64) -> Result<()> {
+    let triangles = estimate_triangles(terrain, levels, scheme);
+    // Vertices are about half the triangles; subdivision holds two generations at once.
+    let bytes = 2.0 * geometry_bytes((triangles / 2) as usize, triangles as usize) as f64;
+    if bytes > max_gb * 1e9 {
+        bail!(
+            "it would make about {triangles} triangles and need about {:.1} GB; pass --max-memory-gb {:.0} (or more), or bake in smaller tiles (--tile-leaves)",
+            bytes / 1e9,
+            (bytes / 1e9).ceil()
+        );
+    }
+    Ok(())
+}
+
+/// Per region of the tile (`regions`, indices into the plan's `plans`), its level, rectangle
+/// and what the tile's mesh holds of it.
+fn region_rows(mesh: &TerrainMesh, regions: &[u32], plans: &[RegionPlan]) -> Vec<RegionBake> {
+    let row = |r: u32| regions.binary_search(&r).expect("the tile's own region");
+    let mut triangles = vec![0usize; regions.len()];
+    let mut vertices = vec![0usize; regions.len()];
+    let mut seen = vec![u32::MAX; mesh.mesh.positions.len()];
+    // Triangles come region by region, so "last region that counted this vertex" suffices.
+    for (t, &r) in mesh.mesh.triangles.iter().zip(&mesh.triangle_region) {
+        let i = row(r);
+        triangles[i] += 1;
+        for &v in t {
+            if seen[v as usize] != r {
+                seen[v as usize] = r;
+                vertices[i] += 1;
+            }
+        }
+    }
+    (regions.iter().enumerate())
+        .map(|(i, &r)| {
+            let plan = &plans[r as usize];
+            RegionBake {
+                index: r,
+                level: plan.level,
+                uv_rect: plan.uv_rect,
+                vertices: vertices[i],
+                triangles: triangles[i],
+                bytes: geometry_bytes(vertices[i], triangles[i]),
+            }
+        })
+        .collect()
+}
+
+fn write_mesh(dir: &Path, obj: &str, ply: &str, mesh: &TerrainMesh) -> Result<()> {
+    for (name, ply_format) in [(obj, false), (ply, true)] {
+        let path = dir.join(name);
+        let file = std::fs::File::create(&path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        let mut out = BufWriter::new(file);
+        if ply_format {
+            write_ply(&mut out, &mesh.mesh, &mesh.normals)
+        } else {
+            write_obj(&mut out, &mesh.mesh, &mesh.normals)
+        }
+        .and_then(|_| std::io::Write::flush(&mut out))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
