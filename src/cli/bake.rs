@@ -57,7 +57,7 @@ pub struct BakeOptions {
     /// `lodplan merge` the bake directory.
     #[arg(long, value_parser = parse_shard, requires = "plan_file")]
     pub shard: Option<[u32; 2]>,
-    /// Tiling and the uniform reference.
+    /// Tiling and the uniform reference (default with a sharded `--plan`: its shards').
     #[command(flatten)]
     pub layout: LayoutOptions,
     /// Replace an existing output directory.
@@ -108,8 +108,13 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
     };
     let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows())
         .with_message("synthesizing textures");
+    // A sharded plan bakes, whole or as shards, in the layout its shards were cut for.
+    let layout = match &plan.shards {
+        Some(table) if !options.layout.given() => table.layout,
+        _ => options.layout.layout(),
+    };
     let settings = BakeSettings {
-        layout: options.layout.layout(),
+        layout,
         max_memory_gb: options.max_memory_gb,
         reproducible: options.plan.reproducible,
         texture_format: options.texture_format,

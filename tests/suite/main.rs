@@ -17,6 +17,7 @@ mod peers;
 mod readers;
 mod referee;
 mod reflections;
+mod shards;
 mod stability;
 mod terrain;
 mod texture_formula;

@@ -1,0 +1,219 @@
+//! Sharded bakes (`plan --shards`, `bake --shard K/N`, `merge`) on the demo scene: the merged
+//! bake is the single-process bake byte for byte, and a merge refuses what is missing, foreign
+//! or incomplete by name.
+
+use crate::common;
+use lodplan::bake::Manifest;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+fn lodplan(args: &[&str]) -> Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Plans `scene` cut into `count` shards of tiles `tile_leaves` leaves across, into `plan`.
+fn sharded_plan(scene: &Path, plan: &Path, count: u32, extra: &[&str]) {
+    let count = count.to_string();
+    let mut args = vec!["plan", s(scene), "--backend", "cpu", "--reproducible"];
+    args.extend(["--shards", &count, "--tile-leaves", "8", "-o", s(plan)]);
+    args.extend_from_slice(extra);
+    common::assert_success(&lodplan(&args));
+}
+
+fn bake_shard(scene: &Path, plan: &Path, out: &Path, shard: &str) -> Output {
+    lodplan(&[
+        "bake",
+        s(scene),
+        "--plan",
+        s(plan),
+        "--shard",
+        shard,
+        "--out",
+        s(out),
+        "--reproducible",
+    ])
+}
+
+/// Every file under `dir`, relative, with its bytes.
+fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let bytes = std::fs::read(&path).unwrap();
+                out.push((path.strip_prefix(dir).unwrap().to_path_buf(), bytes));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn assert_same_tree(a: &Path, b: &Path) {
+    let (ta, tb) = (tree(a), tree(b));
+    let names = |t: &[(PathBuf, Vec<u8>)]| t.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&ta), names(&tb), "the same files");
+    for ((name, x), (_, y)) in ta.iter().zip(&tb) {
+        assert!(x == y, "{} differs", name.display());
+    }
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn three_shards_merge_into_the_single_process_bake_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let plan = dir.path().join("plan.json");
+    sharded_plan(&scene, &plan, 3, &[]);
+    let single = dir.path().join("single");
+    common::assert_success(&lodplan(&[
+        "bake",
+        s(&scene),
+        "--plan",
+        s(&plan),
+        "--out",
+        s(&single),
+        "--reproducible",
+    ]));
+    let sharded = dir.path().join("sharded");
+    for k in 1..=3 {
+        common::assert_success(&bake_shard(&scene, &plan, &sharded, &format!("{k}/3")));
+    }
+    common::assert_success(&lodplan(&["merge", s(&sharded)]));
+    assert_same_tree(&single, &sharded);
+    let m = Manifest::load(&sharded).unwrap();
+    let terrain = &m.objects[0];
+    assert_eq!(m.tile_leaves, Some(8));
+    assert!(terrain.tiles.len() > 3, "{} tiles", terrain.tiles.len());
+    let uniform = terrain.uniform.as_ref().unwrap();
+    assert_eq!(
+        uniform.tiles.len(),
+        16,
+        "the 32x32 leaf grid in 8x8-leaf tiles"
+    );
+    // Every shard had work: the table balances 16 + some planned tiles and the textures.
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let shards = plan["shards"]["shards"].as_array().unwrap();
+    assert!(shards
+        .iter()
+        .all(|s| !s["items"].as_array().unwrap().is_empty()));
+}
+
+#[test]
+fn merge_names_missing_and_foreign_shards_and_a_shard_refuses_an_edited_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let (plan, other) = (dir.path().join("plan.json"), dir.path().join("other.json"));
+    sharded_plan(&scene, &plan, 2, &[]);
+    sharded_plan(&scene, &other, 2, &["--pixel-error", "8"]);
+    let out = dir.path().join("bake");
+    common::assert_success(&bake_shard(&scene, &plan, &out, "1/2"));
+    let merged = lodplan(&["merge", s(&out)]);
+    assert!(!merged.status.success());
+    assert!(
+        stderr(&merged).contains("shard 2 of 2: missing"),
+        "{}",
+        stderr(&merged)
+    );
+    common::assert_success(&bake_shard(&scene, &other, &out, "2/2"));
+    let merged = lodplan(&["merge", s(&out)]);
+    assert!(!merged.status.success());
+    assert!(
+        stderr(&merged).contains("shard 2 of 2: baked from another plan"),
+        "{}",
+        stderr(&merged)
+    );
+    assert!(
+        !out.join("manifest.json").exists(),
+        "a refused merge writes no manifest"
+    );
+    // A plan changed after it was sharded: its table's hash no longer matches.
+    let mut edited: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let level = &mut edited["objects"][0]["regions"][0]["level"];
+    *level = (level.as_u64().unwrap() + 1).into();
+    let edited_path = dir.path().join("edited.json");
+    std::fs::write(&edited_path, edited.to_string()).unwrap();
+    let refused = bake_shard(&scene, &edited_path, &out, "1/2");
+    assert!(!refused.status.success());
+    assert!(
+        stderr(&refused).contains("changed after it was sharded"),
+        "{}",
+        stderr(&refused)
+    );
+    let wrong_count = bake_shard(&scene, &plan, &out, "1/3");
+    assert!(
+        stderr(&wrong_count).contains("cut into 2 shards"),
+        "{}",
+        stderr(&wrong_count)
+    );
+}
+
+/// What a shard killed half way leaves (its staging folder, never renamed) and a shard folder
+/// whose file was cut short are both refused by name; rerunning the shard completes the bake.
+#[test]
+fn a_killed_shard_leaves_nothing_a_merge_takes_and_a_rerun_completes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let plan = dir.path().join("plan.json");
+    sharded_plan(&scene, &plan, 2, &["--no-uniform"]);
+    let out = dir.path().join("bake");
+    for k in ["1/2", "2/2"] {
+        common::assert_success(&bake_shard(&scene, &plan, &out, k));
+    }
+    let shard2 = out.join("shard-2-of-2");
+    // Killed: the staging folder holds some of the shard's files and no published folder.
+    let staging = out.join(".shard-2-of-2.partial-4242");
+    std::fs::rename(&shard2, &staging).unwrap();
+    std::fs::remove_file(staging.join("fragment.json")).unwrap();
+    let merged = lodplan(&["merge", s(&out)]);
+    assert!(
+        stderr(&merged).contains("shard 2 of 2: missing"),
+        "{}",
+        stderr(&merged)
+    );
+    // Cut short: a published shard whose file lost its tail.
+    common::assert_success(&bake_shard(&scene, &plan, &out, "2/2"));
+    let fragment: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(shard2.join("fragment.json")).unwrap())
+            .unwrap();
+    let file = fragment["files"][0][0].as_str().unwrap();
+    let bytes = std::fs::read(shard2.join(file)).unwrap();
+    std::fs::write(shard2.join(file), &bytes[..bytes.len() / 2]).unwrap();
+    let merged = lodplan(&["merge", s(&out)]);
+    assert!(!merged.status.success());
+    assert!(
+        stderr(&merged).contains("shard 2 of 2") && stderr(&merged).contains(file),
+        "{}",
+        stderr(&merged)
+    );
+    // The rerun replaces the shard; the merge completes and cleans up.
+    common::assert_success(&bake_shard(&scene, &plan, &out, "2/2"));
+    common::assert_success(&lodplan(&["merge", s(&out)]));
+    let single = dir.path().join("single");
+    common::assert_success(&lodplan(&[
+        "bake",
+        s(&scene),
+        "--plan",
+        s(&plan),
+        "--out",
+        s(&single),
+        "--reproducible",
+    ]));
+    assert_same_tree(&single, &out);
+}
