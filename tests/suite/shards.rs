@@ -217,3 +217,50 @@ fn a_killed_shard_leaves_nothing_a_merge_takes_and_a_rerun_completes_it() {
     ]));
     assert_same_tree(&single, &out);
 }
+
+/// The Slurm reference engine: `scripts/slurm/submit` runs the shards as a job array and the
+/// merge after them on the cluster `SLURM_CONF` names (`./scripts/test` starts a one-machine
+/// cluster as root: `scripts/slurm/start-local-cluster`); the merged bake is the
+/// single-process one, byte for byte.
+#[test]
+fn a_slurm_job_array_bakes_the_demo_as_one_process_would() {
+    let ready = std::env::var_os("SLURM_CONF").is_some()
+        && std::process::Command::new("sinfo")
+            .arg("-h")
+            .output()
+            .is_ok_and(|o| o.status.success());
+    if !ready {
+        assert!(
+            std::env::var_os("LODPLAN_REQUIRE_SLURM").is_none(),
+            "LODPLAN_REQUIRE_SLURM is set but no Slurm cluster answers (SLURM_CONF, sinfo)"
+        );
+        eprintln!("skipped: no Slurm cluster (scripts/slurm/start-local-cluster)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let plan = dir.path().join("plan.json");
+    sharded_plan(&scene, &plan, 4, &[]);
+    let sharded = dir.path().join("sharded");
+    let submit = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/submit");
+    let result = std::process::Command::new(submit)
+        .env("LODPLAN", env!("CARGO_BIN_EXE_lodplan"))
+        .args(["--wait", s(&scene), s(&plan), s(&sharded), "--reproducible"])
+        .output()
+        .unwrap();
+    common::assert_success(&result);
+    let logs = dir.path().join("sharded.slurm-logs");
+    let count = std::fs::read_dir(&logs).unwrap().count();
+    assert_eq!(count, 5, "four shard tasks and the merge ran under Slurm");
+    let single = dir.path().join("single");
+    common::assert_success(&lodplan(&[
+        "bake",
+        s(&scene),
+        "--plan",
+        s(&plan),
+        "--out",
+        s(&single),
+        "--reproducible",
+    ]));
+    assert_same_tree(&single, &sharded);
+}
