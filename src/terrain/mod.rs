@@ -108,27 +108,25 @@ impl Terrain {
         dv.cross(du).normalize()
     }
 
-    /// The terrain's normal map at `width x height`: per texel the surface normal box-filtered
-    /// over the texel ([`Terrain::filtered_normal`]), in world space (the baked meshes' space),
-    /// rows from the top (v = 1), like every texture lodplan writes. Enough sample lines per
-    /// texel that each covers at most one height-map texel.
-    pub fn normal_map(&self, width: u32, height: u32) -> Vec<Vec3> {
+    /// Rows `first..` (as many as `rows` holds) of the terrain's normal map at
+    /// `width x height`: per texel the surface normal box-filtered over the texel
+    /// ([`Terrain::filtered_normal`]), in world space (the baked meshes' space), rows from the
+    /// top (v = 1), like every texture lodplan writes. Enough sample lines per texel that each
+    /// covers at most one height-map texel. Made in bands, so a large map never is whole.
+    pub fn normal_rows(&self, width: u32, height: u32, first: u32, rows: &mut [Vec3]) {
         use rayon::prelude::*;
         let window = Vec2::new(1.0 / width as f32, 1.0 / height as f32);
         let per_texel = window / self.heightmap.texel_uv();
         let across = (per_texel.max_element().ceil() as u32).clamp(1, 16);
-        let mut texels = vec![Vec3::Y; width as usize * height as usize];
-        texels
-            .par_chunks_mut(width as usize)
+        rows.par_chunks_mut(width as usize)
             .enumerate()
             .for_each(|(y, row)| {
-                let v = 1.0 - (y as f32 + 0.5) * window.y;
+                let v = 1.0 - ((first as usize + y) as f32 + 0.5) * window.y;
                 for (x, texel) in row.iter_mut().enumerate() {
                     let uv = Vec2::new((x as f32 + 0.5) * window.x, v);
                     *texel = self.filtered_normal(uv, window, across);
                 }
             });
-        texels
     }
 
     /// World length of a step of `du` along u, and of `dv` along v (ignoring height).

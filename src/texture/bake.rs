@@ -8,6 +8,7 @@ use super::{
 };
 use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
+use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
@@ -122,22 +123,20 @@ pub fn bake_textures(
                 file_bytes,
                 millis: start.elapsed().as_secs_f64() * 1e3,
             };
-            // A procedural PNG is synthesized and written band by band: bounded memory.
-            if let TexelSource::Procedural(generator) = request.source {
-                let png = TextureFormat::Png;
-                if format.unwrap_or(png).for_texture(request.usage, false) == png {
-                    let relative = format!("textures/{stem}.png");
-                    let size = [request.width, request.height];
-                    let file_bytes = write_png_in_bands(
-                        &dir.join(&relative),
-                        generator,
-                        request.usage,
-                        size,
-                        on_texel_row,
-                    )
-                    .with_context(|| format!("texture {:?}", request.name))?;
-                    return Ok(done(size[0], size[1], relative, file_bytes));
-                }
+            // Procedural and terrain-normal PNGs are made and written band by band: bounded
+            // memory.
+            let png = TextureFormat::Png;
+            let banded = !matches!(request.source, TexelSource::Image(_))
+                && format.unwrap_or(png).for_texture(request.usage, false) == png;
+            if banded {
+                let relative = format!("textures/{stem}.png");
+                let size = [request.width, request.height];
+                let fill =
+                    |first: u32, band: &mut [Vec3]| band_texels(request, first, band, on_texel_row);
+                let file_bytes =
+                    write_png_in_bands(&dir.join(&relative), request.usage, size, &fill)
+                        .with_context(|| format!("texture {:?}", request.name))?;
+                return Ok(done(size[0], size[1], relative, file_bytes));
             }
             let made = texels(request, on_texel_row)
                 .with_context(|| format!("texture {:?}", request.name))?;
@@ -181,15 +180,37 @@ fn texels(request: &TextureRequest, on_texel_row: &(dyn Fn() + Sync)) -> Result<
             opaque(synthesize(function, width, height, on_texel_row)?)
         }
         TexelSource::Image(origin) => resize_image(origin, request.usage, width, height)?,
-        TexelSource::TerrainNormal(terrain, space) => {
-            let mut normals = terrain.normal_map(width, height);
-            if space == NormalSpace::Tangent {
-                let frame = terrain.tangent_frame();
-                normals
-                    .iter_mut()
-                    .for_each(|n| *n = frame.to_tangent_space(*n));
-            }
-            opaque(normals.iter().map(|n| *n * 0.5 + 0.5).collect())
+        TexelSource::TerrainNormal(..) => {
+            let mut texels = vec![Vec3::ZERO; width as usize * height as usize];
+            band_texels(request, 0, &mut texels, on_texel_row);
+            opaque(texels)
         }
     })
+}
+
+/// Rows `first..` of a procedural texture or terrain normal map (as many as `band` holds),
+/// as encoded: a normal `n` as `(n + 1) / 2`, in the request's space.
+fn band_texels(
+    request: &TextureRequest,
+    first: u32,
+    band: &mut [Vec3],
+    on_texel_row: &(dyn Fn() + Sync),
+) {
+    let (width, height) = (request.width, request.height);
+    match request.source {
+        TexelSource::Procedural(generator) => {
+            super::synth::synthesize_rows(generator, width, height, first, band, on_texel_row)
+        }
+        TexelSource::TerrainNormal(terrain, space) => {
+            terrain.normal_rows(width, height, first, band);
+            let frame = terrain.tangent_frame();
+            for n in band.iter_mut() {
+                if space == NormalSpace::Tangent {
+                    *n = frame.to_tangent_space(*n);
+                }
+                *n = *n * 0.5 + 0.5;
+            }
+        }
+        TexelSource::Image(_) => unreachable!("images are resized whole"),
+    }
 }

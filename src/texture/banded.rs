@@ -1,9 +1,9 @@
-//! Procedural textures synthesized in bands of rows and encoded as they go, so that a bake's
-//! memory is bounded by the band, not by the texture: a 16k x 16k texture is 3.2 GB of f32
-//! texels whole, 12 MB a band.
+//! Textures made in bands of rows and encoded as they go (procedural textures and terrain
+//! normal maps), so that a bake's memory is bounded by the band, not by the texture: a
+//! 16k x 16k texture is 3.2 GB of f32 texels whole, 12 MB a band.
 
 use super::encode::{gray16, rgb8};
-use super::{Generator, TextureUsage};
+use super::TextureUsage;
 use anyhow::{Context, Result};
 use glam::Vec3;
 use std::io::Write;
@@ -12,15 +12,14 @@ use std::path::Path;
 /// Texels per band: 12 MB of f32 RGB.
 const BAND_TEXELS: usize = 1 << 20;
 
-/// Writes `generator` synthesized at `width x height` to `path` as the PNG [`super::encode`]
-/// would write for `usage` (8-bit RGB, or 16-bit gray for scalar data), band by band; the
-/// same texels, so the same image. `on_row` is called per finished row.
+/// Writes the `width x height` texels that `fill(first_row, band)` makes, band by band, to
+/// `path` as the PNG [`super::encode`] would write for `usage` (8-bit RGB, or 16-bit gray for
+/// scalar data): the same texels, so the same image.
 pub(super) fn write_png_in_bands(
     path: &Path,
-    generator: &Generator,
     usage: TextureUsage,
     [width, height]: [u32; 2],
-    on_row: &(dyn Fn() + Sync),
+    fill: &(dyn Fn(u32, &mut [Vec3]) + Sync),
 ) -> Result<u64> {
     let file =
         std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
@@ -45,7 +44,7 @@ pub(super) fn write_png_in_bands(
     for first in (0..height).step_by(rows as usize) {
         let count = rows.min(height - first) as usize;
         let texels = &mut band[..count * width as usize];
-        super::synth::synthesize_rows(generator, width, height, first, texels, on_row);
+        fill(first, texels);
         let bytes: Vec<u8> = if scalar {
             gray16(texels)
                 .iter()

@@ -738,3 +738,47 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
         );
     }
 }
+
+/// A terrain normal map is made and written in bands (bounded memory); its image is the whole
+/// map's, texel for texel, in both spaces, over a band and a part.
+#[test]
+fn terrain_normal_maps_bake_in_bands_as_the_whole_map() {
+    use lodplan::texture::TextureUsage;
+    use lodplan::texture::{bake_textures, encode_png, NormalSpace, TexelSource, TextureRequest};
+    let dir = SceneDir::new();
+    write_exr(&dir.path("h.exr"), 65, |u, v| {
+        (7.0 * u).sin() + (5.0 * v).cos()
+    });
+    let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [4, 4], top_down(50.0)));
+    // 1100 x 1000: a band is 1 M texels, so this is one band and a part.
+    let (w, h) = (1100, 1000);
+    let frame = terrain.tangent_frame();
+    for space in [NormalSpace::World, NormalSpace::Tangent] {
+        let request = TextureRequest {
+            name: "n",
+            usage: TextureUsage::Normal,
+            source: TexelSource::TerrainNormal(&terrain, space),
+            width: w,
+            height: h,
+        };
+        let out = tempfile::tempdir().unwrap();
+        let baked = bake_textures(&[request], out.path(), None, &|| {}).unwrap();
+        let banded = image::open(out.path().join(&baked[0].path)).unwrap();
+        let mut whole = vec![Vec3::ZERO; (w * h) as usize];
+        terrain.normal_rows(w, h, 0, &mut whole);
+        let encoded: Vec<Vec3> = (whole.iter())
+            .map(|&n| match space {
+                NormalSpace::World => n,
+                NormalSpace::Tangent => frame.to_tangent_space(n),
+            })
+            .map(|n| n * 0.5 + 0.5)
+            .collect();
+        let whole =
+            image::load_from_memory(&encode_png(TextureUsage::Normal, w, h, &encoded).unwrap())
+                .unwrap();
+        assert!(
+            banded.as_bytes() == whole.as_bytes(),
+            "{space:?}: the same image"
+        );
+    }
+}
