@@ -7,6 +7,7 @@ mod prepass;
 mod sqrt3;
 mod synth;
 mod terrain;
+mod tiles;
 
 use anyhow::Result;
 use serde::Serialize;
@@ -25,6 +26,8 @@ pub enum Suite {
     Subdiv,
     /// Terrain meshes: the lattice against sqrt(3)'s steps and OpenSubdiv's Loop, one core.
     Terrain,
+    /// A terrain bake whole and in tiles: time and peak resident memory.
+    Tiles,
     All,
 }
 
@@ -43,6 +46,8 @@ struct Report {
     subdiv: Option<Vec<peers::PeerRow>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     terrain: Option<Vec<terrain::TerrainRow>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tiles: Option<Vec<tiles::TilesRow>>,
 }
 
 pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Result<()> {
@@ -51,7 +56,7 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     if matches!(suite, Suite::Prepass | Suite::All) {
         report.prepass = Some(prepass::run(runs)?);
     }
-    if suite != Suite::Prepass {
+    if !matches!(suite, Suite::Prepass | Suite::Tiles) {
         report.copy_bandwidth = Some(bandwidth::measure(runs));
     }
     let copy = report.copy_bandwidth;
@@ -66,6 +71,9 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     }
     if matches!(suite, Suite::Terrain | Suite::All) {
         report.terrain = Some(terrain::run(runs, copy)?);
+    }
+    if matches!(suite, Suite::Tiles | Suite::All) {
+        report.tiles = Some(tiles::run(runs)?);
     }
     if let Some(path) = json {
         super::write_json(path, &report)?;
