@@ -50,20 +50,37 @@ fn bake_to(scene: &Path, out: &Path) -> lodplan::bake::Manifest {
 fn every_baked_gltf_passes_the_khronos_validator() {
     let dir = tempfile::tempdir().unwrap();
     let demo = demo_with(dir.path(), |_| {});
-    for (name, scene) in [
-        ("demo", demo),
+    for (name, scene, extra) in [
+        ("demo", demo.clone(), &[][..]),
+        // In tiles: one primitive and one buffer file per tile.
+        ("demo in tiles", demo, &["--tile-leaves", "8"][..]),
         (
             "texture_transform",
             fixtures().join("texture_transform.json"),
+            &[],
         ),
-        ("controller", fixtures().join("controller.json")),
+        ("controller", fixtures().join("controller.json"), &[]),
     ] {
         let out = dir.path().join(name);
-        let manifest = bake_to(&scene, &out);
+        assert_success(&bake_cpu(&scene, &out, extra));
+        let manifest = lodplan::bake::Manifest::load(&out).unwrap();
         let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) else {
             return;
         };
         assert_eq!(errors, 0, "{name}: {messages:#?}");
+        // Every terrain's tiles are its mesh's primitives, vertex for vertex.
+        let (document, _, _) = gltf::import(out.join(&manifest.gltf)).unwrap();
+        for object in &manifest.objects {
+            let node = (document.nodes())
+                .find(|n| n.name() == Some(object.name.as_str()))
+                .unwrap();
+            let primitives: Vec<_> = node.mesh().unwrap().primitives().collect();
+            assert_eq!(primitives.len(), object.tiles.len(), "{name}");
+            let vertices: usize = (primitives.iter())
+                .map(|p| p.get(&gltf::Semantic::Positions).unwrap().count())
+                .sum();
+            assert_eq!(vertices, object.vertices, "{name}");
+        }
     }
 }
 
