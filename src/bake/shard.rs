@@ -106,10 +106,9 @@ pub fn merge_shards(dir: &Path) -> Result<(Manifest, Plan)> {
         );
     }
     let scene_file = &fragments[0].scene_file;
-    let mut scene = load_scene(scene_file)
+    // (The manifest names the scene as the shards' command line did: the fragments' `scene`.)
+    let scene = load_scene(scene_file)
         .with_context(|| format!("the scene the shards baked, {}", scene_file.display()))?;
-    // The manifest names the scene as the shards' command line did.
-    scene.path = PathBuf::from(&fragments[0].scene);
     for fragment in &fragments {
         let [k, n] = fragment.shard.expect("checked");
         let folder = dir.join(shard_dir_name(k, n));

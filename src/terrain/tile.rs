@@ -6,10 +6,9 @@
 //! every tile computes from the same lattice key, bit for bit.
 
 use super::{LeafRect, Partition};
-use serde::{Deserialize, Serialize};
 
 /// One tile of a terrain's partition.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Tile {
     /// Its column and row in the tile grid.
     pub cell: [u32; 2],

@@ -41,6 +41,19 @@ fn bake_shard(scene: &Path, plan: &Path, out: &Path, shard: &str) -> Output {
     ])
 }
 
+/// The single-process bake of `plan`, the peer every sharded bake is held to.
+fn bake_whole(scene: &Path, plan: &Path, out: &Path) {
+    common::assert_success(&lodplan(&[
+        "bake",
+        s(scene),
+        "--plan",
+        s(plan),
+        "--out",
+        s(out),
+        "--reproducible",
+    ]));
+}
+
 /// Every file under `dir`, relative, with its bytes.
 fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     let mut out = Vec::new();
@@ -80,15 +93,7 @@ fn three_shards_merge_into_the_single_process_bake_byte_for_byte() {
     let plan = dir.path().join("plan.json");
     sharded_plan(&scene, &plan, 3, &[]);
     let single = dir.path().join("single");
-    common::assert_success(&lodplan(&[
-        "bake",
-        s(&scene),
-        "--plan",
-        s(&plan),
-        "--out",
-        s(&single),
-        "--reproducible",
-    ]));
+    bake_whole(&scene, &plan, &single);
     let sharded = dir.path().join("sharded");
     for k in 1..=3 {
         common::assert_success(&bake_shard(&scene, &plan, &sharded, &format!("{k}/3")));
@@ -206,15 +211,7 @@ fn a_killed_shard_leaves_nothing_a_merge_takes_and_a_rerun_completes_it() {
     common::assert_success(&bake_shard(&scene, &plan, &out, "2/2"));
     common::assert_success(&lodplan(&["merge", s(&out)]));
     let single = dir.path().join("single");
-    common::assert_success(&lodplan(&[
-        "bake",
-        s(&scene),
-        "--plan",
-        s(&plan),
-        "--out",
-        s(&single),
-        "--reproducible",
-    ]));
+    bake_whole(&scene, &plan, &single);
     assert_same_tree(&single, &out);
 }
 
@@ -253,14 +250,57 @@ fn a_slurm_job_array_bakes_the_demo_as_one_process_would() {
     let count = std::fs::read_dir(&logs).unwrap().count();
     assert_eq!(count, 5, "four shard tasks and the merge ran under Slurm");
     let single = dir.path().join("single");
-    common::assert_success(&lodplan(&[
-        "bake",
-        s(&scene),
-        "--plan",
-        s(&plan),
-        "--out",
-        s(&single),
-        "--reproducible",
-    ]));
+    bake_whole(&scene, &plan, &single);
     assert_same_tree(&single, &sharded);
+}
+
+/// `bake --plan` checks the plan file against the scene before baking anything: a file that is
+/// not a plan, a plan of another scene, and a plan whose regions do not tile the leaf grid are
+/// refused with the file named, and no bake folder is written.
+#[test]
+fn a_plan_file_that_does_not_fit_the_scene_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let plan = dir.path().join("plan.json");
+    common::assert_success(&lodplan(&[
+        "plan",
+        s(&scene),
+        "--backend",
+        "cpu",
+        "--reproducible",
+        "-o",
+        s(&plan),
+    ]));
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let edits: [(&str, &dyn Fn(&mut serde_json::Value)); 4] = [
+        ("is not a lodplan plan", &|p| {
+            *p = serde_json::json!({ "plan": 1 })
+        }),
+        ("its objects are", &|p| {
+            p["objects"][0]["name"] = "elsewhere".into()
+        }),
+        ("overlaps an earlier region", &|p| {
+            p["objects"][0]["regions"][1]["leaves"] =
+                p["objects"][0]["regions"][0]["leaves"].clone()
+        }),
+        ("past max_level", &|p| {
+            p["objects"][0]["regions"][0]["level"] = 99.into()
+        }),
+    ];
+    for (want, edit) in edits {
+        let mut bad = good.clone();
+        edit(&mut bad);
+        let path = dir.path().join("bad.json");
+        std::fs::write(&path, bad.to_string()).unwrap();
+        let out = dir.path().join("bake");
+        let refused = lodplan(&["bake", s(&scene), "--plan", s(&path), "--out", s(&out)]);
+        assert!(!refused.status.success(), "{want}");
+        let message = stderr(&refused);
+        assert!(
+            message.contains(want) && message.contains("bad.json"),
+            "{want}: {message}"
+        );
+        assert!(!out.exists(), "{want}: nothing written");
+    }
 }
