@@ -254,6 +254,9 @@ fn a_slurm_job_array_bakes_the_demo_as_one_process_would() {
     assert_same_tree(&single, &sharded);
 }
 
+/// A change to a plan file's JSON.
+type Edit = dyn Fn(&mut serde_json::Value);
+
 /// `bake --plan` checks the plan file against the scene before baking anything: a file that is
 /// not a plan, a plan of another scene, and a plan whose regions do not tile the leaf grid are
 /// refused with the file named, and no bake folder is written.
@@ -273,7 +276,7 @@ fn a_plan_file_that_does_not_fit_the_scene_is_refused_by_name() {
     ]));
     let good: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
-    let edits: [(&str, &dyn Fn(&mut serde_json::Value)); 4] = [
+    let edits: [(&str, &Edit); 4] = [
         ("is not a lodplan plan", &|p| {
             *p = serde_json::json!({ "plan": 1 })
         }),
