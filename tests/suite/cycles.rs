@@ -14,6 +14,17 @@ use std::path::Path;
 use std::process::Command;
 
 fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> image::RgbImage {
+    cycles_at(blender, scene, bake, &["--mesh", mesh], out)
+}
+
+/// `scripts/cycles_render.py` on `bake` with `args`, into `out`.
+fn cycles_at(
+    blender: &Path,
+    scene: &Path,
+    bake: &Path,
+    args: &[&str],
+    out: &Path,
+) -> image::RgbImage {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/cycles_render.py");
     let output = Command::new(blender)
         .args(["-b", "--factory-startup", "-noaudio", "-P"])
@@ -21,7 +32,8 @@ fn cycles(blender: &Path, scene: &Path, bake: &Path, mesh: &str, out: &Path) -> 
         .arg("--")
         .args(["--scene", scene.to_str().unwrap()])
         .args(["--bake", bake.to_str().unwrap()])
-        .args(["--mesh", mesh, "--out", out.to_str().unwrap()])
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(
@@ -44,10 +56,8 @@ fn bake_uniform(scene: &Path, out: &Path, level: u64) -> u64 {
         .triangles as u64
 }
 
-#[test]
-fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
-    let Some(blender) = blender() else { return };
-    let dir = SceneDir::new();
+/// The ground fixture at half its size (480 x 270), planned for what is rendered.
+fn ground_scene(dir: &SceneDir) -> std::path::PathBuf {
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures");
     let mut scene: Value =
         serde_json::from_str(&std::fs::read_to_string(fixtures.join("ground/scene.json")).unwrap())
@@ -59,7 +69,14 @@ fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
         .to_str()
         .unwrap()
         .into();
-    let scene_path = dir.write_scene(&scene);
+    dir.write_scene(&scene)
+}
+
+#[test]
+fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
+    let Some(blender) = blender() else { return };
+    let dir = SceneDir::new();
+    let scene_path = ground_scene(&dir);
 
     // The default plan (its own regions), and the reference: uniform one level above the
     // finest region (the manifest's `uniform` level is the first as fine as every region).
@@ -122,4 +139,36 @@ fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
         "plan MSE {plan_mse:.3} ({plan_triangles} triangles) > uniform's {uniform_at_4x:.3} at \
          four times as many triangles"
     );
+}
+
+/// A bake in tiles (one OBJ per tile, the script imports them all) renders in Cycles exactly as
+/// the whole mesh does: the tiles' border vertices are the same bits, so nothing shows a seam.
+#[test]
+fn in_cycles_a_tiled_bake_renders_as_the_whole_mesh() {
+    let Some(blender) = blender() else { return };
+    let dir = SceneDir::new();
+    let scene_path = ground_scene(&dir);
+    let render = |extra: &[&str], name: &str| {
+        let bake = dir.path(name);
+        assert_success(&bake_cpu(
+            &scene_path,
+            &bake,
+            &[&["--no-uniform"], extra].concat(),
+        ));
+        let m = Manifest::load(&bake).unwrap();
+        let args = ["--resolution", "240x135"];
+        let image = cycles_at(
+            &blender,
+            &scene_path,
+            &bake,
+            &args,
+            &dir.path(&format!("{name}.png")),
+        );
+        (m.objects[0].tiles.len(), image)
+    };
+    let (one, whole) = render(&[], "whole");
+    let (many, tiled) = render(&["--tile-leaves", "4"], "tiled");
+    assert_eq!(one, 1);
+    assert!(many > 8, "{many} tiles");
+    assert!(whole == tiled, "the tiled bake renders differently");
 }
