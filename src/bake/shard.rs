@@ -109,6 +109,12 @@ pub fn merge_shards(dir: &Path) -> Result<(Manifest, Plan)> {
     // (The manifest names the scene as the shards' command line did: the fragments' `scene`.)
     let scene = load_scene(scene_file)
         .with_context(|| format!("the scene the shards baked, {}", scene_file.display()))?;
+    plan.check_fits(&scene).with_context(|| {
+        format!(
+            "the shards' plan does not fit their scene {}",
+            scene_file.display()
+        )
+    })?;
     for fragment in &fragments {
         let [k, n] = fragment.shard.expect("checked");
         let folder = dir.join(shard_dir_name(k, n));

@@ -295,7 +295,10 @@ impl Plan {
         Ok(plan)
     }
 
-    fn check_fits(&self, scene: &crate::scene::Scene) -> anyhow::Result<()> {
+    /// Checks that the plan fits `scene` (what [`Plan::load`] checks): the same textures and
+    /// objects, in order; every terrain's regions tiling its leaf grid; sizes and levels in
+    /// range.
+    pub fn check_fits(&self, scene: &crate::scene::Scene) -> anyhow::Result<()> {
         use anyhow::{bail, Context};
         let names = |a: Vec<&str>, b: Vec<&str>, what: &str| {
             if a != b {

@@ -227,20 +227,16 @@ pub(super) fn stitch(
 
 /// Keeps the vertices that triangles use, in their order.
 fn drop_unused_vertices(mut mesh: FlatMesh) -> FlatMesh {
+    let mut used = vec![false; mesh.uvs.len()];
+    mesh.triangles
+        .iter()
+        .flatten()
+        .for_each(|&v| used[v as usize] = true);
     let mut new_id = vec![u32::MAX; mesh.uvs.len()];
-    for t in &mesh.triangles {
-        for &v in t {
-            new_id[v as usize] = 0;
-        }
-    }
-    let mut kept = 0u32;
     let mut uvs = Vec::with_capacity(mesh.uvs.len());
-    for (id, uv) in new_id.iter_mut().zip(&mesh.uvs) {
-        if *id == 0 {
-            *id = kept;
-            kept += 1;
-            uvs.push(*uv);
-        }
+    for (v, uv) in mesh.uvs.iter().enumerate().filter(|&(v, _)| used[v]) {
+        new_id[v] = uvs.len() as u32;
+        uvs.push(*uv);
     }
     for t in &mut mesh.triangles {
         *t = t.map(|v| new_id[v as usize]);
