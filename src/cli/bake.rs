@@ -106,7 +106,7 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
             options.plan.planner()?.plan(&scene)?
         }
     };
-    let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows())
+    let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows(options.shard))
         .with_message("synthesizing textures");
     // A sharded plan bakes, whole or as shards, in the layout its shards were cut for.
     let layout = match &plan.shards {

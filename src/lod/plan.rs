@@ -357,12 +357,18 @@ impl Plan {
         Ok(())
     }
 
-    /// Rows of texels that baking this plan synthesizes (the unit of its progress bar).
-    pub fn procedural_texel_rows(&self) -> u64 {
-        self.textures
-            .iter()
-            .filter(|t| t.kind == "procedural")
-            .map(|t| t.height as u64)
+    /// Rows of texels that baking this plan synthesizes (the unit of its progress bar); with
+    /// `shard` (`[k, n]`, 1-based, of its shard table), that shard's alone.
+    pub fn procedural_texel_rows(&self, shard: Option<[u32; 2]>) -> u64 {
+        let table = self.shards.as_ref();
+        let in_shard = |texture: usize| match (shard, table) {
+            (Some([k, _]), Some(table)) => (table.shards.get(k as usize - 1))
+                .is_some_and(|s| s.items.contains(&super::BakeItem::Texture { texture })),
+            _ => true,
+        };
+        (self.textures.iter().enumerate())
+            .filter(|&(i, t)| t.kind == "procedural" && in_shard(i))
+            .map(|(_, t)| t.height as u64)
             .sum()
     }
 }

@@ -111,12 +111,16 @@ fn three_shards_merge_into_the_single_process_bake_byte_for_byte() {
         "the 32x32 leaf grid in 8x8-leaf tiles"
     );
     // Every shard had work: the table balances 16 + some planned tiles and the textures.
-    let plan: serde_json::Value =
+    let plan: lodplan::lod::Plan =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
-    let shards = plan["shards"]["shards"].as_array().unwrap();
-    assert!(shards
-        .iter()
-        .all(|s| !s["items"].as_array().unwrap().is_empty()));
+    let shards = &plan.shards.as_ref().unwrap().shards;
+    assert!(shards.iter().all(|s| !s.items.is_empty()));
+    // The shards' progress bars count the whole bake's texel rows between them.
+    let rows: u64 = (1..=3)
+        .map(|k| plan.procedural_texel_rows(Some([k, 3])))
+        .sum();
+    assert_eq!(rows, plan.procedural_texel_rows(None));
+    assert!(rows > 0, "the demo synthesizes textures");
 }
 
 #[test]
