@@ -36,6 +36,14 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     result.with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Writes `value` as pretty JSON with a final newline, atomically ([`write_atomically`]): every
+/// JSON file lodplan writes (plans, manifests, fragments, reports).
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    let mut json = serde_json::to_string_pretty(value)?;
+    json.push('\n');
+    write_atomically(path, json.as_bytes())
+}
+
 /// A directory that is filled under a temporary name and published by a rename, so that a
 /// failed run leaves the previous output (or nothing) rather than half of a new one.
 pub struct StagedDir {

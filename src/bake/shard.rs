@@ -6,7 +6,7 @@
 
 use super::part::{bake_part, Fragment};
 use super::{BakeSettings, Manifest};
-use crate::atomic_file::{write_atomically, StagedDir};
+use crate::atomic_file::{write_json, StagedDir};
 use crate::lod::{plan_hash, Plan, ShardTable};
 use crate::scene::{load_scene, Scene};
 use anyhow::{bail, Context, Result};
@@ -212,11 +212,4 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     serde_json::from_str(&text)
         .with_context(|| format!("{} is not what lodplan wrote", path.display()))
-}
-
-/// Pretty JSON with a final newline, as `lodplan bake` writes its files.
-pub(super) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
-    let mut json = serde_json::to_string_pretty(value)?;
-    json.push('\n');
-    write_atomically(path, json.as_bytes())
 }

@@ -9,6 +9,7 @@ mod render;
 mod stability;
 mod subdivide;
 
+use crate::atomic_file::write_json;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -136,13 +137,6 @@ pub enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-}
-
-/// Writes `value` as pretty JSON with a final newline, atomically (temporary file + rename).
-fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Result<()> {
-    let mut json = serde_json::to_string_pretty(value)?;
-    json.push('\n');
-    crate::atomic_file::write_atomically(path, json.as_bytes())
 }
 
 /// MB as every report prints it: 10^6 bytes.
