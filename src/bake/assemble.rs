@@ -63,10 +63,8 @@ pub(super) fn assemble(
                 gltf.add_mesh(MeshData {
                     name: &object.name,
                     material: object.material,
-                    positions: &mesh.positions,
+                    mesh,
                     normals: &normals,
-                    uvs: mesh.uvs.as_deref(),
-                    triangles: &mesh.triangles,
                 });
                 continue;
             }

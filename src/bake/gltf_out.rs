@@ -47,11 +47,9 @@ pub(super) struct GltfScene {
 pub(super) struct MeshData<'a> {
     pub name: &'a str,
     pub material: usize,
-    pub positions: &'a [Vec3],
+    pub mesh: &'a crate::mesh::TriMesh,
     /// Unit length.
     pub normals: &'a [Vec3],
-    pub uvs: Option<&'a [Vec2]>,
-    pub triangles: &'a [[u32; 3]],
 }
 
 /// One terrain for [`GltfScene::add_terrain`]: its planned tiles, whose buffers are written.
@@ -65,15 +63,17 @@ pub(super) struct TerrainData<'a> {
     pub normal_map: Option<&'a NormalMapBake>,
 }
 
-/// What a tile's glTF buffer holds, in order: positions, normals, tangents (with a normal
-/// map), UVs (v down), indices; every section's length is a multiple of 4 bytes, so no padding.
-struct TileLayout {
+/// What a mesh's part of a glTF buffer holds, in order: positions, normals, tangents (a
+/// normal-mapped terrain), UVs (v down), indices; every section's length is a multiple of 4
+/// bytes, so no padding. `scene.bin`'s meshes and every tile's own buffer are laid out so.
+struct MeshLayout {
     vertices: usize,
     triangles: usize,
     tangents: bool,
+    uvs: bool,
 }
 
-/// One section of a [`TileLayout`].
+/// One section of a [`MeshLayout`].
 struct Section {
     name: &'static str,
     offset: usize,
@@ -84,14 +84,16 @@ struct Section {
     target: u32,
 }
 
-impl TileLayout {
+impl MeshLayout {
     fn sections(&self) -> Vec<Section> {
         let v = self.vertices;
         let mut list = vec![("POSITION", v, "VEC3", 12), ("NORMAL", v, "VEC3", 12)];
         if self.tangents {
             list.push(("TANGENT", v, "VEC4", 16));
         }
-        list.push(("TEXCOORD_0", v, "VEC2", 8));
+        if self.uvs {
+            list.push(("TEXCOORD_0", v, "VEC2", 8));
+        }
         list.push(("indices", 3 * self.triangles, "SCALAR", 4));
         let mut offset = 0;
         (list.into_iter())
@@ -124,9 +126,29 @@ impl TileLayout {
     }
 }
 
-/// Writes one tile's glTF buffer to `path` as [`TileLayout`] lays it out; `tangent`: the
-/// constant tangent (with handedness) of a normal-mapped terrain, whose `normals` are then its
-/// frame's. Streamed: nothing of the tile is copied whole.
+/// Writes a mesh's vertices and triangles to `out` as [`MeshLayout`] lays them out;
+/// `tangent`: the constant tangent (with handedness) of a normal-mapped terrain, whose
+/// `normals` are then its frame's. Streamed: nothing is copied whole.
+fn write_mesh_buffer(
+    out: &mut impl std::io::Write,
+    mesh: &crate::mesh::TriMesh,
+    normals: &[Vec3],
+    tangent: Option<Vec4>,
+) -> std::io::Result<()> {
+    out.write_all(bytemuck::cast_slice(&mesh.positions))?;
+    out.write_all(bytemuck::cast_slice(normals))?;
+    if let Some(t) = tangent {
+        for _ in 0..mesh.positions.len() {
+            out.write_all(bytemuck::bytes_of(&t))?;
+        }
+    }
+    for t in mesh.uvs.as_deref().unwrap_or_default() {
+        out.write_all(bytemuck::bytes_of(&Vec2::new(t.x, 1.0 - t.y)))?;
+    }
+    out.write_all(bytemuck::cast_slice(&mesh.triangles))
+}
+
+/// Writes one tile's glTF buffer to `path` ([`write_mesh_buffer`]).
 pub(super) fn write_tile_buffer(
     path: &Path,
     mesh: &crate::mesh::TriMesh,
@@ -135,73 +157,30 @@ pub(super) fn write_tile_buffer(
 ) -> Result<()> {
     let write = || -> std::io::Result<()> {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-        use std::io::Write;
-        out.write_all(bytemuck::cast_slice(&mesh.positions))?;
-        out.write_all(bytemuck::cast_slice(normals))?;
-        if let Some(t) = tangent {
-            for _ in 0..mesh.positions.len() {
-                out.write_all(bytemuck::bytes_of(&t))?;
-            }
-        }
-        for t in mesh.uvs.as_deref().unwrap_or_default() {
-            out.write_all(bytemuck::bytes_of(&Vec2::new(t.x, 1.0 - t.y)))?;
-        }
-        out.write_all(bytemuck::cast_slice(&mesh.triangles))?;
-        out.flush()
+        write_mesh_buffer(&mut out, mesh, normals, tangent)?;
+        std::io::Write::flush(&mut out)
     };
     write().with_context(|| format!("cannot write {}", path.display()))
 }
 
 impl GltfScene {
-    /// Appends `mesh` as a node of its own.
+    /// Appends `mesh` as a node of its own, its data in `scene.bin`.
     pub fn add_mesh(&mut self, mesh: MeshData) {
-        let (lo, hi) = mesh.positions.iter().fold(
+        let bounds = (mesh.mesh.positions.iter()).fold(
             (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
             |(lo, hi), &p| (lo.min(p), hi.max(p)),
         );
-        let count = mesh.positions.len();
-        let mut attributes = Map::new();
-        let position = self.push(bytemuck::cast_slice(mesh.positions), ARRAY_BUFFER);
-        attributes.insert(
-            "POSITION".into(),
-            self.accessor(position, count, "VEC3", FLOAT, Some((lo, hi))),
-        );
-        let normal = self.push(bytemuck::cast_slice(mesh.normals), ARRAY_BUFFER);
-        attributes.insert(
-            "NORMAL".into(),
-            self.accessor(normal, count, "VEC3", FLOAT, None),
-        );
-        if let Some(uvs) = mesh.uvs {
-            let flipped: Vec<Vec2> = uvs.iter().map(|t| Vec2::new(t.x, 1.0 - t.y)).collect();
-            let uv = self.push(bytemuck::cast_slice(&flipped), ARRAY_BUFFER);
-            attributes.insert(
-                "TEXCOORD_0".into(),
-                self.accessor(uv, count, "VEC2", FLOAT, None),
-            );
-        }
-        let indices = self.push(bytemuck::cast_slice(mesh.triangles), ELEMENT_ARRAY_BUFFER);
-        let indices = self.accessor(
-            indices,
-            3 * mesh.triangles.len(),
-            "SCALAR",
-            UNSIGNED_INT,
-            None,
-        );
-        let primitive =
-            json!({ "attributes": attributes, "indices": indices, "material": mesh.material });
+        let layout = MeshLayout {
+            vertices: mesh.mesh.positions.len(),
+            triangles: mesh.mesh.triangles.len(),
+            tangents: false,
+            uvs: mesh.mesh.uvs.is_some(),
+        };
+        let start = self.bin.len();
+        write_mesh_buffer(&mut self.bin, mesh.mesh, mesh.normals, None)
+            .expect("writing to memory does not fail");
+        let primitive = self.add_primitive(None, start, &layout, bounds, mesh.material);
         self.add_node(mesh.name, mesh.material, vec![primitive], None);
-    }
-
-    /// Appends `bytes` as a buffer view (4-byte aligned) and returns its index.
-    fn push(&mut self, bytes: &[u8], target: u32) -> usize {
-        let offset = self.bin.len();
-        self.bin.extend_from_slice(bytes);
-        self.bin.resize(self.bin.len().next_multiple_of(4), 0);
-        self.views.push((
-            None,
-            json!({ "byteOffset": offset, "byteLength": bytes.len(), "target": target }),
-        ));
-        self.views.len() - 1
     }
 
     /// Appends a terrain whose tiles' buffers were written by [`write_tile_buffer`]: one mesh
@@ -209,37 +188,17 @@ impl GltfScene {
     pub fn add_terrain(&mut self, terrain: TerrainData) {
         let mut primitives = Vec::new();
         for tile in terrain.tiles {
-            let layout = TileLayout {
+            let layout = MeshLayout {
                 vertices: tile.vertices,
                 triangles: tile.triangles,
                 tangents: terrain.normal_map.is_some(),
+                uvs: true,
             };
-            let buffer = self.tile_buffers.len();
             let bin = tile.bin.clone().expect("a planned tile has a glTF buffer");
             self.tile_buffers.push((bin, layout.byte_length()));
-            let mut attributes = Map::new();
-            let mut indices = Value::Null;
-            for section in layout.sections() {
-                self.views.push((
-                    Some(buffer),
-                    json!({ "byteOffset": section.offset, "byteLength": section.length,
-                            "target": section.target }),
-                ));
-                let view = self.views.len() - 1;
-                let bounds = (section.name == "POSITION")
-                    .then(|| (Vec3::from(tile.bounds[0]), Vec3::from(tile.bounds[1])));
-                let accessor =
-                    self.accessor(view, section.count, section.kind, section.component, bounds);
-                match section.name {
-                    "indices" => indices = accessor,
-                    name => {
-                        attributes.insert(name.into(), accessor);
-                    }
-                }
-            }
-            primitives.push(json!({
-                "attributes": attributes, "indices": indices, "material": terrain.material
-            }));
+            let buffer = Some(self.tile_buffers.len() - 1);
+            let bounds = (Vec3::from(tile.bounds[0]), Vec3::from(tile.bounds[1]));
+            primitives.push(self.add_primitive(buffer, 0, &layout, bounds, terrain.material));
         }
         self.add_node(
             terrain.name,
@@ -247,6 +206,38 @@ impl GltfScene {
             primitives,
             terrain.normal_map,
         );
+    }
+
+    /// The buffer views and accessors of a mesh laid out as `layout` from byte `start` of
+    /// `buffer` (a tile's; `None`: `scene.bin`), as a primitive of `material`.
+    fn add_primitive(
+        &mut self,
+        buffer: Option<usize>,
+        start: usize,
+        layout: &MeshLayout,
+        (lo, hi): (Vec3, Vec3),
+        material: usize,
+    ) -> Value {
+        let mut attributes = Map::new();
+        let mut indices = Value::Null;
+        for section in layout.sections() {
+            self.views.push((
+                buffer,
+                json!({ "byteOffset": start + section.offset, "byteLength": section.length,
+                        "target": section.target }),
+            ));
+            let view = self.views.len() - 1;
+            let bounds = (section.name == "POSITION").then_some((lo, hi));
+            let accessor =
+                self.accessor(view, section.count, section.kind, section.component, bounds);
+            match section.name {
+                "indices" => indices = accessor,
+                name => {
+                    attributes.insert(name.into(), accessor);
+                }
+            }
+        }
+        json!({ "attributes": attributes, "indices": indices, "material": material })
     }
 
     /// Appends a mesh of `primitives` and its node.
