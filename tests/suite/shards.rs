@@ -86,6 +86,17 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `lodplan merge out` fails, and its error names every one of `wanted`.
+fn assert_merge_refused(out: &Path, wanted: &[&str]) {
+    let merged = lodplan(&["merge", s(out)]);
+    let message = stderr(&merged);
+    assert!(!merged.status.success(), "merge accepted: {message}");
+    assert!(
+        wanted.iter().all(|w| message.contains(w)),
+        "want {wanted:?}: {message}"
+    );
+}
+
 #[test]
 fn three_shards_merge_into_the_single_process_bake_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
@@ -132,21 +143,9 @@ fn merge_names_missing_and_foreign_shards_and_a_shard_refuses_an_edited_plan() {
     sharded_plan(&scene, &other, 2, &["--pixel-error", "8"]);
     let out = dir.path().join("bake");
     common::assert_success(&bake_shard(&scene, &plan, &out, "1/2"));
-    let merged = lodplan(&["merge", s(&out)]);
-    assert!(!merged.status.success());
-    assert!(
-        stderr(&merged).contains("shard 2 of 2: missing"),
-        "{}",
-        stderr(&merged)
-    );
+    assert_merge_refused(&out, &["shard 2 of 2: missing"]);
     common::assert_success(&bake_shard(&scene, &other, &out, "2/2"));
-    let merged = lodplan(&["merge", s(&out)]);
-    assert!(!merged.status.success());
-    assert!(
-        stderr(&merged).contains("shard 2 of 2: baked from another plan"),
-        "{}",
-        stderr(&merged)
-    );
+    assert_merge_refused(&out, &["shard 2 of 2: baked from another plan"]);
     assert!(
         !out.join("manifest.json").exists(),
         "a refused merge writes no manifest"
@@ -190,12 +189,7 @@ fn a_killed_shard_leaves_nothing_a_merge_takes_and_a_rerun_completes_it() {
     let staging = out.join(".shard-2-of-2.partial-4242");
     std::fs::rename(&shard2, &staging).unwrap();
     std::fs::remove_file(staging.join("fragment.json")).unwrap();
-    let merged = lodplan(&["merge", s(&out)]);
-    assert!(
-        stderr(&merged).contains("shard 2 of 2: missing"),
-        "{}",
-        stderr(&merged)
-    );
+    assert_merge_refused(&out, &["shard 2 of 2: missing"]);
     // Cut short: a published shard whose file lost its tail.
     common::assert_success(&bake_shard(&scene, &plan, &out, "2/2"));
     let fragment: serde_json::Value =
@@ -204,13 +198,7 @@ fn a_killed_shard_leaves_nothing_a_merge_takes_and_a_rerun_completes_it() {
     let file = fragment["files"][0][0].as_str().unwrap();
     let bytes = std::fs::read(shard2.join(file)).unwrap();
     std::fs::write(shard2.join(file), &bytes[..bytes.len() / 2]).unwrap();
-    let merged = lodplan(&["merge", s(&out)]);
-    assert!(!merged.status.success());
-    assert!(
-        stderr(&merged).contains("shard 2 of 2") && stderr(&merged).contains(file),
-        "{}",
-        stderr(&merged)
-    );
+    assert_merge_refused(&out, &["shard 2 of 2", file]);
     // The rerun replaces the shard; the merge completes and cleans up.
     common::assert_success(&bake_shard(&scene, &plan, &out, "2/2"));
     common::assert_success(&lodplan(&["merge", s(&out)]));

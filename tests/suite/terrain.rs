@@ -39,6 +39,15 @@ fn load_terrain(dir: &SceneDir, scene: &Value) -> (Scene, Terrain) {
     (scene, t)
 }
 
+/// The wavy test terrain in `dir`: a 65^2 EXR height map of sin 7u + cos 5v, 64 units across,
+/// seen from above, cut into `regions`.
+fn wavy_terrain(dir: &SceneDir, regions: [u32; 2]) -> Terrain {
+    write_exr(&dir.path("h.exr"), 65, |u, v| {
+        (7.0 * u).sin() + (5.0 * v).cos()
+    });
+    load_terrain(dir, &terrain_scene(64.0, regions, top_down(50.0))).1
+}
+
 fn top_down(height: f32) -> Value {
     json!({ "eye": [0, height, 0], "target": [0, 0, 0], "up": [0, 0, -1], "fov_y_deg": 40, "far": 1e5 })
 }
@@ -139,10 +148,7 @@ fn schemes() -> Vec<Scheme> {
 #[test]
 fn neighbouring_regions_at_different_levels_are_watertight() {
     let dir = SceneDir::new();
-    write_exr(&dir.path("h.exr"), 65, |u, v| {
-        (7.0 * u).sin() + (5.0 * v).cos()
-    });
-    let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [3, 3], top_down(50.0)));
+    let terrain = wavy_terrain(&dir, [3, 3]);
     // Checkerboards with neighbours 1, 2 and 4 levels apart, and a mixed layout.
     let layouts: [(&str, [u32; 9]); 5] = [
         ("1 apart", [1, 2, 1, 2, 1, 2, 1, 2, 1]),
@@ -162,10 +168,7 @@ fn neighbouring_regions_at_different_levels_are_watertight() {
 #[test]
 fn regions_of_different_sizes_and_levels_are_watertight() {
     let dir = SceneDir::new();
-    write_exr(&dir.path("h.exr"), 65, |u, v| {
-        (7.0 * u).sin() + (5.0 * v).cos()
-    });
-    let (_, mut terrain) = load_terrain(&dir, &terrain_scene(64.0, [4, 4], top_down(50.0)));
+    let mut terrain = wavy_terrain(&dir, [4, 4]);
     terrain.cells_per_region = [2, 2];
     let rect = |x0, z0, x1, z1| LeafRect { x0, z0, x1, z1 };
     // A 2x2 region beside four single leaves, above two more, one 2x2 and a strip of singles:
@@ -259,10 +262,7 @@ fn assert_tiles_are_the_whole(
 #[test]
 fn the_lattice_is_the_topological_steps_mesh() {
     let dir = SceneDir::new();
-    write_exr(&dir.path("h.exr"), 65, |u, v| {
-        (7.0 * u).sin() + (5.0 * v).cos()
-    });
-    let (_, mut terrain) = load_terrain(&dir, &terrain_scene(64.0, [4, 2], top_down(50.0)));
+    let mut terrain = wavy_terrain(&dir, [4, 2]);
     let rect = |x0, z0, x1, z1| LeafRect { x0, z0, x1, z1 };
     let partition = Partition {
         leaves: [4, 2],
@@ -746,10 +746,7 @@ fn terrain_normal_maps_bake_in_bands_as_the_whole_map() {
     use lodplan::texture::TextureUsage;
     use lodplan::texture::{bake_textures, encode_png, NormalSpace, TexelSource, TextureRequest};
     let dir = SceneDir::new();
-    write_exr(&dir.path("h.exr"), 65, |u, v| {
-        (7.0 * u).sin() + (5.0 * v).cos()
-    });
-    let (_, terrain) = load_terrain(&dir, &terrain_scene(64.0, [4, 4], top_down(50.0)));
+    let terrain = wavy_terrain(&dir, [4, 4]);
     // 1100 x 1000: a band is 1 M texels, so this is one band and a part.
     let (w, h) = (1100, 1000);
     let frame = terrain.tangent_frame();
