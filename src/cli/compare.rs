@@ -57,6 +57,10 @@ pub struct CompareOptions {
     /// The plan written as plan.json fits this budget, which the `budget` series also measures.
     #[arg(long)]
     pub budget_mb: Option<f64>,
+    /// Rays per pixel per axis of every render: 1 (the mips filter each pixel, as a rasterizer
+    /// does) or more (the rays integrate it, as a path tracer such as Cycles does).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub supersample: u32,
     /// What the reports call the scene instead of its path (the demo's files live in a
     /// temporary folder).
     #[arg(skip)]
@@ -115,6 +119,7 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
         hausdorff_samples: options.hausdorff_samples,
         max_reference_triangles: options.max_reference_triangles,
         budgets_mb: budgets(options),
+        supersample: options.supersample,
     };
     let work = out.path().join("work");
     let progress = indicatif::ProgressBar::new(0).with_style(
@@ -187,6 +192,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         camera: None,
         budgets: Vec::new(),
         budget_mb: None,
+        supersample: 1,
     };
     let demo = super::demo::DemoScene::write()?;
     let c = run_compare(&demo.scene_path(), &options)?;
@@ -245,11 +251,15 @@ pub fn markdown(c: &Comparison) -> String {
     let _ = writeln!(s, "# lodplan compare: {}\n", c.scene);
     let _ = writeln!(
         s,
-        "Reference: uniform level {} with every texture at its reference size ({}), rendered at {}x{} from camera {}.\n",
+        "Reference: uniform level {} with every texture at its reference size ({}), rendered at {}x{} ({} from camera {}.\n",
         r.level,
         textures.join(", "),
         r.render[0],
         r.render[1],
+        match r.supersample {
+            1 => "one ray per pixel, as every point)".to_string(),
+            n => format!("{n}x{n} rays per pixel, as every point)"),
+        },
         r.camera
     );
     if let Some(wanted) = r.wanted_level {

@@ -71,6 +71,9 @@ pub enum Command {
         /// Render this size, WIDTHxHEIGHT, instead of the scene's.
         #[arg(long, value_parser = compare::parse_resolution)]
         render: Option<crate::scene::Resolution>,
+        /// Rays per pixel per axis (as `compare --supersample`).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
+        supersample: u32,
         /// The image (PNG).
         #[arg(short, long)]
         output: PathBuf,
@@ -158,8 +161,9 @@ pub fn run(cli: Cli) -> Result<()> {
             scene,
             bake,
             render: size,
+            supersample,
             output,
-        } => render::run_render(&scene, &bake, size, &output),
+        } => render::run_render(&scene, &bake, size, supersample, &output),
         Command::Compare { scene, options } => compare::run_compare(&scene, &options).map(|_| ()),
         Command::Demo { out, full, backend } => compare::run_demo(out, full, backend),
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),

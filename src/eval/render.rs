@@ -1,7 +1,7 @@
 //! The evaluation renderer: a deterministic ray tracer that turns a scene and a set of baked
 //! textures into the 8-bit sRGB image the metrics compare.
 //!
-//! One primary ray per pixel centre; Lambert shading under the scene's sun (with a shadow ray) plus a
+//! One primary ray per pixel centre (or a regular grid of them, `supersample` per axis); Lambert shading under the scene's sun (with a shadow ray) plus a
 //! uniform sky ambient; textures sampled trilinearly at the LOD of a ray cone, which is what a
 //! production renderer's filtering does with a texture of a given size, so a texture baked
 //! smaller than needed shows as blur and one baked larger changes nothing. Reflective materials
@@ -120,34 +120,47 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Renders `camera` at `resolution`, rows in parallel.
-    pub fn render(&self, camera: &Camera, resolution: Resolution) -> RgbImage {
+    /// Renders `camera` at `resolution`, rows in parallel, with `supersample` x `supersample`
+    /// rays per pixel on a regular grid, each with its own cone (the pixel's over
+    /// `supersample`), their radiance averaged before the tone map: a box pixel filter. At 1
+    /// the cone's mip filter alone integrates the pixel, as a rasterizer does; above 1 the rays
+    /// integrate it and the mips only filter within a ray's share, which is how a path tracer
+    /// that takes many samples per pixel sees a texture (Cycles takes no mips at all). Fixed
+    /// grid and summation order: no randomness.
+    pub fn render(&self, camera: &Camera, resolution: Resolution, supersample: u32) -> RgbImage {
         let Resolution { width, height } = resolution;
+        let n = supersample.max(1);
         let forward = (camera.target - camera.eye).normalize();
         let right = forward.cross(camera.up).normalize();
         let up = right.cross(forward);
         let tan_half = (camera.fov_y_deg.to_radians() * 0.5).tan();
         let aspect = width as f32 / height as f32;
-        // Angle one pixel subtends at the centre: the cone's spread.
-        let spread = 2.0 * tan_half / height as f32;
+        // Angle one ray's share of a pixel subtends at the centre: the cone's spread.
+        let spread = 2.0 * tan_half / (height * n) as f32;
         let mut image = RgbImage::new(width, height);
         image
             .par_chunks_mut(width as usize * 3)
             .enumerate()
             .for_each(|(y, row)| {
                 for (x, pixel) in row.chunks_exact_mut(3).enumerate() {
-                    let sx = (2.0 * (x as f32 + 0.5) / width as f32 - 1.0) * tan_half * aspect;
-                    let sy = (1.0 - 2.0 * (y as f32 + 0.5) / height as f32) * tan_half;
-                    let direction = (forward + right * sx + up * sy).normalize();
-                    // The cone through an off-centre pixel spreads by the same solid angle
-                    // per distance along the ray to first order; the cos^2 factor is dropped.
-                    let ray = ConeRay {
-                        origin: camera.eye,
-                        direction,
-                        width: 0.0,
-                        spread,
-                    };
-                    pixel.copy_from_slice(&tone_map(self.radiance(ray, camera.near, 0)));
+                    let mut sum = Vec3::ZERO;
+                    for (i, j) in (0..n).flat_map(|j| (0..n).map(move |i| (i, j))) {
+                        let fx = x as f32 + (i as f32 + 0.5) / n as f32;
+                        let fy = y as f32 + (j as f32 + 0.5) / n as f32;
+                        let sx = (2.0 * fx / width as f32 - 1.0) * tan_half * aspect;
+                        let sy = (1.0 - 2.0 * fy / height as f32) * tan_half;
+                        let direction = (forward + right * sx + up * sy).normalize();
+                        // The cone through an off-centre pixel spreads by the same solid angle
+                        // per distance along the ray to first order; the cos^2 factor is dropped.
+                        let ray = ConeRay {
+                            origin: camera.eye,
+                            direction,
+                            width: 0.0,
+                            spread,
+                        };
+                        sum += self.radiance(ray, camera.near, 0);
+                    }
+                    pixel.copy_from_slice(&tone_map(sum / (n * n) as f32));
                 }
             });
         image

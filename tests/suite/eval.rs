@@ -31,7 +31,7 @@ fn scene_with(
 
 fn render(scene: &Scene, textures: &[MipTexture]) -> image::RgbImage {
     let geometry = SceneGeometry::build(scene, &[]).unwrap();
-    Renderer::new(scene, &geometry, textures).render(&scene.cameras[0], scene.render)
+    Renderer::new(scene, &geometry, textures).render(&scene.cameras[0], scene.render, 1)
 }
 
 fn centre(image: &image::RgbImage) -> [u8; 3] {
@@ -60,6 +60,58 @@ fn a_lit_plane_has_the_lambert_value() {
     assert!(image
         .pixels()
         .all(|p| p.0 == tone_map(DEFAULT_ALBEDO * irradiance)));
+}
+
+#[test]
+fn supersampling_averages_the_rays_of_a_pixel_and_changes_nothing_where_they_agree() {
+    let dir = SceneDir::new();
+    // The ground's edge runs along the view's columns, 2.1 pixels right of the centre (the
+    // image's right is -x here): the pixels it crosses are partly ground, partly sky.
+    let scene = scene_with(
+        &dir,
+        [0.0, 5.0, 0.0],
+        [0.0, 0.0, 0.0],
+        json!([{ "name": "grey" }]),
+        json!([{ "name": "ground", "material": "grey", "mesh": { "path": "quad.obj" },
+                 "transform": { "translate": [-50.17, 0, 0], "rotate_deg": [-90, 0, 0],
+                                "scale": [100, 100, 1] } }]),
+    );
+    let geometry = SceneGeometry::build(&scene, &[]).unwrap();
+    let textures = [flat_texture(0.0)];
+    let renderer = Renderer::new(&scene, &geometry, &textures);
+    let (one, four) = [1, 4]
+        .map(|n| renderer.render(&scene.cameras[0], scene.render, n))
+        .into();
+    let irradiance = LIGHTING.sun * LIGHTING.sun_direction.y + LIGHTING.ambient;
+    let ground = tone_map(DEFAULT_ALBEDO * irradiance);
+    let sky = one.get_pixel(0, one.height() / 2).0;
+    assert_ne!(ground, sky);
+    assert!(one.pixels().all(|p| p.0 == ground || p.0 == sky));
+    for y in 0..one.height() {
+        let row = |image: &image::RgbImage| -> Vec<[u8; 3]> {
+            (0..image.width())
+                .map(|x| image.get_pixel(x, y).0)
+                .collect()
+        };
+        // One ray per pixel: sky up to a column, then ground.
+        let edge = row(&one).iter().position(|&p| p == ground).unwrap();
+        assert!((17..=19).contains(&edge), "row {y}: edge at column {edge}");
+        // Sixteen: the same wherever all rays agree, and the crossed column in between.
+        let mixed: Vec<usize> = (row(&four).into_iter().enumerate())
+            .filter(|&(_, p)| p != ground && p != sky)
+            .map(|(x, _)| x)
+            .collect();
+        assert_eq!(mixed.len(), 1, "row {y}: mixed pixels at {mixed:?}");
+        let between = |p: [u8; 3]| {
+            (0..3).all(|c| p[c] > ground[c].min(sky[c]) && p[c] < ground[c].max(sky[c]))
+        };
+        assert!(between(four.get_pixel(mixed[0] as u32, y).0), "row {y}");
+        for (x, (a, b)) in row(&one).into_iter().zip(row(&four)).enumerate() {
+            if x + 1 < mixed[0] || x > mixed[0] + 1 {
+                assert_eq!(a, b, "pixel ({x}, {y})");
+            }
+        }
+    }
 }
 
 #[test]
@@ -171,7 +223,7 @@ fn rendering_is_deterministic_across_runs_and_thread_counts() {
     let refs: Vec<_> = meshes.iter().map(Option::as_ref).collect();
     let draw = || {
         let geometry = SceneGeometry::build(&scene, &refs).unwrap();
-        Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render)
+        Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render, 1)
     };
     let first = draw();
     let second = draw();

@@ -81,7 +81,7 @@ fn render(scene: &Scene, partition: &Partition, levels: &[u32]) -> image::RgbIma
     let mesh =
         build_terrain_mesh(terrain, partition, levels, scene.plan.subdivision.scheme).unwrap();
     let geometry = SceneGeometry::build(scene, &[Some(&mesh)]).unwrap();
-    Renderer::new(scene, &geometry, &[]).render(&scene.cameras[0], scene.render)
+    Renderer::new(scene, &geometry, &[]).render(&scene.cameras[0], scene.render, 1)
 }
 
 /// The rendered image error of `plan` against uniform subdivision one level finer than its

@@ -483,7 +483,7 @@ fn the_renderer_filters_a_convex_mirror_as_the_traced_plan_sizes_it() {
         let out = dir.path(&format!("bake-{scale}"));
         let (_, textures) =
             bake_texture_set(&scene, &sized, &out, &mut Default::default(), &|| {}).unwrap();
-        Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render)
+        Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render, 1)
     };
     let (small, same, large) = (render_at(0.25), render_at(1.0), render_at(4.0));
     let (larger_adds, smaller_loses) = (mse(&same, &large), mse(&small, &large));

@@ -41,6 +41,9 @@ pub struct CompareSettings {
     pub max_reference_triangles: u64,
     /// Budgets (MB) of the `budget` series and its baselines; none: no such series.
     pub budgets_mb: Vec<f64>,
+    /// Rays per pixel per axis of every render (reference and points alike): 1 renders like a
+    /// rasterizer (the mips filter the pixel), more like a path tracer (the rays do).
+    pub supersample: u32,
 }
 
 /// Default of [`CompareSettings::max_reference_triangles`]: about 2 GB of renderer geometry.
@@ -93,15 +96,24 @@ pub fn compare(
     // The reference's closest-point BVH is built serially, beside the parallel render.
     let render_reference = || {
         timed(|| {
-            Renderer::new(scene, &reference_geometry, &reference_textures)
-                .render(camera, scene.render)
+            Renderer::new(scene, &reference_geometry, &reference_textures).render(
+                camera,
+                scene.render,
+                settings.supersample,
+            )
         })
     };
     let prepare_surfaces = || reference_surfaces(&reference_meshes, settings.hausdorff_samples);
     let ((reference_image, reference_render_ms), surfaces) =
         rayon::join(render_reference, prepare_surfaces);
     save("reference", &reference_image)?;
-    let mut sweep = Sweep::new(scene, camera, &reference_image, surfaces);
+    let mut sweep = Sweep::new(
+        scene,
+        camera,
+        settings.supersample,
+        &reference_image,
+        surfaces,
+    );
 
     let mut points = Vec::new();
     for level in 0..=top {
@@ -195,6 +207,7 @@ pub fn compare(
             level: top,
             wanted_level: (top < wanted).then_some(wanted),
             render: [scene.render.width, scene.render.height],
+            supersample: settings.supersample,
             camera: format!("{:?} -> {:?}", camera.eye, camera.target),
             textures: reference_bakes
                 .iter()

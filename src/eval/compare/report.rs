@@ -133,10 +133,18 @@ pub struct Reference {
     pub wanted_level: Option<u32>,
     /// Render size `[width, height]`.
     pub render: [u32; 2],
+    /// Rays per pixel per axis of every render of the sweep.
+    #[serde(default = "one")]
+    pub supersample: u32,
     /// The camera rendered from, as eye -> target.
     pub camera: String,
     /// Every texture's reference size.
     pub textures: Vec<ReferenceTexture>,
+}
+
+/// Sweeps written before `supersample` existed rendered one ray per pixel.
+fn one() -> u32 {
+    1
 }
 
 /// One texture at its reference size.

@@ -56,6 +56,8 @@ pub(super) struct Rendered {
 pub(super) struct Sweep<'a> {
     scene: &'a Scene,
     camera: &'a Camera,
+    /// Rays per pixel per axis ([`Renderer::render`]).
+    supersample: u32,
     reference_image: &'a RgbImage,
     /// Per object, the reference terrain prepared for Hausdorff distances.
     reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
@@ -66,17 +68,19 @@ pub(super) struct Sweep<'a> {
 }
 
 impl<'a> Sweep<'a> {
-    /// A sweep against `reference_image`, rendered from `camera`, whose terrain meshes are
-    /// `reference_surfaces` ([`reference_surfaces`]).
+    /// A sweep against `reference_image`, rendered from `camera` with `supersample` rays per
+    /// pixel per axis, whose terrain meshes are `reference_surfaces` ([`reference_surfaces`]).
     pub fn new(
         scene: &'a Scene,
         camera: &'a Camera,
+        supersample: u32,
         reference_image: &'a RgbImage,
         reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
     ) -> Self {
         Self {
             scene,
             camera,
+            supersample,
             reference_image,
             reference_surfaces,
             built: Vec::new(),
@@ -134,8 +138,11 @@ impl<'a> Sweep<'a> {
                 continue;
             }
             let start = Instant::now();
-            let image = Renderer::new(self.scene, &self.built[meshes].geometry, textures)
-                .render(self.camera, self.scene.render);
+            let image = Renderer::new(self.scene, &self.built[meshes].geometry, textures).render(
+                self.camera,
+                self.scene.render,
+                self.supersample,
+            );
             indices.push(self.rendered.len());
             self.rendered.push(Rendered {
                 meshes,
