@@ -184,7 +184,7 @@ fn render_draws_a_bake_and_names_what_is_missing() {
     let bake = dir.path().join("bake");
     let output = common::bake_cpu(&scene, &bake, &[]);
     common::assert_success(&output);
-    let render = |bake: &Path, png: &Path| {
+    let render_with = |bake: &Path, png: &Path, extra: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
             .args([
                 "render",
@@ -193,9 +193,11 @@ fn render_draws_a_bake_and_names_what_is_missing() {
                 bake.to_str().unwrap(),
             ])
             .args(["--render", "160x90", "-o", png.to_str().unwrap()])
+            .args(extra)
             .output()
             .unwrap()
     };
+    let render = |bake: &Path, png: &Path| render_with(bake, png, &[]);
     let png = dir.path().join("render.png");
     let output = render(&bake, &png);
     common::assert_success(&output);
@@ -203,6 +205,18 @@ fn render_draws_a_bake_and_names_what_is_missing() {
     assert_eq!(image.dimensions(), (160, 90));
     let colours: std::collections::BTreeSet<[u8; 3]> = image.pixels().map(|p| p.0).collect();
     assert!(colours.len() > 100, "a real picture, not a flat fill");
+    // 3 x 3 rays per pixel: the same picture, its edges and texture detail averaged.
+    let supersampled = dir.path().join("supersampled.png");
+    common::assert_success(&render_with(&bake, &supersampled, &["--supersample", "3"]));
+    let smooth = image::open(&supersampled).unwrap().to_rgb8();
+    let mse = lodplan::eval::mse(&image, &smooth);
+    assert!(
+        mse > 0.0 && mse < 200.0,
+        "MSE {mse} between 1 and 9 rays per pixel"
+    );
+    let refused = dir.path().join("refused.png");
+    let output = render_with(&bake, &refused, &["--supersample", "0"]);
+    assert!(!output.status.success() && !refused.exists());
 
     let empty = dir.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
