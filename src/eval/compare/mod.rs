@@ -8,7 +8,7 @@ mod report;
 mod reuse;
 
 pub use report::{
-    budget_rank_correlation, equal_error, Comparison, EqualError, Point, Reference,
+    budget_rank_correlation, cost_at_error, equal_error, Comparison, EqualError, Point, Reference,
     ReferenceTexture, Reuse, SeriesKind,
 };
 

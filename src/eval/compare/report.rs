@@ -298,20 +298,27 @@ pub fn budget_rank_correlation(points: &[Point]) -> Option<f64> {
     (denominator > 0.0).then(|| cov / denominator)
 }
 
-/// Uniform geometry bytes at image error `mse`, interpolated log-log between the consecutive
-/// levels (sorted by level) whose errors bracket it; `None` outside their range or where an
-/// error is 0 (no logarithm).
+/// Uniform geometry bytes at image error `mse` ([`cost_at_error`] on the levels, sorted by level).
 fn interpolate_geometry(uniform: &[&Point], mse: f64) -> Option<f64> {
+    let curve: Vec<(f64, f64)> = (uniform.iter())
+        .map(|p| (p.geometry_bytes as f64, p.geometry_mse))
+        .collect();
+    cost_at_error(&curve, mse)
+}
+
+/// The cost at image error `mse` on a curve of `(cost, error)` points from coarse to fine,
+/// interpolated log-log between the consecutive points whose errors bracket it; `None` outside
+/// their range or where an error is 0 (no logarithm). What "uniform at equal error" means in
+/// every report, lodplan's renderer or Cycles (`examples/cycles_sweep.rs`).
+pub fn cost_at_error(curve: &[(f64, f64)], mse: f64) -> Option<f64> {
     if mse <= 0.0 {
         return None;
     }
-    uniform.windows(2).find_map(|pair| {
-        let (coarse, fine) = (pair[0], pair[1]);
-        let (e0, e1) = (coarse.geometry_mse, fine.geometry_mse);
+    curve.windows(2).find_map(|pair| {
+        let [(g0, e0), (g1, e1)] = [pair[0], pair[1]];
         if !(e0 > 0.0 && e1 > 0.0 && e1 <= mse && mse <= e0) {
             return None;
         }
-        let (g0, g1) = (coarse.geometry_bytes as f64, fine.geometry_bytes as f64);
         if e0 == e1 {
             return Some(g0.min(g1));
         }
