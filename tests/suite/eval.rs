@@ -42,48 +42,48 @@ fn flat_texture(c: f32) -> MipTexture {
     MipTexture::new(1, 1, vec![Vec3::splat(c)])
 }
 
-#[test]
-fn a_lit_plane_has_the_lambert_value() {
-    let dir = SceneDir::new();
-    let scene = scene_with(
-        &dir,
+/// A grey 100 x 100 ground seen from 5 units straight above its centre, moved `shift` along
+/// x (the image's left: its right is -x here).
+fn grey_ground_from_above(dir: &SceneDir, shift: f32) -> Scene {
+    scene_with(
+        dir,
         [0.0, 5.0, 0.0],
         [0.0, 0.0, 0.0],
         json!([{ "name": "grey" }]),
         json!([{ "name": "ground", "material": "grey", "mesh": { "path": "quad.obj" },
-                 "transform": { "rotate_deg": [-90, 0, 0], "scale": [100, 100, 1] } }]),
-    );
+                 "transform": { "translate": [shift, 0, 0], "rotate_deg": [-90, 0, 0],
+                                "scale": [100, 100, 1] } }]),
+    )
+}
+
+/// The default material lit by the sun from straight above and the sky, tone-mapped.
+fn lit_grey() -> [u8; 3] {
+    tone_map(DEFAULT_ALBEDO * (LIGHTING.sun * LIGHTING.sun_direction.y + LIGHTING.ambient))
+}
+
+#[test]
+fn a_lit_plane_has_the_lambert_value() {
+    let dir = SceneDir::new();
+    let scene = grey_ground_from_above(&dir, 0.0);
     let image = render(&scene, &[flat_texture(0.0)]);
-    let irradiance = LIGHTING.sun * LIGHTING.sun_direction.y + LIGHTING.ambient;
-    assert_eq!(centre(&image), tone_map(DEFAULT_ALBEDO * irradiance));
+    assert_eq!(centre(&image), lit_grey());
     // The plane fills the view: every pixel is lit ground, none is sky.
-    assert!(image
-        .pixels()
-        .all(|p| p.0 == tone_map(DEFAULT_ALBEDO * irradiance)));
+    assert!(image.pixels().all(|p| p.0 == lit_grey()));
 }
 
 #[test]
 fn supersampling_averages_the_rays_of_a_pixel_and_changes_nothing_where_they_agree() {
     let dir = SceneDir::new();
-    // The ground's edge runs along the view's columns, 2.1 pixels right of the centre (the
-    // image's right is -x here): the pixels it crosses are partly ground, partly sky.
-    let scene = scene_with(
-        &dir,
-        [0.0, 5.0, 0.0],
-        [0.0, 0.0, 0.0],
-        json!([{ "name": "grey" }]),
-        json!([{ "name": "ground", "material": "grey", "mesh": { "path": "quad.obj" },
-                 "transform": { "translate": [-50.17, 0, 0], "rotate_deg": [-90, 0, 0],
-                                "scale": [100, 100, 1] } }]),
-    );
+    // The ground's edge runs along the view's columns, 2.1 pixels right of the centre: the
+    // pixels it crosses are partly ground, partly sky.
+    let scene = grey_ground_from_above(&dir, -50.17);
     let geometry = SceneGeometry::build(&scene, &[]).unwrap();
     let textures = [flat_texture(0.0)];
     let renderer = Renderer::new(&scene, &geometry, &textures);
     let (one, four) = [1, 4]
         .map(|n| renderer.render(&scene.cameras[0], scene.render, n))
         .into();
-    let irradiance = LIGHTING.sun * LIGHTING.sun_direction.y + LIGHTING.ambient;
-    let ground = tone_map(DEFAULT_ALBEDO * irradiance);
+    let ground = lit_grey();
     let sky = one.get_pixel(0, one.height() / 2).0;
     assert_ne!(ground, sky);
     assert!(one.pixels().all(|p| p.0 == ground || p.0 == sky));
