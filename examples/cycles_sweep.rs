@@ -6,7 +6,10 @@
 //! two levels that bracket it), as `lodplan compare` does with its own renderer. Writes
 //! `cycles.md`, `cycles.json` and the chart `cycles_geometry_vs_error.{png,svg}` into OUT.
 //!
-//! `cargo build --release && cargo run --release --example cycles_sweep -- SCENE OUT [REFERENCE_LEVEL]`
+//! ```sh
+//! cargo build --release
+//! cargo run --release --example cycles_sweep -- SCENE OUT [REFERENCE_LEVEL]
+//! ```
 //!
 //! The reference is uniform at REFERENCE_LEVEL, by default the level the plan's bake writes as
 //! its uniform reference (the first as fine as every planned region, as `compare` picks it).

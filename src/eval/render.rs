@@ -1,10 +1,11 @@
 //! The evaluation renderer: a deterministic ray tracer that turns a scene and a set of baked
 //! textures into the 8-bit sRGB image the metrics compare.
 //!
-//! One primary ray per pixel centre (or a regular grid of them, `supersample` per axis); Lambert shading under the scene's sun (with a shadow ray) plus a
-//! uniform sky ambient; textures sampled trilinearly at the LOD of a ray cone, which is what a
-//! production renderer's filtering does with a texture of a given size, so a texture baked
-//! smaller than needed shows as blur and one baked larger changes nothing. Reflective materials
+//! One primary ray per pixel centre (or a regular grid of them, `supersample` per axis);
+//! Lambert shading under the scene's sun (with a shadow ray) plus a uniform sky ambient;
+//! textures sampled trilinearly at the LOD of a ray cone, which is what a production renderer's
+//! filtering does with a texture of a given size, so a texture baked smaller than needed shows
+//! as blur and one baked larger changes nothing. Reflective materials
 //! get one mirror bounce per level of `MAX_DEPTH`, transparent ones alpha-blend what lies behind.
 //! A terrain with a normal map is shaded with the map's world-space normals instead of its
 //! vertex normals (bump maps then perturb those).
