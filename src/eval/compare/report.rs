@@ -394,4 +394,23 @@ mod tests {
         assert_eq!(e[1].next_level, None);
         assert_eq!(e[1].interpolated_geometry_ratio, None);
     }
+
+    #[test]
+    fn cost_at_error_reads_the_bracketing_pair_log_log() {
+        // Cost x3 per level, error /4: halfway in log error is sqrt(3) times the coarser cost.
+        let curve = [(1.0, 64.0), (3.0, 16.0), (9.0, 4.0)];
+        let at = |mse| cost_at_error(&curve, mse);
+        let close = |got: Option<f64>, want: f64| (got.unwrap() - want).abs() < 1e-12;
+        assert!(close(at(64.0), 1.0));
+        assert!(close(at(32.0), 3f64.sqrt()));
+        assert!(close(at(8.0), 3.0 * 3f64.sqrt()));
+        assert!(close(at(4.0), 9.0));
+        // Outside the curve, or no logarithm: no reading.
+        assert_eq!(at(100.0), None);
+        assert_eq!(at(2.0), None);
+        assert_eq!(at(0.0), None);
+        // A flat pair reads as its cheaper point; an error of 0 takes no part.
+        assert_eq!(cost_at_error(&[(2.0, 5.0), (6.0, 5.0)], 5.0), Some(2.0));
+        assert_eq!(cost_at_error(&[(2.0, 5.0), (6.0, 0.0)], 1.0), None);
+    }
 }
