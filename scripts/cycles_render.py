@@ -7,8 +7,10 @@
 Loads every terrain of BAKE_DIR/manifest.json (the planned OBJ, or the uniform reference one
 with --mesh uniform) with its normal map wired as Cycles expects an object-space map, and renders
 it from the scene's first camera under one sun (the scene's `lights.sun_direction`, or lodplan's
-default; none when `lights.sun` is black), direct light only, a fixed seed and a black world: the same inputs give the same image, so two meshes differ
-only by their geometry. Only the terrains are rendered: the referee judges the baked terrain.
+default; none when `lights.sun` is black), direct light only, a fixed seed, and behind it the
+scene's sky (`lights.sky_horizon` to `lights.sky_zenith`, as lodplan's renderer shows rays that
+miss; seen by the camera only, it lights nothing): the same inputs give the same image, so two
+meshes differ only by their geometry. Only the terrains are rendered: the referee judges the baked terrain.
 
 Axes: lodplan (and the OBJ) are y-up; Blender is z-up. The OBJ is imported without axis
 conversion and its object rotated +90 degrees about x, so the object's own space is the OBJ's and
@@ -31,6 +33,32 @@ SUN_STRENGTH = 3.0
 ALBEDO = 0.6
 # lodplan's world (y-up) to Blender's (z-up): +90 degrees about x.
 Y_UP_TO_Z_UP = Matrix.Rotation(math.radians(90.0), 4, "X")
+
+
+# lodplan's `DEFAULT_LIGHTING` sky radiance (linear RGB) at the horizon and the zenith.
+SKY_HORIZON = (0.75, 0.8, 0.88)
+SKY_ZENITH = (0.3, 0.45, 0.75)
+
+
+def sky_world(lights):
+    """The scene's sky behind the terrain, as lodplan's renderer shows it to rays that miss:
+    the horizon colour below the horizon, blended linearly to the zenith by the ray's height.
+    Seen by camera rays only: it lights nothing, so the terrain is lit by the sun alone."""
+    world = bpy.data.worlds.new("world")
+    world.use_nodes = True
+    nodes, links = world.node_tree.nodes, world.node_tree.links
+    direction = nodes.new("ShaderNodeTexCoord")
+    axes = nodes.new("ShaderNodeSeparateXYZ")
+    mix = nodes.new("ShaderNodeMixRGB")
+    mix.use_clamp = True
+    mix.inputs["Color1"].default_value = (*lights.get("sky_horizon", SKY_HORIZON), 1.0)
+    mix.inputs["Color2"].default_value = (*lights.get("sky_zenith", SKY_ZENITH), 1.0)
+    links.new(direction.outputs["Generated"], axes.inputs["Vector"])
+    links.new(axes.outputs["Z"], mix.inputs["Fac"])
+    links.new(mix.outputs["Color"], nodes["Background"].inputs["Color"])
+    visibility = world.cycles_visibility
+    visibility.diffuse = visibility.glossy = visibility.transmission = visibility.scatter = False
+    return world
 
 
 def parse_args():
@@ -147,10 +175,7 @@ def main():
         towards = to_blender(lights.get("sun_direction", SUN_DIRECTION)).normalized()
         look_at(sun, Vector((0.0, 0.0, 0.0)), -towards, Vector((0.0, 1.0, 0.0)))
 
-    world = bpy.data.worlds.new("world")
-    world.use_nodes = True
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-    scene.world = world
+    scene.world = sky_world(lights)
 
     render = scene.render
     if args.resolution:

@@ -100,13 +100,17 @@ fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
         cycles(&blender, &scene_path, bake, mesh, &dir.path(name))
     };
     let reference_image = render(&reference, "uniform", "ref.png");
-    let lit = reference_image
+    // The terrain is grey under a white sun; the sky behind it is blue (its blue channel
+    // at least 15 above its red from the horizon to the zenith).
+    let grey = |p: &image::Rgb<u8>| p.0[2].abs_diff(p.0[0]) <= 4;
+    let terrain = reference_image.pixels().filter(|p| grey(p)).count();
+    let sky = reference_image
         .pixels()
-        .filter(|p| p.0.iter().any(|&c| c > 0))
+        .filter(|p| p.0[2] >= p.0[0].saturating_add(15))
         .count();
     assert!(
-        lit > reference_image.pixels().len() / 4,
-        "Cycles rendered the terrain ({lit} lit pixels)"
+        terrain > reference_image.pixels().len() / 4 && sky > 0,
+        "Cycles rendered the terrain before the sky ({terrain} grey pixels, {sky} sky pixels)"
     );
     let plan_mse = lodplan::eval::mse(&reference_image, &render(&planned, "planned", "plan.png"));
     let uniform: Vec<(f64, f64)> = levels
