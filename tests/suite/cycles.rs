@@ -72,6 +72,29 @@ fn ground_scene(dir: &SceneDir) -> std::path::PathBuf {
     dir.write_scene(&scene)
 }
 
+/// lodplan's default sky (`DEFAULT_LIGHTING.sky`) through pixel `(x, y)` of the first camera
+/// of `scene` rendered at `size`, sRGB-encoded as Cycles' Standard view transform writes it.
+fn sky_seen(scene: &Path, x: u32, y: u32, size: [u32; 2]) -> [u8; 3] {
+    use glam::Vec3;
+    let scene: Value = serde_json::from_str(&std::fs::read_to_string(scene).unwrap()).unwrap();
+    let camera = &scene["cameras"][0];
+    let point =
+        |key: &str| Vec3::from_array([0, 1, 2].map(|i| camera[key][i].as_f64().unwrap() as f32));
+    let (eye, target) = (point("eye"), point("target"));
+    let forward = (target - eye).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    let up = right.cross(forward);
+    let tan = (camera["fov_y_deg"].as_f64().unwrap() as f32 / 2.0)
+        .to_radians()
+        .tan();
+    let [w, h] = size.map(|n| n as f32);
+    let sx = ((x as f32 + 0.5) / w * 2.0 - 1.0) * tan * w / h;
+    let sy = (1.0 - (y as f32 + 0.5) / h * 2.0) * tan;
+    let sky = lodplan::scene::DEFAULT_LIGHTING.sky((forward + right * sx + up * sy).normalize());
+    sky.to_array()
+        .map(|c| (lodplan::texture::linear_to_srgb(c) * 255.0).round() as u8)
+}
+
 #[test]
 fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
     let Some(blender) = blender() else { return };
@@ -112,6 +135,15 @@ fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
         terrain > reference_image.pixels().len() / 4 && sky > 0,
         "Cycles rendered the terrain before the sky ({terrain} grey pixels, {sky} sky pixels)"
     );
+    let (w, h) = reference_image.dimensions();
+    for x in (0..w).step_by(16) {
+        let got = reference_image.get_pixel(x, 0).0;
+        let want = sky_seen(&scene_path, x, 0, [w, h]);
+        assert!(
+            (0..3).all(|c| got[c].abs_diff(want[c]) <= 2),
+            "the sky at ({x}, 0) is {got:?} in Cycles, lodplan's sky there is {want:?}"
+        );
+    }
     let plan_mse = lodplan::eval::mse(&reference_image, &render(&planned, "planned", "plan.png"));
     let uniform: Vec<(f64, f64)> = levels
         .iter()
