@@ -5,6 +5,7 @@ mod build;
 mod heightmap;
 mod lattice;
 mod partition;
+mod rtin;
 mod stitch;
 mod tangent;
 mod tile;
@@ -15,6 +16,7 @@ pub use build::{
 };
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
+pub use rtin::rtin;
 pub use tangent::TangentFrame;
 pub use tile::{tiles, Tile};
 
