@@ -3,8 +3,8 @@
 //! Agafonkin's Martini) refined by the same prepass footprints as the plan, so that the two
 //! differ only in where the triangles go: the plan refines whole regions to one level, the RTIN
 //! splits a triangle wherever the surface strays from its hypotenuse by more than `pixel_error`
-//! times the world length of a pixel there (each leaf's finest footprint, from the bake's
-//! `plan.json`).
+//! times the world length of a pixel there (the finest footprint of the plan's region over it,
+//! from the bake's `plan.json`).
 //!
 //! `cargo run --release --example tin_probe -- SCENE BAKE PIXEL_ERROR [GRID]` replaces the OBJ of
 //! every terrain in `BAKE` (a copy of a `lodplan bake` folder, one tile per terrain) with the
@@ -31,6 +31,9 @@ fn main() -> Result<()> {
     let scene = load_scene(&PathBuf::from(scene))?;
     let bake = PathBuf::from(bake);
     let pixel_error: f64 = pixel_error.parse().context("PIXEL_ERROR")?;
+    if !(pixel_error.is_finite() && pixel_error > 0.0) {
+        bail!("PIXEL_ERROR must be a positive number of pixels, not {pixel_error}");
+    }
     let grid: u32 = grid.parse().context("GRID")?;
     if !grid.is_power_of_two() || grid < 2 {
         bail!("GRID must be a power of two, not {grid}");
@@ -46,7 +49,8 @@ fn main() -> Result<()> {
         let [tile] = entry.tiles.as_slice() else {
             bail!("{}: baked in several tiles; bake it whole", object.name);
         };
-        // Each leaf's finest footprint (a region's is its leaves' finest); unseen: no bound.
+        // Per leaf, its region's finest footprint (what the region's level was planned for);
+        // unseen: no bound.
         let mut sigma = vec![f64::INFINITY; (terrain.leaves[0] * terrain.leaves[1]) as usize];
         for region in &planned.regions {
             for leaf in region.leaves.leaf_indices(terrain.leaves) {

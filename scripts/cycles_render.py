@@ -10,7 +10,8 @@ it from the scene's first camera under one sun (the scene's `lights.sun_directio
 default; none when `lights.sun` is black), direct light only, a fixed seed, and behind it the
 scene's sky (`lights.sky_horizon` to `lights.sky_zenith`, as lodplan's renderer shows rays that
 miss; seen by the camera only, it lights nothing): the same inputs give the same image, so two
-meshes differ only by their geometry. Only the terrains are rendered: the referee judges the baked terrain.
+meshes differ only by their geometry. Only the terrains are rendered: the referee judges the
+baked terrain.
 
 Axes: lodplan (and the OBJ) are y-up; Blender is z-up. The OBJ is imported without axis
 conversion and its object rotated +90 degrees about x, so the object's own space is the OBJ's and

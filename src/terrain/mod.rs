@@ -62,6 +62,23 @@ pub enum Regions {
 pub const MAX_PROXY_CELLS: u32 = 256;
 
 impl Terrain {
+    /// A terrain of `heightmap` over `size` for unit tests: bilinear, heights as stored (scale 1,
+    /// offset 0), one leaf and one cell, the plan's regions.
+    #[cfg(test)]
+    pub(crate) fn for_tests(heightmap: HeightMap, size: Vec2, transform: Mat4) -> Self {
+        Self {
+            heightmap,
+            sampling: Sampling::Bilinear,
+            size,
+            height_scale: 1.0,
+            height_offset: 0.0,
+            leaves: [1, 1],
+            regions: Regions::Quadtree,
+            cells_per_region: [1, 1],
+            transform,
+        }
+    }
+
     /// Leaf index (row-major, x fastest) of the point at (u, v).
     pub fn leaf_of(&self, uv: Vec2) -> u32 {
         let [nx, nz] = self.leaves;

@@ -13,8 +13,10 @@ use glam::{Vec2, Vec3};
 /// The RTIN of `terrain` over a `(grid + 1)^2` grid: a triangle is split at its hypotenuse's
 /// midpoint while the surface there, or anywhere its descendants would split, is farther from
 /// the hypotenuse than `tolerance` at that point; the bound is propagated to ancestors, so that
-/// two triangles sharing a hypotenuse split together and the mesh has no cracks.
+/// two triangles sharing a hypotenuse split together and the mesh has no cracks. `grid` is a
+/// power of two; `tolerance` is positive (world units; infinite where nothing is asked).
 pub fn rtin(terrain: &Terrain, grid: u32, tolerance: impl Fn(Vec2) -> f64) -> (TriMesh, Vec<Vec3>) {
+    assert!(grid >= 2 && grid.is_power_of_two(), "RTIN grid {grid}");
     let side = grid as usize + 1;
     let uv = |x: usize, y: usize| Vec2::new(x as f32 / grid as f32, y as f32 / grid as f32);
     let position: Vec<Vec3> = (0..side * side)
@@ -113,29 +115,21 @@ fn hypotenuse(i: usize, grid: usize) -> [usize; 4] {
 mod tests {
     use super::*;
     use crate::mesh::topology_report;
-    use crate::terrain::{HeightMap, Regions, Sampling};
+    use crate::terrain::HeightMap;
     use glam::Mat4;
 
     /// A `side x side` height map of `h(x, y)` (texel coordinates) over a 4 x 4 terrain.
     fn terrain(side: u32, h: impl Fn(f32, f32) -> f32) -> Terrain {
-        Terrain {
-            heightmap: HeightMap {
-                path: "test".into(),
-                width: side,
-                height: side,
-                values: (0..side * side)
-                    .map(|i| h((i % side) as f32, (i / side) as f32))
-                    .collect(),
-            },
-            sampling: Sampling::Bilinear,
-            size: Vec2::new(4.0, 4.0),
-            height_scale: 1.0,
-            height_offset: 0.0,
-            leaves: [1, 1],
-            regions: Regions::Quadtree,
-            cells_per_region: [1, 1],
-            transform: Mat4::IDENTITY,
-        }
+        let values = (0..side * side)
+            .map(|i| h((i % side) as f32, (i / side) as f32))
+            .collect();
+        let heightmap = HeightMap {
+            path: "test".into(),
+            width: side,
+            height: side,
+            values,
+        };
+        Terrain::for_tests(heightmap, Vec2::splat(4.0), Mat4::IDENTITY)
     }
 
     #[test]

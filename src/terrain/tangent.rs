@@ -52,26 +52,17 @@ impl Terrain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::terrain::{HeightMap, Regions, Sampling};
+    use crate::terrain::HeightMap;
     use glam::{Mat4, Quat, Vec2};
 
     fn flat(transform: Mat4) -> Terrain {
-        Terrain {
-            heightmap: HeightMap {
-                path: "flat".into(),
-                width: 2,
-                height: 2,
-                values: vec![0.0; 4],
-            },
-            sampling: Sampling::Bilinear,
-            size: Vec2::new(3.0, 2.0),
-            height_scale: 1.0,
-            height_offset: 0.0,
-            leaves: [1, 1],
-            regions: Regions::Quadtree,
-            cells_per_region: [1, 1],
-            transform,
-        }
+        let heightmap = HeightMap {
+            path: "flat".into(),
+            width: 2,
+            height: 2,
+            values: vec![0.0; 4],
+        };
+        Terrain::for_tests(heightmap, Vec2::new(3.0, 2.0), transform)
     }
 
     /// Under rotations, mirrors and non-uniform scales: orthonormal, the tangent along +u and
