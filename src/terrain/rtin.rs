@@ -114,7 +114,7 @@ fn hypotenuse(i: usize, grid: usize) -> [usize; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::topology_report;
+    use crate::mesh::{topology_report, EdgeTable};
     use crate::terrain::HeightMap;
     use glam::Mat4;
 
@@ -148,32 +148,26 @@ mod tests {
         let mut last = 0;
         for tolerance in [0.1, 0.01, 0.001] {
             let (mesh, _) = rtin(&t, 64, |_| tolerance);
-            // Crack-free: every edge has one or two triangles, and those with one lie on the
-            // square's border.
+            // Crack-free: every edge has two triangles (the edge table refuses three, and two
+            // that traverse it the same way), or one on the square's border.
+            let edges = EdgeTable::new(&mesh.triangles).unwrap();
             let report = topology_report(mesh.positions.len(), &mesh.triangles).unwrap();
             assert_eq!(report.isolated_vertices, 0);
-            let border = |p: Vec3| p.x.abs() > 1.999 || p.z.abs() > 1.999;
-            let mut edges = std::collections::HashMap::new();
+            let border = |v: u32| {
+                let p = mesh.positions[v as usize];
+                p.x.abs() > 1.999 || p.z.abs() > 1.999
+            };
+            for (e, ends) in edges.ends.iter().enumerate() {
+                let [a, b] = *ends;
+                assert!(
+                    !edges.is_boundary(e as u32) || (border(a) && border(b)),
+                    "edge {a}-{b} has one triangle inside the square"
+                );
+            }
             for t in &mesh.triangles {
-                for k in 0..3 {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-                }
                 let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
                 assert!((b - a).cross(c - a).y > 0.0, "wound clockwise from above");
             }
-            for (&(a, b), &n) in &edges {
-                let on_border =
-                    border(mesh.positions[a as usize]) && border(mesh.positions[b as usize]);
-                assert!(
-                    n == 2 || (n == 1 && on_border),
-                    "edge {a}-{b} has {n} triangles"
-                );
-            }
-            assert_eq!(
-                report.boundary_edges,
-                edges.values().filter(|&&n| n == 1).count()
-            );
             // Finer tolerances refine, near the peak (uv 0.25) and not in the flat corner.
             assert!(
                 mesh.triangles.len() > last,
