@@ -6,8 +6,7 @@ use super::{RegionBake, TileBake};
 use crate::lod::{BakeLayout, Plan, RegionPlan};
 use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply};
 use crate::scene::{Geometry, Scene};
-use crate::subdiv::Scheme;
-use crate::terrain::{build_terrain_tile, estimate_triangles, tiles, Terrain, TerrainMesh};
+use crate::terrain::{tiles, Meshing, TerrainMesh};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use std::io::BufWriter;
@@ -41,26 +40,25 @@ pub(super) fn bake_tile(
         bail!("object {:?} is not a terrain: it has no tiles", o.name);
     };
     let object_plan = &plan.objects[object];
-    let scheme = scene.plan.subdivision.scheme;
-    let (partition, levels) = if uniform {
+    let (partition, meshing) = if uniform {
         let level = (layout.uniform_level(scene, plan, object))
             .context("the bake has no uniform reference")?;
         let grid = terrain.leaf_grid();
-        let count = grid.regions.len();
-        (grid, vec![level; count])
+        let levels = vec![level; grid.regions.len()];
+        let scheme = scene.plan.subdivision.scheme;
+        (grid, Meshing::Levels { scheme, levels })
     } else {
         let partition =
             (object_plan.partition()).context("the plan of a terrain has no leaf grid")?;
-        (partition, object_plan.levels())
+        (partition, plan.meshing(object, terrain))
     };
     let tile = (tiles(&partition, layout.tile_leaves).into_iter())
         .find(|t| t.cell == cell)
         .with_context(|| format!("terrain {:?} has no tile {cell:?}", o.name))?;
-    let tile_levels: Vec<u32> = tile.regions.iter().map(|&r| levels[r as usize]).collect();
     let what = if uniform { "uniform" } else { "planned" };
-    check_memory(terrain, &tile_levels, scheme, max_memory_gb)
+    check_memory(meshing.estimate(terrain, &tile.regions), max_memory_gb)
         .with_context(|| format!("{what} bake of terrain {:?}, tile {cell:?}", o.name))?;
-    let mesh = build_terrain_tile(terrain, &partition, &levels, scheme, &tile.regions)?;
+    let mesh = meshing.build_tile(terrain, &partition, &tile.regions)?;
     let stem = format!(
         "{}{}{}",
         o.name,
@@ -117,14 +115,13 @@ pub(super) fn bake_tile(
     })
 }
 
-/// Refuses a tile whose geometry estimate passes the limit, before allocating any of it.
-fn check_memory(terrain: &Terrain, levels: &[u32], scheme: Scheme, max_gb: f64) -> Result<()> {
-    let triangles = estimate_triangles(terrain, levels, scheme);
-    // Vertices are about half the triangles; subdivision holds two generations at once.
-    let bytes = 2.0 * geometry_bytes((triangles / 2) as usize, triangles as usize) as f64;
+/// Refuses a tile whose estimate ([`Meshing::estimate`]) passes the limit, before allocating
+/// any of it.
+fn check_memory((triangles, bytes): (u64, u64), max_gb: f64) -> Result<()> {
+    let bytes = bytes as f64;
     if bytes > max_gb * 1e9 {
         bail!(
-            "it would make about {triangles} triangles and need about {:.1} GB; pass --max-memory-gb {:.0} (or more), or bake in smaller tiles (--tile-leaves)",
+            "it would make up to {triangles} triangles and need about {:.1} GB; pass --max-memory-gb {:.0} (or more), or bake in smaller tiles (--tile-leaves)",
             bytes / 1e9,
             (bytes / 1e9).ceil()
         );

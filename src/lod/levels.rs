@@ -70,6 +70,24 @@ pub struct RegionPlan {
 }
 
 impl RegionPlan {
+    /// The deviation from the surface (world units) the RTIN mesher holds the region to:
+    /// `pixel_error` rendered pixels of its finest footprint, like the `error` metric's bound,
+    /// moved by the levels its planned level lies off the metric's own (a budget's coarsening):
+    /// a level is worth the scheme's edge shrink squared, as the interpolation error goes with
+    /// the edge squared. Infinite where unseen.
+    pub fn tolerance(&self, settings: &SubdivisionSettings) -> f64 {
+        let Some(sigma) = self.world_per_pixel else {
+            return f64::INFINITY;
+        };
+        let asked = match settings.metric {
+            LevelMetric::Edge => self.edge_level,
+            LevelMetric::Error => self.error_level,
+        };
+        let coarser = asked as f64 - self.level as f64;
+        let shrink = settings.scheme.edge_shrink();
+        settings.pixel_error as f64 * sigma * shrink.powf(2.0 * coarser)
+    }
+
     /// The level on the leaf grid that has this region's edge length: its level less the steps
     /// that its size (in leaves, the longer side) is worth. What compares regions of different
     /// sizes, and a plan with uniform subdivision.

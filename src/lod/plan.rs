@@ -3,8 +3,9 @@
 
 use super::levels::RegionPlan;
 use crate::prepass::{Source, StageTimings};
+use crate::scene::TerrainMesher;
 use crate::scene::{ReflectionSettings, TextureUsage, TransparencySettings};
-use crate::terrain::Partition;
+use crate::terrain::{rtin_grid, Meshing, Partition, Terrain};
 use serde::{Deserialize, Serialize};
 
 /// What lodplan decided for a scene: `plan.json`.
@@ -276,6 +277,27 @@ impl ObjectPlan {
 }
 
 impl Plan {
+    /// How terrain `object`'s planned mesh is made under the plan's own `mesher` (what the bake
+    /// and the comparison build): its regions at their levels, or the RTIN held to their
+    /// tolerances. The plan's settings, not the scene's: a plan made with `--pixel-error 2` is
+    /// baked at 2 pixels.
+    pub fn meshing(&self, object: usize, terrain: &Terrain) -> Meshing {
+        let settings = &self.prepass.subdivision;
+        let planned = &self.objects[object];
+        match settings.mesher {
+            TerrainMesher::Regions => Meshing::Levels {
+                scheme: settings.scheme,
+                levels: planned.levels(),
+            },
+            TerrainMesher::Rtin => Meshing::Rtin {
+                grid: rtin_grid(terrain),
+                tolerances: (planned.regions.iter())
+                    .map(|r| r.tolerance(settings))
+                    .collect(),
+            },
+        }
+    }
+
     /// Reads a plan file written by `lodplan plan` for `scene` and checks that it fits it (the
     /// same textures and objects, in order; every terrain's regions tiling its leaf grid; sizes
     /// and levels in range), so that a bake from it never fails half way.

@@ -443,10 +443,28 @@ pub enum LevelMetric {
     Error,
 }
 
+/// How a terrain's planned mesh is made from its regions' plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum TerrainMesher {
+    /// The default: one right-triangulated irregular network over the whole terrain
+    /// (`terrain::rtin`), a triangle split wherever the surface strays from it by more than its
+    /// region's tolerance (`pixel_error` times the region's finest footprint): the triangles go
+    /// where the surface and the view need them, not one level per region.
+    #[default]
+    Rtin,
+    /// Every region refined to its planned level by `scheme`, the regions stitched: the paper's
+    /// mesh, and what a level means.
+    Regions,
+}
+
 /// The `plan.subdivision` block.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SubdivisionSettings {
+    /// How a terrain's planned mesh is made: an RTIN held to each region's tolerance, or each
+    /// region at its level.
+    pub mesher: TerrainMesher,
     /// How terrain regions are refined; levels count this scheme's steps.
     pub scheme: crate::subdiv::Scheme,
     /// How a region's level is chosen.
@@ -462,6 +480,7 @@ pub struct SubdivisionSettings {
 impl Default for SubdivisionSettings {
     fn default() -> Self {
         Self {
+            mesher: TerrainMesher::Rtin,
             scheme: crate::subdiv::Scheme::Sqrt3,
             metric: LevelMetric::Error,
             pixel_error: 1.0,

@@ -13,7 +13,7 @@ pub use crate::texture::TextureUsage;
 pub use camera::Camera;
 pub use format::{
     Formula, LevelMetric, PlanSettings, ReflectionPolicy, ReflectionSettings, Resolution,
-    SceneFile, SubdivisionSettings, TransparencySettings, UnseenPolicy, UvTransform,
+    SceneFile, SubdivisionSettings, TerrainMesher, TransparencySettings, UnseenPolicy, UvTransform,
 };
 pub use lights::{Lighting, DEFAULT_LIGHTING};
 pub use load::{is_gltf, load_scene, load_scene_str, GLTF_RENDER};

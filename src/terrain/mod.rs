@@ -4,6 +4,7 @@
 mod build;
 mod heightmap;
 mod lattice;
+mod meshing;
 mod partition;
 mod rtin;
 mod stitch;
@@ -15,8 +16,9 @@ pub use build::{
     Refinement, TerrainMesh,
 };
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
+pub use meshing::Meshing;
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
-pub use rtin::rtin;
+pub use rtin::{rtin_grid, MAX_RTIN_GRID};
 pub use tangent::TangentFrame;
 pub use tile::{tiles, Tile};
 

@@ -83,6 +83,16 @@ impl Partition {
         Self { leaves, regions }
     }
 
+    /// Per leaf (row-major, x fastest), the index of the region holding it.
+    pub fn region_of_leaf(&self) -> Vec<u32> {
+        let mut of_leaf = vec![0; (self.leaves[0] * self.leaves[1]) as usize];
+        for (r, rect) in self.regions.iter().enumerate() {
+            rect.leaf_indices(self.leaves)
+                .for_each(|l| of_leaf[l] = r as u32);
+        }
+        of_leaf
+    }
+
     /// The (u, v) rectangle `(lo, hi)` of a leaf rectangle.
     pub fn uv_rect(&self, rect: &LeafRect) -> (Vec2, Vec2) {
         let [nx, nz] = self.leaves.map(|n| n as f32);

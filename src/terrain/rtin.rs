@@ -3,38 +3,123 @@
 //! error propagation of Agafonkin's Martini that makes two triangles sharing a hypotenuse split
 //! together, so the mesh has no cracks without stitching. A triangle splits wherever the surface
 //! at its hypotenuse's midpoint (or anywhere its descendants would split) strays from the
-//! hypotenuse by more than a caller's tolerance there. It is the peer `examples/tin_probe.rs`
-//! measures the plan's region levels against: the same footprints, spent triangle by triangle.
+//! hypotenuse by more than the tolerance of the region there. It is the plan's terrain mesher by
+//! default (`plan.subdivision.mesher: rtin`): the same footprints as region levels, spent
+//! triangle by triangle where the surface bends instead of region by region.
 
-use super::Terrain;
+use super::{Partition, Terrain, TerrainMesh};
 use crate::mesh::TriMesh;
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
-/// The RTIN of `terrain` over a `(grid + 1)^2` grid: a triangle is split at its hypotenuse's
-/// midpoint while the surface there, or anywhere its descendants would split, is farther from
-/// the hypotenuse than `tolerance` at that point; the bound is propagated to ancestors, so that
-/// two triangles sharing a hypotenuse split together and the mesh has no cracks. `grid` is a
-/// power of two; `tolerance` is positive (world units; infinite where nothing is asked).
-pub fn rtin(terrain: &Terrain, grid: u32, tolerance: impl Fn(Vec2) -> f64) -> (TriMesh, Vec<Vec3>) {
+/// The grid side (a power of two) the RTIN of `terrain` is cut from: four grid steps per
+/// height-map texel, so that the surface between texels (a bilinear patch is twisted, a bicubic
+/// one curved) can be followed, not only its samples; measured on the demo, two steps per texel
+/// lose a third of the gain over uniform subdivision and eight gain nothing in lodplan's renderer.
+/// At most [`MAX_RTIN_GRID`], which bounds what the RTIN holds (see [`rtin_bytes`]).
+pub fn rtin_grid(terrain: &Terrain) -> u32 {
+    let texels = terrain.heightmap.width.max(terrain.heightmap.height).max(2) - 1;
+    (4 * texels).next_power_of_two().clamp(2, MAX_RTIN_GRID)
+}
+
+/// The largest RTIN grid side: a `4097^2` grid of positions and error ratios is 335 MB.
+pub const MAX_RTIN_GRID: u32 = 4096;
+
+/// Bytes an RTIN over a `grid` square holds at most while it is built: every grid point's
+/// position and error ratio, and a mesh of every grid point.
+pub fn rtin_bytes(grid: u32) -> u64 {
+    let points = (grid as u64 + 1).pow(2);
+    let mesh = crate::mesh::geometry_bytes(points as usize, 2 * (grid as usize).pow(2));
+    points * (12 + 8) + mesh
+}
+
+/// The triangles of `tile` (region indices, ascending) of the RTIN of `terrain` over a
+/// `(grid + 1)^2` grid in (u, v) (`grid` a power of two): a triangle is split at its
+/// hypotenuse's midpoint while the surface there, or anywhere its descendants would split, is
+/// farther from the hypotenuse than the tolerance of the region (of `partition`) holding that
+/// midpoint (`tolerances`, world units, positive; infinite where nothing is asked). The bound
+/// is propagated to ancestors, so two triangles sharing a hypotenuse split together: the mesh
+/// has no cracks, and tiles cut from it meet vertex for vertex. A triangle belongs to the region
+/// of its centroid; triangles come region by region, in the bisection's order within one.
+pub fn rtin_tile(
+    terrain: &Terrain,
+    grid: u32,
+    partition: &Partition,
+    tolerances: &[f64],
+    tile: &[u32],
+) -> TerrainMesh {
     assert!(grid >= 2 && grid.is_power_of_two(), "RTIN grid {grid}");
+    assert_eq!(
+        tolerances.len(),
+        partition.regions.len(),
+        "one tolerance per region"
+    );
     let side = grid as usize + 1;
     let uv = |x: usize, y: usize| Vec2::new(x as f32 / grid as f32, y as f32 / grid as f32);
     let position: Vec<Vec3> = (0..side * side)
+        .into_par_iter()
         .map(|i| terrain.position(uv(i % side, i / side)))
         .collect();
+    let region_of_leaf = partition.region_of_leaf();
+    let region = |t: Vec2| region_of_leaf[terrain.leaf_of(t) as usize];
+    let corners = bisect(grid as usize, &position, |x, y| {
+        tolerances[region(uv(x, y)) as usize]
+    });
+    let centroid = |[a, b, c]: [usize; 3]| {
+        (uv(a % side, a / side) + uv(b % side, b / side) + uv(c % side, c / side)) / 3.0
+    };
+    let mut kept: Vec<(u32, [usize; 3])> = (corners.into_iter())
+        .map(|c| (region(centroid(c)), c))
+        .filter(|(r, _)| tile.binary_search(r).is_ok())
+        .collect();
+    kept.sort_by_key(|&(r, _)| r);
+    // Only the grid points in use, numbered in grid order.
+    let mut index = vec![u32::MAX; side * side];
+    for (_, c) in &kept {
+        c.iter().for_each(|&v| index[v] = 0);
+    }
+    let used: Vec<usize> = (0..side * side).filter(|&i| index[i] == 0).collect();
+    for (n, &i) in used.iter().enumerate() {
+        index[i] = n as u32;
+    }
+    let uvs: Vec<Vec2> = used.iter().map(|&i| uv(i % side, i / side)).collect();
+    let normals = uvs.par_iter().map(|&t| terrain.normal(t)).collect();
+    TerrainMesh {
+        mesh: TriMesh {
+            positions: used.iter().map(|&i| position[i]).collect(),
+            uvs: Some(uvs),
+            triangles: kept
+                .iter()
+                .map(|&(_, c)| counter_clockwise(c, side).map(|v| index[v]))
+                .collect(),
+        },
+        normals,
+        triangle_region: kept.iter().map(|&(r, _)| r).collect(),
+    }
+}
+
+/// The leaves of the bisection tree over a `grid` square of `position`s (grid-point indices,
+/// row-major): Martini's error propagation, then a descent that splits where the propagated
+/// ratio of deviation to `tolerance(x, y)` at the hypotenuse's midpoint passes 1.
+fn bisect(
+    grid: usize,
+    position: &[Vec3],
+    tolerance: impl Fn(usize, usize) -> f64,
+) -> Vec<[usize; 3]> {
+    let side = grid + 1;
     let at = |x: usize, y: usize| y * side + x;
     // Per grid point, the largest (deviation / tolerance) it or its descendants must meet.
     let mut ratio = vec![0f64; side * side];
-    let smallest = grid as usize * grid as usize;
+    let smallest = grid * grid;
     let triangles = smallest * 2 - 2;
     let parents = triangles - smallest;
     for i in (0..triangles).rev() {
-        let [ax, ay, bx, by] = hypotenuse(i, grid as usize);
+        let [ax, ay, bx, by] = hypotenuse(i, grid);
         let (mx, my) = ((ax + bx) / 2, (ay + by) / 2);
         let (cx, cy) = (mx + my - ay, my + ax - mx);
         let chord = (position[at(ax, ay)] + position[at(bx, by)]) * 0.5;
         let m = at(mx, my);
-        let mut r = (chord - position[m]).length() as f64 / tolerance(uv(mx, my));
+        let mut r = (chord - position[m]).length() as f64 / tolerance(mx, my);
         if i < parents {
             r = r
                 .max(ratio[at((ax + cx) / 2, (ay + cy) / 2)])
@@ -43,7 +128,7 @@ pub fn rtin(terrain: &Terrain, grid: u32, tolerance: impl Fn(Vec2) -> f64) -> (T
         ratio[m] = ratio[m].max(r);
     }
     let mut corners = Vec::new();
-    let g = grid as usize;
+    let g = grid;
     let mut stack = vec![[0, 0, g, g, g, 0], [g, g, 0, 0, 0, g]];
     while let Some([ax, ay, bx, by, cx, cy]) = stack.pop() {
         let (mx, my) = ((ax + bx) / 2, (ay + by) / 2);
@@ -54,37 +139,19 @@ pub fn rtin(terrain: &Terrain, grid: u32, tolerance: impl Fn(Vec2) -> f64) -> (T
             corners.push([at(ax, ay), at(bx, by), at(cx, cy)]);
         }
     }
-    // Only the grid points in use, numbered in grid order; counter-clockwise seen from above.
-    let mut index = vec![u32::MAX; side * side];
-    for &c in corners.iter().flatten() {
-        index[c] = 0;
+    corners
+}
+
+/// `t` (grid-point indices of a `side`-wide grid) wound counter-clockwise seen from +y in
+/// (u, v) (u along x, v along z), like every terrain mesh lodplan builds.
+fn counter_clockwise(t: [usize; 3], side: usize) -> [usize; 3] {
+    let [a, b, c] = t.map(|v| [(v % side) as i64, (v / side) as i64]);
+    let (e, f) = ([b[0] - a[0], b[1] - a[1]], [c[0] - a[0], c[1] - a[1]]);
+    if e[1] * f[0] - e[0] * f[1] > 0 {
+        t
+    } else {
+        [t[0], t[2], t[1]]
     }
-    let used: Vec<usize> = (0..side * side).filter(|&i| index[i] == 0).collect();
-    for (n, &i) in used.iter().enumerate() {
-        index[i] = n as u32;
-    }
-    let triangles = corners
-        .iter()
-        .map(|&[a, b, c]| {
-            let up = (position[b] - position[a])
-                .cross(position[c] - position[a])
-                .y;
-            let [a, b, c] = [a, b, c].map(|v| index[v]);
-            if up >= 0.0 {
-                [a, b, c]
-            } else {
-                [a, c, b]
-            }
-        })
-        .collect();
-    let uvs: Vec<Vec2> = used.iter().map(|&i| uv(i % side, i / side)).collect();
-    let normals = uvs.iter().map(|&t| terrain.normal(t)).collect();
-    let mesh = TriMesh {
-        positions: used.iter().map(|&i| position[i]).collect(),
-        uvs: Some(uvs),
-        triangles,
-    };
-    (mesh, normals)
 }
 
 /// The hypotenuse `[ax, ay, bx, by]` of triangle `i` of the bisection tree over a `grid`
@@ -132,12 +199,17 @@ mod tests {
         Terrain::for_tests(heightmap, Vec2::splat(4.0), Mat4::IDENTITY)
     }
 
+    /// The whole RTIN of `t` (one leaf, one region) at one tolerance.
+    fn whole(t: &Terrain, grid: u32, tolerance: f64) -> TerrainMesh {
+        rtin_tile(t, grid, &t.leaf_grid(), &[tolerance], &[0])
+    }
+
     #[test]
     fn a_plane_is_two_triangles_whatever_the_tolerance() {
         let t = terrain(9, |x, y| 0.05 * x + 0.02 * y);
-        let (mesh, normals) = rtin(&t, 64, |_| 1e-6);
-        assert_eq!(mesh.triangles.len(), 2);
-        assert_eq!(normals.len(), 4);
+        let built = whole(&t, 64, 1e-6);
+        assert_eq!(built.mesh.triangles.len(), 2);
+        assert_eq!(built.normals.len(), 4);
     }
 
     #[test]
@@ -147,7 +219,7 @@ mod tests {
         });
         let mut last = 0;
         for tolerance in [0.1, 0.01, 0.001] {
-            let (mesh, _) = rtin(&t, 64, |_| tolerance);
+            let mesh = whole(&t, 64, tolerance).mesh;
             // Crack-free: every edge has two triangles (the edge table refuses three, and two
             // that traverse it the same way), or one on the square's border.
             let edges = EdgeTable::new(&mesh.triangles).unwrap();

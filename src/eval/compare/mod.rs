@@ -16,7 +16,7 @@ use super::{bake_texture_set, image_error, ImageError, MipTexture, Renderer, Tex
 use crate::lod::{plan_loaded, PlanRun};
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene};
-use crate::terrain::estimate_triangles;
+use crate::terrain::{estimate_triangles, Meshing};
 use crate::texture::BakedTexture;
 use crate::trace::SceneGeometry;
 use anyhow::{bail, Context, Result};
@@ -389,7 +389,8 @@ fn uniform_key(scene: &Scene, level: u32) -> MeshKey {
             Geometry::Terrain(t) => {
                 let grid = t.leaf_grid();
                 let levels = vec![level; grid.regions.len()];
-                Some((grid, levels))
+                let scheme = scene.plan.subdivision.scheme;
+                Some((grid, Meshing::Levels { scheme, levels }))
             }
             Geometry::Mesh(_) => None,
         })
@@ -398,11 +399,11 @@ fn uniform_key(scene: &Scene, level: u32) -> MeshKey {
 
 /// The terrains as `plan` cuts and refines them.
 fn plan_key(scene: &Scene, plan: &crate::lod::Plan) -> MeshKey {
-    (scene.objects.iter().zip(&plan.objects))
-        .map(|(object, planned)| match &object.geometry {
+    (scene.objects.iter().zip(&plan.objects).enumerate())
+        .map(|(i, (object, planned))| match &object.geometry {
             Geometry::Terrain(t) => Some((
                 planned.partition().unwrap_or_else(|| t.leaf_grid()),
-                planned.levels(),
+                plan.meshing(i, t),
             )),
             Geometry::Mesh(_) => None,
         })

@@ -1,5 +1,5 @@
 //! The sweep's work, each piece done once: every distinct set of terrain meshes (by partition
-//! and levels) is built, traced and measured once, and every distinct (meshes, textures) pair is
+//! and recipe) is built, traced and measured once, and every distinct (meshes, textures) pair is
 //! rendered and scored once. Plans often agree (the reflection policies change no terrain, loose
 //! targets reach the same levels), and a plan's geometry-only image is uniform's image when their
 //! meshes are the same.
@@ -9,16 +9,16 @@ use crate::eval::{image_error, terrain_error, HausdorffTarget, ImageError, MipTe
 use crate::eval::{Renderer, TerrainError};
 use crate::mesh::geometry_bytes;
 use crate::scene::{Camera, Geometry, Scene};
-use crate::terrain::{build_terrain_mesh, Partition, TerrainMesh};
+use crate::terrain::{Meshing, Partition, TerrainMesh};
 use crate::trace::SceneGeometry;
 use anyhow::{Context, Result};
 use image::RgbImage;
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// Per object, the partition and levels its terrain mesh is made from (`None` for a mesh
+/// Per object, the partition and recipe its terrain mesh is made from (`None` for a mesh
 /// object): a point's terrain, and so the identity of its meshes.
-pub(super) type MeshKey = Vec<Option<(Partition, Vec<u32>)>>;
+pub(super) type MeshKey = Vec<Option<(Partition, Meshing)>>;
 
 /// What a point's terrain meshes measure, whatever textures it renders with.
 #[derive(Debug, Clone, Copy, Default)]
@@ -209,11 +209,9 @@ pub(super) fn reference_surfaces(
 pub(super) fn terrain_meshes(scene: &Scene, key: &MeshKey) -> Result<Vec<Option<TerrainMesh>>> {
     (scene.objects.iter().zip(key))
         .map(|(object, made_of)| match (&object.geometry, made_of) {
-            (Geometry::Terrain(t), Some((partition, levels))) => {
-                build_terrain_mesh(t, partition, levels, scene.plan.subdivision.scheme)
-                    .with_context(|| format!("terrain {:?}", object.name))
-                    .map(Some)
-            }
+            (Geometry::Terrain(t), Some((partition, meshing))) => (meshing.build(t, partition))
+                .with_context(|| format!("terrain {:?}", object.name))
+                .map(Some),
             _ => Ok(None),
         })
         .collect()

@@ -91,20 +91,8 @@ pub(super) fn spare_levels(
         .map(|t| [t.width as f64, t.height as f64])
         .collect();
     // Per terrain: each leaf's region, and per region the plan's worst world footprint.
-    let leaf_region: Vec<Vec<usize>> = plan
-        .objects
-        .iter()
-        .map(|o| {
-            let Some(partition) = o.partition() else {
-                return Vec::new();
-            };
-            let mut of_leaf = vec![0; (partition.leaves[0] * partition.leaves[1]) as usize];
-            for (r, rect) in partition.regions.iter().enumerate() {
-                rect.leaf_indices(partition.leaves)
-                    .for_each(|l| of_leaf[l] = r);
-            }
-            of_leaf
-        })
+    let leaf_region: Vec<Vec<u32>> = (plan.objects.iter())
+        .map(|o| o.partition().map_or(Vec::new(), |p| p.region_of_leaf()))
         .collect();
     // A step off a region multiplies its position error by the edge shrink (the `edge`
     // metric) or its square (`error`: the interpolation error goes as the edge squared).
@@ -138,10 +126,10 @@ pub(super) fn spare_levels(
             let Some(&r) = leaf_region[object].get(ids[1] as usize) else {
                 continue;
             };
-            let region = &plan.objects[object].regions[r];
+            let region = &plan.objects[object].regions[r as usize];
             let sigma = world[0] as f64;
             if let Some(worst) = region.world_per_pixel.filter(|_| sigma.is_finite()) {
-                regions[object][r].add(set.source, (sigma / worst).ln() / per_step);
+                regions[object][r as usize].add(set.source, (sigma / worst).ln() / per_step);
             }
         }
     }
