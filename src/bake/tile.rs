@@ -132,31 +132,16 @@ fn check_memory((triangles, bytes): (u64, u64), max_gb: f64) -> Result<()> {
 /// Per region of the tile (`regions`, indices into the plan's `plans`), its level, rectangle
 /// and what the tile's mesh holds of it.
 fn region_rows(mesh: &TerrainMesh, regions: &[u32], plans: &[RegionPlan]) -> Vec<RegionBake> {
-    let row = |r: u32| regions.binary_search(&r).expect("the tile's own region");
-    let mut triangles = vec![0usize; regions.len()];
-    let mut vertices = vec![0usize; regions.len()];
-    let mut seen = vec![u32::MAX; mesh.mesh.positions.len()];
-    // Triangles come region by region, so "last region that counted this vertex" suffices.
-    for (t, &r) in mesh.mesh.triangles.iter().zip(&mesh.triangle_region) {
-        let i = row(r);
-        triangles[i] += 1;
-        for &v in t {
-            if seen[v as usize] != r {
-                seen[v as usize] = r;
-                vertices[i] += 1;
-            }
-        }
-    }
-    (regions.iter().enumerate())
-        .map(|(i, &r)| {
+    (regions.iter().zip(mesh.region_counts(regions)))
+        .map(|(&r, (vertices, triangles))| {
             let plan = &plans[r as usize];
             RegionBake {
                 index: r,
                 level: plan.level,
                 uv_rect: plan.uv_rect,
-                vertices: vertices[i],
-                triangles: triangles[i],
-                bytes: geometry_bytes(vertices[i], triangles[i]),
+                vertices,
+                triangles,
+                bytes: geometry_bytes(vertices, triangles),
             }
         })
         .collect()

@@ -10,7 +10,7 @@ mod shards;
 mod size;
 mod texture;
 
-pub use budget::{coarser_size, estimated_geometry_bytes, fit_budget, BudgetReport, GivenUp};
+pub use budget::{coarser_size, fit_budget, grid_bytes, BudgetReport, GeometryCosts, GivenUp};
 pub use levels::{
     leaf_needs, object_footprints, region_levels, LeafNeed, LevelLimit, RegionFootprint, RegionPlan,
 };

@@ -99,9 +99,11 @@ pub fn bake_items(scene: &Scene, plan: &Plan, layout: &BakeLayout) -> Vec<(BakeI
             continue;
         };
         let levels = object_plan.levels();
-        let tile_bytes = |tile: &Tile, levels: &dyn Fn(u32) -> u32| {
-            let levels: Vec<u32> = tile.regions.iter().map(|&r| levels(r)).collect();
-            super::estimated_geometry_bytes(terrain, &levels, scheme)
+        // By the regions' levels, whatever the mesher: what balances shards needs no mesh.
+        let tile_bytes = |tile: &Tile, levels: &dyn Fn(u32) -> u32| -> u64 {
+            (tile.regions.iter())
+                .map(|&r| super::grid_bytes(terrain, levels(r), scheme))
+                .sum()
         };
         for tile in tiles(&partition, layout.tile_leaves) {
             let bytes = tile_bytes(&tile, &|r| levels[r as usize]);

@@ -34,6 +34,28 @@ pub struct TerrainMesh {
     pub triangle_region: Vec<u32>,
 }
 
+impl TerrainMesh {
+    /// Per region of `regions` (ascending, the regions the mesh holds), its vertices and
+    /// triangles: a vertex shared by regions counts in each.
+    pub fn region_counts(&self, regions: &[u32]) -> Vec<(usize, usize)> {
+        let row = |r: u32| regions.binary_search(&r).expect("a region of the mesh");
+        let mut counts = vec![(0, 0); regions.len()];
+        let mut last = vec![u32::MAX; self.mesh.positions.len()];
+        // Triangles come region by region, so "the last region that counted this vertex"
+        // suffices.
+        for (t, &r) in self.mesh.triangles.iter().zip(&self.triangle_region) {
+            let count = &mut counts[row(r)];
+            count.1 += 1;
+            for &v in t {
+                if std::mem::replace(&mut last[v as usize], r) != r {
+                    count.0 += 1;
+                }
+            }
+        }
+        counts
+    }
+}
+
 /// Triangles the terrain will have at `levels` (one per region), before stitching adds its fans:
 /// for refusing oversized requests before allocating anything.
 pub fn estimate_triangles(terrain: &Terrain, levels: &[u32], scheme: Scheme) -> u64 {

@@ -185,14 +185,18 @@ fn a_budget_plan_is_the_same_on_any_number_of_threads() {
 #[test]
 fn compare_measures_the_budget_series_against_its_baselines() {
     let dir = tempfile::tempdir().unwrap();
+    // At the default 1 px: at the suite's 4 px the terrain's own error swamps what the
+    // budget's texture steps change (measured: MSE 42.33 at half the need, 42.41 at all of it).
     let demo = demo_with(dir.path(), |s| {
         s["render"] = json!({ "width": 320, "height": 180 });
         s["plan"]["procedural_reference_size"] = json!(256);
+        s["plan"]["subdivision"]["pixel_error"] = json!(1.0);
     });
     let need = plan_with(&demo, Some(u64::MAX)).budget.unwrap().need_bytes as f64 / 1e6;
+    // Rounded up, so that the whole need fits.
     let budgets: Vec<String> = [0.2, 0.5, 1.0]
         .iter()
-        .map(|f| format!("{:.4}", need * f))
+        .map(|f| format!("{:.4}", (need * f * 1e4).ceil() / 1e4))
         .collect();
     let out = dir.path().join("cmp");
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))

@@ -7,7 +7,7 @@
 //! unconstrained plan's share of the memory and the finest uniform level that fits the rest.
 
 use super::report::SeriesKind;
-use crate::lod::{coarser_size, estimated_geometry_bytes, plan_loaded, Plan, PlanRun};
+use crate::lod::{coarser_size, grid_bytes, plan_loaded, GeometryCosts, Plan, PlanRun};
 use crate::prepass::Backend;
 use crate::scene::{Geometry as ObjectGeometry, Scene};
 use anyhow::{bail, Context, Result};
@@ -40,6 +40,7 @@ pub(super) fn candidates(
         return Ok(Vec::new());
     }
     let free = plan_loaded(scene, backend, &PlanRun::default()).context("unconstrained plan")?;
+    let costs = GeometryCosts::of(scene, &free)?;
     let mut out = Vec::new();
     for &mb in budgets_mb {
         if !(mb.is_finite() && mb > 0.0) {
@@ -60,16 +61,18 @@ pub(super) fn candidates(
             prepass_ms: plan.prepass.millis,
             geometry: Geometry::Planned(Box::new(plan)),
         });
-        out.extend(global_bias(scene, &free, bytes).map(|plan| Candidate {
-            series: SeriesKind::BudgetMipBias,
-            budget_mb: mb,
-            sizes: sizes_of(&plan),
-            predicted_error: None,
-            prepass_ms: free.prepass.millis,
-            geometry: Geometry::Planned(Box::new(plan)),
-        }));
         out.extend(
-            uniform(scene, &free, bytes).map(|(sizes, level)| Candidate {
+            global_bias(scene, &free, &costs, bytes).map(|plan| Candidate {
+                series: SeriesKind::BudgetMipBias,
+                budget_mb: mb,
+                sizes: sizes_of(&plan),
+                predicted_error: None,
+                prepass_ms: free.prepass.millis,
+                geometry: Geometry::Planned(Box::new(plan)),
+            }),
+        );
+        out.extend(
+            uniform(scene, &free, &costs, bytes).map(|(sizes, level)| Candidate {
                 series: SeriesKind::BudgetUniform,
                 budget_mb: mb,
                 sizes,
@@ -97,20 +100,9 @@ fn texture_bytes(free: &Plan, sizes: &[[u32; 2]]) -> u64 {
         .sum()
 }
 
-/// Every terrain's geometry estimate at `levels_of(object, regions' levels)`.
-fn geometry_bytes(scene: &Scene, levels_of: impl Fn(usize) -> Option<Vec<u32>>) -> u64 {
-    let scheme = scene.plan.subdivision.scheme;
-    (scene.objects.iter().enumerate())
-        .filter_map(|(o, object)| match &object.geometry {
-            ObjectGeometry::Terrain(t) => Some(estimated_geometry_bytes(t, &levels_of(o)?, scheme)),
-            ObjectGeometry::Mesh(_) => None,
-        })
-        .sum()
-}
-
 /// The unconstrained plan with the least global bias `k` that fits: textures halved `k` times,
 /// regions `k` levels coarser.
-fn global_bias(scene: &Scene, free: &Plan, budget: u64) -> Option<Plan> {
+fn global_bias(scene: &Scene, free: &Plan, costs: &GeometryCosts, budget: u64) -> Option<Plan> {
     let (floor_size, floor_level) = (scene.plan.min_size, scene.plan.subdivision.min_level);
     for k in 0..=32 {
         let sizes: Vec<[u32; 2]> = (free.textures.iter())
@@ -121,7 +113,7 @@ fn global_bias(scene: &Scene, free: &Plan, budget: u64) -> Option<Plan> {
                 .map(|r| r.level.saturating_sub(k).max(floor_level.min(r.level)))
                 .collect()
         };
-        let total = texture_bytes(free, &sizes) + geometry_bytes(scene, |o| Some(levels(o)));
+        let total = texture_bytes(free, &sizes) + costs.total(scene, |o| Some(levels(o)));
         if total <= budget {
             let mut plan = free.clone();
             for (t, s) in plan.textures.iter_mut().zip(&sizes) {
@@ -141,9 +133,13 @@ fn global_bias(scene: &Scene, free: &Plan, budget: u64) -> Option<Plan> {
 
 /// Reference textures under the least global mip bias that keeps them within the unconstrained
 /// plan's texture share of `budget`, and the finest uniform level that fits the rest.
-fn uniform(scene: &Scene, free: &Plan, budget: u64) -> Option<(Vec<[u32; 2]>, u32)> {
-    let levels = |o: usize| Some(free.objects[o].levels());
-    let free_geometry = geometry_bytes(scene, levels);
+fn uniform(
+    scene: &Scene,
+    free: &Plan,
+    costs: &GeometryCosts,
+    budget: u64,
+) -> Option<(Vec<[u32; 2]>, u32)> {
+    let free_geometry = costs.total(scene, |_| None);
     let free_textures = free.totals.texture_bytes;
     let share = free_textures as f64 / (free_textures + free_geometry).max(1) as f64;
     let texture_budget = (budget as f64 * share) as u64;
@@ -157,8 +153,16 @@ fn uniform(scene: &Scene, free: &Plan, budget: u64) -> Option<(Vec<[u32; 2]>, u3
     let level = (0..=scene.plan.subdivision.max_level)
         .rev()
         .find(|&level| {
-            let leaves = |o: usize| Some(vec![level; scene.objects[o].leaf_count()]);
-            geometry_bytes(scene, leaves) <= rest
+            let scheme = scene.plan.subdivision.scheme;
+            let uniform: u64 = (scene.objects.iter())
+                .filter_map(|o| match &o.geometry {
+                    ObjectGeometry::Terrain(t) => {
+                        Some(o.leaf_count() as u64 * grid_bytes(t, level, scheme))
+                    }
+                    ObjectGeometry::Mesh(_) => None,
+                })
+                .sum();
+            uniform <= rest
         })?;
     Some((sizes, level))
 }

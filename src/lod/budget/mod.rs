@@ -10,14 +10,15 @@
 //! level of either is one unit: the model ranks steps, it does not claim an image error. Steps
 //! of equal cost per byte go by name, so a scene and a budget give one plan, bit for bit.
 
+mod cost;
 mod spare;
+
+pub use cost::{grid_bytes, GeometryCosts};
 
 use super::plan::{Plan, TextureLimit};
 use super::LevelLimit;
-use crate::mesh::geometry_bytes;
 use crate::prepass::Footprints;
 use crate::scene::{Geometry, Scene};
-use crate::terrain::{estimate_triangles, Terrain};
 use anyhow::{bail, Result};
 use serde::{Deserialize, Serialize};
 use spare::{spare_levels, Spare};
@@ -98,7 +99,8 @@ pub fn fit_budget(
     mut plan: Plan,
     budget_bytes: u64,
 ) -> Result<Plan> {
-    let items = budget_items(scene, views, &plan);
+    let costs = GeometryCosts::of(scene, &plan)?;
+    let items = budget_items(scene, views, &plan, &costs);
     let total =
         |steps: &[usize]| -> u64 { items.iter().zip(steps).map(|(i, &k)| i.bytes[k]).sum() };
     let mut steps = vec![0usize; items.len()];
@@ -178,7 +180,12 @@ pub fn fit_budget(
 }
 
 /// Every texture and every terrain region of `plan`, with the bytes of each step off.
-fn budget_items(scene: &Scene, views: &[Vec<Footprints>], plan: &Plan) -> Vec<BudgetItem> {
+fn budget_items(
+    scene: &Scene,
+    views: &[Vec<Footprints>],
+    plan: &Plan,
+    costs: &GeometryCosts,
+) -> Vec<BudgetItem> {
     let (texture_spare, region_spare) = spare_levels(scene, views, plan);
     let mut items = Vec::new();
     for ((t, texture), spare) in plan.textures.iter().enumerate().zip(texture_spare) {
@@ -198,18 +205,18 @@ fn budget_items(scene: &Scene, views: &[Vec<Footprints>], plan: &Plan) -> Vec<Bu
             coarser: sizes.into_iter().map(Coarser::Size).collect(),
         });
     }
-    let settings = &scene.plan.subdivision;
+    let min_level = scene.plan.subdivision.min_level;
     for (object, (o, spares)) in plan.objects.iter().zip(region_spare).enumerate() {
-        let Geometry::Terrain(terrain) = &scene.objects[object].geometry else {
+        if !matches!(scene.objects[object].geometry, Geometry::Terrain(_)) {
             continue;
-        };
+        }
         for (region, (r, spare)) in o.regions.iter().zip(spares).enumerate() {
-            let levels: Vec<u32> = (settings.min_level.min(r.level)..=r.level).rev().collect();
+            let levels: Vec<u32> = (min_level.min(r.level)..=r.level).rev().collect();
             items.push(BudgetItem {
                 name: format!("{}#{region}", o.name),
                 target: Target::Region { object, region },
                 bytes: (levels.iter())
-                    .map(|&level| region_bytes(terrain, level, settings.scheme))
+                    .map(|&level| costs.region_bytes(scene, object, region, level))
                     .collect(),
                 errors: errors(&spare, levels.len()),
                 coarser: levels.into_iter().map(Coarser::Level).collect(),
@@ -228,26 +235,6 @@ pub fn coarser_size(size: [u32; 2], floor: u32) -> [u32; 2] {
 /// The predicted error of 0, 1, ... `count - 1` steps off.
 fn errors(spare: &Spare, count: usize) -> Vec<f64> {
     (0..count as u32).map(|k| spare.error(k)).collect()
-}
-
-/// One region's geometry at `level` as baked (a refined grid has about half as many vertices
-/// as triangles).
-fn region_bytes(terrain: &Terrain, level: u32, scheme: crate::subdiv::Scheme) -> u64 {
-    let triangles = estimate_triangles(terrain, &[level], scheme) as usize;
-    geometry_bytes(triangles / 2, triangles)
-}
-
-/// A terrain's geometry as baked with one level per region (`levels`), as the budget counts
-/// it: what baselines at the same memory are chosen with.
-pub fn estimated_geometry_bytes(
-    terrain: &Terrain,
-    levels: &[u32],
-    scheme: crate::subdiv::Scheme,
-) -> u64 {
-    levels
-        .iter()
-        .map(|&l| region_bytes(terrain, l, scheme))
-        .sum()
 }
 
 /// Puts `target`'s coarser size or level into the plan.
