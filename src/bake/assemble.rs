@@ -110,6 +110,7 @@ pub(super) fn assemble(
             vertices,
             triangles,
             bytes,
+            mesher: plan.prepass.subdivision.mesher,
             leaves: terrain.leaves,
             regions,
             uniform,

@@ -2,6 +2,7 @@
 //! read back by `lodplan render`, the tests and anyone scripting a renderer.
 
 use crate::mesh::TopologyReport;
+use crate::scene::TerrainMesher;
 use crate::texture::BakedTexture;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -99,6 +100,10 @@ pub struct ObjectBake {
     pub triangles: usize,
     /// Geometry bytes as lodplan counts them (`mesh::geometry_bytes`), over the tiles.
     pub bytes: u64,
+    /// How the planned mesh was made (the plan's `subdivision.mesher`): `rtin`, triangles where
+    /// the surface strays from them by more than their region's `tolerance`; `regions`, every
+    /// region refined to its `level`.
+    pub mesher: TerrainMesher,
     /// The leaf grid the regions' rectangles count in.
     pub leaves: [u32; 2],
     /// Per region of the plan's partition: its level and what it holds.
@@ -160,8 +165,12 @@ pub struct NormalMapBake {
 pub struct RegionBake {
     /// Its index in the plan's `regions`.
     pub index: u32,
-    /// Its subdivision level.
+    /// Its subdivision level (the mesh's with `mesher: regions`).
     pub level: u32,
+    /// With `mesher: rtin`, the deviation from the surface its triangles are held to (world
+    /// units; `null` where unseen: no bound).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub tolerance: Option<f64>,
     /// The region's (u, v) rectangle `[u0, v0, u1, v1]`.
     pub uv_rect: [f32; 4],
     /// Vertices of this region's triangles; border vertices count in every region they touch.

@@ -3,9 +3,9 @@
 
 use super::gltf_out::write_tile_buffer;
 use super::{RegionBake, TileBake};
-use crate::lod::{BakeLayout, Plan, RegionPlan};
+use crate::lod::{BakeLayout, Plan};
 use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply};
-use crate::scene::{Geometry, Scene};
+use crate::scene::{Geometry, Scene, TerrainMesher};
 use crate::terrain::{tiles, Meshing, TerrainMesh};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
@@ -94,7 +94,7 @@ pub(super) fn bake_tile(
     let regions = if uniform {
         Vec::new()
     } else {
-        region_rows(&mesh, &tile.regions, &object_plan.regions)
+        region_rows(&mesh, &tile.regions, plan, object)
     };
     Ok(BakedTile {
         object,
@@ -129,16 +129,19 @@ fn check_memory((triangles, bytes): (u64, u64), max_gb: f64) -> Result<()> {
     Ok(())
 }
 
-/// Per region of the tile (`regions`, indices into the plan's `plans`), its level, rectangle
-/// and what the tile's mesh holds of it.
-fn region_rows(mesh: &TerrainMesh, regions: &[u32], plans: &[RegionPlan]) -> Vec<RegionBake> {
+/// Per region of the tile (`regions`, indices into terrain `object`'s regions in `plan`), its
+/// level, tolerance, rectangle and what the tile's mesh holds of it.
+fn region_rows(mesh: &TerrainMesh, regions: &[u32], plan: &Plan, object: usize) -> Vec<RegionBake> {
+    let settings = &plan.prepass.subdivision;
+    let rtin = settings.mesher == TerrainMesher::Rtin;
     (regions.iter().zip(mesh.region_counts(regions)))
         .map(|(&r, (vertices, triangles))| {
-            let plan = &plans[r as usize];
+            let region = &plan.objects[object].regions[r as usize];
             RegionBake {
                 index: r,
-                level: plan.level,
-                uv_rect: plan.uv_rect,
+                level: region.level,
+                tolerance: Some(region.tolerance(settings)).filter(|t| rtin && t.is_finite()),
+                uv_rect: region.uv_rect,
                 vertices,
                 triangles,
                 bytes: geometry_bytes(vertices, triangles),

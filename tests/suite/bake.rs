@@ -187,3 +187,64 @@ fn no_uniform_bakes_the_plan_alone() {
         "--no-uniform and --uniform conflict"
     );
 }
+
+/// The default mesher bakes the plan's RTIN, each seen region held to `pixel_error` times its
+/// finest footprint (the manifest says so), and `mesher: regions` every region at its level as
+/// `build_terrain_mesh` refines it; on the demo the RTIN needs fewer triangles, and the budget
+/// counts exactly the geometry each bake writes.
+#[test]
+fn the_rtin_is_baked_by_default_and_regions_on_request() {
+    use lodplan::lod::{GeometryCosts, Plan};
+    use lodplan::scene::{load_scene, Geometry, TerrainMesher};
+    let dir = tempfile::tempdir().unwrap();
+    let mut triangles = Vec::new();
+    for mesher in [None, Some("regions")] {
+        let folder = dir.path().join(mesher.unwrap_or("default"));
+        std::fs::create_dir(&folder).unwrap();
+        let scene = common::demo_with(&folder, |s| {
+            if let Some(m) = mesher {
+                s["plan"]["subdivision"]["mesher"] = m.into();
+            }
+        });
+        let out = folder.join("bake");
+        common::assert_success(&common::bake_cpu(&scene, &out, &["--no-uniform"]));
+        let scene = load_scene(&scene).unwrap();
+        let plan = Plan::load(&out.join("plan.json"), &scene).unwrap();
+        let baked = &Manifest::load(&out).unwrap().objects[0];
+        let Geometry::Terrain(terrain) = &scene.objects[0].geometry else {
+            panic!("the demo's first object is its terrain")
+        };
+        let planned = &plan.objects[0];
+        for (region, row) in planned.regions.iter().zip(&baked.regions) {
+            let tolerance = region.world_per_pixel.map(|sigma| 4.0 * sigma);
+            match baked.mesher {
+                TerrainMesher::Rtin => assert_eq!(row.tolerance, tolerance),
+                TerrainMesher::Regions => assert_eq!(row.tolerance, None),
+            }
+        }
+        if mesher.is_some() {
+            assert_eq!(baked.mesher, TerrainMesher::Regions);
+            let partition = planned.partition().unwrap();
+            let scheme = scene.plan.subdivision.scheme;
+            let mesh = lodplan::terrain::build_terrain_mesh(
+                terrain,
+                &partition,
+                &planned.levels(),
+                scheme,
+            )
+            .unwrap();
+            assert_eq!(baked.triangles, mesh.mesh.triangles.len());
+        } else {
+            assert_eq!(baked.mesher, TerrainMesher::Rtin);
+            let counted: u64 = baked.regions.iter().map(|r| r.bytes).sum();
+            let costs = GeometryCosts::of(&scene, &plan).unwrap();
+            assert_eq!(costs.total(&scene, |_| None), counted);
+        }
+        triangles.push(baked.triangles);
+    }
+    // Measured: 6,650 against 37,033.
+    assert!(
+        triangles[0] < triangles[1],
+        "RTIN against regions: {triangles:?}"
+    );
+}

@@ -12,7 +12,7 @@ use lodplan::prepass::Backend;
 use lodplan::scene::{load_scene, Geometry, Scene};
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::{
-    build_flat, build_terrain_mesh, build_terrain_tile, displace, tiles, LeafRect, Partition,
+    build_flat, build_terrain_mesh, displace, rtin_grid, tiles, LeafRect, Meshing, Partition,
     Refinement, Terrain, TerrainMesh,
 };
 use serde_json::{json, Value};
@@ -165,14 +165,11 @@ fn neighbouring_regions_at_different_levels_are_watertight() {
     }
 }
 
-#[test]
-fn regions_of_different_sizes_and_levels_are_watertight() {
-    let dir = SceneDir::new();
-    let mut terrain = wavy_terrain(&dir, [4, 4]);
-    terrain.cells_per_region = [2, 2];
+/// A 4x4 leaf grid cut into regions of two sizes: a 2x2 region beside four single leaves, above
+/// two more, one 2x2 and a strip of singles: borders where one side meets two smaller
+/// neighbours, and T-junction corners.
+fn mixed_partition() -> Partition {
     let rect = |x0, z0, x1, z1| LeafRect { x0, z0, x1, z1 };
-    // A 2x2 region beside four single leaves, above two more, one 2x2 and a strip of singles:
-    // borders where one side meets two smaller neighbours, and T-junction corners.
     let partition = Partition {
         leaves: [4, 4],
         regions: vec![
@@ -189,6 +186,15 @@ fn regions_of_different_sizes_and_levels_are_watertight() {
         ],
     };
     partition.validate().unwrap();
+    partition
+}
+
+#[test]
+fn regions_of_different_sizes_and_levels_are_watertight() {
+    let dir = SceneDir::new();
+    let mut terrain = wavy_terrain(&dir, [4, 4]);
+    terrain.cells_per_region = [2, 2];
+    let partition = mixed_partition();
     let layouts: [(&str, [u32; 10]); 4] = [
         ("all level 0", [0; 10]),
         ("big coarse, small fine", [0, 3, 4, 5, 3, 2, 4, 1, 3, 1]),
@@ -200,10 +206,52 @@ fn regions_of_different_sizes_and_levels_are_watertight() {
         let mesh = build_terrain_mesh(&terrain, &partition, &levels, scheme).unwrap();
         assert_watertight(&mesh, what);
         assert_displaced_without_gaps(&mesh, &terrain, &[0.25, 0.5, 0.75], 80, what);
+        let levels = levels.to_vec();
+        let meshing = Meshing::Levels { scheme, levels };
         for side in [1, 2] {
-            assert_tiles_are_the_whole(&terrain, &partition, &levels, scheme, &mesh, side, what);
+            assert_tiles_are_the_whole(&terrain, &partition, &meshing, &mesh, side, what);
         }
     }
+}
+
+/// The RTIN mesher over the same mixed partition with each region's own tolerance (none, fine
+/// and coarse side by side): one watertight sheet, without gaps once displaced, whose tiles are
+/// the whole mesh; finer tolerances add triangles, a region held tighter gets more of them than
+/// one held to nothing, and with no tolerance anywhere the terrain is two triangles.
+#[test]
+fn rtin_meshes_with_a_tolerance_per_region_are_watertight_and_tile_as_the_whole() {
+    let dir = SceneDir::new();
+    let terrain = wavy_terrain(&dir, [4, 4]);
+    let partition = mixed_partition();
+    let grid = rtin_grid(&terrain);
+    assert_eq!(grid, 256, "four grid steps per texel of the 65^2 map");
+    let none = f64::INFINITY;
+    let layouts: [(&str, [f64; 10]); 4] = [
+        ("no tolerance", [none; 10]),
+        ("coarse", [0.1; 10]),
+        ("fine", [0.01; 10]),
+        (
+            "mixed",
+            [none, 0.001, 0.1, 0.01, none, 0.003, 0.1, none, 0.02, 0.005],
+        ),
+    ];
+    let mut counts = Vec::new();
+    for (what, tolerances) in layouts {
+        let tolerances = tolerances.to_vec();
+        let meshing = Meshing::Rtin { grid, tolerances };
+        let mesh = meshing.build(&terrain, &partition).unwrap();
+        assert_watertight(&mesh, what);
+        assert_displaced_without_gaps(&mesh, &terrain, &[0.25, 0.5, 0.75], 80, what);
+        for side in [1, 2] {
+            assert_tiles_are_the_whole(&terrain, &partition, &meshing, &mesh, side, what);
+        }
+        let in_region = |r: u32| mesh.triangle_region.iter().filter(|&&t| t == r).count();
+        counts.push((mesh.mesh.triangles.len(), in_region(1), in_region(4)));
+    }
+    assert_eq!(counts[0].0, 2, "{counts:?}");
+    assert!(counts[1].0 < counts[2].0, "{counts:?}");
+    let (_, tight, loose) = counts[3];
+    assert!(tight > 4 * loose.max(1), "{counts:?}");
 }
 
 /// Every tile of `side` leaves, built alone, holds exactly the whole mesh's triangles of its
@@ -211,8 +259,7 @@ fn regions_of_different_sizes_and_levels_are_watertight() {
 fn assert_tiles_are_the_whole(
     terrain: &Terrain,
     partition: &Partition,
-    levels: &[u32],
-    scheme: Scheme,
+    meshing: &Meshing,
     whole: &TerrainMesh,
     side: u32,
     what: &str,
@@ -225,7 +272,9 @@ fn assert_tiles_are_the_whole(
     };
     let mut triangles = 0;
     for tile in tiles(partition, Some(side)) {
-        let built = build_terrain_tile(terrain, partition, levels, scheme, &tile.regions).unwrap();
+        let built = meshing
+            .build_tile(terrain, partition, &tile.regions)
+            .unwrap();
         let own = |r: &u32| tile.regions.contains(r);
         let expected: Vec<_> = (whole.mesh.triangles.iter().zip(&whole.triangle_region))
             .filter(|(_, r)| own(r))
