@@ -41,8 +41,9 @@ fn khronos_validator(file: &Path) -> Option<(u64, Vec<String>)> {
     Some((report["errors"].as_u64().unwrap(), messages.collect()))
 }
 
+/// The plan's bake alone (the glTF holds no uniform reference, and it is 200 MB of the demo's).
 fn bake_to(scene: &Path, out: &Path) -> lodplan::bake::Manifest {
-    assert_success(&bake_cpu(scene, out, &[]));
+    assert_success(&bake_cpu(scene, out, &["--no-uniform"]));
     serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap()
 }
 
@@ -62,7 +63,9 @@ fn every_baked_gltf_passes_the_khronos_validator() {
         ("controller", fixtures().join("controller.json"), &[]),
     ] {
         let out = dir.path().join(name);
-        assert_success(&bake_cpu(&scene, &out, extra));
+        // The glTF holds the plan's meshes only.
+        let extra = [extra, &["--no-uniform"]].concat();
+        assert_success(&bake_cpu(&scene, &out, &extra));
         let manifest = lodplan::bake::Manifest::load(&out).unwrap();
         let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) else {
             return;

@@ -448,11 +448,12 @@ fn texture_files_follow_their_input_and_the_format_flag() {
         );
     }
 
+    // Textures only: without the uniform reference (200 MB of the demo's bake).
     let demo = demo_with(dir.path(), |_| {});
-    let as_png = extensions(&dir.path().join("demo-png"), &[], &demo);
+    let as_png = extensions(&dir.path().join("demo-png"), &["--no-uniform"], &demo);
     let as_exr = extensions(
         &dir.path().join("demo-exr"),
-        &["--texture-format", "exr"],
+        &["--texture-format", "exr", "--no-uniform"],
         &demo,
     );
     let scene = lodplan::scene::load_scene(&demo).unwrap();
