@@ -36,6 +36,10 @@ pub struct CompareOptions {
     /// `plan.procedural_reference_size`.
     #[arg(long)]
     pub reference_size: Option<u32>,
+    /// How the plans' terrain meshes are made; overrides `plan.subdivision.mesher` (`regions`
+    /// measures region levels against the same uniform curve).
+    #[arg(long, value_enum)]
+    pub mesher: Option<crate::scene::TerrainMesher>,
     /// Surface samples per mesh for the Hausdorff distance.
     #[arg(long, default_value_t = 200_000)]
     pub hausdorff_samples: usize,
@@ -92,6 +96,9 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
             bail!("--reference-size must be positive");
         }
         scene.plan.procedural_reference_size = size;
+    }
+    if let Some(mesher) = options.mesher {
+        scene.plan.subdivision.mesher = mesher;
     }
     if let Some(name) = &options.scene_name {
         scene.path = PathBuf::from(name);
@@ -185,6 +192,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         pixel_errors: DEMO_PIXEL_ERRORS.to_vec(),
         render: (!full).then_some(DEMO_RENDER),
         reference_size: (!full).then_some(DEMO_REFERENCE_SIZE),
+        mesher: None,
         hausdorff_samples: 200_000,
         scene_name: Some("terrain_fixtures/demo/scene.json (bundled)".to_string()),
         max_reference_triangles: MAX_REFERENCE_TRIANGLES,

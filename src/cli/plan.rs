@@ -3,7 +3,7 @@
 use super::megabytes;
 use crate::lod::{split_into_shards, ObjectCap, Plan, Planner, RegionPlan, Visibility};
 use crate::prepass::{BackendChoice, Source};
-use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene};
+use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene, TerrainMesher};
 use anyhow::Result;
 use clap::ValueEnum;
 use std::path::Path;
@@ -20,6 +20,10 @@ pub struct PlanOptions {
     /// Subdivision level metric; overrides the scene's `plan.subdivision.metric`.
     #[arg(long, value_enum)]
     pub metric: Option<LevelMetric>,
+    /// How terrain meshes are made (an RTIN held to each region's tolerance, or each region at
+    /// its level); overrides the scene's `plan.subdivision.mesher`.
+    #[arg(long, value_enum)]
+    pub mesher: Option<TerrainMesher>,
     /// Rendered pixels an edge or a deviation may span; overrides `plan.subdivision.pixel_error`.
     #[arg(long)]
     pub pixel_error: Option<f32>,
@@ -47,6 +51,7 @@ impl PlanOptions {
         [
             (self.formula.is_some(), "--formula"),
             (self.metric.is_some(), "--metric"),
+            (self.mesher.is_some(), "--mesher"),
             (self.pixel_error.is_some(), "--pixel-error"),
             (self.reflections.is_some(), "--reflections"),
             (self.per_view, "--per-view"),
@@ -73,6 +78,9 @@ impl PlanOptions {
         }
         if let Some(metric) = self.metric {
             scene.plan.subdivision.metric = metric;
+        }
+        if let Some(mesher) = self.mesher {
+            scene.plan.subdivision.mesher = mesher;
         }
         if let Some(policy) = self.reflections {
             scene.plan.reflections.policy = policy;
@@ -263,14 +271,15 @@ fn print_plan(plan: &Plan) {
         let sides = levels(|r| r.leaves.size().into_iter().max().unwrap_or(1));
         let leaves = o.leaves.unwrap_or([1, 1]);
         println!(
-            "terrain {:?}: {} regions ({}..{} of {}x{} leaves wide), levels {lo}..{hi} ({:?} metric; edge {elo}..{ehi}, error {rlo}..{rhi}), {unseen} unseen, {capped} capped",
+            "terrain {:?}: {} regions ({}..{} of {}x{} leaves wide), levels {lo}..{hi} ({:?} metric; edge {elo}..{ehi}, error {rlo}..{rhi}), {unseen} unseen, {capped} capped; meshed by {:?}",
             o.name,
             o.regions.len(),
             sides.0,
             sides.1,
             leaves[0],
             leaves[1],
-            plan.prepass.subdivision.metric
+            plan.prepass.subdivision.metric,
+            plan.prepass.subdivision.mesher
         );
     }
     if let Some(b) = &plan.budget {

@@ -247,4 +247,23 @@ fn the_rtin_is_baked_by_default_and_regions_on_request() {
         triangles[0] < triangles[1],
         "RTIN against regions: {triangles:?}"
     );
+    // The flag overrides the scene's mesher as the scene key does.
+    let scene = common::demo_with(dir.path(), |_| {});
+    let plan_file = dir.path().join("flag.json");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args([
+            "plan",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--mesher",
+            "regions",
+        ])
+        .args(["-o", plan_file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    common::assert_success(&output);
+    assert!(String::from_utf8_lossy(&output.stdout).contains("meshed by Regions"));
+    let plan = Plan::load(&plan_file, &load_scene(&scene).unwrap()).unwrap();
+    assert_eq!(plan.prepass.subdivision.mesher, TerrainMesher::Regions);
 }
