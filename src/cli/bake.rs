@@ -6,7 +6,8 @@ use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::bake::{bake, bake_shard, merge_shards, shard_dir_name, BakeSettings, Manifest};
 use crate::lod::{BakeLayout, Plan, UniformReference};
-use crate::scene::load_scene;
+use crate::scene::{load_scene, Geometry, Scene, TerrainMesher};
+use crate::terrain::{rtin_steps_per_texel, MAX_RTIN_GRID};
 use anyhow::{bail, Result};
 use std::path::{Path, PathBuf};
 
@@ -106,6 +107,7 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
             options.plan.planner()?.plan(&scene)?
         }
     };
+    warn_coarse_rtin_grids(&scene, &plan);
     let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows(options.shard))
         .with_message("synthesizing textures");
     // A sharded plan bakes, whole or as shards, in the layout its shards were cut for.
@@ -221,5 +223,27 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
             o.triangles,
             megabytes(o.bytes),
         );
+    }
+}
+
+/// Says which terrains the RTIN cannot follow to two grid steps per height-map texel (their maps
+/// are wider than [`MAX_RTIN_GRID`] / 2 texels): the mesh then misses detail between grid points
+/// that region levels would keep (measured on the demo: two steps per texel already lose a third
+/// of the RTIN's gain over uniform subdivision).
+fn warn_coarse_rtin_grids(scene: &Scene, plan: &Plan) {
+    if plan.prepass.subdivision.mesher != TerrainMesher::Rtin {
+        return;
+    }
+    for object in &scene.objects {
+        let Geometry::Terrain(terrain) = &object.geometry else {
+            continue;
+        };
+        let steps = rtin_steps_per_texel(terrain);
+        if steps < 2.0 {
+            eprintln!(
+                "terrain {:?}: its {}x{} height map gets {steps:.2} RTIN grid steps per texel (the grid stops at {MAX_RTIN_GRID}), so the mesh misses detail between grid points; --mesher regions meshes it by region levels",
+                object.name, terrain.heightmap.width, terrain.heightmap.height
+            );
+        }
     }
 }

@@ -18,7 +18,7 @@ pub use build::{
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 pub use meshing::Meshing;
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
-pub use rtin::{rtin_grid, MAX_RTIN_GRID};
+pub use rtin::{rtin_grid, rtin_steps_per_texel, MAX_RTIN_GRID};
 pub use tangent::TangentFrame;
 pub use tile::{tiles, Tile};
 

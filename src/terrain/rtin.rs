@@ -18,8 +18,20 @@ use rayon::prelude::*;
 /// lose a third of the gain over uniform subdivision and eight gain nothing in lodplan's renderer.
 /// At most [`MAX_RTIN_GRID`], which bounds what the RTIN holds (see [`rtin_bytes`]).
 pub fn rtin_grid(terrain: &Terrain) -> u32 {
-    let texels = terrain.heightmap.width.max(terrain.heightmap.height).max(2) - 1;
-    (4 * texels).next_power_of_two().clamp(2, MAX_RTIN_GRID)
+    (4 * texels_across(terrain))
+        .next_power_of_two()
+        .clamp(2, MAX_RTIN_GRID)
+}
+
+/// Texel steps along the height map's longer side.
+fn texels_across(terrain: &Terrain) -> u32 {
+    terrain.heightmap.width.max(terrain.heightmap.height).max(2) - 1
+}
+
+/// Grid steps per height-map texel along the map's longer side: 4 or more, fewer where the grid
+/// stops at [`MAX_RTIN_GRID`].
+pub fn rtin_steps_per_texel(terrain: &Terrain) -> f64 {
+    rtin_grid(terrain) as f64 / texels_across(terrain) as f64
 }
 
 /// The largest RTIN grid side: a `4097^2` grid of positions and error ratios is 335 MB.
