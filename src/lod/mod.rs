@@ -10,7 +10,7 @@ mod shards;
 mod size;
 mod texture;
 
-pub use budget::{coarser_size, fit_budget, grid_bytes, BudgetReport, GeometryCosts, GivenUp};
+pub use budget::{coarser_size, fit_budget, BudgetReport, GeometryCosts, GivenUp};
 pub use levels::{
     leaf_needs, object_footprints, region_levels, LeafNeed, LevelLimit, RegionFootprint, RegionPlan,
 };

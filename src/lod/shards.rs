@@ -8,7 +8,7 @@
 
 use super::Plan;
 use crate::scene::{Geometry, Scene};
-use crate::terrain::{tiles, Tile};
+use crate::terrain::{estimate_geometry_bytes, tiles, Tile};
 use serde::{Deserialize, Serialize};
 
 /// Which uniform reference a bake writes beside the planned meshes.
@@ -102,7 +102,7 @@ pub fn bake_items(scene: &Scene, plan: &Plan, layout: &BakeLayout) -> Vec<(BakeI
         // By the regions' levels, whatever the mesher: what balances shards needs no mesh.
         let tile_bytes = |tile: &Tile, levels: &dyn Fn(u32) -> u32| -> u64 {
             (tile.regions.iter())
-                .map(|&r| super::grid_bytes(terrain, levels(r), scheme))
+                .map(|&r| estimate_geometry_bytes(terrain, &[levels(r)], scheme))
                 .sum()
         };
         for tile in tiles(&partition, layout.tile_leaves) {

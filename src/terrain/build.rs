@@ -66,6 +66,14 @@ pub fn estimate_triangles(terrain: &Terrain, levels: &[u32], scheme: Scheme) -> 
         .fold(0u64, u64::saturating_add)
 }
 
+/// Geometry bytes of the terrain at `levels` as baked, before stitching (a refined grid has
+/// about half as many vertices as triangles): what the bake refuses oversized tiles by, the
+/// budget prices region levels with and shards are balanced by.
+pub fn estimate_geometry_bytes(terrain: &Terrain, levels: &[u32], scheme: Scheme) -> u64 {
+    let triangles = estimate_triangles(terrain, levels, scheme) as usize;
+    crate::mesh::geometry_bytes(triangles / 2, triangles)
+}
+
 /// How regions are refined in the flat domain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Refinement {

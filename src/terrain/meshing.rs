@@ -2,8 +2,8 @@
 //! planned or a uniform terrain from, so that every consumer of a plan builds the same mesh.
 
 use super::rtin::{rtin_bytes, rtin_tile};
-use super::{build_terrain_tile, estimate_triangles, Partition, Terrain, TerrainMesh};
-use crate::mesh::geometry_bytes;
+use super::{build_terrain_tile, estimate_geometry_bytes, estimate_triangles};
+use super::{Partition, Terrain, TerrainMesh};
 use crate::subdiv::Scheme;
 use anyhow::Result;
 
@@ -61,8 +61,7 @@ impl Meshing {
             Self::Levels { scheme, levels } => {
                 let levels: Vec<u32> = tile.iter().map(|&r| levels[r as usize]).collect();
                 let triangles = estimate_triangles(terrain, &levels, *scheme);
-                // Vertices are about half the triangles.
-                let mesh = geometry_bytes((triangles / 2) as usize, triangles as usize);
+                let mesh = estimate_geometry_bytes(terrain, &levels, *scheme);
                 (triangles, mesh.saturating_mul(2))
             }
             Self::Rtin { grid, .. } => (2 * (*grid as u64).pow(2), rtin_bytes(*grid)),

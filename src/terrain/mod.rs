@@ -12,8 +12,8 @@ mod tangent;
 mod tile;
 
 pub use build::{
-    build_flat, build_terrain_mesh, build_terrain_tile, displace, estimate_triangles, FlatMesh,
-    Refinement, TerrainMesh,
+    build_flat, build_terrain_mesh, build_terrain_tile, displace, estimate_geometry_bytes,
+    estimate_triangles, FlatMesh, Refinement, TerrainMesh,
 };
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
 pub use meshing::Meshing;

@@ -7,9 +7,10 @@
 //! unconstrained plan's share of the memory and the finest uniform level that fits the rest.
 
 use super::report::SeriesKind;
-use crate::lod::{coarser_size, grid_bytes, plan_loaded, GeometryCosts, Plan, PlanRun};
+use crate::lod::{coarser_size, plan_loaded, GeometryCosts, Plan, PlanRun};
 use crate::prepass::Backend;
 use crate::scene::{Geometry as ObjectGeometry, Scene};
+use crate::terrain::estimate_geometry_bytes;
 use anyhow::{bail, Context, Result};
 
 /// A point's terrain: a plan's regions and levels, or uniform subdivision at a level.
@@ -157,7 +158,7 @@ fn uniform(
             let uniform: u64 = (scene.objects.iter())
                 .filter_map(|o| match &o.geometry {
                     ObjectGeometry::Terrain(t) => {
-                        Some(o.leaf_count() as u64 * grid_bytes(t, level, scheme))
+                        Some(o.leaf_count() as u64 * estimate_geometry_bytes(t, &[level], scheme))
                     }
                     ObjectGeometry::Mesh(_) => None,
                 })

@@ -12,7 +12,7 @@ use crate::lod::Plan;
 use crate::mesh::geometry_bytes;
 use crate::scene::{Geometry, Scene, TerrainMesher};
 use crate::subdiv::Scheme;
-use crate::terrain::{estimate_triangles, Terrain};
+use crate::terrain::{estimate_geometry_bytes, Terrain};
 use anyhow::Result;
 
 /// Per terrain object, per region, the geometry bytes of the plan's mesh: what a level off
@@ -36,7 +36,7 @@ impl GeometryCosts {
                 let regions = &plan.objects[o].regions;
                 let bytes = match plan.prepass.subdivision.mesher {
                     TerrainMesher::Regions => (regions.iter())
-                        .map(|r| grid_bytes(terrain, r.level, scheme))
+                        .map(|r| estimate_geometry_bytes(terrain, &[r.level], scheme))
                         .collect(),
                     TerrainMesher::Rtin => rtin_region_bytes(plan, o, terrain)?,
                 };
@@ -55,8 +55,8 @@ impl GeometryCosts {
         if level == planned {
             return bytes;
         }
-        let ratio = grid_bytes(terrain, level, self.scheme) as f64
-            / grid_bytes(terrain, planned, self.scheme).max(1) as f64;
+        let grid = |level: u32| estimate_geometry_bytes(terrain, &[level], self.scheme);
+        let ratio = grid(level) as f64 / grid(planned).max(1) as f64;
         (bytes as f64 * ratio).round() as u64
     }
 
@@ -73,12 +73,6 @@ impl GeometryCosts {
             })
             .sum()
     }
-}
-
-/// One region's refined grid at `level` as baked (about half as many vertices as triangles).
-pub fn grid_bytes(terrain: &Terrain, level: u32, scheme: Scheme) -> u64 {
-    let triangles = estimate_triangles(terrain, &[level], scheme) as usize;
-    geometry_bytes(triangles / 2, triangles)
 }
 
 /// Per region, the bytes of its part of the plan's RTIN (its triangles and the vertices they

@@ -13,7 +13,7 @@
 mod cost;
 mod spare;
 
-pub use cost::{grid_bytes, GeometryCosts};
+pub use cost::GeometryCosts;
 
 use super::plan::{Plan, TextureLimit};
 use super::LevelLimit;
