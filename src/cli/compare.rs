@@ -61,10 +61,12 @@ pub struct CompareOptions {
     /// The plan written as plan.json fits this budget, which the `budget` series also measures.
     #[arg(long)]
     pub budget_mb: Option<f64>,
-    /// Rays per pixel per axis of every render: 1 (the mips filter each pixel, as a rasterizer
-    /// does) or more (the rays integrate it, as a path tracer such as Cycles does).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
-    pub supersample: u32,
+    /// The renderer family the plans are for; overrides the scene's `plan.target`.
+    #[arg(long, value_enum)]
+    pub target: Option<crate::scene::RenderTarget>,
+    /// The renderer that judges every point, and its rays.
+    #[command(flatten)]
+    pub referee: super::referee::RefereeOptions,
     /// What the reports call the scene instead of its path (the demo's files live in a
     /// temporary folder).
     #[arg(skip)]
@@ -100,6 +102,9 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
     if let Some(mesher) = options.mesher {
         scene.plan.subdivision.mesher = mesher;
     }
+    if let Some(target) = options.target {
+        scene.plan.target = target;
+    }
     if let Some(name) = &options.scene_name {
         scene.path = PathBuf::from(name);
     }
@@ -126,7 +131,9 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
         hausdorff_samples: options.hausdorff_samples,
         max_reference_triangles: options.max_reference_triangles,
         budgets_mb: budgets(options),
-        supersample: options.supersample,
+        referee: options.referee.referee(&scene),
+        supersample: options.referee.supersample,
+        cycles_samples: options.referee.samples,
     };
     let work = out.path().join("work");
     let progress = indicatif::ProgressBar::new(0).with_style(
@@ -200,7 +207,8 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         camera: None,
         budgets: Vec::new(),
         budget_mb: None,
-        supersample: 1,
+        target: None,
+        referee: Default::default(),
     };
     let demo = super::demo::DemoScene::write()?;
     let c = run_compare(&demo.scene_path(), &options)?;
@@ -259,14 +267,16 @@ pub fn markdown(c: &Comparison) -> String {
     let _ = writeln!(s, "# lodplan compare: {}\n", c.scene);
     let _ = writeln!(
         s,
-        "Reference: uniform level {} with every texture at its reference size ({}), rendered at {}x{} ({} from camera {}.\n",
+        "Reference: uniform level {} with every texture at its reference size ({}), rendered at {}x{} by the {} referee ({} from camera {}.\n",
         r.level,
         textures.join(", "),
         r.render[0],
         r.render[1],
-        match r.supersample {
-            1 => "one ray per pixel, as every point)".to_string(),
-            n => format!("{n}x{n} rays per pixel, as every point)"),
+        r.referee.name(),
+        match (r.referee, r.supersample) {
+            (crate::eval::Referee::MipFiltered, 1) => "one ray per pixel through the mips, as every point)".to_string(),
+            (crate::eval::Referee::MipFiltered, n) => format!("{n}x{n} rays per pixel through the mips, as every point)"),
+            (_, n) => format!("{n}x{n} rays per pixel, level-0 lookups, as every point)"),
         },
         r.camera
     );

@@ -5,6 +5,7 @@ mod bench;
 mod compare;
 mod demo;
 mod plan;
+mod referee;
 mod render;
 mod stability;
 mod subdivide;
@@ -71,9 +72,9 @@ pub enum Command {
         /// Render this size, WIDTHxHEIGHT, instead of the scene's.
         #[arg(long, value_parser = compare::parse_resolution)]
         render: Option<crate::scene::Resolution>,
-        /// Rays per pixel per axis (as `compare --supersample`).
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
-        supersample: u32,
+        /// Which renderer family draws it, and how many rays.
+        #[command(flatten)]
+        referee: referee::RefereeOptions,
         /// The image (PNG).
         #[arg(short, long)]
         output: PathBuf,
@@ -161,9 +162,9 @@ pub fn run(cli: Cli) -> Result<()> {
             scene,
             bake,
             render: size,
-            supersample,
+            referee,
             output,
-        } => render::run_render(&scene, &bake, size, supersample, &output),
+        } => render::run_render(&scene, &bake, size, &referee, &output),
         Command::Compare { scene, options } => compare::run_compare(&scene, &options).map(|_| ()),
         Command::Demo { out, full, backend } => compare::run_demo(out, full, backend),
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),

@@ -3,7 +3,9 @@
 use super::megabytes;
 use crate::lod::{split_into_shards, ObjectCap, Plan, Planner, RegionPlan, Visibility};
 use crate::prepass::{BackendChoice, Source};
-use crate::scene::{load_scene, Formula, LevelMetric, ReflectionPolicy, Scene, TerrainMesher};
+use crate::scene::{
+    load_scene, Formula, LevelMetric, ReflectionPolicy, RenderTarget, Scene, TerrainMesher,
+};
 use anyhow::Result;
 use clap::ValueEnum;
 use std::path::Path;
@@ -14,6 +16,10 @@ pub struct PlanOptions {
     /// Rasterizer: the GPU when one opens (auto), the GPU or fail (gpu), the CPU (cpu).
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    /// The renderer family the plan is for (how many texels a pixel needs); overrides the
+    /// scene's `plan.target`.
+    #[arg(long, value_enum)]
+    pub target: Option<RenderTarget>,
     /// Resolution formula; overrides the scene's `plan.formula`.
     #[arg(long, value_enum)]
     pub formula: Option<Formula>,
@@ -49,6 +55,7 @@ impl PlanOptions {
     /// The planning overrides given, as flags: what a plan read from a file cannot take.
     pub fn overrides(&self) -> Vec<&'static str> {
         [
+            (self.target.is_some(), "--target"),
             (self.formula.is_some(), "--formula"),
             (self.metric.is_some(), "--metric"),
             (self.mesher.is_some(), "--mesher"),
@@ -73,6 +80,9 @@ impl PlanOptions {
 
     /// Applies the command-line overrides to a loaded scene.
     pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(target) = self.target {
+            scene.plan.target = target;
+        }
         if let Some(formula) = self.formula {
             scene.plan.formula = formula;
         }

@@ -11,19 +11,20 @@ use anyhow::{bail, Context, Result};
 use std::path::Path;
 
 /// Renders `scene` from its first camera with the textures and terrain meshes of the bake in
-/// `bake` (as its `manifest.json` lists them), `supersample` rays per pixel per axis, and writes
-/// a PNG to `output`.
+/// `bake` (as its `manifest.json` lists them), sampled as `referee` says, and writes a PNG to
+/// `output`.
 pub fn run_render(
     scene_path: &Path,
     bake: &Path,
     render: Option<Resolution>,
-    supersample: u32,
+    referee: &super::referee::RefereeOptions,
     output: &Path,
 ) -> Result<()> {
     let mut scene = load_scene(scene_path)?;
     if let Some(r) = render {
         scene.render = r;
     }
+    let sampling = referee.sampling(&scene, "lodplan render")?;
     let manifest = Manifest::load(bake)?;
     let missing = |list: &str, name: &str| {
         anyhow::anyhow!(
@@ -79,8 +80,7 @@ pub fn run_render(
     let refs: Vec<Option<&TerrainMesh>> = meshes.iter().map(Option::as_ref).collect();
     let geometry = SceneGeometry::build(&scene, &refs)?;
     let camera = scene.cameras.first().context("the scene has no camera")?;
-    let image =
-        Renderer::new(&scene, &geometry, &textures).render(camera, scene.render, supersample);
+    let image = Renderer::new(&scene, &geometry, &textures).render(camera, scene.render, sampling);
     let mut png = Vec::new();
     image
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)

@@ -6,15 +6,18 @@
 
 pub mod chart;
 pub mod compare;
+pub mod cycles;
 mod metrics;
 mod mip;
+mod referee;
 mod render;
 pub mod stability;
 mod surface;
 
 pub use metrics::{image_error, mse, ImageError};
 pub use mip::MipTexture;
-pub use render::{tone_map, Renderer, DEFAULT_ALBEDO};
+pub use referee::{Referee, SUPERSAMPLED_RAYS};
+pub use render::{tone_map, Renderer, Sampling, DEFAULT_ALBEDO};
 pub use surface::{hausdorff, terrain_error, HausdorffTarget, TerrainError};
 
 use crate::bake::texture_requests;

@@ -1,11 +1,13 @@
 //! The evaluation renderer: a deterministic ray tracer that turns a scene and a set of baked
 //! textures into the 8-bit sRGB image the metrics compare.
 //!
-//! One primary ray per pixel centre (or a regular grid of them, `supersample` per axis);
+//! One primary ray per pixel centre (or a regular grid of them, [`Sampling::rays`] per axis);
 //! Lambert shading under the scene's sun (with a shadow ray) plus a uniform sky ambient;
-//! textures sampled trilinearly at the LOD of a ray cone, which is what a production renderer's
-//! filtering does with a texture of a given size, so a texture baked smaller than needed shows
-//! as blur and one baked larger changes nothing. Reflective materials
+//! textures sampled trilinearly at the LOD of a ray cone, which is what a rasterizer's or a
+//! ray-differential renderer's filtering does with a texture of a given size, so a texture baked
+//! smaller than needed shows as blur and one baked larger changes nothing; or, without mips
+//! ([`Sampling::mips`] false), bilinearly on level 0 as Cycles samples every texture, the rays
+//! alone integrating the pixel. Reflective materials
 //! get one mirror bounce per level of `MAX_DEPTH`, transparent ones alpha-blend what lies behind.
 //! A terrain with a normal map is shaded with the map's world-space normals instead of its
 //! vertex normals (bump maps then perturb those).
@@ -30,10 +32,35 @@ pub const BUMP_HEIGHT: f32 = 0.25;
 /// Mirror bounces plus transparent layers a primary ray may take.
 pub const MAX_DEPTH: u32 = 4;
 
+/// A level of detail below every level, whatever shift a normal map adds: the lookup clamps to
+/// level 0 (an infinite one would read as "no footprint" and take the coarsest level).
+const LEVEL_ZERO: f32 = -1.0e30;
+
 /// The fixed tone map: exposure 1 with an exponential shoulder, then sRGB, rounded to 8 bits.
 pub fn tone_map(c: Vec3) -> [u8; 3] {
     c.to_array()
         .map(|x| (linear_to_srgb(1.0 - (-x.max(0.0)).exp()) * 255.0).round() as u8)
+}
+
+/// How a render integrates each pixel: the evaluation filter, which decides what a texture's
+/// size is worth (a plan is right for one renderer family, [`crate::scene::RenderTarget`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sampling {
+    /// Rays per pixel per axis, on a regular grid, averaged before the tone map (a box pixel
+    /// filter). At least 1.
+    pub rays: u32,
+    /// Each ray's lookups filtered over the mip chain at its cone's level (a rasterizer's
+    /// trilinear filter at one ray); without, bilinear on level 0 whatever the footprint
+    /// (Cycles, which keeps no mips), so only the rays filter.
+    pub mips: bool,
+}
+
+impl Sampling {
+    /// One ray per pixel through the mips: the rasterizer's view, lodplan's default referee.
+    pub const MIP_FILTERED: Self = Self {
+        rays: 1,
+        mips: true,
+    };
 }
 
 /// Which texture of a material feeds which shading input.
@@ -121,16 +148,15 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Renders `camera` at `resolution`, rows in parallel, with `supersample` x `supersample`
-    /// rays per pixel on a regular grid, each with its own cone (the pixel's over
-    /// `supersample`), their radiance averaged before the tone map: a box pixel filter. At 1
-    /// the cone's mip filter alone integrates the pixel, as a rasterizer does; above 1 the rays
-    /// integrate it and the mips only filter within a ray's share, which is how a path tracer
-    /// that takes many samples per pixel sees a texture (Cycles takes no mips at all). Fixed
-    /// grid and summation order: no randomness.
-    pub fn render(&self, camera: &Camera, resolution: Resolution, supersample: u32) -> RgbImage {
+    /// Renders `camera` at `resolution`, rows in parallel, with `sampling.rays` squared rays per
+    /// pixel on a regular grid, each with its own cone (the pixel's over `rays`), their
+    /// radiance averaged before the tone map: a box pixel filter. At one ray through the mips
+    /// the cone's filter alone integrates the pixel, as a rasterizer does; with more rays they
+    /// integrate it and the mips only filter within a ray's share; without mips every lookup is
+    /// level 0, as in Cycles. Fixed grid and summation order: no randomness.
+    pub fn render(&self, camera: &Camera, resolution: Resolution, sampling: Sampling) -> RgbImage {
         let Resolution { width, height } = resolution;
-        let n = supersample.max(1);
+        let n = sampling.rays.max(1);
         let forward = (camera.target - camera.eye).normalize();
         let right = forward.cross(camera.up).normalize();
         let up = right.cross(forward);
@@ -159,7 +185,7 @@ impl<'a> Renderer<'a> {
                             width: 0.0,
                             spread,
                         };
-                        sum += self.radiance(ray, camera.near, 0);
+                        sum += self.radiance(ray, camera.near, 0, sampling.mips);
                     }
                     pixel.copy_from_slice(&tone_map(sum / (n * n) as f32));
                 }
@@ -167,7 +193,7 @@ impl<'a> Renderer<'a> {
         image
     }
 
-    fn radiance(&self, ray: ConeRay, t_min: f32, depth: u32) -> Vec3 {
+    fn radiance(&self, ray: ConeRay, t_min: f32, depth: u32, mips: bool) -> Vec3 {
         let Some(hit) = self.geometry.intersect(ray.origin, ray.direction, t_min) else {
             return self.scene.lights.sky(ray.direction);
         };
@@ -188,6 +214,9 @@ impl<'a> Renderer<'a> {
         let width = (ray.width + hit.t * ray.spread).abs();
         let uv = hit.interpolate(shading.uvs);
         let lod_of = |t: &MipTexture| {
+            if !mips {
+                return LEVEL_ZERO;
+            }
             shading.lod_bias
                 + 0.5 * (t.width() as f32 * t.height() as f32).log2()
                 + (width / cosine).log2()
@@ -245,12 +274,13 @@ impl<'a> Renderer<'a> {
                 spread: ray.spread + 2.0 * shading.curvature * facing * width,
                 ..next(position + offset, mirrored)
             };
-            let reflected = self.radiance(cone, 0.0, depth + 1);
+            let reflected = self.radiance(cone, 0.0, depth + 1, mips);
             colour = colour.lerp(reflected, reflectance);
         }
         if material.transparent && depth < MAX_DEPTH {
             let opacity = sample(slots.opacity).map_or(DEFAULT_OPACITY, |o| o.x);
-            let behind = self.radiance(next(position - offset, ray.direction), 0.0, depth + 1);
+            let behind =
+                self.radiance(next(position - offset, ray.direction), 0.0, depth + 1, mips);
             colour = behind.lerp(colour, opacity);
         }
         colour

@@ -70,6 +70,25 @@ pub struct RegionPlan {
 }
 
 impl RegionPlan {
+    /// Region `index`, the leaves `rect` of `partition`, at `level` whatever is seen: a region
+    /// of uniform subdivision.
+    pub fn uniform(index: u32, rect: LeafRect, partition: &Partition, level: u32) -> Self {
+        let (lo, hi) = partition.uv_rect(&rect);
+        Self {
+            index,
+            leaves: rect,
+            uv_rect: [lo.x, lo.y, hi.x, hi.y],
+            level,
+            status: super::Visibility::Unseen,
+            pixels: 0,
+            world_per_pixel: None,
+            source: Source::Unseen,
+            edge_level: level,
+            error_level: level,
+            limited_by: None,
+        }
+    }
+
     /// The deviation from the surface (world units) the RTIN mesher holds the region to:
     /// `pixel_error` rendered pixels of its finest footprint, like the `error` metric's bound,
     /// moved by the levels its planned level lies off the metric's own (a budget's coarsening):

@@ -3,8 +3,8 @@
 
 use super::levels::RegionPlan;
 use crate::prepass::{Source, StageTimings};
-use crate::scene::TerrainMesher;
 use crate::scene::{ReflectionSettings, TextureUsage, TransparencySettings};
+use crate::scene::{Scene, TerrainMesher};
 use crate::terrain::{rtin_grid, Meshing, Partition, Terrain};
 use serde::{Deserialize, Serialize};
 
@@ -71,6 +71,12 @@ pub struct PrepassInfo {
     pub cameras: usize,
     /// The texture-size formula.
     pub formula: crate::scene::Formula,
+    /// The renderer family the textures are sized for (plans before it: mip-filtered).
+    #[serde(default)]
+    pub target: crate::scene::RenderTarget,
+    /// Texels per pixel per axis the most demanding pixel got (the target's contract).
+    #[serde(default = "one_texel")]
+    pub texels_per_pixel: f64,
     /// The subdivision settings the levels follow.
     pub subdivision: crate::scene::SubdivisionSettings,
     /// How reflections were planned.
@@ -85,6 +91,11 @@ pub struct PrepassInfo {
     pub millis: f64,
     /// The prepass time per stage.
     pub stages: Stages,
+}
+
+/// Plans written before the texel contract gave one texel per pixel.
+fn one_texel() -> f64 {
+    1.0
 }
 
 /// Prepass time per stage, in milliseconds.
@@ -157,6 +168,9 @@ pub enum TextureLimit {
     MaxSize,
     /// The image's own size: lodplan never upscales.
     Source,
+    /// A procedural texture's reference size (`plan.procedural_reference_size`): a plan finer
+    /// than the reference it is judged against spends memory no render can show.
+    Reference,
     /// `--budget-mb`: made coarser to fit (see the plan's `budget`).
     Budget,
 }
@@ -277,6 +291,33 @@ impl ObjectPlan {
 }
 
 impl Plan {
+    /// This plan with every texture at `sizes` (scene order) and, with `level`, every terrain
+    /// at that level of the plan's scheme on its leaf grid, meshed region by region: what one
+    /// bakes without lodplan (reference sizes, uniform subdivision), as a plan that a bake takes.
+    pub fn with_content(&self, scene: &Scene, sizes: &[[u32; 2]], level: Option<u32>) -> Self {
+        let mut plan = self.clone();
+        for (t, &[width, height]) in plan.textures.iter_mut().zip(sizes) {
+            (t.width, t.height) = (width, height);
+            t.bytes = width as u64 * height as u64 * t.usage.bytes_per_texel();
+        }
+        plan.totals.texture_bytes = plan.textures.iter().map(|t| t.bytes).sum();
+        let Some(level) = level else {
+            return plan;
+        };
+        plan.prepass.subdivision.mesher = TerrainMesher::Regions;
+        for (planned, object) in plan.objects.iter_mut().zip(&scene.objects) {
+            let crate::scene::Geometry::Terrain(terrain) = &object.geometry else {
+                continue;
+            };
+            let grid = terrain.leaf_grid();
+            planned.leaves = Some(grid.leaves);
+            planned.regions = (grid.regions.iter().enumerate())
+                .map(|(index, rect)| RegionPlan::uniform(index as u32, *rect, &grid, level))
+                .collect();
+        }
+        plan
+    }
+
     /// How terrain `object`'s planned mesh is made under the plan's own `mesher` (what the bake
     /// and the comparison build): its regions at their levels, or the RTIN held to their
     /// tolerances. The plan's settings, not the scene's: a plan made with `--pixel-error 2` is

@@ -129,6 +129,8 @@ pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Pl
         reflections: scene.plan.reflections,
         transparency: scene.plan.transparency,
         guard_band: scene.plan.guard_band,
+        target: scene.plan.target,
+        texels_per_pixel: scene.plan.texels_per_pixel(),
         tracing: output.tracing,
         millis: 0.0,
         stages: Stages::new(output.timings, 0.0),

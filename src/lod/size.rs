@@ -5,23 +5,25 @@ use super::texture::Requirement;
 use crate::prepass::Source;
 use crate::scene::{PlanSettings, TextureSource, UnseenPolicy};
 
-/// A texture's plan from its requirement (`None`: no pixel shows it): bias, rounding, the
-/// `[min_size, max_size]` clamp, never past an image's own size, the unseen policy.
+/// A texture's plan from its requirement (`None`: no pixel shows it): the target's texels per
+/// pixel, bias, rounding, the `[min_size, max_size]` clamp, never past its reference (an
+/// image's own size, a procedural texture's reference size: nothing finer exists to judge it
+/// by, and a render cannot tell it apart), the unseen policy.
 pub(super) fn plan_texture(
     texture: &crate::scene::Texture,
     requirement: Option<Requirement>,
     settings: &PlanSettings,
 ) -> TexturePlan {
-    let (kind, reference, source) = match &texture.source {
+    let (kind, reference, cap) = match &texture.source {
         TextureSource::Image { width, height, .. } => {
-            ("image", [*width, *height], Some([*width, *height]))
+            ("image", [*width, *height], TextureLimit::Source)
         }
         TextureSource::Procedural { .. } => {
             let r = settings.procedural_reference_size;
-            ("procedural", [r, r], None)
+            ("procedural", [r, r], TextureLimit::Reference)
         }
         TextureSource::TerrainNormal { width, height, .. } => {
-            ("terrain-normal", [*width, *height], Some([*width, *height]))
+            ("terrain-normal", [*width, *height], TextureLimit::Source)
         }
     };
     let bias = settings.bias(texture.usage);
@@ -32,7 +34,7 @@ pub(super) fn plan_texture(
             UnseenPolicy::Reference => reference,
         },
         Some(req) => {
-            let factor = 2f64.powi(bias);
+            let factor = 2f64.powi(bias) * settings.texels_per_pixel();
             [req.width, req.height].map(|r| {
                 let (size, hit_max) = round_and_clamp(r * factor, settings);
                 if hit_max {
@@ -42,12 +44,11 @@ pub(super) fn plan_texture(
             })
         }
     };
-    let size = match source {
-        Some(src) if size[0] > src[0] || size[1] > src[1] => {
-            limited_by = Some(TextureLimit::Source);
-            [size[0].min(src[0]), size[1].min(src[1])]
-        }
-        _ => size,
+    let size = if size[0] > reference[0] || size[1] > reference[1] {
+        limited_by = Some(cap);
+        [size[0].min(reference[0]), size[1].min(reference[1])]
+    } else {
+        size
     };
     let bytes_per_texel = texture.usage.bytes_per_texel();
     let texels = |s: [u32; 2]| s[0] as u64 * s[1] as u64;

@@ -338,6 +338,38 @@ pub enum Formula {
     Paper,
 }
 
+/// The renderer family a plan is for: how the renderer that draws the bake filters a texture,
+/// which decides how many texels a pixel needs (the plan's texel contract).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum RenderTarget {
+    /// Lookups filtered over a mip chain at the pixel's footprint: rasterizers' trilinear
+    /// filtering, and ray-differential renderers (pbrt, Arnold, RenderMan). One texel per pixel
+    /// is all such a filter shows (default).
+    #[default]
+    MipFiltered,
+    /// Many samples per pixel, each a bilinear lookup on the full-size texture and no mips
+    /// (Blender Cycles): the samples integrate the pixel, so finer texels still change its
+    /// average, up to [`RenderTarget::texels_per_pixel`].
+    Supersampled,
+}
+
+impl RenderTarget {
+    /// Texels per rendered pixel (per axis) a plan for this target gives its most demanding
+    /// pixel. Supersampled: measured where the error stops falling (README, "Texel contract"):
+    /// on the alley under the supersampled referee (4 x 4 rays, level 0), MSE against the
+    /// reference fell from 1 to 2 texels per pixel and changed by less than the step from 2 to 3.
+    pub fn texels_per_pixel(self) -> f64 {
+        match self {
+            Self::MipFiltered => 1.0,
+            Self::Supersampled => SUPERSAMPLED_TEXELS_PER_PIXEL,
+        }
+    }
+}
+
+/// See [`RenderTarget::texels_per_pixel`].
+pub const SUPERSAMPLED_TEXELS_PER_PIXEL: f64 = 2.0;
+
 /// What a texture that no pixel uses gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -353,6 +385,12 @@ pub enum UnseenPolicy {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlanSettings {
+    /// The renderer family the plan is for: how many texels a pixel needs.
+    pub target: RenderTarget,
+    /// Texels per pixel per axis at the most demanding pixel; overrides the target's own
+    /// ([`RenderTarget::texels_per_pixel`]), for a renderer measured otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub texels_per_pixel: Option<f64>,
     /// The texture-size formula.
     pub formula: Formula,
     /// The smallest planned texture side.
@@ -493,6 +531,8 @@ impl Default for SubdivisionSettings {
 impl Default for PlanSettings {
     fn default() -> Self {
         Self {
+            target: RenderTarget::default(),
+            texels_per_pixel: None,
             formula: Formula::default(),
             min_size: 1,
             max_size: 16384,
@@ -509,6 +549,12 @@ impl Default for PlanSettings {
 }
 
 impl PlanSettings {
+    /// Texels per pixel per axis the plan gives its most demanding pixel: `texels_per_pixel`,
+    /// else the target's.
+    pub fn texels_per_pixel(&self) -> f64 {
+        (self.texels_per_pixel).unwrap_or(self.target.texels_per_pixel())
+    }
+
     /// The bias of `usage`: `usage_bias`'s entry, else the usage's default.
     pub fn bias(&self, usage: TextureUsage) -> i32 {
         self.usage_bias

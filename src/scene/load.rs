@@ -376,6 +376,11 @@ fn check_plan_settings(file: &SceneFile) -> Result<()> {
     if p.procedural_reference_size == 0 {
         bail!("plan: procedural_reference_size must be at least 1");
     }
+    if let Some(k) = p.texels_per_pixel {
+        if !(k.is_finite() && (0.125..=16.0).contains(&k)) {
+            bail!("plan.texels_per_pixel must be between 0.125 and 16, got {k}");
+        }
+    }
     let sub = &p.subdivision;
     if !(sub.pixel_error.is_finite() && sub.pixel_error > 0.0) {
         bail!(

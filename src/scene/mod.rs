@@ -12,8 +12,9 @@ pub use crate::terrain::{HeightMap, Terrain};
 pub use crate::texture::TextureUsage;
 pub use camera::Camera;
 pub use format::{
-    Formula, LevelMetric, PlanSettings, ReflectionPolicy, ReflectionSettings, Resolution,
-    SceneFile, SubdivisionSettings, TerrainMesher, TransparencySettings, UnseenPolicy, UvTransform,
+    Formula, LevelMetric, PlanSettings, ReflectionPolicy, ReflectionSettings, RenderTarget,
+    Resolution, SceneFile, SubdivisionSettings, TerrainMesher, TransparencySettings, UnseenPolicy,
+    UvTransform, SUPERSAMPLED_TEXELS_PER_PIXEL,
 };
 pub use lights::{Lighting, DEFAULT_LIGHTING};
 pub use load::{is_gltf, load_scene, load_scene_str, GLTF_RENDER};

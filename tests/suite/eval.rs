@@ -4,7 +4,9 @@ use crate::common;
 
 use common::SceneDir;
 use glam::Vec3;
-use lodplan::eval::{image_error, terrain_error, tone_map, MipTexture, Renderer, DEFAULT_ALBEDO};
+use lodplan::eval::{
+    image_error, terrain_error, tone_map, MipTexture, Renderer, Sampling, DEFAULT_ALBEDO,
+};
 use lodplan::scene::{load_scene, Geometry, Scene, DEFAULT_LIGHTING as LIGHTING};
 use lodplan::subdiv::Scheme;
 use lodplan::terrain::build_terrain_mesh;
@@ -31,7 +33,11 @@ fn scene_with(
 
 fn render(scene: &Scene, textures: &[MipTexture]) -> image::RgbImage {
     let geometry = SceneGeometry::build(scene, &[]).unwrap();
-    Renderer::new(scene, &geometry, textures).render(&scene.cameras[0], scene.render, 1)
+    Renderer::new(scene, &geometry, textures).render(
+        &scene.cameras[0],
+        scene.render,
+        Sampling::MIP_FILTERED,
+    )
 }
 
 fn centre(image: &image::RgbImage) -> [u8; 3] {
@@ -81,7 +87,10 @@ fn supersampling_averages_the_rays_of_a_pixel_and_changes_nothing_where_they_agr
     let textures = [flat_texture(0.0)];
     let renderer = Renderer::new(&scene, &geometry, &textures);
     let (one, four) = [1, 4]
-        .map(|n| renderer.render(&scene.cameras[0], scene.render, n))
+        .map(|rays| {
+            let sampling = Sampling { rays, mips: true };
+            renderer.render(&scene.cameras[0], scene.render, sampling)
+        })
         .into();
     let ground = lit_grey();
     let sky = one.get_pixel(0, one.height() / 2).0;
@@ -223,7 +232,11 @@ fn rendering_is_deterministic_across_runs_and_thread_counts() {
     let refs: Vec<_> = meshes.iter().map(Option::as_ref).collect();
     let draw = || {
         let geometry = SceneGeometry::build(&scene, &refs).unwrap();
-        Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render, 1)
+        Renderer::new(&scene, &geometry, &textures).render(
+            &scene.cameras[0],
+            scene.render,
+            Sampling::MIP_FILTERED,
+        )
     };
     let first = draw();
     let second = draw();

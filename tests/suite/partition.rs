@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::*;
-use lodplan::eval::{image_error, Renderer};
+use lodplan::eval::{image_error, Renderer, Sampling};
 use lodplan::lod::{plan_loaded, Plan, PlanRun};
 use lodplan::prepass::{Backend, Source};
 use lodplan::scene::{load_scene, Geometry, Scene};
@@ -81,7 +81,11 @@ fn render(scene: &Scene, partition: &Partition, levels: &[u32]) -> image::RgbIma
     let mesh =
         build_terrain_mesh(terrain, partition, levels, scene.plan.subdivision.scheme).unwrap();
     let geometry = SceneGeometry::build(scene, &[Some(&mesh)]).unwrap();
-    Renderer::new(scene, &geometry, &[]).render(&scene.cameras[0], scene.render, 1)
+    Renderer::new(scene, &geometry, &[]).render(
+        &scene.cameras[0],
+        scene.render,
+        Sampling::MIP_FILTERED,
+    )
 }
 
 /// The rendered image error of `plan` against uniform subdivision one level finer than its

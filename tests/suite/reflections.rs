@@ -449,7 +449,7 @@ fn sphere_obj(rings: u32, segments: u32) -> String {
 
 #[test]
 fn the_renderer_filters_a_convex_mirror_as_the_traced_plan_sizes_it() {
-    use lodplan::eval::{bake_texture_set, mse, Renderer};
+    use lodplan::eval::{bake_texture_set, mse, Renderer, Sampling};
     use lodplan::trace::SceneGeometry;
     // A convex mirror (radius 2, 4 units ahead) shows a checker quad behind the camera shrunk
     // far more than a flat mirror would. The plan sizes the quad's texture from traced ray
@@ -483,7 +483,11 @@ fn the_renderer_filters_a_convex_mirror_as_the_traced_plan_sizes_it() {
         let out = dir.path(&format!("bake-{scale}"));
         let (_, textures) =
             bake_texture_set(&scene, &sized, &out, &mut Default::default(), &|| {}).unwrap();
-        Renderer::new(&scene, &geometry, &textures).render(&scene.cameras[0], scene.render, 1)
+        Renderer::new(&scene, &geometry, &textures).render(
+            &scene.cameras[0],
+            scene.render,
+            Sampling::MIP_FILTERED,
+        )
     };
     let (small, same, large) = (render_at(0.25), render_at(1.0), render_at(4.0));
     let (larger_adds, smaller_loses) = (mse(&same, &large), mse(&small, &large));

@@ -4,6 +4,7 @@
 //! level N with reference textures, rendered from the scene's first camera.
 
 mod budget;
+mod cycles;
 mod report;
 mod reuse;
 
@@ -12,7 +13,9 @@ pub use report::{
     ReferenceTexture, Reuse, SeriesKind,
 };
 
-use super::{bake_texture_set, image_error, ImageError, MipTexture, Renderer, TextureCache};
+use super::{
+    bake_texture_set, image_error, ImageError, MipTexture, Referee, Renderer, TextureCache,
+};
 use crate::lod::{plan_loaded, PlanRun};
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene};
@@ -41,9 +44,13 @@ pub struct CompareSettings {
     pub max_reference_triangles: u64,
     /// Budgets (MB) of the `budget` series and its baselines; none: no such series.
     pub budgets_mb: Vec<f64>,
-    /// Rays per pixel per axis of every render (reference and points alike): 1 renders like a
-    /// rasterizer (the mips filter the pixel), more like a path tracer (the rays do).
-    pub supersample: u32,
+    /// The renderer that judges every point (reference and points alike).
+    pub referee: Referee,
+    /// Rays per pixel per axis of every render; `None`: the referee's own
+    /// ([`Referee::sampling`]).
+    pub supersample: Option<u32>,
+    /// Samples per pixel of the Cycles referee.
+    pub cycles_samples: u32,
 }
 
 /// Default of [`CompareSettings::max_reference_triangles`]: about 2 GB of renderer geometry.
@@ -68,6 +75,10 @@ pub fn compare(
     if settings.pixel_errors.is_empty() {
         bail!("no pixel-error targets to plan for");
     }
+    let Some(sampling) = settings.referee.sampling(settings.supersample) else {
+        let cycles = super::cycles::Cycles::find(settings.cycles_samples, work)?;
+        return cycles::compare_in_cycles(scene, backend, settings, &cycles, work, save, progress);
+    };
     let plans = plan_sweep(scene, backend, settings)?;
     let (top, wanted) = reference_level(scene, settings, &plans)?;
     let has_terrain = scene_has_terrain(scene);
@@ -99,7 +110,7 @@ pub fn compare(
             Renderer::new(scene, &reference_geometry, &reference_textures).render(
                 camera,
                 scene.render,
-                settings.supersample,
+                sampling,
             )
         })
     };
@@ -107,13 +118,7 @@ pub fn compare(
     let ((reference_image, reference_render_ms), surfaces) =
         rayon::join(render_reference, prepare_surfaces);
     save("reference", &reference_image)?;
-    let mut sweep = Sweep::new(
-        scene,
-        camera,
-        settings.supersample,
-        &reference_image,
-        surfaces,
-    );
+    let mut sweep = Sweep::new(scene, camera, sampling, &reference_image, surfaces);
 
     let mut points = Vec::new();
     for level in 0..=top {
@@ -207,7 +212,10 @@ pub fn compare(
             level: top,
             wanted_level: (top < wanted).then_some(wanted),
             render: [scene.render.width, scene.render.height],
-            supersample: settings.supersample,
+            referee: settings.referee,
+            supersample: sampling.rays,
+            samples: None,
+            noise_floor_mse: None,
             camera: format!("{:?} -> {:?}", camera.eye, camera.target),
             textures: reference_bakes
                 .iter()

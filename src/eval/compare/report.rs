@@ -133,9 +133,20 @@ pub struct Reference {
     pub wanted_level: Option<u32>,
     /// Render size `[width, height]`.
     pub render: [u32; 2],
-    /// Rays per pixel per axis of every render of the sweep.
+    /// The renderer that judged every point (sweeps before it was named: mip-filtered).
+    #[serde(default)]
+    pub referee: crate::eval::Referee,
+    /// Rays per pixel per axis of every render of the sweep (lodplan's referees).
     #[serde(default = "one")]
     pub supersample: u32,
+    /// Samples per pixel of every render (the Cycles referee).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub samples: Option<u32>,
+    /// MSE between two renders of the reference with different seeds (the Cycles referee):
+    /// differences below it are the referee's noise, not measurements. Absent for lodplan's
+    /// referees, which are deterministic (0).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub noise_floor_mse: Option<f64>,
     /// The camera rendered from, as eye -> target.
     pub camera: String,
     /// Every texture's reference size.

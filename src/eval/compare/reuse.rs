@@ -6,7 +6,7 @@
 
 use super::report::Reuse;
 use crate::eval::{image_error, terrain_error, HausdorffTarget, ImageError, MipTexture};
-use crate::eval::{Renderer, TerrainError};
+use crate::eval::{Renderer, Sampling, TerrainError};
 use crate::mesh::geometry_bytes;
 use crate::scene::{Camera, Geometry, Scene};
 use crate::terrain::{Meshing, Partition, TerrainMesh};
@@ -56,8 +56,8 @@ pub(super) struct Rendered {
 pub(super) struct Sweep<'a> {
     scene: &'a Scene,
     camera: &'a Camera,
-    /// Rays per pixel per axis ([`Renderer::render`]).
-    supersample: u32,
+    /// How every image is rendered ([`Renderer::render`]).
+    sampling: Sampling,
     reference_image: &'a RgbImage,
     /// Per object, the reference terrain prepared for Hausdorff distances.
     reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
@@ -68,19 +68,19 @@ pub(super) struct Sweep<'a> {
 }
 
 impl<'a> Sweep<'a> {
-    /// A sweep against `reference_image`, rendered from `camera` with `supersample` rays per
-    /// pixel per axis, whose terrain meshes are `reference_surfaces` ([`reference_surfaces`]).
+    /// A sweep against `reference_image`, rendered from `camera` with `sampling`, whose
+    /// terrain meshes are `reference_surfaces` ([`reference_surfaces`]).
     pub fn new(
         scene: &'a Scene,
         camera: &'a Camera,
-        supersample: u32,
+        sampling: Sampling,
         reference_image: &'a RgbImage,
         reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
     ) -> Self {
         Self {
             scene,
             camera,
-            supersample,
+            sampling,
             reference_image,
             reference_surfaces,
             built: Vec::new(),
@@ -141,7 +141,7 @@ impl<'a> Sweep<'a> {
             let image = Renderer::new(self.scene, &self.built[meshes].geometry, textures).render(
                 self.camera,
                 self.scene.render,
-                self.supersample,
+                self.sampling,
             );
             indices.push(self.rendered.len());
             self.rendered.push(Rendered {

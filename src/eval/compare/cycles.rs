@@ -1,0 +1,160 @@
+//! The sweep judged by Blender Cycles (`compare --referee cycles`): every point is a plan, baked
+//! as a user bakes it and rendered from its glTF in Cycles ([`Cycles`]); the reference (every
+//! texture at its reference size, uniform subdivision at the top level) is rendered twice, with
+//! two seeds, and their difference is the noise floor: a difference between two points below
+//! it is Cycles' noise, not a measurement. Geometry scores are lodplan's own, as in the sweep.
+
+use super::budget::{self, Geometry as CandidateGeometry};
+use super::report::{Comparison, Point, Reference, ReferenceTexture};
+use super::reuse::{reference_surfaces, terrain_meshes, Sweep};
+use super::{
+    plan_key, plan_sweep, point_of, reference_level, scene_has_terrain, uniform_key,
+    CompareSettings, ImageSink,
+};
+use crate::eval::cycles::{Cycles, CyclesRender};
+use crate::eval::{image_error, mse, Referee, Sampling};
+use crate::lod::Plan;
+use crate::prepass::Backend;
+use crate::scene::Scene;
+use anyhow::{bail, Result};
+use std::path::Path;
+
+/// Runs the sweep in Cycles with `cycles`, baking under `work`.
+pub(super) fn compare_in_cycles(
+    scene: &Scene,
+    backend: &Backend,
+    settings: &CompareSettings,
+    cycles: &Cycles,
+    work: &Path,
+    save: &mut ImageSink,
+    progress: &indicatif::ProgressBar,
+) -> Result<Comparison> {
+    let Some(camera) = scene.cameras.first() else {
+        bail!("the scene has no camera to render from");
+    };
+    let plans = plan_sweep(scene, backend, settings)?;
+    let (top, wanted) = reference_level(scene, settings, &plans)?;
+    let has_terrain = scene_has_terrain(scene);
+    let candidates = budget::candidates(scene, backend, &settings.budgets_mb)?;
+    let uniform_levels = if has_terrain { top } else { 0 };
+    progress.set_length((uniform_levels as usize + 2 + plans.len() + candidates.len()) as u64);
+
+    let base = &plans[0].2;
+    let reference_sizes: Vec<[u32; 2]> = base.textures.iter().map(|t| t.reference).collect();
+    let uniform = |sizes: &[[u32; 2]], level: u32| {
+        base.with_content(scene, sizes, has_terrain.then_some(level))
+    };
+    let mut bakes = 0usize;
+    let mut render = |label: &str, plan: &Plan, seed: u32| -> Result<CyclesRender> {
+        progress.set_message(format!("{label} in Cycles"));
+        bakes += 1;
+        cycles.render_plan(scene, plan, &work.join(format!("{bakes}-{label}")), seed)
+    };
+    let reference = render("reference", &uniform(&reference_sizes, top), 0)?;
+    let second_seed = render("reference-seed-1", &uniform(&reference_sizes, top), 1)?;
+    let noise_floor_mse = mse(&reference.image, &second_seed.image);
+    save("reference", &reference.image)?;
+    save("reference-seed-1", &second_seed.image)?;
+    progress.inc(2);
+
+    let reference_meshes = terrain_meshes(scene, &uniform_key(scene, top))?;
+    let surfaces = reference_surfaces(&reference_meshes, settings.hausdorff_samples);
+    // Geometry scores only: lodplan's renderer draws nothing here.
+    let sweep = Sweep::new(
+        scene,
+        camera,
+        Sampling::MIP_FILTERED,
+        &reference.image,
+        surfaces,
+    );
+    let mut measure = |label: String, plan: &Plan, key, rendered: &CyclesRender| -> Result<Point> {
+        let (error, difference) = image_error(&reference.image, &rendered.image)?;
+        save(&label, &rendered.image)?;
+        save(&format!("{label}.diff"), &difference)?;
+        let meshes = terrain_meshes(scene, &key)?;
+        let scores = sweep.geometry_scores(&meshes);
+        let mut point = point_of(label, scores, error, rendered.render_ms);
+        point.texture_bytes = rendered.manifest.totals.texture_bytes;
+        point.bake_ms = rendered.bake_ms;
+        point.prepass_ms = plan.prepass.millis;
+        Ok(point)
+    };
+
+    let mut points = Vec::new();
+    for level in 0..=uniform_levels {
+        let label = format!("uniform-{level}");
+        let plan = uniform(&reference_sizes, level);
+        let own;
+        let rendered = if level == uniform_levels {
+            &reference
+        } else {
+            own = render(&label, &plan, 0)?;
+            &own
+        };
+        let mut point = measure(label, &plan, uniform_key(scene, level), rendered)?;
+        point.level = Some(level);
+        point.prepass_ms = 0.0;
+        points.push(point);
+        progress.inc(1);
+    }
+    for (series, pe, plan) in &plans {
+        let label = match pe {
+            Some(pe) => format!("{}-{pe}", series.name()),
+            None => series.name().to_string(),
+        };
+        let rendered = render(&label, plan, 0)?;
+        let mut point = measure(label.clone(), plan, plan_key(scene, plan), &rendered)?;
+        point.series = *series;
+        point.pixel_error = *pe;
+        // With a terrain, the same meshes with the reference textures too: geometry alone.
+        if has_terrain {
+            let geometry_only = plan.with_content(scene, &reference_sizes, None);
+            let alone = render(&format!("{label}-geometry"), &geometry_only, 0)?;
+            point.geometry_mse = mse(&reference.image, &alone.image);
+        }
+        points.push(point);
+        progress.inc(1);
+    }
+    for candidate in candidates {
+        let label = format!("{}-{}", candidate.series.name(), candidate.budget_mb);
+        let (plan, key) = match &candidate.geometry {
+            CandidateGeometry::Planned(plan) => (plan.as_ref().clone(), plan_key(scene, plan)),
+            CandidateGeometry::Uniform(level) => (
+                uniform(&candidate.sizes, *level),
+                uniform_key(scene, *level),
+            ),
+        };
+        let rendered = render(&label, &plan, 0)?;
+        let mut point = measure(label, &plan, key, &rendered)?;
+        point.series = candidate.series;
+        point.budget_mb = Some(candidate.budget_mb);
+        point.predicted_error = candidate.predicted_error;
+        point.prepass_ms = candidate.prepass_ms;
+        points.push(point);
+        progress.inc(1);
+    }
+    let reuse = sweep.reuse;
+    Ok(Comparison {
+        scene: scene.path.display().to_string(),
+        reference: Reference {
+            level: top,
+            wanted_level: (top < wanted).then_some(wanted),
+            render: [scene.render.width, scene.render.height],
+            referee: Referee::Cycles,
+            supersample: 1,
+            samples: Some(cycles.samples),
+            noise_floor_mse: Some(noise_floor_mse),
+            camera: format!("{:?} -> {:?}", camera.eye, camera.target),
+            textures: (reference.manifest.textures.iter())
+                .map(|t| ReferenceTexture {
+                    name: t.name.clone(),
+                    size: [t.width, t.height],
+                })
+                .collect(),
+        },
+        equal_error: super::equal_error(&points),
+        budget_rank_correlation: super::budget_rank_correlation(&points),
+        points,
+        reuse,
+    })
+}

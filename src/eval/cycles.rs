@@ -1,0 +1,171 @@
+//! Blender Cycles as a referee: a plan is baked as a user bakes it (`scene.gltf` and its
+//! textures), Blender imports that file with its own glTF importer and renders it in Cycles
+//! (`scripts/cycles_gltf.py`, embedded here so that an installed `lodplan` needs no checkout),
+//! and lodplan reads the linear image back through its own tone map. Cycles keeps no texture
+//! mips: every lookup is level 0, bilinear, antialiased by its samples, the supersampled family.
+
+use super::render::tone_map;
+use crate::bake::{bake, BakeSettings, Manifest, GLTF_FILE};
+use crate::lod::{BakeLayout, Plan, UniformReference};
+use crate::scene::Scene;
+use anyhow::{bail, Context, Result};
+use glam::Vec3;
+use image::RgbImage;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The script Blender runs (`blender -b -P`): imports a glTF and renders it.
+const SCRIPT: &str = include_str!("../../scripts/cycles_gltf.py");
+
+/// How to install the referee, in every error that lacks it.
+pub const INSTALL_HINT: &str =
+    "install Blender (Debian/Ubuntu: `apt-get install blender python3-numpy`, which \
+     `./scripts/test` does as root) or name its binary in LODPLAN_BLENDER";
+
+/// Default samples per pixel of the Cycles referee.
+pub const CYCLES_SAMPLES: u32 = 64;
+
+/// Blender, found, with the script written beside the renders.
+#[derive(Debug, Clone)]
+pub struct Cycles {
+    blender: PathBuf,
+    script: PathBuf,
+    /// Samples per pixel.
+    pub samples: u32,
+}
+
+/// One plan baked and rendered in Cycles.
+pub struct CyclesRender {
+    /// The image through lodplan's tone map.
+    pub image: RgbImage,
+    /// The bake's manifest: its bytes and triangles.
+    pub manifest: Manifest,
+    /// Blender's wall time for the render (import included).
+    pub render_ms: f64,
+    /// The bake's time.
+    pub bake_ms: f64,
+}
+
+impl Cycles {
+    /// Blender from `LODPLAN_BLENDER`, else `blender` on the `PATH`, refused with the install
+    /// command when there is none; the script is written into `work`.
+    pub fn find(samples: u32, work: &Path) -> Result<Self> {
+        if samples == 0 {
+            bail!("the Cycles referee needs at least one sample per pixel");
+        }
+        let blender = match std::env::var_os("LODPLAN_BLENDER") {
+            Some(path) if Path::new(&path).is_file() => PathBuf::from(path),
+            Some(path) => bail!(
+                "LODPLAN_BLENDER names {}, which is not a file: {INSTALL_HINT}",
+                Path::new(&path).display()
+            ),
+            None => on_path("blender").with_context(|| {
+                format!("the Cycles referee needs Blender, which is not on PATH: {INSTALL_HINT}")
+            })?,
+        };
+        std::fs::create_dir_all(work)
+            .with_context(|| format!("cannot create {}", work.display()))?;
+        let script = work.join("cycles_gltf.py");
+        std::fs::write(&script, SCRIPT)
+            .with_context(|| format!("cannot write {}", script.display()))?;
+        Ok(Self {
+            blender,
+            script,
+            samples,
+        })
+    }
+
+    /// Bakes `plan` into `dir` (no uniform reference, reproducible) and renders its glTF from
+    /// the scene's first camera at the scene's render size, under the scene's lights, with
+    /// sample seed `seed`.
+    pub fn render_plan(
+        &self,
+        scene: &Scene,
+        plan: &Plan,
+        dir: &Path,
+        seed: u32,
+    ) -> Result<CyclesRender> {
+        let start = std::time::Instant::now();
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let settings = BakeSettings {
+            layout: BakeLayout {
+                tile_leaves: None,
+                uniform: UniformReference::Skip,
+            },
+            max_memory_gb: f64::INFINITY,
+            reproducible: true,
+            texture_format: None,
+        };
+        let manifest = bake(scene, plan, dir, &settings, &|| {})?;
+        let bake_ms = start.elapsed().as_secs_f64() * 1e3;
+        let start = std::time::Instant::now();
+        let image = self.render_gltf(scene, &dir.join(GLTF_FILE), seed)?;
+        Ok(CyclesRender {
+            image,
+            manifest,
+            render_ms: start.elapsed().as_secs_f64() * 1e3,
+            bake_ms,
+        })
+    }
+
+    /// Renders the glTF at `gltf` (a bake of `scene`) from the scene's first camera.
+    pub fn render_gltf(&self, scene: &Scene, gltf: &Path, seed: u32) -> Result<RgbImage> {
+        let Some(camera) = scene.camera_names.first() else {
+            bail!("{}: the scene has no camera to render from", gltf.display());
+        };
+        let out = gltf.with_file_name(format!("cycles-{seed}.exr"));
+        let lights = &scene.lights;
+        let rgb = |v: Vec3| format!("{},{},{}", v.x, v.y, v.z);
+        let output = Command::new(&self.blender)
+            .args(["-b", "--factory-startup", "-noaudio", "-P"])
+            .arg(&self.script)
+            .arg("--")
+            .arg("--gltf")
+            .arg(gltf)
+            .arg("--out")
+            .arg(&out)
+            .arg("--resolution")
+            .arg(format!("{}x{}", scene.render.width, scene.render.height))
+            .args(["--samples", &self.samples.to_string()])
+            .args(["--seed", &seed.to_string()])
+            .args(["--camera", camera])
+            // `=`: a value may start with a minus sign, which argparse would take for a flag.
+            .arg(format!("--sun={}", rgb(lights.sun)))
+            .arg(format!("--sun-direction={}", rgb(lights.sun_direction)))
+            .arg(format!("--ambient={}", rgb(lights.ambient)))
+            .arg(format!("--sky-horizon={}", rgb(lights.sky_horizon)))
+            .arg(format!("--sky-zenith={}", rgb(lights.sky_zenith)))
+            .output()
+            .with_context(|| format!("cannot run {}: {INSTALL_HINT}", self.blender.display()))?;
+        if !output.status.success() || !out.is_file() {
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            let stdout = String::from_utf8_lossy(&output.stdout);
+            // Blender prints Python errors on stdout; its last lines say what went wrong.
+            let tail: Vec<&str> = stdout.lines().rev().take(12).collect();
+            let tail: Vec<&str> = tail.into_iter().rev().collect();
+            bail!(
+                "Blender failed to render {} ({}):\n{}\n{}",
+                gltf.display(),
+                output.status,
+                stderr.trim(),
+                tail.join("\n")
+            );
+        }
+        let linear = image::open(&out)
+            .with_context(|| format!("cannot read Blender's render {}", out.display()))?
+            .to_rgb32f();
+        let mut image = RgbImage::new(linear.width(), linear.height());
+        for (to, from) in image.pixels_mut().zip(linear.pixels()) {
+            to.0 = tone_map(Vec3::from(from.0));
+        }
+        Ok(image)
+    }
+}
+
+/// `name` in one of the `PATH`'s folders.
+fn on_path(name: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(name))
+        .find(|p| p.is_file())
+}
