@@ -44,6 +44,11 @@ pub(super) fn plan_texture(
             })
         }
     };
+    let size = if settings.mip_chain && requirement.is_some() {
+        on_mip_chain(size, reference)
+    } else {
+        size
+    };
     let size = if size[0] > reference[0] || size[1] > reference[1] {
         limited_by = Some(cap);
         [size[0].min(reference[0]), size[1].min(reference[1])]
@@ -72,6 +77,19 @@ pub(super) fn plan_texture(
     }
 }
 
+/// The smallest level of `reference`'s mip chain (each axis halved, rounding down, as a chain
+/// is built) at least `size` on both axes; the reference itself when `size` exceeds it.
+fn on_mip_chain(size: [u32; 2], reference: [u32; 2]) -> [u32; 2] {
+    let mut level = reference;
+    loop {
+        let next = level.map(|r| (r / 2).max(1));
+        if next == level || next[0] < size[0] || next[1] < size[1] {
+            return level;
+        }
+        level = next;
+    }
+}
+
 /// Relative slack below which a requirement counts as the integer under it: f32 derivatives
 /// carry about 1e-7 of noise, which must not turn an exact 256 into 257.
 const ROUNDING_SLACK: f64 = 1e-5;
@@ -94,6 +112,17 @@ fn round_and_clamp(size: f64, settings: &PlanSettings) -> (u32, bool) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sizes_go_up_onto_the_references_chain_both_axes_alike() {
+        assert_eq!(on_mip_chain([355, 276], [2048, 2048]), [512, 512]);
+        assert_eq!(on_mip_chain([512, 100], [2048, 2048]), [512, 512]);
+        assert_eq!(on_mip_chain([513, 100], [2048, 2048]), [1024, 1024]);
+        // Odd references halve as their mip chains do (rounding down).
+        assert_eq!(on_mip_chain([100, 40], [1000, 600]), [125, 75]);
+        assert_eq!(on_mip_chain([1, 1], [4, 2]), [1, 1]);
+        assert_eq!(on_mip_chain([5000, 10], [4096, 4096]), [4096, 4096]);
+    }
 
     #[test]
     fn rounding_ignores_float_noise_but_rounds_real_excess_up() {

@@ -399,6 +399,10 @@ pub struct PlanSettings {
     pub max_size: u32,
     /// Round planned sizes up to powers of two.
     pub power_of_two: bool,
+    /// Round planned sizes up onto the reference's own mip chain (the reference halved a whole
+    /// number of times, both axes alike): a mip filter then reads exactly the reference's
+    /// levels wherever the plan suffices.
+    pub mip_chain: bool,
     /// Extra levels per usage (positive: finer); overrides `TextureUsage::default_bias`.
     pub usage_bias: BTreeMap<TextureUsage, i32>,
     /// What an unseen texture gets.
@@ -537,6 +541,7 @@ impl Default for PlanSettings {
             min_size: 1,
             max_size: 16384,
             power_of_two: false,
+            mip_chain: false,
             usage_bias: BTreeMap::new(),
             unseen: UnseenPolicy::default(),
             procedural_reference_size: 4096,

@@ -9,6 +9,7 @@ use lodplan::lod::{Plan, Planner, TextureLimit};
 use lodplan::prepass::BackendChoice;
 use lodplan::scene::{load_scene, RenderTarget, Scene, SUPERSAMPLED_TEXELS_PER_PIXEL};
 use serde_json::{json, Value};
+use std::path::Path;
 
 fn plan_of(scene: &Scene) -> Plan {
     Planner::open(BackendChoice::Cpu)
@@ -189,4 +190,76 @@ fn the_supersampled_referee_is_shift_invariant_and_does_not_favour_the_reference
     for &(shift, a, b) in &mip_filtered {
         assert!(b > 10.0 * a, "shift {shift}: {mip_filtered:?}");
     }
+}
+
+/// The alley (grazing street and walls, nine procedural textures) at 240 x 135 against 512
+/// references, planned for the supersampled family.
+fn alley_for_supersampling(dir: &SceneDir) -> std::path::PathBuf {
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures");
+    let text = std::fs::read_to_string(fixtures.join("alley/scene.json")).unwrap();
+    let mut scene: Value = serde_json::from_str(&text).unwrap();
+    scene["render"] = json!({ "width": 240, "height": 135 });
+    scene["plan"]["procedural_reference_size"] = json!(512);
+    scene["plan"]["target"] = json!("supersampled");
+    for object in scene["objects"].as_array_mut().unwrap() {
+        object["mesh"]["path"] = json!(dir.path("quad.obj"));
+    }
+    dir.write_scene(&scene)
+}
+
+#[test]
+fn the_alley_budget_under_the_supersampled_referee_beats_both_baselines() {
+    let dir = SceneDir::new();
+    let scene = alley_for_supersampling(&dir);
+    let need = (plan_of(&load_scene(&scene).unwrap()).textures.iter())
+        .map(|t| t.bytes)
+        .sum::<u64>() as f64
+        / 1e6;
+    // 10, 25, 50 and 100 % of the need, rounded up so that the whole need fits.
+    let budgets: Vec<String> = [0.1, 0.25, 0.5, 1.0]
+        .iter()
+        .map(|f| format!("{:.4}", (need * f * 1e4).ceil() / 1e4))
+        .collect();
+    let out = dir.path("cmp");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args([
+            "compare",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args([
+            "--backend",
+            "cpu",
+            "--pixel-errors",
+            "1",
+            "--referee",
+            "supersampled",
+        ])
+        .args(["--budgets", &budgets.join(",")])
+        .output()
+        .unwrap();
+    assert_success(&output);
+    let text = std::fs::read_to_string(out.join("compare.json")).unwrap();
+    let c: lodplan::eval::compare::Comparison = serde_json::from_str(&text).unwrap();
+    use lodplan::eval::compare::SeriesKind;
+    let at = |kind: SeriesKind, b: f64| {
+        (c.points.iter()).find(|p| p.series == kind && p.budget_mb == Some(b))
+    };
+    for b in &budgets {
+        let b: f64 = b.parse().unwrap();
+        let planned = at(SeriesKind::Budget, b).expect("a budget point per budget");
+        for baseline in [SeriesKind::BudgetMipBias, SeriesKind::BudgetUniform] {
+            let other = at(baseline, b).expect("both baselines fit every budget here");
+            assert!(
+                planned.mse <= other.mse,
+                "{b} MB: budget MSE {} against {} {}",
+                planned.mse,
+                baseline.name(),
+                other.mse
+            );
+        }
+    }
+    let rho = c.budget_rank_correlation.expect("four budget plans");
+    assert!(rho >= 0.9, "Spearman's rho {rho}");
 }

@@ -106,12 +106,11 @@ fn rotated_uvs_need_the_same_size_but_fool_the_paper_formula() {
         );
         let [w, _] = required(&paper_45);
         assert_close(w, base * 2f64.sqrt(), 1e-4, "paper formula at 45 degrees");
-        // At 90 degrees du/dx = dv/dy = 0: the paper's requirement is infinite, capped by max_size.
-        let paper_90 = plan_with(
-            &backend,
-            &quad_scene(DISTANCE, 4.0, FOV, json!({"rotation_deg": 90}), [0.0; 3]),
-            Formula::Paper,
-        );
+        // At 90 degrees du/dx = dv/dy = 0: the paper's requirement is infinite, capped by max_size
+        // (under a reference as large: a plan never passes its reference).
+        let mut at_90 = quad_scene(DISTANCE, 4.0, FOV, json!({"rotation_deg": 90}), [0.0; 3]);
+        at_90["plan"] = json!({ "procedural_reference_size": 16384 });
+        let paper_90 = plan_with(&backend, &at_90, Formula::Paper);
         let t = &paper_90.textures[0];
         assert_eq!(t.required, None);
         assert_eq!((t.width, t.height), (16384, 16384));

@@ -543,7 +543,7 @@ fn procedural_textures_bake_in_bands_with_bounded_memory() {
                            "procedural": { "generator": "fbm", "params": {} } }],
             "materials": [{ "name": "m", "textures": { "diffuse": "paint" } }],
             "objects": [{ "name": "quad", "material": "m", "mesh": { "path": "quad.obj" } }],
-            "plan": { "min_size": 8192, "max_size": 8192 }
+            "plan": { "min_size": 8192, "max_size": 8192, "procedural_reference_size": 8192 }
         })
         .to_string(),
     )

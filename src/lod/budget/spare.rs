@@ -1,5 +1,6 @@
 //! What the prepass saw, kept for the budget: per texture and per terrain region, how many
-//! pixels have how many levels of detail to spare at the unconstrained plan. A pixel with `s`
+//! pixels have how many levels of detail to spare at the unconstrained plan (beyond the
+//! target's texels per pixel). A pixel with `s`
 //! levels to spare loses nothing until the item is `s` steps coarser, then `k - s` levels for
 //! `k` steps: that is the predicted cost of a step.
 
@@ -87,6 +88,9 @@ pub(super) fn spare_levels(
         .map(|o| vec![Spare::default(); o.regions.len()])
         .collect();
     let usages = Usages::of(scene);
+    // Levels to spare are counted against the plan's texel contract: a supersampled target's
+    // extra texels per pixel are what its renderer shows, not detail to give up for free.
+    let contract = plan.prepass.texels_per_pixel;
     let sizes: Vec<[f64; 2]> = (plan.textures.iter())
         .map(|t| [t.width as f64, t.height as f64])
         .collect();
@@ -116,7 +120,7 @@ pub(super) fn spare_levels(
                     let usage = usages.usage(u);
                     if let Some(d) = finite(&usage.map(d)) {
                         let rho = footprint_in_texels(d, sizes[usage.texture]);
-                        textures[usage.texture].add(set.source, rho.log2());
+                        textures[usage.texture].add(set.source, (rho / contract).log2());
                     }
                 }
             }
