@@ -356,9 +356,10 @@ pub enum RenderTarget {
 
 impl RenderTarget {
     /// Texels per rendered pixel (per axis) a plan for this target gives its most demanding
-    /// pixel. Supersampled: measured where the error stops falling (README, "Texel contract"):
-    /// on the alley under the supersampled referee (4 x 4 rays, level 0), MSE against the
-    /// reference fell from 1 to 2 texels per pixel and changed by less than the step from 2 to 3.
+    /// pixel. Supersampled: 2 (README, "Texel contracts and referees"): a bilinear lookup on
+    /// level 0 passes 81 % of the pixel's Nyquist frequency at 2 texels a pixel (41 % at 1), and
+    /// on the alley under the supersampled referee the error fell 3.3x from 1 to 2 texels per
+    /// pixel for 3.1x the memory.
     pub fn texels_per_pixel(self) -> f64 {
         match self {
             Self::MipFiltered => 1.0,

@@ -86,7 +86,8 @@ pub(super) fn candidates(
     Ok(out)
 }
 
-fn sizes_of(plan: &Plan) -> Vec<[u32; 2]> {
+/// A plan's texture sizes, in scene order.
+pub(super) fn sizes_of(plan: &Plan) -> Vec<[u32; 2]> {
     plan.textures.iter().map(|t| [t.width, t.height]).collect()
 }
 

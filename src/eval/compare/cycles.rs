@@ -4,7 +4,7 @@
 //! two seeds, and their difference is the noise floor: a difference between two points below
 //! it is Cycles' noise, not a measurement. Geometry scores are lodplan's own, as in the sweep.
 
-use super::budget::{self, Geometry as CandidateGeometry};
+use super::budget::{self, sizes_of, Geometry as CandidateGeometry};
 use super::report::{Comparison, Point, Reference, ReferenceTexture};
 use super::reuse::{reference_surfaces, terrain_meshes, Sweep};
 use super::{
@@ -18,6 +18,10 @@ use crate::prepass::Backend;
 use crate::scene::Scene;
 use anyhow::{bail, Result};
 use std::path::Path;
+use std::rc::Rc;
+
+/// What a render is of: the texture sizes, the terrain meshes and the seed.
+type RenderKey = (Vec<[u32; 2]>, super::reuse::MeshKey, u32);
 
 /// Runs the sweep in Cycles with `cycles`, baking under `work`.
 pub(super) fn compare_in_cycles(
@@ -44,11 +48,19 @@ pub(super) fn compare_in_cycles(
     let uniform = |sizes: &[[u32; 2]], level: u32| {
         base.with_content(scene, sizes, has_terrain.then_some(level))
     };
-    let mut bakes = 0usize;
-    let mut render = |label: &str, plan: &Plan, seed: u32| -> Result<CyclesRender> {
+    // Points that bake the same content (the two level metrics of a scene without a terrain,
+    // a budget that keeps the plan) share one render: Cycles takes seconds to minutes a frame.
+    let mut made: Vec<(RenderKey, Rc<CyclesRender>)> = Vec::new();
+    let mut render = |label: &str, plan: &Plan, seed: u32| -> Result<Rc<CyclesRender>> {
+        let key = (sizes_of(plan), plan_key(scene, plan), seed);
+        if let Some((_, done)) = made.iter().find(|(k, _)| *k == key) {
+            return Ok(done.clone());
+        }
         progress.set_message(format!("{label} in Cycles"));
-        bakes += 1;
-        cycles.render_plan(scene, plan, &work.join(format!("{bakes}-{label}")), seed)
+        let dir = work.join(format!("{}-{label}", made.len() + 1));
+        let done = Rc::new(cycles.render_plan(scene, plan, &dir, seed)?);
+        made.push((key, done.clone()));
+        Ok(done)
     };
     let reference = render("reference", &uniform(&reference_sizes, top), 0)?;
     let second_seed = render("reference-seed-1", &uniform(&reference_sizes, top), 1)?;
@@ -84,14 +96,8 @@ pub(super) fn compare_in_cycles(
     for level in 0..=uniform_levels {
         let label = format!("uniform-{level}");
         let plan = uniform(&reference_sizes, level);
-        let own;
-        let rendered = if level == uniform_levels {
-            &reference
-        } else {
-            own = render(&label, &plan, 0)?;
-            &own
-        };
-        let mut point = measure(label, &plan, uniform_key(scene, level), rendered)?;
+        let rendered = render(&label, &plan, 0)?;
+        let mut point = measure(label, &plan, uniform_key(scene, level), &rendered)?;
         point.level = Some(level);
         point.prepass_ms = 0.0;
         points.push(point);
