@@ -208,7 +208,11 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         budgets: Vec::new(),
         budget_mb: None,
         target: None,
-        referee: Default::default(),
+        referee: super::referee::RefereeOptions {
+            referee: None,
+            supersample: None,
+            samples: crate::eval::cycles::CYCLES_SAMPLES,
+        },
     };
     let demo = super::demo::DemoScene::write()?;
     let c = run_compare(&demo.scene_path(), &options)?;

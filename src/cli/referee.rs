@@ -8,7 +8,7 @@ use anyhow::{bail, Result};
 pub const MAX_RAYS: u32 = 16;
 
 /// Which renderer judges, and how finely it samples.
-#[derive(Debug, Clone, Default, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct RefereeOptions {
     /// The renderer that judges: lodplan's through the mips (`mip-filtered`), lodplan's with
     /// level-0 lookups and many rays as Cycles samples (`supersampled`), or Blender Cycles
