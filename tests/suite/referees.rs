@@ -263,3 +263,45 @@ fn the_alley_budget_under_the_supersampled_referee_beats_both_baselines() {
     let rho = c.budget_rank_correlation.expect("four budget plans");
     assert!(rho >= 0.9, "Spearman's rho {rho}");
 }
+
+/// What the Cycles referee bakes for a uniform point: `Plan::with_content` at reference sizes
+/// and a uniform level bakes the same terrain as the bake's own uniform reference at that level.
+#[test]
+fn a_plan_with_uniform_content_bakes_what_uniform_subdivision_bakes() {
+    use lodplan::bake::{bake, BakeSettings};
+    use lodplan::lod::{BakeLayout, UniformReference};
+    let dir = tempfile::tempdir().unwrap();
+    let demo = demo_with(dir.path(), |s| {
+        s["plan"]["procedural_reference_size"] = json!(64);
+    });
+    let scene = load_scene(&demo).unwrap();
+    let plan = plan_of(&scene);
+    let references: Vec<[u32; 2]> = plan.textures.iter().map(|t| t.reference).collect();
+    let uniform = plan.with_content(&scene, &references, Some(2));
+    let out = dir.path().join("bake");
+    std::fs::create_dir_all(&out).unwrap();
+    let settings = BakeSettings {
+        layout: BakeLayout {
+            tile_leaves: None,
+            uniform: UniformReference::Level(2),
+        },
+        max_memory_gb: 8.0,
+        reproducible: true,
+        texture_format: None,
+    };
+    let manifest = bake(&scene, &uniform, &out, &settings, &|| {}).unwrap();
+    let terrain = &manifest.objects[0];
+    let reference = terrain.uniform.as_ref().unwrap();
+    assert_eq!(
+        (terrain.triangles, reference.level),
+        (reference.triangles, 2)
+    );
+    let baked: Vec<[u32; 2]> = (manifest.textures.iter())
+        .map(|t| [t.width, t.height])
+        .collect();
+    assert_eq!(baked, references);
+    assert_eq!(manifest.totals.texture_bytes, uniform.totals.texture_bytes);
+    // Without a level only the textures change: the plan's own regions stay.
+    let textured = plan.with_content(&scene, &references, None);
+    assert_eq!(textured.objects, plan.objects);
+}
