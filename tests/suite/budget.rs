@@ -193,57 +193,10 @@ fn compare_measures_the_budget_series_against_its_baselines() {
         s["plan"]["subdivision"]["pixel_error"] = json!(1.0);
     });
     let need = plan_with(&demo, Some(u64::MAX)).budget.unwrap().need_bytes as f64 / 1e6;
-    // Rounded up, so that the whole need fits.
-    let budgets: Vec<String> = [0.2, 0.5, 1.0]
-        .iter()
-        .map(|f| format!("{:.4}", (need * f * 1e4).ceil() / 1e4))
-        .collect();
+    let budgets = budgets_of(need, &[0.2, 0.5, 1.0]);
     let out = dir.path().join("cmp");
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
-        .args([
-            "compare",
-            demo.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args([
-            "--backend",
-            "cpu",
-            "--pixel-errors",
-            "4",
-            "--hausdorff-samples",
-            "20000",
-        ])
-        .args(["--budgets", &budgets.join(",")])
-        .output()
-        .unwrap();
-    assert_success(&output);
-    let c: lodplan::eval::compare::Comparison =
-        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
-    use lodplan::eval::compare::SeriesKind;
-    let at = |kind: SeriesKind, b: f64| {
-        c.points
-            .iter()
-            .find(|p| p.series == kind && p.budget_mb == Some(b))
-    };
-    for b in &budgets {
-        let b: f64 = b.parse().unwrap();
-        let planned = at(SeriesKind::Budget, b).expect("a budget point per budget");
-        assert!(planned.predicted_error.is_some());
-        for baseline in [SeriesKind::BudgetMipBias, SeriesKind::BudgetUniform] {
-            if let Some(other) = at(baseline, b) {
-                assert!(
-                    planned.mse <= other.mse,
-                    "{b} MB: budget MSE {} against {} {}",
-                    planned.mse,
-                    baseline.name(),
-                    other.mse
-                );
-            }
-        }
-    }
-    let rho = c.budget_rank_correlation.expect("three budget plans");
-    assert!(rho > 0.9, "Spearman's rho {rho}");
+    let extra = ["--pixel-errors", "4", "--hausdorff-samples", "20000"];
+    assert_budget_beats_baselines(&demo, &out, &budgets, &extra, false, 0.9);
     for ext in ["png", "svg"] {
         assert!(out.join(format!("error_vs_budget.{ext}")).is_file());
     }

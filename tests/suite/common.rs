@@ -195,3 +195,72 @@ pub fn blender() -> Option<PathBuf> {
     }
     found
 }
+
+/// Runs `lodplan compare SCENE --out OUT --backend cpu EXTRA...`.
+pub fn compare_cpu(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "compare",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(&["--backend", "cpu"]);
+    args.extend_from_slice(extra);
+    std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+        .args(&args)
+        .output()
+        .unwrap()
+}
+
+/// `fractions` of `need_mb` as `--budgets` takes them, rounded up so that the whole need fits.
+pub fn budgets_of(need_mb: f64, fractions: &[f64]) -> Vec<String> {
+    (fractions.iter())
+        .map(|f| format!("{:.4}", (need_mb * f * 1e4).ceil() / 1e4))
+        .collect()
+}
+
+/// Runs `compare` with `--budgets` into `out` and checks its budget series: at every budget the
+/// budget plan's MSE is no higher than either baseline's (each must fit when `both_fit`), and
+/// Spearman's rho of predicted against measured error is at least `min_rho`.
+pub fn assert_budget_beats_baselines(
+    scene: &Path,
+    out: &Path,
+    budgets: &[String],
+    extra: &[&str],
+    both_fit: bool,
+    min_rho: f64,
+) -> lodplan::eval::compare::Comparison {
+    use lodplan::eval::compare::SeriesKind;
+    let list = budgets.join(",");
+    assert_success(&compare_cpu(
+        scene,
+        out,
+        &[extra, &["--budgets", &list]].concat(),
+    ));
+    let text = std::fs::read_to_string(out.join("compare.json")).unwrap();
+    let c: lodplan::eval::compare::Comparison = serde_json::from_str(&text).unwrap();
+    let at = |kind: SeriesKind, b: f64| {
+        (c.points.iter()).find(|p| p.series == kind && p.budget_mb == Some(b))
+    };
+    for b in budgets {
+        let b: f64 = b.parse().unwrap();
+        let planned = at(SeriesKind::Budget, b).expect("a budget point per budget");
+        assert!(planned.predicted_error.is_some());
+        for baseline in [SeriesKind::BudgetMipBias, SeriesKind::BudgetUniform] {
+            let Some(other) = at(baseline, b) else {
+                assert!(!both_fit, "{b} MB: no {} point", baseline.name());
+                continue;
+            };
+            assert!(
+                planned.mse <= other.mse,
+                "{b} MB: budget MSE {} against {} {}",
+                planned.mse,
+                baseline.name(),
+                other.mse
+            );
+        }
+    }
+    let rho = c.budget_rank_correlation.expect("budget plans to rank");
+    assert!(rho >= min_rho, "Spearman's rho {rho}");
+    c
+}

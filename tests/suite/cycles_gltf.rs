@@ -39,18 +39,7 @@ fn quadrant_quad(dir: &SceneDir) -> PathBuf {
 }
 
 fn compare(scene: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "compare",
-        scene.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(&["--backend", "cpu", "--pixel-errors", "1"]);
-    args.extend_from_slice(extra);
-    Command::new(env!("CARGO_BIN_EXE_lodplan"))
-        .args(&args)
-        .output()
-        .unwrap()
+    compare_cpu(scene, out, &[&["--pixel-errors", "1"], extra].concat())
 }
 
 #[test]

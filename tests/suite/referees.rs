@@ -215,53 +215,9 @@ fn the_alley_budget_under_the_supersampled_referee_beats_both_baselines() {
         .map(|t| t.bytes)
         .sum::<u64>() as f64
         / 1e6;
-    // 10, 25, 50 and 100 % of the need, rounded up so that the whole need fits.
-    let budgets: Vec<String> = [0.1, 0.25, 0.5, 1.0]
-        .iter()
-        .map(|f| format!("{:.4}", (need * f * 1e4).ceil() / 1e4))
-        .collect();
-    let out = dir.path("cmp");
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
-        .args([
-            "compare",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args([
-            "--backend",
-            "cpu",
-            "--pixel-errors",
-            "1",
-            "--referee",
-            "supersampled",
-        ])
-        .args(["--budgets", &budgets.join(",")])
-        .output()
-        .unwrap();
-    assert_success(&output);
-    let text = std::fs::read_to_string(out.join("compare.json")).unwrap();
-    let c: lodplan::eval::compare::Comparison = serde_json::from_str(&text).unwrap();
-    use lodplan::eval::compare::SeriesKind;
-    let at = |kind: SeriesKind, b: f64| {
-        (c.points.iter()).find(|p| p.series == kind && p.budget_mb == Some(b))
-    };
-    for b in &budgets {
-        let b: f64 = b.parse().unwrap();
-        let planned = at(SeriesKind::Budget, b).expect("a budget point per budget");
-        for baseline in [SeriesKind::BudgetMipBias, SeriesKind::BudgetUniform] {
-            let other = at(baseline, b).expect("both baselines fit every budget here");
-            assert!(
-                planned.mse <= other.mse,
-                "{b} MB: budget MSE {} against {} {}",
-                planned.mse,
-                baseline.name(),
-                other.mse
-            );
-        }
-    }
-    let rho = c.budget_rank_correlation.expect("four budget plans");
-    assert!(rho >= 0.9, "Spearman's rho {rho}");
+    let budgets = budgets_of(need, &[0.1, 0.25, 0.5, 1.0]);
+    let extra = ["--pixel-errors", "1", "--referee", "supersampled"];
+    assert_budget_beats_baselines(&scene, &dir.path("cmp"), &budgets, &extra, true, 0.9);
 }
 
 /// What the Cycles referee bakes for a uniform point: `Plan::with_content` at reference sizes

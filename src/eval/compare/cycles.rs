@@ -4,42 +4,41 @@
 //! two seeds, and their difference is the noise floor: a difference between two points below
 //! it is Cycles' noise, not a measurement. Geometry scores are lodplan's own, as in the sweep.
 
-use super::budget::{self, sizes_of, Geometry as CandidateGeometry};
+use super::budget::{sizes_of, Geometry as CandidateGeometry};
 use super::report::{Comparison, Point, Reference, ReferenceTexture};
 use super::reuse::{reference_surfaces, terrain_meshes, Sweep};
 use super::{
-    plan_key, plan_sweep, point_of, reference_level, scene_has_terrain, uniform_key,
-    CompareSettings, ImageSink,
+    plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
 };
 use crate::eval::cycles::{Cycles, CyclesRender};
 use crate::eval::{image_error, mse, Referee, Sampling};
 use crate::lod::Plan;
-use crate::prepass::Backend;
 use crate::scene::Scene;
-use anyhow::{bail, Result};
+use anyhow::Result;
 use std::path::Path;
 use std::rc::Rc;
 
 /// What a render is of: the texture sizes, the terrain meshes and the seed.
 type RenderKey = (Vec<[u32; 2]>, super::reuse::MeshKey, u32);
 
-/// Runs the sweep in Cycles with `cycles`, baking under `work`.
+/// Runs the sweep's `points` in Cycles with `cycles`, baking under `work`.
 pub(super) fn compare_in_cycles(
     scene: &Scene,
-    backend: &Backend,
     settings: &CompareSettings,
     cycles: &Cycles,
+    points: SweepPoints,
     work: &Path,
     save: &mut ImageSink,
     progress: &indicatif::ProgressBar,
 ) -> Result<Comparison> {
-    let Some(camera) = scene.cameras.first() else {
-        bail!("the scene has no camera to render from");
-    };
-    let plans = plan_sweep(scene, backend, settings)?;
-    let (top, wanted) = reference_level(scene, settings, &plans)?;
+    let SweepPoints {
+        camera,
+        plans,
+        top,
+        wanted,
+        candidates,
+    } = points;
     let has_terrain = scene_has_terrain(scene);
-    let candidates = budget::candidates(scene, backend, &settings.budgets_mb)?;
     let uniform_levels = if has_terrain { top } else { 0 };
     progress.set_length((uniform_levels as usize + 2 + plans.len() + candidates.len()) as u64);
 

@@ -75,14 +75,65 @@ pub fn compare(
     if settings.pixel_errors.is_empty() {
         bail!("no pixel-error targets to plan for");
     }
-    let Some(sampling) = settings.referee.sampling(settings.supersample) else {
-        let cycles = super::cycles::Cycles::find(settings.cycles_samples, work)?;
-        return cycles::compare_in_cycles(scene, backend, settings, &cycles, work, save, progress);
+    // Blender first: a missing referee is refused before any planning.
+    let judge = match settings.referee.sampling(settings.supersample) {
+        Some(sampling) => Judge::Lodplan(sampling),
+        None => Judge::Cycles(super::cycles::Cycles::find(settings.cycles_samples, work)?),
     };
     let plans = plan_sweep(scene, backend, settings)?;
     let (top, wanted) = reference_level(scene, settings, &plans)?;
-    let has_terrain = scene_has_terrain(scene);
     let candidates = budget::candidates(scene, backend, &settings.budgets_mb)?;
+    let points = SweepPoints {
+        camera,
+        plans,
+        top,
+        wanted,
+        candidates,
+    };
+    match judge {
+        Judge::Lodplan(sampling) => {
+            in_lodplans_renderer(scene, settings, sampling, points, work, save, progress)
+        }
+        Judge::Cycles(cycles) => {
+            cycles::compare_in_cycles(scene, settings, &cycles, points, work, save, progress)
+        }
+    }
+}
+
+/// The renderer that draws the sweep's images.
+enum Judge {
+    Lodplan(super::Sampling),
+    Cycles(super::cycles::Cycles),
+}
+
+/// What every referee's sweep measures: the camera, the plans, the reference level (and the one
+/// wanted) and the budget candidates.
+struct SweepPoints<'a> {
+    camera: &'a crate::scene::Camera,
+    plans: Vec<SweepPlan>,
+    top: u32,
+    wanted: u32,
+    candidates: Vec<budget::Candidate>,
+}
+
+/// The sweep in lodplan's own renderer, sampled as `sampling` says.
+fn in_lodplans_renderer(
+    scene: &Scene,
+    settings: &CompareSettings,
+    sampling: super::Sampling,
+    points: SweepPoints,
+    work: &Path,
+    save: &mut ImageSink,
+    progress: &indicatif::ProgressBar,
+) -> Result<Comparison> {
+    let SweepPoints {
+        camera,
+        plans,
+        top,
+        wanted,
+        candidates,
+    } = points;
+    let has_terrain = scene_has_terrain(scene);
     progress.set_length(((top + 1) as usize + plans.len() + candidates.len()) as u64);
 
     // What one bakes without lodplan: every texture at its reference size.
