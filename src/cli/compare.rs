@@ -7,6 +7,7 @@ use crate::eval::chart::{Chart, Scale, Series};
 use crate::eval::compare::{
     compare, CompareSettings, Comparison, Point, SeriesKind, MAX_REFERENCE_TRIANGLES,
 };
+use crate::eval::Referee;
 use crate::lod::Planner;
 use crate::prepass::BackendChoice;
 use crate::scene::{load_scene, Resolution, Scene};
@@ -277,10 +278,15 @@ pub fn markdown(c: &Comparison) -> String {
         r.render[0],
         r.render[1],
         r.referee.name(),
-        match (r.referee, r.supersample) {
-            (crate::eval::Referee::MipFiltered, 1) => "one ray per pixel through the mips, as every point)".to_string(),
-            (crate::eval::Referee::MipFiltered, n) => format!("{n}x{n} rays per pixel through the mips, as every point)"),
-            (_, n) => format!("{n}x{n} rays per pixel, level-0 lookups, as every point)"),
+        match (r.referee, r.supersample, r.samples, r.noise_floor_mse) {
+            (Referee::MipFiltered, 1, ..) => "one ray per pixel through the mips, as every point)".to_string(),
+            (Referee::MipFiltered, n, ..) => format!("{n}x{n} rays per pixel through the mips, as every point)"),
+            (Referee::Supersampled, n, ..) => format!("{n}x{n} rays per pixel, level-0 lookups, as every point)"),
+            (Referee::Cycles, _, samples, floor) => format!(
+                "{} samples per pixel at seed 0, as every point; noise floor: MSE {} between seeds 0 and 1)",
+                samples.unwrap_or_default(),
+                floor.map_or_else(|| "-".to_string(), |f| format!("{f:.3}"))
+            ),
         },
         r.camera
     );
