@@ -6,9 +6,9 @@ use super::render::Sampling;
 use crate::scene::RenderTarget;
 use serde::{Deserialize, Serialize};
 
-/// Rays per pixel per axis of the supersampled referee unless told otherwise: 16 rays, where
-/// the level-0 lookups of the alley's walls stop changing the image by more than Cycles' own
-/// noise at 64 samples.
+/// Rays per pixel per axis of the supersampled referee unless told otherwise: at the
+/// supersampled target's 2 texels per pixel, 4 rays per axis sample every texel twice per
+/// axis (the texel grid's Nyquist rate), with a quarter of the Cycles referee's 64 samples.
 pub const SUPERSAMPLED_RAYS: u32 = 4;
 
 /// Which renderer judges a sweep.
