@@ -97,6 +97,9 @@ fn cycles_renders_a_textured_quad_as_the_supersampled_referee_does() {
     assert_eq!(reference["samples"], 16);
     let floor = reference["noise_floor_mse"].as_f64().unwrap();
     assert!(floor > 0.0, "two seeds at 16 samples differ: {floor}");
+    // uniform-0 is the reference, and the two level metrics plan the same bake: rendered once.
+    let hits = report["reuse"]["render_hits"].as_u64().unwrap();
+    assert!(hits >= 2, "{}", report["reuse"]);
     let theirs: Value =
         serde_json::from_str(&std::fs::read_to_string(ours.join("compare.json")).unwrap()).unwrap();
     assert_eq!(theirs["reference"]["referee"], "supersampled");

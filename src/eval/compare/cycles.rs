@@ -5,7 +5,7 @@
 //! it is Cycles' noise, not a measurement. Geometry scores are lodplan's own, as in the sweep.
 
 use super::budget::{sizes_of, Geometry as CandidateGeometry};
-use super::report::{Comparison, Point, Reference, ReferenceTexture};
+use super::report::{Comparison, Point, Reference, ReferenceTexture, Reuse};
 use super::reuse::{reference_surfaces, terrain_meshes, Sweep};
 use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
@@ -50,9 +50,11 @@ pub(super) fn compare_in_cycles(
     // Points that bake the same content (the two level metrics of a scene without a terrain,
     // a budget that keeps the plan) share one render: Cycles takes seconds to minutes a frame.
     let mut made: Vec<(RenderKey, Rc<CyclesRender>)> = Vec::new();
+    let mut hits = 0;
     let mut render = |label: &str, plan: &Plan, seed: u32| -> Result<Rc<CyclesRender>> {
         let key = (sizes_of(plan), plan_key(scene, plan), seed);
         if let Some((_, done)) = made.iter().find(|(k, _)| *k == key) {
+            hits += 1;
             return Ok(done.clone());
         }
         progress.set_message(format!("{label} in Cycles"));
@@ -138,7 +140,13 @@ pub(super) fn compare_in_cycles(
         points.push(point);
         progress.inc(1);
     }
-    let reuse = sweep.reuse;
+    // Each distinct bake is rendered once (the reference's two seeds not counted, as the sweep
+    // does not count its reference).
+    let reuse = Reuse {
+        renders: made.len().saturating_sub(2),
+        render_hits: hits,
+        ..Reuse::default()
+    };
     Ok(Comparison {
         scene: scene.path.display().to_string(),
         reference: Reference {
