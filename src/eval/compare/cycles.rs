@@ -6,7 +6,7 @@
 
 use super::budget::{sizes_of, Geometry as CandidateGeometry};
 use super::report::{Comparison, Point, Reference, ReferenceTexture, Reuse};
-use super::reuse::{reference_surfaces, terrain_meshes, Sweep};
+use super::reuse::{reference_surfaces, terrain_meshes, GeometryScores, MeshKey, Sweep};
 use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
 };
@@ -19,7 +19,7 @@ use std::path::Path;
 use std::rc::Rc;
 
 /// What a render is of: the texture sizes, the terrain meshes and the seed.
-type RenderKey = (Vec<[u32; 2]>, super::reuse::MeshKey, u32);
+type RenderKey = (Vec<[u32; 2]>, MeshKey, u32);
 
 /// Runs the sweep's `points` in Cycles with `cycles`, baking under `work`.
 pub(super) fn compare_in_cycles(
@@ -70,7 +70,8 @@ pub(super) fn compare_in_cycles(
     save("reference-seed-1", &second_seed.image)?;
     progress.inc(2);
 
-    let reference_meshes = terrain_meshes(scene, &uniform_key(scene, top))?;
+    let top_key = uniform_key(scene, top);
+    let reference_meshes = terrain_meshes(scene, &top_key)?;
     let surfaces = reference_surfaces(&reference_meshes, settings.hausdorff_samples);
     // Geometry scores only: lodplan's renderer draws nothing here.
     let sweep = Sweep::new(
@@ -80,12 +81,22 @@ pub(super) fn compare_in_cycles(
         &reference.image,
         surfaces,
     );
+    // Each distinct terrain is built and measured once: the reference's meshes serve the top
+    // uniform level, and points that share a terrain share its scores.
+    let mut scored: Vec<(MeshKey, GeometryScores)> =
+        vec![(top_key, sweep.geometry_scores(&reference_meshes))];
     let mut measure = |label: String, plan: &Plan, key, rendered: &CyclesRender| -> Result<Point> {
         let (error, difference) = image_error(&reference.image, &rendered.image)?;
         save(&label, &rendered.image)?;
         save(&format!("{label}.diff"), &difference)?;
-        let meshes = terrain_meshes(scene, &key)?;
-        let scores = sweep.geometry_scores(&meshes);
+        let scores = match scored.iter().find(|(k, _)| *k == key) {
+            Some(&(_, scores)) => scores,
+            None => {
+                let scores = sweep.geometry_scores(&terrain_meshes(scene, &key)?);
+                scored.push((key, scores));
+                scores
+            }
+        };
         let mut point = point_of(label, scores, error, rendered.render_ms);
         point.texture_bytes = rendered.manifest.totals.texture_bytes;
         point.bake_ms = rendered.bake_ms;
