@@ -65,7 +65,7 @@ fn the_texture_seen_by_more_pixels_keeps_its_size() {
         "the big quad's texture kept"
     );
     assert!(
-        fitted.textures[1].width < small.width,
+        fitted.textures[1].bytes < small.bytes,
         "the small quad's texture shrinks"
     );
     assert_eq!(report.given_up.len(), 1);

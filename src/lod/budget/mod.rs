@@ -1,16 +1,18 @@
 //! Fitting a memory budget (`--budget-mb`): from the unconstrained plan, take the step with the
-//! least predicted error per byte saved (one power of two off a texture, one level off a
+//! least predicted error per byte saved (one axis of a texture halved, one level off a
 //! terrain region) until textures and terrain geometry fit.
 //!
 //! The prediction (`spare`): a pixel that has `s` levels of detail to spare at the plan loses
-//! `k - s` levels when its item is `k` steps coarser, weighted by where it was seen. A texture
-//! step halves the texel density (one mip level); a region step multiplies the position error
+//! `k - s` levels when its item is `k` levels coarser, weighted by where it was seen. A texture
+//! is measured at each size it may take (its footprint in texels at that size, against the
+//! target's texels per pixel); a region step multiplies the position error
 //! by the edge shrink (`edge` metric) or its square (`error`), so a pixel whose own footprint
 //! is `f` times the region's worst has `log f / log shrink` (or half that) levels to spare. A
 //! level of either is one unit: the model ranks steps, it does not claim an image error. Steps
 //! of equal cost per byte go by name, so a scene and a budget give one plan, bit for bit.
 
 mod cost;
+mod sizes;
 mod spare;
 
 pub use cost::GeometryCosts;
@@ -21,7 +23,8 @@ use crate::prepass::Footprints;
 use crate::scene::{Geometry, Scene};
 use anyhow::{bail, Result};
 use serde::{Deserialize, Serialize};
-use spare::{spare_levels, Spare};
+use sizes::SizeLattice;
+use spare::{spare_levels, Filter};
 
 /// What fitting a budget did to a plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,7 +53,7 @@ pub struct BudgetReport {
 pub struct GivenUp {
     /// A texture's name, or a region's `<object>#<index>`.
     pub item: String,
-    /// Powers of two off a texture, levels off a region.
+    /// Axis halvings off a texture (two per power of two), levels off a region.
     pub steps: u32,
     /// Bytes it saved.
     pub bytes_saved: u64,
@@ -186,23 +189,26 @@ fn budget_items(
     plan: &Plan,
     costs: &GeometryCosts,
 ) -> Vec<BudgetItem> {
-    let (texture_spare, region_spare) = spare_levels(scene, views, plan);
+    let floor = scene.plan.min_size;
+    let filter = Filter::of(plan.prepass.target);
+    let lattices: Vec<SizeLattice> = (plan.textures.iter())
+        .map(|t| SizeLattice::of([t.width, t.height], floor, filter))
+        .collect();
+    let candidates: Vec<Vec<[u32; 2]>> = lattices.iter().map(|l| l.sizes().collect()).collect();
+    let (texture_errors, region_spare) = spare_levels(scene, views, plan, &candidates);
     let mut items = Vec::new();
-    for ((t, texture), spare) in plan.textures.iter().enumerate().zip(texture_spare) {
+    let textures = plan.textures.iter().zip(&lattices).zip(candidates);
+    for (t, (((texture, lattice), sizes), errors)) in textures.zip(texture_errors).enumerate() {
+        let path = lattice.path(&errors);
         let per_texel = texture.usage.bytes_per_texel();
-        let floor = scene.plan.min_size;
-        let mut sizes = vec![[texture.width, texture.height]];
-        while let Some(&size) = sizes.last().filter(|s| s.iter().any(|&s| s > floor)) {
-            sizes.push(coarser_size(size, floor));
-        }
         items.push(BudgetItem {
             name: texture.name.clone(),
             target: Target::Texture(t),
-            bytes: (sizes.iter())
-                .map(|s| s[0] as u64 * s[1] as u64 * per_texel)
+            bytes: (path.iter())
+                .map(|&k| sizes[k][0] as u64 * sizes[k][1] as u64 * per_texel)
                 .collect(),
-            errors: errors(&spare, sizes.len()),
-            coarser: sizes.into_iter().map(Coarser::Size).collect(),
+            errors: path.iter().map(|&k| errors[k]).collect(),
+            coarser: path.iter().map(|&k| Coarser::Size(sizes[k])).collect(),
         });
     }
     let min_level = scene.plan.subdivision.min_level;
@@ -218,7 +224,7 @@ fn budget_items(
                 bytes: (levels.iter())
                     .map(|&level| costs.region_bytes(scene, object, region, level))
                     .collect(),
-                errors: errors(&spare, levels.len()),
+                errors: (0..levels.len() as u32).map(|k| spare.error(k)).collect(),
                 coarser: levels.into_iter().map(Coarser::Level).collect(),
             });
         }
@@ -230,11 +236,6 @@ fn budget_items(
 /// grown to it.
 pub fn coarser_size(size: [u32; 2], floor: u32) -> [u32; 2] {
     size.map(|s| s.div_ceil(2).max(floor).min(s))
-}
-
-/// The predicted error of 0, 1, ... `count - 1` steps off.
-fn errors(spare: &Spare, count: usize) -> Vec<f64> {
-    (0..count as u32).map(|k| spare.error(k)).collect()
 }
 
 /// Puts `target`'s coarser size or level into the plan.

@@ -1,13 +1,15 @@
-//! What the prepass saw, kept for the budget: per texture and per terrain region, how many
-//! pixels have how many levels of detail to spare at the unconstrained plan (beyond the
-//! target's texels per pixel). A pixel with `s`
-//! levels to spare loses nothing until the item is `s` steps coarser, then `k - s` levels for
-//! `k` steps: that is the predicted cost of a step.
+//! What the prepass saw, kept for the budget. Per terrain region, how many pixels have how many
+//! levels of detail to spare at the unconstrained plan: a pixel with `s` levels to spare loses
+//! nothing until the region is `s` levels coarser, then `k - s` levels for `k`. Per texture and
+//! per candidate size (`sizes::SizeLattice`), the levels its pixels would be short by beyond
+//! the plan's own, each pixel's footprint measured at that size against the target's texels per
+//! pixel: a size halved on one axis costs what that axis's footprints say, not half a level
+//! guessed. That is the predicted cost of a step.
 
 use crate::lod::texture::{finite, footprint_in_texels, Usages};
 use crate::lod::Plan;
 use crate::prepass::{Footprints, Source};
-use crate::scene::{Geometry, LevelMetric, Scene};
+use crate::scene::{Geometry, LevelMetric, RenderTarget, Scene};
 
 /// Histogram bins per level: spare levels are kept to a quarter level.
 const PER_LEVEL: f64 = 4.0;
@@ -15,6 +17,11 @@ const PER_LEVEL: f64 = 4.0;
 const BINS: usize = 64;
 /// The sources a footprint can have, in `Source` order (`Unseen` has none).
 const SOURCES: usize = 5;
+/// Texture shortfalls are summed in fixed point, 2^-20 of a level: integer sums are the same
+/// in any order, so the plan is bit for bit on any number of threads.
+const FIXED_POINT: f64 = (1u64 << 20) as f64;
+/// The most levels a pixel counts as short (as the spare histogram's last bin).
+const MOST_LEVELS: f64 = BINS as f64 / PER_LEVEL;
 
 /// How much a pixel of each source counts: what a camera sees directly, through glass or in a
 /// mirror shows the item itself; a shadow caster's error shows only as a shadow's edge moving,
@@ -74,14 +81,93 @@ const SOURCE_ORDER: [Source; SOURCES] = [
     Source::Hidden,
 ];
 
-/// Per texture (scene order) and per object and region (terrains; empty for meshes), the spare
-/// levels of every footprint over every view, at `plan`'s sizes and levels.
+/// How a target's filter sees a texture's size, so how a pixel falls short when it shrinks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Filter {
+    /// A mip filter reads the level of the pixel's widest footprint, both axes alike: a pixel
+    /// is short by `log2(contract / rho)`, `rho` its footprint in texels (the max-norm, as the
+    /// plan's sizes are measured). Halving one axis mostly leaves that level where it was, so
+    /// this filter's textures step both axes at once.
+    Isotropic,
+    /// Samples resolve each axis on its own (level 0, no mips): a pixel is short by the mean
+    /// over the two axes of `log2(contract / rho_axis)`, where `rho_u` is the texels of u per
+    /// pixel step (`width x max(|du/dx|, |du/dy|)`). A grazing street has texels to spare
+    /// along it and none across it, which the max-norm cannot tell apart.
+    PerAxis,
+}
+
+impl Filter {
+    pub fn of(target: RenderTarget) -> Self {
+        match target {
+            RenderTarget::MipFiltered => Self::Isotropic,
+            RenderTarget::Supersampled => Self::PerAxis,
+        }
+    }
+
+    /// Levels a pixel with UV derivatives `d` is short by at `size`, under `contract` texels
+    /// per pixel.
+    fn short(self, d: [f64; 4], size: [f64; 2], contract: f64) -> f64 {
+        let short = |rho: f64| (contract / rho).log2().clamp(0.0, MOST_LEVELS);
+        match self {
+            Self::Isotropic => short(footprint_in_texels(d, size)),
+            Self::PerAxis => {
+                let [dudx, dvdx, dudy, dvdy] = d;
+                let u = size[0] * dudx.abs().max(dudy.abs());
+                let v = size[1] * dvdx.abs().max(dvdy.abs());
+                (short(u) + short(v)) / 2.0
+            }
+        }
+    }
+}
+
+/// Per candidate size of one texture and per source, the fixed-point levels short beyond the
+/// plan's size, summed over pixels.
+#[derive(Debug, Clone, PartialEq)]
+struct Shortfall {
+    sums: Vec<[u64; SOURCES]>,
+}
+
+impl Shortfall {
+    fn new(candidates: usize) -> Self {
+        Self {
+            sums: vec![[0; SOURCES]; candidates],
+        }
+    }
+
+    /// A pixel seen from `source`, short by `planned` levels at the plan's size and `at[c]` at
+    /// candidate `c`.
+    fn add(&mut self, source: Source, planned: f64, at: impl Iterator<Item = f64>) {
+        let source = (source as usize).min(SOURCES - 1);
+        for (sums, short) in self.sums.iter_mut().zip(at) {
+            sums[source] += ((short - planned).max(0.0) * FIXED_POINT).round() as u64;
+        }
+    }
+
+    /// Per candidate, the predicted error: levels short, weighted by source.
+    fn errors(&self) -> Vec<f64> {
+        (self.sums.iter())
+            .map(|sums| {
+                (sums.iter().zip(SOURCE_ORDER))
+                    .map(|(&sum, source)| weight(source) * sum as f64 / FIXED_POINT)
+                    .sum()
+            })
+            .collect()
+    }
+}
+
+/// Per texture (scene order), the predicted error at each of its `candidates` sizes; per
+/// object and region (terrains; empty for meshes), the spare levels of every footprint. Over
+/// every view, at `plan`'s sizes and levels.
 pub(super) fn spare_levels(
     scene: &Scene,
     views: &[Vec<Footprints>],
     plan: &Plan,
-) -> (Vec<Spare>, Vec<Vec<Spare>>) {
-    let mut textures = vec![Spare::default(); scene.textures.len()];
+    candidates: &[Vec<[u32; 2]>],
+) -> (Vec<Vec<f64>>, Vec<Vec<Spare>>) {
+    let mut textures: Vec<Shortfall> = candidates.iter().map(|c| Shortfall::new(c.len())).collect();
+    let candidates: Vec<Vec<[f64; 2]>> = (candidates.iter())
+        .map(|sizes| sizes.iter().map(|s| s.map(f64::from)).collect())
+        .collect();
     let mut regions: Vec<Vec<Spare>> = plan
         .objects
         .iter()
@@ -91,6 +177,7 @@ pub(super) fn spare_levels(
     // Levels to spare are counted against the plan's texel contract: a supersampled target's
     // extra texels per pixel are what its renderer shows, not detail to give up for free.
     let contract = plan.prepass.texels_per_pixel;
+    let filter = Filter::of(plan.prepass.target);
     let sizes: Vec<[f64; 2]> = (plan.textures.iter())
         .map(|t| [t.width as f64, t.height as f64])
         .collect();
@@ -119,8 +206,10 @@ pub(super) fn spare_levels(
                 for &u in usages.of_object(object) {
                     let usage = usages.usage(u);
                     if let Some(d) = finite(&usage.map(d)) {
-                        let rho = footprint_in_texels(d, sizes[usage.texture]);
-                        textures[usage.texture].add(set.source, (rho / contract).log2());
+                        let t = usage.texture;
+                        let planned = filter.short(d, sizes[t], contract);
+                        let at = candidates[t].iter().map(|&c| filter.short(d, c, contract));
+                        textures[t].add(set.source, planned, at);
                     }
                 }
             }
@@ -137,5 +226,5 @@ pub(super) fn spare_levels(
             }
         }
     }
-    (textures, regions)
+    (textures.iter().map(Shortfall::errors).collect(), regions)
 }
