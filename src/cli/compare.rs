@@ -290,6 +290,13 @@ pub fn markdown(c: &Comparison) -> String {
         },
         r.camera
     );
+    if let Some(repeat) = &r.paired_repeat {
+        let _ = writeln!(
+            s,
+            "Paired repeat: {} scores MSE {:.3} with it and the reference at seed 0 and {:.3} with both at seed 1 (how far a paired measurement moves with the seed).\n",
+            repeat.point, repeat.mse[0], repeat.mse[1]
+        );
+    }
     if let Some(wanted) = r.wanted_level {
         let _ = writeln!(
             s,

@@ -100,6 +100,14 @@ fn cycles_renders_a_textured_quad_as_the_supersampled_referee_does() {
     // uniform-0 is the reference, and the two level metrics plan the same bake: rendered once.
     let hits = report["reuse"]["render_hits"].as_u64().unwrap();
     assert!(hits >= 2, "{}", report["reuse"]);
+    // The first plan measured again at the second seed, its first MSE the point's own.
+    let repeat = &reference["paired_repeat"];
+    let point = (report["points"].as_array().unwrap().iter())
+        .find(|p| p["label"] == repeat["point"])
+        .expect("the repeated point is a point of the sweep");
+    assert!(point["series"].as_str().unwrap().starts_with("planned"));
+    assert_eq!(repeat["mse"][0], point["mse"]);
+    assert!(repeat["mse"][1].as_f64().unwrap().is_finite());
     let theirs: Value =
         serde_json::from_str(&std::fs::read_to_string(ours.join("compare.json")).unwrap()).unwrap();
     assert_eq!(theirs["reference"]["referee"], "supersampled");

@@ -2,10 +2,13 @@
 //! as a user bakes it and rendered from its glTF in Cycles ([`Cycles`]); the reference (every
 //! texture at its reference size, uniform subdivision at the top level) is rendered twice, with
 //! two seeds, and their difference is the noise floor: a difference between two points below
-//! it is Cycles' noise, not a measurement. Geometry scores are lodplan's own, as in the sweep.
+//! it is Cycles' noise, not a measurement. Every point renders at the reference's seed, so much
+//! of that noise cancels; the first plan rendered again with the reference at the second seed
+//! (`reference.paired_repeat`) shows how far a paired measurement moves. Geometry scores are
+//! lodplan's own, as in the sweep.
 
 use super::budget::{sizes_of, Geometry as CandidateGeometry};
-use super::report::{Comparison, Point, Reference, ReferenceTexture, Reuse};
+use super::report::{Comparison, PairedRepeat, Point, Reference, ReferenceTexture, Reuse};
 use super::reuse::{reference_surfaces, terrain_meshes, GeometryScores, MeshKey, Sweep};
 use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
@@ -133,6 +136,18 @@ pub(super) fn compare_in_cycles(
         points.push(point);
         progress.inc(1);
     }
+    // The first plan once more, it and the reference both at the second seed: how much a
+    // paired measurement (point and reference at one seed) moves with the seed.
+    let paired_repeat = match (plans.first(), points.get(uniform_levels as usize + 1)) {
+        (Some((_, _, plan)), Some(first)) => {
+            let again = render(&format!("{}-seed-1", first.label), plan, 1)?;
+            Some(PairedRepeat {
+                point: first.label.clone(),
+                mse: [first.mse, mse(&second_seed.image, &again.image)],
+            })
+        }
+        _ => None,
+    };
     for candidate in candidates {
         let label = format!("{}-{}", candidate.series.name(), candidate.budget_mb);
         let (plan, key) = match &candidate.geometry {
@@ -151,10 +166,11 @@ pub(super) fn compare_in_cycles(
         points.push(point);
         progress.inc(1);
     }
-    // Each distinct bake is rendered once (the reference's two seeds not counted, as the sweep
-    // does not count its reference).
+    // Each distinct bake is rendered once (the seed-1 renders of the reference and of the
+    // paired repeat not counted, as the sweep does not count its reference).
+    let repeats = 2 + paired_repeat.is_some() as usize;
     let reuse = Reuse {
-        renders: made.len().saturating_sub(2),
+        renders: made.len().saturating_sub(repeats),
         render_hits: hits,
         ..Reuse::default()
     };
@@ -168,6 +184,7 @@ pub(super) fn compare_in_cycles(
             supersample: 1,
             samples: Some(cycles.samples),
             noise_floor_mse: Some(noise_floor_mse),
+            paired_repeat,
             camera: format!("{:?} -> {:?}", camera.eye, camera.target),
             textures: (reference.manifest.textures.iter())
                 .map(|t| ReferenceTexture {

@@ -267,6 +267,7 @@ fn in_lodplans_renderer(
             supersample: sampling.rays,
             samples: None,
             noise_floor_mse: None,
+            paired_repeat: None,
             camera: format!("{:?} -> {:?}", camera.eye, camera.target),
             textures: reference_bakes
                 .iter()

@@ -147,10 +147,25 @@ pub struct Reference {
     /// referees, which are deterministic (0).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub noise_floor_mse: Option<f64>,
+    /// The Cycles referee: the first plan measured as every point is (it and the reference at
+    /// seed 0) and again with both at seed 1. Points share the reference's seed, so their
+    /// differences sit below `noise_floor_mse`; the spread of these two is the noise of such a
+    /// paired measurement.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub paired_repeat: Option<PairedRepeat>,
     /// The camera rendered from, as eye -> target.
     pub camera: String,
     /// Every texture's reference size.
     pub textures: Vec<ReferenceTexture>,
+}
+
+/// One point measured at two seeds, each against the reference at the same seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairedRepeat {
+    /// The point's label.
+    pub point: String,
+    /// Its MSE at seed 0 (as reported) and at seed 1.
+    pub mse: [f64; 2],
 }
 
 /// Sweeps written before `supersample` existed rendered one ray per pixel.
