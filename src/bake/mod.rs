@@ -45,12 +45,15 @@ pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<Texture
         .textures
         .iter()
         .zip(sizes)
-        .map(|(texture, &[width, height])| TextureRequest {
+        .enumerate()
+        .map(|(t, (texture, &[width, height]))| TextureRequest {
             name: &texture.name,
             usage: texture.usage,
             source: match &texture.source {
                 TextureSource::Procedural { function, .. } => TexelSource::Procedural(function),
-                TextureSource::Image { origin, .. } => TexelSource::Image(origin),
+                TextureSource::Image { origin, .. } => {
+                    TexelSource::Image(origin, scene.colour_weight(t))
+                }
                 TextureSource::TerrainNormal { object, .. } => {
                     let Geometry::Terrain(terrain) = &scene.objects[*object].geometry else {
                         unreachable!("terrain normal maps belong to terrains (scene::load)");

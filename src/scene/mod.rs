@@ -49,6 +49,28 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Which of texture `texture`'s texels its materials show, so what its resized colour
+    /// averages over: by alpha if any material blends it, the texels at or above the lowest
+    /// cut-off if any cuts it out (a cut-off of 0 shows them all), otherwise every texel.
+    pub fn colour_weight(&self, texture: usize) -> crate::texture::ColourWeight {
+        use crate::texture::ColourWeight;
+        let users = (self.materials.iter()).filter(|m| m.slots.values().any(|&t| t == texture));
+        let mut weight = ColourWeight::Every;
+        for material in users {
+            weight = match (material.shading.alpha, weight) {
+                (AlphaMode::Blend, _) | (_, ColourWeight::Alpha) => ColourWeight::Alpha,
+                (AlphaMode::Mask { cutoff }, ColourWeight::AtLeast(other)) => {
+                    ColourWeight::AtLeast(cutoff.min(other))
+                }
+                (AlphaMode::Mask { cutoff }, ColourWeight::Every) if cutoff > 0.0 => {
+                    ColourWeight::AtLeast(cutoff)
+                }
+                (_, weight) => weight,
+            };
+        }
+        weight
+    }
+
     /// Keeps only the view called `name` (`--camera`); fails, listing the views, when there is
     /// none of that name.
     pub fn keep_view(&mut self, name: &str) -> anyhow::Result<()> {

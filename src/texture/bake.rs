@@ -4,7 +4,8 @@
 
 use super::banded::write_png_in_bands;
 use super::{
-    encode, resize_image, synthesize, Generator, ImageOrigin, Resized, TextureFormat, TextureUsage,
+    encode, resize_image, synthesize, ColourWeight, Generator, ImageOrigin, Resized, TextureFormat,
+    TextureUsage,
 };
 use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
@@ -20,8 +21,9 @@ use std::time::Instant;
 pub enum TexelSource<'a> {
     /// A generator, synthesized at the size.
     Procedural(&'a Generator),
-    /// An image, resized to the requested size.
-    Image(&'a ImageOrigin),
+    /// An image, resized to the requested size, its colour averaged over the texels its
+    /// materials show.
+    Image(&'a ImageOrigin, ColourWeight),
     /// The normal map of this terrain: world normals, or in the terrain's tangent frame
     /// ([`Terrain::tangent_frame`]) for glTF's `normalTexture`.
     TerrainNormal(&'a Terrain, NormalSpace),
@@ -126,7 +128,7 @@ pub fn bake_textures(
             // Procedural and terrain-normal PNGs are made and written band by band: bounded
             // memory.
             let png = TextureFormat::Png;
-            let banded = !matches!(request.source, TexelSource::Image(_))
+            let banded = !matches!(request.source, TexelSource::Image(..))
                 && format.unwrap_or(png).for_texture(request.usage, false) == png;
             if banded {
                 let relative = format!("textures/{stem}.png");
@@ -142,7 +144,7 @@ pub fn bake_textures(
                 .with_context(|| format!("texture {:?}", request.name))?;
             let (width, height) = (made.width, made.height);
             let native = match request.source {
-                TexelSource::Image(origin) => TextureFormat::family_of(origin.format()),
+                TexelSource::Image(origin, _) => TextureFormat::family_of(origin.format()),
                 _ => TextureFormat::Png,
             };
             let file_format = format
@@ -179,7 +181,9 @@ fn texels(request: &TextureRequest, on_texel_row: &(dyn Fn() + Sync)) -> Result<
         TexelSource::Procedural(function) => {
             opaque(synthesize(function, width, height, on_texel_row)?)
         }
-        TexelSource::Image(origin) => resize_image(origin, request.usage, width, height)?,
+        TexelSource::Image(origin, weight) => {
+            resize_image(origin, request.usage, weight, width, height)?
+        }
         TexelSource::TerrainNormal(..) => {
             let mut texels = vec![Vec3::ZERO; width as usize * height as usize];
             band_texels(request, 0, &mut texels, on_texel_row);
@@ -211,6 +215,6 @@ fn band_texels(
                 *n = *n * 0.5 + 0.5;
             }
         }
-        TexelSource::Image(_) => unreachable!("images are resized whole"),
+        TexelSource::Image(..) => unreachable!("images are resized whole"),
     }
 }

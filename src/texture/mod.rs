@@ -17,6 +17,6 @@ pub use encode::{
 };
 pub use generators::{Generator, GENERATORS};
 pub use image_source::ImageOrigin;
-pub use resize::{resize_image, Resized};
+pub use resize::{resize_image, ColourWeight, Resized};
 pub use synth::{synthesize, synthesize_filtered, Filter, SUPERSAMPLES};
 pub use usage::TextureUsage;

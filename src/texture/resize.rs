@@ -1,7 +1,11 @@
 //! Image textures resized to their planned size: in linear light for colour (sRGB decoded
 //! first, encoded after), as stored for data maps; Lanczos3 per axis; never upscaled. An image
-//! with alpha is resized premultiplied (colour times alpha, in linear light), so that colour
-//! under transparent texels does not bleed into the visible ones, and divided back after.
+//! with alpha has its colour averaged over the texels its material shows ([`ColourWeight`]):
+//! a blended material shows each texel by its alpha (resized premultiplied, divided back
+//! after), a cut-out only the texels at or above its cut-off, an opaque one every texel. So
+//! colour under hidden texels does not bleed into the visible ones, and colour under texels
+//! the renderer shows is not replaced by its neighbours' (the dungeon's gate, `MASK` with a
+//! cut-off of 0, shows the dark colour under its zero alpha: premultiplied, it came out pink).
 
 use super::encode::{is_colour, srgb_to_linear, stores_linear};
 use super::{ImageOrigin, TextureUsage};
@@ -23,11 +27,34 @@ pub struct Resized {
     pub alpha: Option<Vec<f32>>,
 }
 
+/// Which texels a material shows, so which ones a resized colour averages over (images with
+/// alpha; without, every texel).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ColourWeight {
+    /// Every texel, alpha ignored (an opaque material, or a cut-off no alpha falls below).
+    Every,
+    /// Each texel by its alpha (a blended material).
+    Alpha,
+    /// The texels whose alpha is at or above the cut-off (a cut-out material).
+    AtLeast(f32),
+}
+
+impl ColourWeight {
+    fn of(self, alpha: f32) -> f32 {
+        match self {
+            Self::Every => 1.0,
+            Self::Alpha => alpha,
+            Self::AtLeast(cutoff) => f32::from(u8::from(alpha >= cutoff)),
+        }
+    }
+}
+
 /// Decodes the image at `origin` and resizes it to at most `width x height` (each axis clamped
-/// to the source's: never upscaled).
+/// to the source's: never upscaled), its colour averaged by `weight`.
 pub fn resize_image(
     origin: &ImageOrigin,
     usage: TextureUsage,
+    weight: ColourWeight,
     width: u32,
     height: u32,
 ) -> Result<Resized> {
@@ -40,40 +67,55 @@ pub fn resize_image(
     let srgb = is_colour(usage) && !stores_linear(&img);
     let decode = |c: f32| if srgb { srgb_to_linear(c) } else { c };
     let with_alpha = img.color().has_alpha() && !usage.is_scalar();
-    let (channels, source): (usize, Vec<f32>) = if with_alpha {
-        let premultiplied = img
-            .to_rgba32f()
-            .into_raw()
-            .chunks_exact(4)
+    let (channels, source, alpha): (usize, Vec<f32>, Vec<f32>) = if with_alpha {
+        // Weighted colour and its weight resize together; alpha on its own (what a cut-out or
+        // a blend reads), unless the weight is alpha itself.
+        let rgba = img.to_rgba32f().into_raw();
+        let texels = rgba.chunks_exact(4);
+        let weighted = (texels.clone())
             .flat_map(|c| {
-                let a = c[3].clamp(0.0, 1.0);
-                [decode(c[0]) * a, decode(c[1]) * a, decode(c[2]) * a, a]
+                let w = weight.of(c[3].clamp(0.0, 1.0));
+                [decode(c[0]) * w, decode(c[1]) * w, decode(c[2]) * w, w]
             })
             .collect();
-        (4, premultiplied)
+        let alpha = match weight {
+            ColourWeight::Alpha => Vec::new(),
+            _ => texels.map(|c| c[3].clamp(0.0, 1.0)).collect(),
+        };
+        (4, weighted, alpha)
     } else {
-        (
-            3,
-            img.to_rgb32f().into_raw().into_iter().map(decode).collect(),
-        )
+        let rgb = img.to_rgb32f().into_raw().into_iter().map(decode).collect();
+        (3, rgb, Vec::new())
     };
-    let target = if (w, h) == (sw, sh) {
-        source
-    } else {
+    let resize = |source: Vec<f32>, channels: usize| -> Result<Vec<f32>> {
+        if (w, h) == (sw, sh) {
+            return Ok(source);
+        }
         resample(source, channels, [sw, sh], [w, h])
-            .with_context(|| format!("cannot resize {origin}"))?
+            .with_context(|| format!("cannot resize {origin}"))
+    };
+    let target = resize(source, channels)?;
+    let alpha = if alpha.is_empty() {
+        alpha
+    } else {
+        resize(alpha, 1)?
     };
     // Lanczos lobes ring below 0 and above 1 at sharp edges: clamp to the valid range.
     let (texels, alpha) = if with_alpha {
-        target
+        let (texels, weighted_alpha): (Vec<Vec3>, Vec<f32>) = target
             .chunks_exact(4)
             .map(|c| {
-                let a = c[3].clamp(0.0, 1.0);
-                let rgb = Vec3::from_slice(c) / a.max(f32::MIN_POSITIVE);
-                let rgb = if a > 0.0 { rgb } else { Vec3::ZERO };
-                (rgb.clamp(Vec3::ZERO, Vec3::ONE), a)
+                let w = c[3].clamp(0.0, 1.0);
+                let rgb = Vec3::from_slice(c) / w.max(f32::MIN_POSITIVE);
+                let rgb = if w > 0.0 { rgb } else { Vec3::ZERO };
+                (rgb.clamp(Vec3::ZERO, Vec3::ONE), w)
             })
-            .unzip()
+            .unzip();
+        let alpha = match weight {
+            ColourWeight::Alpha => weighted_alpha,
+            _ => alpha.into_iter().map(|a| a.clamp(0.0, 1.0)).collect(),
+        };
+        (texels, alpha)
     } else {
         let rgb = target
             .chunks_exact(3)
@@ -95,10 +137,10 @@ fn resample(
     from: [u32; 2],
     to: [u32; 2],
 ) -> Result<Vec<f32>> {
-    let pixel = if channels == 4 {
-        PixelType::F32x4
-    } else {
-        PixelType::F32x3
+    let pixel = match channels {
+        1 => PixelType::F32,
+        3 => PixelType::F32x3,
+        _ => PixelType::F32x4,
     };
     let mut target = vec![0f32; to[0] as usize * to[1] as usize * channels];
     let src = Image::from_slice_u8(

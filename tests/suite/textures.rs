@@ -6,7 +6,8 @@ use lodplan::bake::Manifest;
 use lodplan::lod::Plan;
 use lodplan::texture::TextureUsage;
 use lodplan::texture::{
-    encode_png, resize_image, srgb_to_linear, synthesize, Filter, Generator, ImageOrigin,
+    encode_png, resize_image, srgb_to_linear, synthesize, ColourWeight, Filter, Generator,
+    ImageOrigin,
 };
 
 use common::demo_with;
@@ -174,6 +175,7 @@ fn downscaling_averages_in_linear_light() {
     } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
+        ColourWeight::Every,
         32,
         32,
     )
@@ -196,6 +198,7 @@ fn downscaling_averages_in_linear_light() {
     let lodplan::texture::Resized { texels: data, .. } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Roughness,
+        ColourWeight::Every,
         32,
         32,
     )
@@ -214,6 +217,7 @@ fn downscaling_averages_in_linear_light() {
     } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
+        ColourWeight::Every,
         25,
         9,
     )
@@ -224,11 +228,11 @@ fn downscaling_averages_in_linear_light() {
     assert!((srgb_to_linear(188.0 / 255.0) - 0.5).abs() < 3e-3);
 }
 
-/// An image with alpha is resized premultiplied in linear light: an opaque red half beside a
+/// An image with alpha under a blended material is resized premultiplied in linear light: an opaque red half beside a
 /// green half at alpha 1/255 gives, where the two meet, red at partial alpha, never the
 /// brown a straight average would give; the alpha is the coverage, and the PNG keeps it.
 #[test]
-fn alpha_is_kept_and_resized_premultiplied() {
+fn alpha_is_kept_and_colour_averages_over_the_texels_the_material_shows() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("half.png");
     image::RgbaImage::from_fn(64, 64, |x, _| {
@@ -240,7 +244,14 @@ fn alpha_is_kept_and_resized_premultiplied() {
     })
     .save(&path)
     .unwrap();
-    let resized = resize_image(&ImageOrigin::File(path), TextureUsage::Diffuse, 16, 16).unwrap();
+    let resized = resize_image(
+        &ImageOrigin::File(path),
+        TextureUsage::Diffuse,
+        ColourWeight::Alpha,
+        16,
+        16,
+    )
+    .unwrap();
     let alpha = resized.alpha.clone().expect("the source has alpha");
     for (i, (t, a)) in resized.texels.iter().zip(&alpha).enumerate() {
         if *a > 0.02 {
@@ -265,6 +276,29 @@ fn alpha_is_kept_and_resized_premultiplied() {
     )
     .unwrap();
     let decoded = image::load_from_memory(&bytes).unwrap();
+    // A material that shows every texel (opaque, or a cut-off of 0: the dungeon's gate) sees
+    // the green too, so the resized colour averages both where they meet; a cut-off of 0.5
+    // hides the green again.
+    let straight = |weight| {
+        let origin = ImageOrigin::File(dir.path().join("half.png"));
+        resize_image(&origin, TextureUsage::Diffuse, weight, 16, 16).unwrap()
+    };
+    let every = straight(ColourWeight::Every);
+    let [red, green] = [every.texels[0], every.texels[15]];
+    assert!(red.x > 0.99 && red.y < 0.01 && green.y > 0.99 && green.x < 0.01);
+    let [left, right] = [every.texels[7], every.texels[8]];
+    assert!(
+        left.y > 0.02 && right.x > 0.02,
+        "the two halves blend at the edge: {left} {right}"
+    );
+    let same_alpha =
+        (every.alpha.as_ref().unwrap().iter().zip(&alpha)).all(|(a, b)| (a - b).abs() < 1e-5);
+    assert!(
+        same_alpha,
+        "alpha resizes the same whatever the colour's weight"
+    );
+    let cut = straight(ColourWeight::AtLeast(0.5));
+    assert!(cut.texels[8].y < 0.01, "a hidden texel's colour stays out");
     assert!(
         decoded.color().has_alpha(),
         "JPEG asked for, PNG with alpha written"
@@ -284,6 +318,7 @@ fn images_are_never_upscaled() {
     } = resize_image(
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
+        ColourWeight::Every,
         64,
         8,
     )
@@ -309,6 +344,7 @@ fn zero_sized_entries_and_broken_images_are_errors() {
         resize_image(
             &ImageOrigin::File(truncated.clone()),
             TextureUsage::Diffuse,
+            ColourWeight::Every,
             8,
             8
         )
