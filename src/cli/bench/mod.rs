@@ -2,6 +2,7 @@
 //! runs, ratios against the peer measured in the same run.
 
 mod bandwidth;
+mod cycles;
 mod peers;
 mod prepass;
 mod sqrt3;
@@ -28,6 +29,10 @@ pub enum Suite {
     Terrain,
     /// A terrain bake whole and in tiles: time and peak resident memory.
     Tiles,
+    /// Blender Cycles' render time and noise floor per sample count (needs Blender; not in
+    /// `all`).
+    Cycles,
+    /// Every suite but `cycles`.
     All,
 }
 
@@ -48,6 +53,8 @@ struct Report {
     terrain: Option<Vec<terrain::TerrainRow>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     tiles: Option<Vec<tiles::TilesRow>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cycles: Option<Vec<cycles::CyclesRow>>,
 }
 
 pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Result<()> {
@@ -56,7 +63,7 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     if matches!(suite, Suite::Prepass | Suite::All) {
         report.prepass = Some(prepass::run(runs)?);
     }
-    if !matches!(suite, Suite::Prepass | Suite::Tiles) {
+    if !matches!(suite, Suite::Prepass | Suite::Tiles | Suite::Cycles) {
         report.copy_bandwidth = Some(bandwidth::measure(runs));
     }
     let copy = report.copy_bandwidth;
@@ -74,6 +81,9 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     }
     if matches!(suite, Suite::Tiles | Suite::All) {
         report.tiles = Some(tiles::run(runs)?);
+    }
+    if suite == Suite::Cycles {
+        report.cycles = Some(cycles::run(runs)?);
     }
     if let Some(path) = json {
         super::write_json(path, &report)?;
