@@ -44,7 +44,7 @@ pub(super) fn plan_texture(
             })
         }
     };
-    let size = if settings.mip_chain && requirement.is_some() {
+    let size = if settings.mip_chain() && requirement.is_some() {
         on_mip_chain(size, reference)
     } else {
         size

@@ -402,8 +402,9 @@ pub struct PlanSettings {
     pub power_of_two: bool,
     /// Round planned sizes up onto the reference's own mip chain (the reference halved a whole
     /// number of times, both axes alike): a mip filter then reads exactly the reference's
-    /// levels wherever the plan suffices.
-    pub mip_chain: bool,
+    /// levels wherever the plan suffices. Default: the target's ([`PlanSettings::mip_chain`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mip_chain: Option<bool>,
     /// Extra levels per usage (positive: finer); overrides `TextureUsage::default_bias`.
     pub usage_bias: BTreeMap<TextureUsage, i32>,
     /// What an unseen texture gets.
@@ -542,7 +543,7 @@ impl Default for PlanSettings {
             min_size: 1,
             max_size: 16384,
             power_of_two: false,
-            mip_chain: false,
+            mip_chain: None,
             usage_bias: BTreeMap::new(),
             unseen: UnseenPolicy::default(),
             procedural_reference_size: 4096,
@@ -559,6 +560,16 @@ impl PlanSettings {
     /// else the target's.
     pub fn texels_per_pixel(&self) -> f64 {
         (self.texels_per_pixel).unwrap_or(self.target.texels_per_pixel())
+    }
+
+    /// Whether sizes go onto the reference's mip chain: `mip_chain`, else yes for the
+    /// mip-filtered target, whose filter reproduces the reference exactly on its own chain and
+    /// resamples everything off it (README, "Texel contracts and referees": at equal memory the
+    /// chain scores 20 to 150 times lower error under that referee on the alley and the
+    /// dungeon), and no for the supersampled target, whose samples read level 0 of whatever
+    /// size they are given.
+    pub fn mip_chain(&self) -> bool {
+        (self.mip_chain).unwrap_or(self.target == RenderTarget::MipFiltered)
     }
 
     /// The bias of `usage`: `usage_bias`'s entry, else the usage's default.

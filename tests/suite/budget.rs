@@ -152,7 +152,10 @@ fn a_budget_below_the_smallest_plan_is_refused_and_writes_nothing() {
 #[test]
 fn a_budget_plan_is_the_same_on_any_number_of_threads() {
     let dir = tempfile::tempdir().unwrap();
-    let demo = demo_with(dir.path(), |_| {});
+    // The supersampled target steps one axis at a time: the most steps to order.
+    let demo = demo_with(dir.path(), |s| {
+        s["plan"]["target"] = json!("supersampled");
+    });
     let need = plan_with(&demo, Some(u64::MAX)).budget.unwrap().need_bytes;
     let budget = Some(need / 3);
     let all = plan_with(&demo, budget);
@@ -164,7 +167,8 @@ fn a_budget_plan_is_the_same_on_any_number_of_threads() {
     assert_eq!(all.textures, one.textures);
     assert_eq!(all.objects, one.objects);
     assert_eq!(all.budget, one.budget);
-    assert!(all.budget.as_ref().unwrap().given_up.len() > 10);
+    let given_up = all.budget.as_ref().unwrap().given_up.len();
+    assert!(given_up > 10, "{given_up} items given up");
     let out = dir.path().join("bake");
     let mb = format!("{}", need as f64 / 3.0 / 1e6);
     assert_success(&bake_cpu(

@@ -442,10 +442,8 @@ fn camera_selects_one_view_by_name() {
         b.textures[0].width, n.textures[0].width,
         "the near view decides"
     );
-    assert!(
-        f.textures[0].width < n.textures[0].width,
-        "the far view needs less"
-    );
+    let needs = |p: &Plan| p.textures[0].required.expect("a seen texture")[0];
+    assert!(needs(&f) < needs(&n), "the far view needs less");
     let (missing, missing_path) = plan_with(&["--camera", "nowhere"], "missing.json");
     assert!(!missing.status.success());
     assert!(!missing_path.exists());

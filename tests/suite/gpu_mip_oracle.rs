@@ -47,7 +47,8 @@ fn tilted_ground() -> serde_json::Value {
         "objects": [{ "name": "ground", "material": "m", "mesh": { "path": "quad.obj" },
                       "transform": { "rotate_deg": [-90, 0, 0], "scale": [16, 16, 1] } }],
         // The driver draws the screen only; a guard band would plan the ground beyond it.
-        "plan": { "guard_band": 0 }
+        // Free sizes: the oracle checks the formula's size, not the mip chain's rounding.
+        "plan": { "guard_band": 0, "mip_chain": false }
     })
 }
 

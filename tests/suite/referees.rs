@@ -24,7 +24,8 @@ fn head_on(dir: &SceneDir, reference: u32) -> Scene {
     let mut scene = quad_scene(1.5, 1.0, 40.0, json!({}), [0.0; 3]);
     scene["render"] = json!({ "width": 256, "height": 192 });
     scene["raster"] = json!({ "width": 256, "height": 192 });
-    scene["plan"] = json!({ "procedural_reference_size": reference });
+    // Free sizes: the tests measure the texel contract, not the mip chain's rounding.
+    scene["plan"] = json!({ "procedural_reference_size": reference, "mip_chain": false });
     load_scene(&dir.write_scene(&scene)).unwrap()
 }
 
@@ -38,6 +39,14 @@ fn the_supersampled_target_plans_its_texels_per_pixel_and_nothing_above_the_refe
     assert!((150..=200).contains(&w), "mip-filtered {w}x{h}");
     assert_eq!(mip.prepass.target, RenderTarget::MipFiltered);
     assert_eq!(mip.prepass.texels_per_pixel, 1.0);
+    // By default the mip-filtered target goes up onto the reference's chain: 4096 / 16.
+    scene.plan.mip_chain = None;
+    let chained = plan_of(&scene);
+    assert_eq!(
+        [chained.textures[0].width, chained.textures[0].height],
+        [256, 256]
+    );
+    scene.plan.mip_chain = Some(false);
 
     scene.plan.target = RenderTarget::Supersampled;
     let supersampled = plan_of(&scene);

@@ -738,6 +738,8 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
     let dir = SceneDir::new();
     write_exr(&dir.path("h.exr"), 513, |u, v| 6.0 * u - 4.0 * v);
     let mut scene = terrain_scene(64.0, [2, 2], top_down(400.0));
+    // Free sizes: the size is checked against the formula, not the mip chain's rounding.
+    scene["plan"] = json!({ "mip_chain": false });
     let (plain, _) = plan_terrain(&dir, &scene);
     scene["materials"][0]["uv_transform"] = json!({ "scale": [6, 6], "rotation_deg": 30 });
     let (tiled, _) = plan_terrain(&dir, &scene);

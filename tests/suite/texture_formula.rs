@@ -16,6 +16,8 @@ fn plan_with(backend: &Backend, scene: &Value, formula: Formula) -> Plan {
     let dir = SceneDir::new();
     let mut scene = load_scene(&dir.write_scene(scene)).unwrap();
     scene.plan.formula = formula;
+    // The formula's own sizes, not the mip-filtered target's rounding onto the reference's chain.
+    scene.plan.mip_chain = Some(false);
     plan_loaded(&scene, backend, &PlanRun::reproducible()).unwrap()
 }
 
