@@ -287,8 +287,13 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
         .collect()
 }
 
-/// Spearman's rho between the `budget` points' predicted error and measured MSE (ties get
-/// their mean rank).
+/// Errors within this fraction of each other rank as a tie: two plans that differ only where
+/// no pixel shows it render alike to float rounding (the dungeon's budget at half its need and
+/// the plan: MSE 5.665898 and 5.665910), and an order by that rounding is noise.
+const TIE: f64 = 1e-3;
+
+/// Spearman's rho between the `budget` points' predicted error and measured MSE (ties, values
+/// within [`TIE`] of the smallest of their run, get their mean rank).
 pub fn budget_rank_correlation(points: &[Point]) -> Option<f64> {
     let pairs: Vec<(f64, f64)> = (points.iter())
         .filter(|p| p.series == SeriesKind::Budget)
@@ -304,7 +309,9 @@ pub fn budget_rank_correlation(points: &[Point]) -> Option<f64> {
         let mut i = 0;
         while i < order.len() {
             let mut j = i;
-            while j + 1 < order.len() && values[order[j + 1]] == values[order[i]] {
+            while j + 1 < order.len()
+                && values[order[j + 1]] - values[order[i]] <= TIE * values[order[j + 1]].abs()
+            {
                 j += 1;
             }
             for &k in &order[i..=j] {
@@ -394,6 +401,13 @@ mod tests {
         let tie = [budget(0.0, 1.0), budget(1.0, 2.0), budget(1.0, 3.0)];
         let rho = budget_rank_correlation(&tie).unwrap();
         assert!((rho - 1.5 / 3f64.sqrt()).abs() < 1e-12, "{rho}");
+        // Within a thousandth of each other: a tie too, whichever is lower.
+        let near = [
+            budget(0.0, 1.0),
+            budget(1.0, 2.0),
+            budget(2.0, 2.0 * (1.0 - 1e-6)),
+        ];
+        assert_eq!(budget_rank_correlation(&near), Some(rho));
         assert_eq!(budget_rank_correlation(&same_order[..1]), None);
     }
 
