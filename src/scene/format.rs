@@ -24,7 +24,9 @@ pub struct SceneFile {
     /// Image and procedural textures, referred to by name from materials.
     #[serde(default)]
     pub textures: Vec<TextureFile>,
-    /// Materials, referred to by name from objects.
+    /// Materials, referred to by name from objects (a scene that only places glTF assets,
+    /// which bring their own, needs none).
+    #[serde(default)]
     pub materials: Vec<MaterialFile>,
     /// Meshes and terrains.
     pub objects: Vec<ObjectFile>,

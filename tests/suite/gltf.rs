@@ -165,7 +165,8 @@ fn a_gltf_quad_plans_and_renders_as_its_scene_file_twin() {
     let render = json!({ "width": 320, "height": 240 });
     let as_gltf = dir.write(
         "gltf.json",
-        &json!({ "render": render, "cameras": camera, "materials": [],
+        // No `textures` nor `materials`: the asset brings its own.
+        &json!({ "render": render, "cameras": camera,
                  "objects": [{ "name": "q", "gltf": { "path": "quad.gltf" } }] })
         .to_string(),
     );
