@@ -220,14 +220,13 @@ pub fn budgets_of(need_mb: f64, fractions: &[f64]) -> Vec<String> {
 }
 
 /// Runs `compare` with `--budgets` into `out` and checks its budget series: at every budget the
-/// budget plan's MSE is no higher than either baseline's (each must fit when `both_fit`), and
-/// Spearman's rho of predicted against measured error is at least `min_rho`.
+/// budget plan's MSE is no higher than either baseline's (both must fit: a missing baseline is a
+/// failure, not a pass), and Spearman's rho of predicted against measured error is at least `min_rho`.
 pub fn assert_budget_beats_baselines(
     scene: &Path,
     out: &Path,
     budgets: &[String],
     extra: &[&str],
-    both_fit: bool,
     min_rho: f64,
 ) -> lodplan::eval::compare::Comparison {
     use lodplan::eval::compare::SeriesKind;
@@ -247,10 +246,8 @@ pub fn assert_budget_beats_baselines(
         let planned = at(SeriesKind::Budget, b).expect("a budget point per budget");
         assert!(planned.predicted_error.is_some());
         for baseline in [SeriesKind::BudgetMipBias, SeriesKind::BudgetUniform] {
-            let Some(other) = at(baseline, b) else {
-                assert!(!both_fit, "{b} MB: no {} point", baseline.name());
-                continue;
-            };
+            let other =
+                (at(baseline, b)).unwrap_or_else(|| panic!("{b} MB: no {} point", baseline.name()));
             assert!(
                 planned.mse <= other.mse,
                 "{b} MB: budget MSE {} against {} {}",

@@ -67,10 +67,10 @@ fn every_baked_gltf_passes_the_khronos_validator() {
         let extra = [extra, &["--no-uniform"]].concat();
         assert_success(&bake_cpu(&scene, &out, &extra));
         let manifest = lodplan::bake::Manifest::load(&out).unwrap();
-        let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) else {
-            return;
-        };
-        assert_eq!(errors, 0, "{name}: {messages:#?}");
+        // Without the validator (outside `./scripts/test`) the other checks still run.
+        if let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) {
+            assert_eq!(errors, 0, "{name}: {messages:#?}");
+        }
         // Every terrain's tiles are its mesh's primitives, vertex for vertex.
         let (document, _, _) = gltf::import(out.join(&manifest.gltf)).unwrap();
         for object in &manifest.objects {

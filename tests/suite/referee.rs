@@ -109,7 +109,14 @@ fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
         .unwrap();
     common::assert_success(&output);
     let report: Value = serde_json::from_slice(&output.stdout).unwrap();
-    for (m, ours) in report["meshes"].as_array().unwrap().iter().zip(&expected) {
+    // One report per mesh and per pair asked for: a short report must not pass by zipping less.
+    let (meshes, measured) = (
+        report["meshes"].as_array().unwrap(),
+        report["pairs"].as_array().unwrap(),
+    );
+    assert_eq!(meshes.len(), expected.len(), "pymeshlab's meshes");
+    assert_eq!(measured.len(), pairs.len(), "pymeshlab's pairs");
+    for (m, ours) in meshes.iter().zip(&expected) {
         let what = m["path"].as_str().unwrap();
         assert_eq!(m["faces"], ours["triangles"], "{what}");
         assert_eq!(m["vertices"], ours["vertices"], "{what}");
@@ -126,7 +133,7 @@ fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
         );
         assert!(m["border_vertices"].as_u64().unwrap() > 0, "{what}");
     }
-    for (p, (a, _, ours)) in report["pairs"].as_array().unwrap().iter().zip(&pairs) {
+    for (p, (a, _, ours)) in measured.iter().zip(&pairs) {
         let theirs = p["a_to_b"]
             .as_f64()
             .unwrap()

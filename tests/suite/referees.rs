@@ -226,7 +226,7 @@ fn the_alley_budget_under_the_supersampled_referee_beats_both_baselines() {
         / 1e6;
     let budgets = budgets_of(need, &[0.1, 0.25, 0.5, 1.0]);
     let extra = ["--pixel-errors", "1", "--referee", "supersampled"];
-    assert_budget_beats_baselines(&scene, &dir.path("cmp"), &budgets, &extra, true, 0.9);
+    assert_budget_beats_baselines(&scene, &dir.path("cmp"), &budgets, &extra, 0.9);
 }
 
 /// What the Cycles referee bakes for a uniform point: `Plan::with_content` at reference sizes
