@@ -163,10 +163,18 @@ impl TriMesh {
         (positions, triangles, uvs)
     }
 
-    /// Applies an object-to-world transform to every position.
+    /// Applies an object-to-world transform to every position. A mirroring transform (negative
+    /// determinant: an odd number of negative scales) turns counter-clockwise faces clockwise,
+    /// so a closed mesh would face inward: their winding is reversed back, as the glTF reader
+    /// does.
     pub fn transform(&mut self, m: Mat4) {
         for p in &mut self.positions {
             *p = m.transform_point3(*p);
+        }
+        if m.determinant() < 0.0 {
+            for t in &mut self.triangles {
+                t.swap(1, 2);
+            }
         }
     }
 }
@@ -211,4 +219,44 @@ fn check_face_indices(text: &[u8]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Six times the signed volume: positive when the faces wind counter-clockwise seen from
+    /// outside (their normals point out).
+    fn signed_volume(mesh: &TriMesh) -> f32 {
+        (mesh.triangles.iter())
+            .map(|t| t.map(|i| mesh.positions[i as usize]))
+            .map(|[a, b, c]| a.dot(b.cross(c)))
+            .sum()
+    }
+
+    #[test]
+    fn a_mirroring_transform_keeps_a_closed_mesh_facing_out() {
+        // A tetrahedron around its centroid, wound outward.
+        let tetrahedron = TriMesh {
+            positions: vec![
+                Vec3::new(1.0, 1.0, 1.0),
+                Vec3::new(-1.0, -1.0, 1.0),
+                Vec3::new(-1.0, 1.0, -1.0),
+                Vec3::new(1.0, -1.0, -1.0),
+            ],
+            uvs: None,
+            triangles: vec![[0, 1, 3], [0, 2, 1], [0, 3, 2], [1, 2, 3]],
+        };
+        assert!(signed_volume(&tetrahedron) > 0.0, "the fixture faces out");
+        for scale in [
+            Vec3::new(-1.0, 1.0, 1.0),
+            Vec3::new(-1.0, -1.0, -1.0),
+            Vec3::new(-1.0, -1.0, 1.0),
+            Vec3::new(2.0, 0.5, 3.0),
+        ] {
+            let mut mesh = tetrahedron.clone();
+            mesh.transform(Mat4::from_scale(scale) * Mat4::from_rotation_y(0.7));
+            assert!(signed_volume(&mesh) > 0.0, "scale {scale}: faces inward");
+        }
+    }
 }
