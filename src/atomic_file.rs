@@ -44,6 +44,42 @@ pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
     write_atomically(path, json.as_bytes())
 }
 
+/// What a staging folder's name says after `.NAME.`, before `-PID`.
+const STAGING: &str = "partial";
+/// Likewise for the previous output, moved aside while the new one is published.
+const SET_ASIDE: &str = "old";
+
+/// Removes the staging folders and set-aside outputs of `name` (`.NAME.partial-PID`,
+/// `.NAME.old-PID`) whose process is gone: a run killed outright (SIGKILL, a node lost) runs no
+/// destructor, so its folder stays until the next run for the same output removes it here. A
+/// process is alive while `/proc/PID` exists; where there is no `/proc`, nothing is removed.
+fn remove_abandoned(parent: &Path, name: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let Some(rest) = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(&format!(".{name}.")))
+        else {
+            continue;
+        };
+        let pid = [STAGING, SET_ASIDE].iter().find_map(|kind| {
+            rest.strip_prefix(kind)?
+                .strip_prefix('-')?
+                .parse::<u32>()
+                .ok()
+        });
+        if pid.is_some_and(|pid| !Path::new(&format!("/proc/{pid}")).exists()) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
 /// A directory that is filled under a temporary name and published by a rename, so that a
 /// failed run leaves the previous output (or nothing) rather than half of a new one.
 pub struct StagedDir {
@@ -67,7 +103,8 @@ impl StagedDir {
             .to_string_lossy()
             .into_owned();
         let parent = created_parent(target)?;
-        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        remove_abandoned(parent, &name);
+        let staging = parent.join(format!(".{name}.{STAGING}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&staging);
         std::fs::create_dir(&staging)
             .with_context(|| format!("cannot create directory {}", staging.display()))?;
@@ -84,7 +121,16 @@ impl StagedDir {
 
     /// Replaces the target with the staged directory.
     pub fn publish(self) -> Result<()> {
-        let old = self.staging.with_extension("old");
+        let name = self
+            .target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned());
+        let parent = self.staging.parent().unwrap_or(Path::new("."));
+        let old = parent.join(format!(
+            ".{}.{SET_ASIDE}-{}",
+            name.unwrap_or_default(),
+            std::process::id()
+        ));
         let had_old = self.target.exists();
         if had_old {
             std::fs::rename(&self.target, &old)
@@ -105,5 +151,36 @@ impl Drop for StagedDir {
     /// An unpublished staging directory is removed: no partial output.
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.staging);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_new_staging_removes_the_folders_of_runs_that_are_gone_and_only_those() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("out");
+        // A process id no system hands out (Linux's largest is 2^22), one that runs (ours),
+        // and a name that only looks like the pattern.
+        let dead = dir.path().join(".out.partial-4294967295");
+        let dead_old = dir.path().join(".out.old-4294967295");
+        let alive = dir.path().join(format!(".out.old-{}", std::process::id()));
+        let other = dir.path().join(".outer.partial-4294967295");
+        for folder in [&dead, &dead_old, &alive, &other] {
+            std::fs::create_dir(folder).unwrap();
+            std::fs::write(folder.join("half.png"), b"x").unwrap();
+        }
+        let staged = StagedDir::new(&target, false).unwrap();
+        assert!(
+            !dead.exists() && !dead_old.exists(),
+            "the killed run's folders stay"
+        );
+        assert!(alive.exists(), "a running process's folder was removed");
+        assert!(other.exists(), "another output's folder was removed");
+        std::fs::write(staged.path().join("done"), b"1").unwrap();
+        staged.publish().unwrap();
+        assert!(target.join("done").is_file());
     }
 }

@@ -267,3 +267,80 @@ fn the_rtin_is_baked_by_default_and_regions_on_request() {
     let plan = Plan::load(&plan_file, &load_scene(&scene).unwrap()).unwrap();
     assert_eq!(plan.prepass.subdivision.mesher, TerrainMesher::Regions);
 }
+
+/// Every file under `root`, by path relative to it, with its bytes.
+fn files_under(root: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut folders = vec![root.to_path_buf()];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).unwrap().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                folders.push(path);
+            } else {
+                let bytes = std::fs::read(&path).unwrap();
+                files.insert(path.strip_prefix(root).unwrap().to_path_buf(), bytes);
+            }
+        }
+    }
+    files
+}
+
+/// A bake killed outright (SIGKILL: no destructor runs) at 20 points spread over its run
+/// leaves the output absent or complete, never partial; the next bake removes the killed
+/// runs' staging folders and writes the bytes of a bake never interrupted.
+#[test]
+fn a_killed_bake_leaves_nothing_partial_and_a_rerun_gives_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |s| {
+        s["render"] = serde_json::json!({ "width": 320, "height": 180 });
+        s["plan"]["procedural_reference_size"] = serde_json::json!(256);
+    });
+    let bake = |out: &Path| {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"));
+        command.arg("bake").arg(&scene).arg("--out").arg(out);
+        command.args([
+            "--backend",
+            "cpu",
+            "--reproducible",
+            "--no-uniform",
+            "--force",
+        ]);
+        command
+    };
+    let reference = dir.path().join("reference");
+    let start = std::time::Instant::now();
+    common::assert_success(&bake(&reference).output().unwrap());
+    let whole = start.elapsed();
+    let want = files_under(&reference);
+    let out = dir.path().join("out");
+    let mut complete = 0;
+    for point in 0..20u32 {
+        let mut child = (bake(&out).stdout(std::process::Stdio::null()))
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(whole * point / 20);
+        let _ = child.kill();
+        let _ = child.wait();
+        if out.exists() {
+            assert_eq!(
+                files_under(&out),
+                want,
+                "kill point {point}: a partial output"
+            );
+            complete += 1;
+        }
+    }
+    assert!(complete < 20, "no kill landed before the bake finished");
+    common::assert_success(&bake(&out).output().unwrap());
+    assert_eq!(files_under(&out), want, "the rerun");
+    let left: Vec<String> = (std::fs::read_dir(dir.path()).unwrap().flatten())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|name| name.starts_with(".out."))
+        .collect();
+    assert!(
+        left.is_empty(),
+        "the killed runs' folders are left: {left:?}"
+    );
+}
