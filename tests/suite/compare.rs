@@ -93,9 +93,12 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
     }
     // At equal or lower error, uniform needs more memory than every plan; with textures held
     // equal, the default (error) metric at 4 px needs less geometry than uniform, read both ways.
+    // Held to margins under what this configuration measures (memory 2.2x to 2.9x; geometry at
+    // 4 px 4.07x interpolated, 4.88x at the next level), so that a regression of the README's
+    // headline ratios fails here, not only a loss to uniform.
     assert_eq!(c.equal_error.len(), planned.len());
     for e in &c.equal_error {
-        assert!(e.memory_ratio.is_some_and(|r| r > 1.0), "{e:?}");
+        assert!(e.memory_ratio.is_some_and(|r| r >= 1.8), "{e:?}");
         assert_ne!(
             e.uniform.as_deref(),
             Some(format!("uniform-{top}").as_str()),
@@ -103,7 +106,7 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
         );
         if e.planned == "planned-error-4" {
             for ratio in [e.interpolated_geometry_ratio, e.next_level_geometry_ratio] {
-                assert!(ratio.is_some_and(|r| r > 1.0), "{e:?}");
+                assert!(ratio.is_some_and(|r| r >= 3.0), "{e:?}");
             }
         }
     }
