@@ -268,24 +268,6 @@ fn the_rtin_is_baked_by_default_and_regions_on_request() {
     assert_eq!(plan.prepass.subdivision.mesher, TerrainMesher::Regions);
 }
 
-/// Every file under `root`, by path relative to it, with its bytes.
-fn files_under(root: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
-    let mut files = std::collections::BTreeMap::new();
-    let mut folders = vec![root.to_path_buf()];
-    while let Some(folder) = folders.pop() {
-        for entry in std::fs::read_dir(&folder).unwrap().flatten() {
-            let path = entry.path();
-            if path.is_dir() {
-                folders.push(path);
-            } else {
-                let bytes = std::fs::read(&path).unwrap();
-                files.insert(path.strip_prefix(root).unwrap().to_path_buf(), bytes);
-            }
-        }
-    }
-    files
-}
-
 /// A bake killed outright (SIGKILL: no destructor runs) at 20 points spread over its run
 /// leaves the output absent or complete, never partial; the next bake removes the killed
 /// runs' staging folders and writes the bytes of a bake never interrupted.
@@ -312,7 +294,7 @@ fn a_killed_bake_leaves_nothing_partial_and_a_rerun_gives_the_same_bytes() {
     let start = std::time::Instant::now();
     common::assert_success(&bake(&reference).output().unwrap());
     let whole = start.elapsed();
-    let want = files_under(&reference);
+    let want = common::tree(&reference);
     let out = dir.path().join("out");
     let mut complete = 0;
     for point in 0..20u32 {
@@ -325,7 +307,7 @@ fn a_killed_bake_leaves_nothing_partial_and_a_rerun_gives_the_same_bytes() {
         let _ = child.wait();
         if out.exists() {
             assert_eq!(
-                files_under(&out),
+                common::tree(&out),
                 want,
                 "kill point {point}: a partial output"
             );
@@ -334,7 +316,7 @@ fn a_killed_bake_leaves_nothing_partial_and_a_rerun_gives_the_same_bytes() {
     }
     assert!(complete < 20, "no kill landed before the bake finished");
     common::assert_success(&bake(&out).output().unwrap());
-    assert_eq!(files_under(&out), want, "the rerun");
+    assert_eq!(common::tree(&out), want, "the rerun");
     let left: Vec<String> = (std::fs::read_dir(dir.path()).unwrap().flatten())
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|name| name.starts_with(".out."))
