@@ -7,6 +7,7 @@
 pub mod chart;
 pub mod compare;
 pub mod cycles;
+mod differentials;
 mod metrics;
 mod mip;
 mod referee;

@@ -3,9 +3,10 @@
 //!
 //! One primary ray per pixel centre (or a regular grid of them, [`Sampling::rays`] per axis);
 //! Lambert shading under the scene's sun (with a shadow ray) plus a uniform sky ambient;
-//! textures sampled trilinearly at the LOD of a ray cone, which is what a rasterizer's or a
-//! ray-differential renderer's filtering does with a texture of a given size, so a texture baked
-//! smaller than needed shows as blur and one baked larger changes nothing; or, without mips
+//! textures sampled trilinearly at the level a GPU selects from the camera ray's differentials
+//! (the longer texel-space derivative; a ray cone after a mirror), which is what a rasterizer's
+//! or a ray-differential renderer's filtering does with a texture of a given size, so a texture
+//! baked smaller than needed shows as blur and one baked larger changes nothing; or, without mips
 //! ([`Sampling::mips`] false), bilinearly on level 0 as Cycles samples every texture, the rays
 //! alone integrating the pixel. Reflective materials
 //! get one mirror bounce per level of `MAX_DEPTH`, transparent ones alpha-blend what lies behind.
@@ -13,11 +14,12 @@
 //! vertex normals (bump maps then perturb those).
 //! No random numbers anywhere: the same inputs give the same image, bit for bit.
 
+use super::differentials::{gpu_level, uv_jacobian, Differentials};
 use super::mip::MipTexture;
 use crate::scene::{Camera, Resolution, Scene, TextureUsage};
 use crate::texture::linear_to_srgb;
 use crate::trace::{Hit, SceneGeometry};
-use glam::{Vec2, Vec3};
+use glam::{Mat2, Vec2, Vec3};
 use image::RgbImage;
 use rayon::prelude::*;
 
@@ -94,13 +96,16 @@ struct ObjectNormalMap {
     lod_shift: f32,
 }
 
-/// A ray with its cone: width at the origin and spread angle per unit distance.
+/// A ray with its cone (width at the origin and spread angle per unit distance) and, for camera
+/// rays and what transparent layers pass on, its differentials, which pick texture levels where
+/// present; the cone picks them after a mirror.
 #[derive(Debug, Clone, Copy)]
 struct ConeRay {
     origin: Vec3,
     direction: Vec3,
     width: f32,
     spread: f32,
+    differentials: Option<Differentials>,
 }
 
 impl<'a> Renderer<'a> {
@@ -164,6 +169,9 @@ impl<'a> Renderer<'a> {
         let aspect = width as f32 / height as f32;
         // Angle one ray's share of a pixel subtends at the centre: the cone's spread.
         let spread = 2.0 * tan_half / (height * n) as f32;
+        // The image plane's steps per ray's share of a pixel: the differentials' seeds.
+        let step_x = right * (2.0 * tan_half * aspect / (width * n) as f32);
+        let step_y = up * (-2.0 * tan_half / (height * n) as f32);
         let mut image = RgbImage::new(width, height);
         image
             .par_chunks_mut(width as usize * 3)
@@ -176,14 +184,15 @@ impl<'a> Renderer<'a> {
                         let fy = y as f32 + (j as f32 + 0.5) / n as f32;
                         let sx = (2.0 * fx / width as f32 - 1.0) * tan_half * aspect;
                         let sy = (1.0 - 2.0 * fy / height as f32) * tan_half;
-                        let direction = (forward + right * sx + up * sy).normalize();
+                        let through = forward + right * sx + up * sy;
                         // The cone through an off-centre pixel spreads by the same solid angle
                         // per distance along the ray to first order; the cos^2 factor is dropped.
                         let ray = ConeRay {
                             origin: camera.eye,
-                            direction,
+                            direction: through.normalize(),
                             width: 0.0,
                             spread,
+                            differentials: Some(Differentials::camera(through, step_x, step_y)),
                         };
                         sum += self.radiance(ray, camera.near, 0, sampling.mips);
                     }
@@ -213,14 +222,29 @@ impl<'a> Renderer<'a> {
         // A cone that a concave mirror focused has passed its apex: its size is |width|.
         let width = (ray.width + hit.t * ray.spread).abs();
         let uv = hit.interpolate(shading.uvs);
-        let lod_of = |t: &MipTexture| {
+        let footprint = ray
+            .differentials
+            .map(|d| d.at_hit(ray.direction, hit.t, shading.normal));
+        // The level of a lookup on `t` through UVs `own` = `own_of_uv * uv + c`, whose cone
+        // shift is `cone_shift`: the GPU's from the differentials, else the ray cone's.
+        let level = |t: &MipTexture, own_of_uv: Mat2, cone_shift: f32| {
             if !mips {
                 return LEVEL_ZERO;
             }
-            shading.lod_bias
-                + 0.5 * (t.width() as f32 * t.height() as f32).log2()
-                + (width / cosine).log2()
+            match footprint {
+                Some(hit) => {
+                    let jacobian = own_of_uv * uv_jacobian(hit, shading.grad_u, shading.grad_v);
+                    gpu_level(jacobian, t.width(), t.height()).max(LEVEL_ZERO)
+                }
+                None => {
+                    shading.lod_bias
+                        + cone_shift
+                        + 0.5 * (t.width() as f32 * t.height() as f32).log2()
+                        + (width / cosine).log2()
+                }
+            }
         };
+        let lod_of = |t: &MipTexture| level(t, Mat2::IDENTITY, 0.0);
         let sample = |index: Option<usize>| {
             index.map(|i| {
                 let t = &self.textures[i];
@@ -234,7 +258,7 @@ impl<'a> Renderer<'a> {
             // normals, whatever the mesh's level.
             let t = &self.textures[map.texture];
             let own_uv = map.inverse * (uv - map.offset);
-            let encoded = t.sample(own_uv, lod_of(t) + map.lod_shift);
+            let encoded = t.sample(own_uv, level(t, map.inverse, map.lod_shift));
             let mapped = (encoded * 2.0 - 1.0).normalize_or_zero() * facing;
             if mapped.is_finite() && mapped != Vec3::ZERO {
                 normal = mapped;
@@ -262,6 +286,7 @@ impl<'a> Renderer<'a> {
             direction,
             width,
             spread: ray.spread,
+            differentials: None,
         };
         if material.reflective && depth < MAX_DEPTH {
             let roughness = sample(slots.roughness).map_or(0.0, |r| r.x);
@@ -279,8 +304,14 @@ impl<'a> Renderer<'a> {
         }
         if material.transparent && depth < MAX_DEPTH {
             let opacity = sample(slots.opacity).map_or(DEFAULT_OPACITY, |o| o.x);
-            let behind =
-                self.radiance(next(position - offset, ray.direction), 0.0, depth + 1, mips);
+            let through = ConeRay {
+                differentials: ray
+                    .differentials
+                    .zip(footprint)
+                    .map(|(d, f)| d.passed_through(f)),
+                ..next(position - offset, ray.direction)
+            };
+            let behind = self.radiance(through, 0.0, depth + 1, mips);
             colour = behind.lerp(colour, opacity);
         }
         colour
