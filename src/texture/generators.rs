@@ -253,7 +253,8 @@ impl Generator {
     /// integrated exactly (their square waves have closed-form integrals); marble's sine and
     /// wood's ring profile are integrated over the range their phase sweeps across the texel
     /// (from the phase's gradient: the band-limited fBm's, analytic); Worley's distance is
-    /// smooth inside a texel and point-sampled. `normal_from` is the one generator still
+    /// point-sampled where a texel is at most 1/16 of a cell and supersampled on a grid of that
+    /// spacing (up to 8 x 8) where texels are wider. `normal_from` is the one generator still
     /// supersampled (the mean of unit normals over a texel has no closed form; measured: point
     /// sampling its slopes misses by 10 % RMS at 256), at [`super::SUPERSAMPLES`] per axis.
     /// Measured against a 64-sample box filter, every generator is within 1 % RMS of what
@@ -264,7 +265,18 @@ impl Generator {
             Generator::Noise { noise, ridged } => {
                 Vec3::splat(fbm(uv.x, uv.y, noise, *ridged, band))
             }
-            Generator::Worley { .. } => self.eval(uv, size.max_element()),
+            Generator::Worley { cells, .. } => {
+                // The distance is a cone about each feature point, creased where cells meet:
+                // its centre value is the texel's mean only while a texel spans a small part of
+                // a cell, so wider texels take a grid of samples, one per 1/16 of a cell.
+                let span = size.max_element() * *cells as f32;
+                let per_axis = (span * WORLEY_SAMPLES_PER_CELL).ceil().clamp(1.0, 8.0) as u32;
+                if per_axis == 1 {
+                    self.eval(uv, size.max_element())
+                } else {
+                    self.supersampled(uv, size, per_axis)
+                }
+            }
             Generator::Checker { squares, colors } => {
                 let n = *squares as f64;
                 let [qu, qv] =
@@ -495,6 +507,11 @@ fn fbm<L: Lanes>(u: L, v: L, p: &NoiseParams, ridged: bool, band: Band) -> L {
 /// Mean of `(1 - |n|)^2` over this module's gradient noise `n` (measured by the unit test
 /// below): what a faded ridged octave contributes.
 const RIDGED_MEAN: f32 = 0.59;
+
+/// Samples per cell width of a Worley texel's grid (see [`Generator::texel`]). Measured on 64
+/// cells against the 1024 bake box-filtered: at 256 and 128 texels (4 and 2 per cell) one sample
+/// missed by 2.1 % and 5.5 % RMS of the sRGB range.
+const WORLEY_SAMPLES_PER_CELL: f32 = 16.0;
 
 #[cfg(test)]
 mod tests {

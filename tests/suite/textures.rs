@@ -71,13 +71,16 @@ fn box_down(texels: &[Vec3], n: usize, k: usize) -> Vec<Vec3> {
 fn a_small_bake_is_the_large_bake_filtered_down() {
     // Tolerance, measured: the 256 bake differs from the 1024 bake box-filtered to 256 by at
     // most 1 % RMS and 5 % anywhere (of the [0, 1] range) for every noise generator (the same
-    // holds for 512 against 2048, which takes half a minute). The worst texel is Worley's
-    // (4.6 %, 0.6 % RMS): its distance has a cusp at every feature point that one evaluation
-    // per texel does not integrate (16-sample supersampling stayed under 4 %).
+    // holds for 512 against 2048, which takes half a minute). Worley's distance has a cusp at
+    // every feature point and a crease between cells, which one evaluation per texel does not
+    // integrate once a texel is a sizeable part of a cell: 64 cells at 256 (4 texels per cell,
+    // the alley's cobbles) missed by 2.1 % RMS in sRGB before its wide texels took a grid of
+    // samples; 32 cells at 256 is the old case (8 per cell).
     for (name, params) in [
         ("fbm", "{\"octaves\": 8}"),
         ("ridged", "{\"octaves\": 6}"),
         ("worley", "{\"cells\": 32}"),
+        ("worley", "{\"cells\": 64}"),
         ("marble", "{}"),
     ] {
         let g = generator(name, params);
