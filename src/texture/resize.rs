@@ -1,5 +1,10 @@
 //! Image textures resized to their planned size: in linear light for colour (sRGB decoded
-//! first, encoded after), as stored for data maps; Lanczos3 per axis; never upscaled. An image
+//! first, encoded after), as stored for data maps; never upscaled. A size that halves the source
+//! a whole number of times on both axes is a level of the source's own mip chain and is made as
+//! a mip filter makes it, by the box mean of its blocks, so a renderer that mips the reference
+//! reads the same texels from the smaller image (measured on the dungeon under the mip-filtered
+//! referee: Lanczos3 there cost 0.054 MSE where the model predicted nothing lost); other sizes
+//! are Lanczos3 per axis, sharper than a box. An image
 //! with alpha has its colour averaged over the texels its material shows ([`ColourWeight`]):
 //! a blended material shows each texel by its alpha (resized premultiplied, divided back
 //! after), a cut-out only the texels at or above its cut-off, an opaque one every texel. So
@@ -130,7 +135,14 @@ pub fn resize_image(
     })
 }
 
-/// Lanczos3 resampling of `channels`-channel f32 pixels from `from` to `to`.
+/// Whether `to` is `from` halved the same whole number of times on both axes (once or more).
+fn on_the_chain(from: [u32; 2], to: [u32; 2]) -> bool {
+    let ratio = |a: usize| from[a].is_multiple_of(to[a]) && (from[a] / to[a]).is_power_of_two();
+    ratio(0) && ratio(1) && from[0] / to[0] == from[1] / to[1] && from != to
+}
+
+/// Resampling of `channels`-channel f32 pixels from `from` to `to`: the box mean of each
+/// block where `to` is `from` halved a whole number of times on both axes, Lanczos3 otherwise.
 fn resample(
     mut source: Vec<f32>,
     channels: usize,
@@ -152,7 +164,12 @@ fn resample(
     .context("source image buffer")?;
     let mut dst = Image::from_slice_u8(to[0], to[1], bytemuck::cast_slice_mut(&mut target), pixel)
         .context("target image buffer")?;
-    let options = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Lanczos3));
+    let filter = if on_the_chain(from, to) {
+        FilterType::Box
+    } else {
+        FilterType::Lanczos3
+    };
+    let options = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(filter));
     Resizer::new().resize(&src, &mut dst, &options)?;
     Ok(target)
 }

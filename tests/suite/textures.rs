@@ -163,6 +163,45 @@ fn checker_png(dir: &Path, n: u32) -> std::path::PathBuf {
 }
 
 #[test]
+fn a_size_on_the_sources_mip_chain_is_the_box_mean_of_its_blocks() {
+    // A level of the source's own chain (64 -> 16, both axes by 4) is what a mip filter makes
+    // of the source: each texel the mean of its 4 x 4 block, border texels too. Lanczos3 rings
+    // at the ramp's steps and differs by several levels there; an off-chain size still uses it.
+    let dir = tempfile::tempdir().unwrap();
+    let value = |x: u32, y: u32| ((x * 37 + y * 11) % 64 * 4) as u8;
+    let img = image::GrayImage::from_fn(64, 64, |x, y| image::Luma([value(x, y)]));
+    let path = dir.path().join("ramp.png");
+    img.save(&path).unwrap();
+    let origin = ImageOrigin::File(path);
+    let resized = resize_image(
+        &origin,
+        TextureUsage::Roughness,
+        ColourWeight::Every,
+        16,
+        16,
+    );
+    let texels = resized.unwrap().texels;
+    for (i, t) in texels.iter().enumerate() {
+        let (bx, by) = (i as u32 % 16 * 4, i as u32 / 16 * 4);
+        let block: u32 = (0..16).map(|k| value(bx + k % 4, by + k / 4) as u32).sum();
+        let want = block as f32 / 16.0 / 255.0;
+        assert!(
+            (t.x - want).abs() < 1e-5,
+            "texel {i}: {} vs box {want}",
+            t.x
+        );
+    }
+    let off_chain = resize_image(
+        &origin,
+        TextureUsage::Roughness,
+        ColourWeight::Every,
+        16,
+        32,
+    );
+    assert_eq!(off_chain.unwrap().height, 32);
+}
+
+#[test]
 fn downscaling_averages_in_linear_light() {
     let dir = tempfile::tempdir().unwrap();
     let path = checker_png(dir.path(), 64);
@@ -281,27 +320,29 @@ fn alpha_is_kept_and_colour_averages_over_the_texels_the_material_shows() {
     let decoded = image::load_from_memory(&bytes).unwrap();
     // A material that shows every texel (opaque, or a cut-off of 0: the dungeon's gate) sees
     // the green too, so the resized colour averages both where they meet; a cut-off of 0.5
-    // hides the green again.
+    // hides the green again. (At 12 x 12, off the source's chain, so Lanczos3 spans the edge;
+    // a chain level's 4 x 4 blocks would not straddle it.)
     let straight = |weight| {
         let origin = ImageOrigin::File(dir.path().join("half.png"));
-        resize_image(&origin, TextureUsage::Diffuse, weight, 16, 16).unwrap()
+        resize_image(&origin, TextureUsage::Diffuse, weight, 12, 12).unwrap()
     };
     let every = straight(ColourWeight::Every);
-    let [red, green] = [every.texels[0], every.texels[15]];
+    let [red, green] = [every.texels[0], every.texels[11]];
     assert!(red.x > 0.99 && red.y < 0.01 && green.y > 0.99 && green.x < 0.01);
-    let [left, right] = [every.texels[7], every.texels[8]];
+    let [left, right] = [every.texels[5], every.texels[6]];
     assert!(
         left.y > 0.02 && right.x > 0.02,
         "the two halves blend at the edge: {left} {right}"
     );
+    let blended = straight(ColourWeight::Alpha).alpha.unwrap();
     let same_alpha =
-        (every.alpha.as_ref().unwrap().iter().zip(&alpha)).all(|(a, b)| (a - b).abs() < 1e-5);
+        (every.alpha.as_ref().unwrap().iter().zip(&blended)).all(|(a, b)| (a - b).abs() < 1e-5);
     assert!(
         same_alpha,
         "alpha resizes the same whatever the colour's weight"
     );
     let cut = straight(ColourWeight::AtLeast(0.5));
-    assert!(cut.texels[8].y < 0.01, "a hidden texel's colour stays out");
+    assert!(cut.texels[6].y < 0.01, "a hidden texel's colour stays out");
     assert!(
         decoded.color().has_alpha(),
         "JPEG asked for, PNG with alpha written"
