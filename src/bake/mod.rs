@@ -19,8 +19,8 @@ pub use shard::{bake_shard, merge_shards, shard_dir_name, FRAGMENT_FILE};
 pub use tile::BakedTile;
 
 use crate::lod::{BakeLayout, Plan};
-use crate::scene::{Geometry, Scene, TextureSource};
-use crate::texture::{NormalSpace, TexelSource, TextureRequest};
+use crate::scene::Scene;
+use crate::texture::TextureRequest;
 use anyhow::Result;
 use std::path::Path;
 
@@ -49,18 +49,7 @@ pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<Texture
         .map(|(t, (texture, &[width, height]))| TextureRequest {
             name: &texture.name,
             usage: texture.usage,
-            source: match &texture.source {
-                TextureSource::Procedural { function, .. } => TexelSource::Procedural(function),
-                TextureSource::Image { origin, .. } => {
-                    TexelSource::Image(origin, scene.colour_weight(t))
-                }
-                TextureSource::TerrainNormal { object, .. } => {
-                    let Geometry::Terrain(terrain) = &scene.objects[*object].geometry else {
-                        unreachable!("terrain normal maps belong to terrains (scene::load)");
-                    };
-                    TexelSource::TerrainNormal(terrain, NormalSpace::World)
-                }
-            },
+            source: scene.texel_source(t),
             width,
             height,
         })

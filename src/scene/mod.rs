@@ -71,6 +71,23 @@ impl Scene {
         weight
     }
 
+    /// Where texture `texture`'s texels come from, as the bake makes them.
+    pub fn texel_source(&self, texture: usize) -> crate::texture::TexelSource<'_> {
+        use crate::texture::{NormalSpace, TexelSource};
+        match &self.textures[texture].source {
+            TextureSource::Procedural { function, .. } => TexelSource::Procedural(function),
+            TextureSource::Image { origin, .. } => {
+                TexelSource::Image(origin, self.colour_weight(texture))
+            }
+            TextureSource::TerrainNormal { object, .. } => {
+                let Geometry::Terrain(terrain) = &self.objects[*object].geometry else {
+                    unreachable!("terrain normal maps belong to terrains (scene::load)");
+                };
+                TexelSource::TerrainNormal(terrain, NormalSpace::World)
+            }
+        }
+    }
+
     /// Keeps only the view called `name` (`--camera`); fails, listing the views, when there is
     /// none of that name.
     pub fn keep_view(&mut self, name: &str) -> anyhow::Result<()> {

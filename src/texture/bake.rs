@@ -169,7 +169,10 @@ pub fn bake_textures(
 }
 
 /// The texels of one request and the size they came out at (a resized image keeps its aspect).
-fn texels(request: &TextureRequest, on_texel_row: &(dyn Fn() + Sync)) -> Result<Resized> {
+pub(super) fn texels(
+    request: &TextureRequest,
+    on_texel_row: &(dyn Fn() + Sync),
+) -> Result<Resized> {
     let (width, height) = (request.width, request.height);
     let opaque = |texels| Resized {
         width,

@@ -2,6 +2,7 @@
 
 mod bake;
 mod banded;
+mod detail;
 mod encode;
 mod generators;
 mod image_source;
@@ -12,6 +13,7 @@ mod synth;
 mod usage;
 
 pub use bake::{bake_textures, BakedTexture, NormalSpace, TexelSource, TextureRequest};
+pub use detail::band_energies;
 pub use encode::{
     encode, encode_png, is_colour, linear_to_srgb, srgb_to_linear, stores_linear, TextureFormat,
 };

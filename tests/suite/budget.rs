@@ -152,12 +152,14 @@ fn a_budget_below_the_smallest_plan_is_refused_and_writes_nothing() {
 #[test]
 fn a_budget_plan_is_the_same_on_any_number_of_threads() {
     let dir = tempfile::tempdir().unwrap();
-    // The supersampled target steps one axis at a time: the most steps to order.
+    // The supersampled target steps one axis at a time: the most steps to order. A tenth of the
+    // need takes steps off textures and regions both (measured: 3 textures and 33 regions, 62
+    // steps; at a third, texture steps alone).
     let demo = demo_with(dir.path(), |s| {
         s["plan"]["target"] = json!("supersampled");
     });
     let need = plan_with(&demo, Some(u64::MAX)).budget.unwrap().need_bytes;
-    let budget = Some(need / 3);
+    let budget = Some(need / 10);
     let all = plan_with(&demo, budget);
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -167,10 +169,15 @@ fn a_budget_plan_is_the_same_on_any_number_of_threads() {
     assert_eq!(all.textures, one.textures);
     assert_eq!(all.objects, one.objects);
     assert_eq!(all.budget, one.budget);
-    let given_up = all.budget.as_ref().unwrap().given_up.len();
-    assert!(given_up > 10, "{given_up} items given up");
+    let given_up = &all.budget.as_ref().unwrap().given_up;
+    let regions = given_up.iter().filter(|g| g.item.contains('#')).count();
+    assert!(
+        given_up.len() > 10 && regions > 0 && regions < given_up.len(),
+        "{} items given up, {regions} of them regions",
+        given_up.len()
+    );
     let out = dir.path().join("bake");
-    let mb = format!("{}", need as f64 / 3.0 / 1e6);
+    let mb = format!("{}", need as f64 / 10.0 / 1e6);
     assert_success(&bake_cpu(
         &demo,
         &out,
@@ -179,7 +186,7 @@ fn a_budget_plan_is_the_same_on_any_number_of_threads() {
     let baked: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
     assert!(
-        baked["budget"]["planned_bytes"].as_u64().unwrap() <= (need as f64 / 3.0).round() as u64
+        baked["budget"]["planned_bytes"].as_u64().unwrap() <= (need as f64 / 10.0).round() as u64
     );
 }
 

@@ -8,10 +8,13 @@
 //! target's texels per pixel); a region step multiplies the position error
 //! by the edge shrink (`edge` metric) or its square (`error`), so a pixel whose own footprint
 //! is `f` times the region's worst has `log f / log shrink` (or half that) levels to spare. A
-//! level of either is one unit: the model ranks steps, it does not claim an image error. Steps
-//! of equal cost per byte go by name, so a scene and a budget give one plan, bit for bit.
+//! texture's levels are weighted by the energy of its content in the bands lost, relative to
+//! the scene's typical texture band (`detail`), so a typical level of either is one unit: the
+//! model ranks steps, it does not claim an image error. Steps of equal cost per byte go by
+//! name, so a scene and a budget give one plan, bit for bit.
 
 mod cost;
+mod detail;
 mod sizes;
 mod spare;
 
@@ -41,7 +44,8 @@ pub struct BudgetReport {
     /// renderer holds them uncompressed (`TexturePlan::bytes`); terrain geometry as baked
     /// (f32 position, normal and UV per vertex, u32 indices; estimated before stitching).
     pub mip_chains: bool,
-    /// Levels short per rendered pixel (all views), summed over what the pixel shows:
+    /// Levels short per rendered pixel (all views), a texture's weighted by its content in
+    /// the bands lost (`detail`), summed over what the pixel shows:
     /// 0 for the unconstrained plan.
     pub predicted_error: f64,
     /// What was given up, sorted by item name.
@@ -103,7 +107,8 @@ pub fn fit_budget(
     budget_bytes: u64,
 ) -> Result<Plan> {
     let costs = GeometryCosts::of(scene, &plan)?;
-    let items = budget_items(scene, views, &plan, &costs);
+    let details = detail::details(scene, &plan)?;
+    let items = budget_items(scene, views, &plan, &costs, &details);
     let total =
         |steps: &[usize]| -> u64 { items.iter().zip(steps).map(|(i, &k)| i.bytes[k]).sum() };
     let mut steps = vec![0usize; items.len()];
@@ -188,6 +193,7 @@ fn budget_items(
     views: &[Vec<Footprints>],
     plan: &Plan,
     costs: &GeometryCosts,
+    details: &[detail::Detail],
 ) -> Vec<BudgetItem> {
     let floor = scene.plan.min_size;
     let filter = Filter::of(plan.prepass.target);
@@ -195,7 +201,7 @@ fn budget_items(
         .map(|t| SizeLattice::of([t.width, t.height], floor, filter))
         .collect();
     let candidates: Vec<Vec<[u32; 2]>> = lattices.iter().map(|l| l.sizes().collect()).collect();
-    let (texture_errors, region_spare) = spare_levels(scene, views, plan, &candidates);
+    let (texture_errors, region_spare) = spare_levels(scene, views, plan, &candidates, details);
     let mut items = Vec::new();
     let textures = plan.textures.iter().zip(&lattices).zip(candidates);
     for (t, (((texture, lattice), sizes), errors)) in textures.zip(texture_errors).enumerate() {

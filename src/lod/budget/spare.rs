@@ -4,8 +4,10 @@
 //! per candidate size (`sizes::SizeLattice`), the levels its pixels would be short by beyond
 //! the plan's own, each pixel's footprint measured at that size against the target's texels per
 //! pixel: a size halved on one axis costs what that axis's footprints say, not half a level
-//! guessed. That is the predicted cost of a step.
+//! guessed; each level lost weighted by the texture's content in that band (`detail`). That is
+//! the predicted cost of a step.
 
+use super::detail::Detail;
 use crate::lod::texture::{finite, footprint_in_texels, Usages};
 use crate::lod::Plan;
 use crate::prepass::{Footprints, Source};
@@ -104,17 +106,41 @@ impl Filter {
         }
     }
 
-    /// Levels a pixel with UV derivatives `d` is short by at `size`, under `contract` texels
-    /// per pixel.
-    fn short(self, d: [f64; 4], size: [f64; 2], contract: f64) -> f64 {
+    /// What a pixel with UV derivatives `d` loses at `size` beyond what it lacks at the
+    /// plan's `planned` size, under `contract` texels per pixel: the levels it is short by
+    /// beyond the plan's, each weighted by `detail` at the band it falls in. The bands lost are
+    /// the coarsest the candidate drops: they end where the candidate's size is, counted in
+    /// levels below the plan's.
+    fn lost(
+        self,
+        d: [f64; 4],
+        size: [f64; 2],
+        planned: [f64; 2],
+        contract: f64,
+        detail: &Detail,
+    ) -> f64 {
         let short = |rho: f64| (contract / rho).log2().clamp(0.0, MOST_LEVELS);
+        let lost = |at_size: f64, at_plan: f64, below: f64| {
+            detail.between(below - (at_size - at_plan).max(0.0), below)
+        };
+        let below = |axis: usize| (planned[axis] / size[axis]).log2();
         match self {
-            Self::Isotropic => short(footprint_in_texels(d, size)),
+            Self::Isotropic => lost(
+                short(footprint_in_texels(d, size)),
+                short(footprint_in_texels(d, planned)),
+                below(0).max(below(1)),
+            ),
             Self::PerAxis => {
                 let [dudx, dvdx, dudy, dvdy] = d;
-                let u = size[0] * dudx.abs().max(dudy.abs());
-                let v = size[1] * dvdx.abs().max(dvdy.abs());
-                (short(u) + short(v)) / 2.0
+                let per_step = [dudx.abs().max(dudy.abs()), dvdx.abs().max(dvdy.abs())];
+                let axis = |a: usize| {
+                    lost(
+                        short(size[a] * per_step[a]),
+                        short(planned[a] * per_step[a]),
+                        below(a),
+                    )
+                };
+                (axis(0) + axis(1)) / 2.0
             }
         }
     }
@@ -134,12 +160,11 @@ impl Shortfall {
         }
     }
 
-    /// A pixel seen from `source`, short by `planned` levels at the plan's size and `at[c]` at
-    /// candidate `c`.
-    fn add(&mut self, source: Source, planned: f64, at: impl Iterator<Item = f64>) {
+    /// A pixel seen from `source` that loses `lost[c]` at candidate `c`.
+    fn add(&mut self, source: Source, lost: impl Iterator<Item = f64>) {
         let source = (source as usize).min(SOURCES - 1);
-        for (sums, short) in self.sums.iter_mut().zip(at) {
-            sums[source] += ((short - planned).max(0.0) * FIXED_POINT).round() as u64;
+        for (sums, lost) in self.sums.iter_mut().zip(lost) {
+            sums[source] += (lost.max(0.0) * FIXED_POINT).round() as u64;
         }
     }
 
@@ -155,14 +180,15 @@ impl Shortfall {
     }
 }
 
-/// Per texture (scene order), the predicted error at each of its `candidates` sizes; per
-/// object and region (terrains; empty for meshes), the spare levels of every footprint. Over
-/// every view, at `plan`'s sizes and levels.
+/// Per texture (scene order), the predicted error at each of its `candidates` sizes, its
+/// levels weighted by its `details`; per object and region (terrains; empty for meshes), the
+/// spare levels of every footprint. Over every view, at `plan`'s sizes and levels.
 pub(super) fn spare_levels(
     scene: &Scene,
     views: &[Vec<Footprints>],
     plan: &Plan,
     candidates: &[Vec<[u32; 2]>],
+    details: &[Detail],
 ) -> (Vec<Vec<f64>>, Vec<Vec<Spare>>) {
     let mut textures: Vec<Shortfall> = candidates.iter().map(|c| Shortfall::new(c.len())).collect();
     let candidates: Vec<Vec<[f64; 2]>> = (candidates.iter())
@@ -207,9 +233,9 @@ pub(super) fn spare_levels(
                     let usage = usages.usage(u);
                     if let Some(d) = finite(&usage.map(d)) {
                         let t = usage.texture;
-                        let planned = filter.short(d, sizes[t], contract);
-                        let at = candidates[t].iter().map(|&c| filter.short(d, c, contract));
-                        textures[t].add(set.source, planned, at);
+                        let lost = (candidates[t].iter())
+                            .map(|&c| filter.lost(d, c, sizes[t], contract, &details[t]));
+                        textures[t].add(set.source, lost);
                     }
                 }
             }
