@@ -168,6 +168,9 @@ fn in_lodplans_renderer(
     let prepare_surfaces = || reference_surfaces(&reference_meshes, settings.hausdorff_samples);
     let ((reference_image, reference_render_ms), surfaces) =
         rayon::join(render_reference, prepare_surfaces);
+    // The top level's triangles, BVH and shading are the sweep's largest (the demo's reference:
+    // 4.5 M triangles, most of a gigabyte): nothing renders them again.
+    drop(reference_geometry);
     save("reference", &reference_image)?;
     let mut sweep = Sweep::new(scene, camera, sampling, &reference_image, surfaces);
 
