@@ -149,7 +149,7 @@ fn trace_pixel(
             return rays;
         };
         if bounces > 0 {
-            record(shading, &points, blur, out);
+            record(&shading, &points, blur, out);
         }
         let material = &scene.materials[scene.objects[shading.object as usize].material];
         if bounces > 0 && material.transparent && !material.reflective {

@@ -43,8 +43,19 @@ pub struct TriangleShading {
 /// Every object's world-space triangles with their shading data, in an obvhs CWBVH.
 pub struct SceneGeometry {
     triangles: Vec<Triangle>,
-    shading: Vec<TriangleShading>,
+    shading: Vec<ShadingInputs>,
     bvh: CwBvh,
+}
+
+/// What a triangle's [`TriangleShading`] is computed from beside its corners, kept instead of
+/// the 112 bytes it expands to (68 here): on the demo's 4.5 M-triangle reference that is 200 MB,
+/// and a hit computes it in a few dozen operations, the same bits every time.
+#[derive(Debug, Clone, Copy)]
+struct ShadingInputs {
+    object: u32,
+    region: u32,
+    uvs: [Vec2; 3],
+    corner_normals: [Vec3; 3],
 }
 
 /// A ray's closest hit: distance, triangle, and barycentrics of corners 1 and 2.
@@ -150,10 +161,12 @@ impl SceneGeometry {
                     v1: p[1].into(),
                     v2: p[2].into(),
                 });
-                let mut s =
-                    triangle_shading(index as u32, p, uvs, tri.map(|v| normals[v as usize]));
-                s.region = regions.as_ref().map_or(0, |r| r[t]);
-                shading.push(s);
+                shading.push(ShadingInputs {
+                    object: index as u32,
+                    region: regions.as_ref().map_or(0, |r| r[t]),
+                    uvs,
+                    corner_normals: tri.map(|v| normals[v as usize]),
+                });
             }
         }
         let bvh = build_cwbvh_from_tris(&triangles, params, &mut Default::default());
@@ -176,8 +189,13 @@ impl SceneGeometry {
     }
 
     /// The shading data of `triangle`.
-    pub fn shading(&self, triangle: usize) -> &TriangleShading {
-        &self.shading[triangle]
+    pub fn shading(&self, triangle: usize) -> TriangleShading {
+        let inputs = &self.shading[triangle];
+        let p = self.triangle(triangle);
+        TriangleShading {
+            region: inputs.region,
+            ..triangle_shading(inputs.object, p, inputs.uvs, inputs.corner_normals)
+        }
     }
 
     /// The closest hit along `direction` (unit) from `origin`, beyond `t_min`; watertight, so
