@@ -118,6 +118,7 @@ pub(super) fn assemble(
         });
     }
     gltf.write(scene, &textures, dir)?;
+    super::usd_out::write_usd(dir)?;
     let totals = Totals {
         texture_bytes: textures.iter().map(|t| t.bytes).sum(),
         reference_texture_bytes: textures.iter().map(|t| t.reference_bytes).sum(),

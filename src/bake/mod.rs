@@ -8,8 +8,10 @@ mod manifest;
 mod part;
 mod shard;
 mod tile;
+mod usd_out;
 
 pub use gltf_out::GLTF_FILE;
+pub use usd_out::USD_FILE;
 
 pub use manifest::{
     Manifest, NormalMapBake, ObjectBake, RegionBake, TextureBake, TileBake, Totals, UniformBake,

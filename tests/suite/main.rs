@@ -24,3 +24,4 @@ mod stability;
 mod terrain;
 mod texture_formula;
 mod textures;
+mod usd;

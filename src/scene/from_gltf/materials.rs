@@ -239,7 +239,7 @@ fn shading(material: &gltf::Material) -> Shading {
 /// in lodplan's v-up UVs: conjugating by the flip `F(u, v) = (u, 1 - v)` turns the rotation's
 /// sign around and moves the offset, giving `R(rotation) S uv + (ox + sy sin r, 1 - oy - sy cos r)`
 /// (tested against the flip applied to points).
-pub(super) fn uv_transform(t: Option<&gltf::texture::TextureTransform>) -> UvTransform {
+pub fn uv_transform(t: Option<&gltf::texture::TextureTransform>) -> UvTransform {
     let Some(t) = t else {
         return UvTransform::default();
     };

@@ -11,6 +11,8 @@
 
 mod cameras;
 mod materials;
+
+pub use materials::uv_transform as gltf_uv_transform;
 mod meshes;
 
 use super::{Camera, Material, Texture, TriMesh};

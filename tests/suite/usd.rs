@@ -1,0 +1,154 @@
+//! OpenUSD output: every bake's `scene.usda`, read by Pixar's USD (PyPI `usd-core` in the
+//! project's `.venv`, through `tests/usd_check.py`): no validator errors (the checks `usdchecker`
+//! runs), `upAxis` Y and `metersPerUnit` 1, the terrain's tiles holding the manifest's
+//! triangles, every mesh with normals and `st` per point, every texture a file of the bake, a
+//! material's UV transform as the scene has it. With `LODPLAN_REQUIRE_REFEREE=1` (set by
+//! `./scripts/test`) a missing `pxr` fails instead of skipping.
+
+use crate::common::{assert_success, bake_cpu, demo_with};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+fn usd_python() -> Option<PathBuf> {
+    let python = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
+    let has_pxr = std::process::Command::new(&python)
+        .args(["-c", "import pxr.Usd"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if has_pxr {
+        return Some(python);
+    }
+    if std::env::var("LODPLAN_REQUIRE_REFEREE").as_deref() == Ok("1") {
+        panic!(
+            "LODPLAN_REQUIRE_REFEREE=1 but {} cannot import pxr",
+            python.display()
+        );
+    }
+    eprintln!(
+        "USD checks skipped: no pxr in {} (./scripts/test installs usd-core)",
+        python.display()
+    );
+    None
+}
+
+fn check(python: &Path, bake: &Path) -> Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/usd_check.py");
+    let output = std::process::Command::new(python)
+        .arg(script)
+        .arg(bake.join("scene.usda"))
+        .output()
+        .unwrap();
+    assert_success(&output);
+    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(
+        report["errors"],
+        json!([]),
+        "validator errors in {}",
+        bake.display()
+    );
+    assert_eq!(report["up_axis"], "Y");
+    assert_eq!(report["meters_per_unit"], 1.0);
+    for (path, mesh) in report["meshes"].as_object().unwrap() {
+        let points = &mesh["points"];
+        assert!(mesh["all_triangles"].as_bool().unwrap(), "{path}");
+        assert_eq!(&mesh["normals"], points, "{path}: normals per point");
+        assert!(mesh["material"].is_string(), "{path}: bound");
+    }
+    for (path, material) in report["materials"].as_object().unwrap() {
+        for file in material["files"].as_array().unwrap() {
+            let file = bake.join(file.as_str().unwrap());
+            assert!(
+                file.is_file(),
+                "{path}: {} is not in the bake",
+                file.display()
+            );
+        }
+    }
+    report
+}
+
+#[test]
+fn a_tiled_terrain_bake_is_valid_usd_holding_the_manifests_triangles() {
+    let Some(python) = usd_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let demo = demo_with(dir.path(), |_| {});
+    let out = dir.path().join("bake");
+    assert_success(&bake_cpu(
+        &demo,
+        &out,
+        &["--tile-leaves", "8", "--no-uniform"],
+    ));
+    let manifest: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let report = check(&python, &out);
+    let terrain = &manifest["objects"][0];
+    let tiles: Vec<&Value> = (report["meshes"].as_object().unwrap().iter())
+        .filter(|(path, _)| path.starts_with("/World/terrain/"))
+        .map(|(_, mesh)| mesh)
+        .collect();
+    assert_eq!(tiles.len(), terrain["tiles"].as_array().unwrap().len());
+    assert!(tiles.len() > 1, "tiled");
+    let triangles: u64 = tiles.iter().map(|t| t["triangles"].as_u64().unwrap()).sum();
+    assert_eq!(triangles, terrain["triangles"].as_u64().unwrap());
+    // The terrain's material is the ground's (its own copy, as the glTF's: the map is wired in).
+    let bound = tiles[0]["material"].as_str().unwrap();
+    assert!(bound.starts_with("/World/Materials/ground"), "{bound}");
+    for tile in &tiles {
+        assert_eq!(tile["st"], tile["points"], "terrain UVs per point");
+        assert_eq!(tile["material"], bound);
+    }
+    // The ground's albedo and the terrain's tangent-space normal map are read.
+    let ground = &report["materials"][bound];
+    let files = ground["files"].as_array().unwrap();
+    assert!(
+        files
+            .iter()
+            .any(|f| f.as_str().unwrap().ends_with("tangent.png")),
+        "{files:?}"
+    );
+    assert_eq!(ground["uv_transform"]["scale"], json!([6.0, 6.0]));
+    assert_eq!(report["cameras"], json!(["/World/overview"]));
+}
+
+#[test]
+fn a_gltf_assets_texture_transforms_reach_usd_as_the_scene_has_them() {
+    let Some(python) = usd_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = root.join("terrain_fixtures/gltf/texture_transform.json");
+    let out = dir.path().join("bake");
+    assert_success(&bake_cpu(&scene, &out, &[]));
+    let report = check(&python, &out);
+    let loaded = lodplan::scene::load_scene(&scene).unwrap();
+    let mut transformed = 0;
+    for material in &loaded.materials {
+        let t = material.uv_transform;
+        if t == lodplan::scene::UvTransform::default() {
+            continue;
+        }
+        let usd = (report["materials"].as_object().unwrap().iter())
+            .find(|(path, m)| {
+                let id: String = (material.name.chars())
+                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                    .collect();
+                path.ends_with(&format!("/{id}")) && !m["uv_transform"].is_null()
+            })
+            .map(|(_, m)| &m["uv_transform"])
+            .unwrap_or_else(|| panic!("{}: no UV transform in USD", material.name));
+        let close = |a: &Value, b: f32| (a.as_f64().unwrap() - b as f64).abs() < 1e-4;
+        assert!(close(&usd["scale"][0], t.scale[0]) && close(&usd["scale"][1], t.scale[1]));
+        assert!(
+            close(&usd["rotation"], t.rotation_deg),
+            "{}: {usd}",
+            material.name
+        );
+        assert!(close(&usd["translation"][0], t.offset[0]));
+        assert!(close(&usd["translation"][1], t.offset[1]));
+        transformed += 1;
+    }
+    assert!(transformed >= 3, "{transformed} transformed materials");
+}
