@@ -13,6 +13,7 @@ pub mod atomic_file;
 pub mod bake;
 pub mod cli;
 pub mod eval;
+pub mod file_name;
 pub mod layers;
 pub mod lod;
 pub mod mesh;

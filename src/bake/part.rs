@@ -56,6 +56,7 @@ pub(super) fn bake_part(
     on_texel_row: &(dyn Fn() + Sync),
 ) -> Result<Fragment> {
     let start = std::time::Instant::now();
+    distinct_terrain_files(scene)?;
     let mut tiles = Vec::new();
     let mut texture_items = Vec::new();
     for &item in items {
@@ -163,4 +164,22 @@ fn bake_texture_items(
             }
         })
         .collect())
+}
+
+/// Refuses two terrains whose names make the same file stem (`a/b` and `a_b`): one's tiles
+/// would overwrite the other's.
+fn distinct_terrain_files(scene: &Scene) -> Result<()> {
+    let mut stems = std::collections::BTreeMap::new();
+    let terrains =
+        (scene.objects.iter()).filter(|o| matches!(o.geometry, crate::scene::Geometry::Terrain(_)));
+    for object in terrains {
+        let stem = crate::file_name::stem(&object.name, false);
+        if let Some(other) = stems.insert(stem.clone(), &object.name) {
+            anyhow::bail!(
+                "terrains {other:?} and {:?} map to the same file name {stem}: rename one",
+                object.name
+            );
+        }
+    }
+    Ok(())
 }

@@ -59,9 +59,10 @@ pub(super) fn bake_tile(
     check_memory(meshing.estimate(terrain, &tile.regions), max_memory_gb)
         .with_context(|| format!("{what} bake of terrain {:?}, tile {cell:?}", o.name))?;
     let mesh = meshing.build_tile(terrain, &partition, &tile.regions)?;
+    // No dots in the object's part: the suffixes' dots then cannot make two files one.
     let stem = format!(
         "{}{}{}",
-        o.name,
+        crate::file_name::stem(&o.name, false),
         if uniform { ".uniform" } else { "" },
         layout
             .tile_leaves

@@ -73,17 +73,9 @@ pub struct BakedTexture {
     pub millis: f64,
 }
 
-/// A file name for a texture name: letters, digits, `-`, `_` and `.` kept, the rest `_`.
+/// A texture's file stem ([`crate::file_name::stem`], dots kept: `terrain.normal`).
 fn file_stem(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
+    crate::file_name::stem(name, true)
 }
 
 /// Writes `textures/<name>.<ext>` under `dir` for every request, in order: in `format` where

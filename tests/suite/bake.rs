@@ -326,3 +326,47 @@ fn a_killed_bake_leaves_nothing_partial_and_a_rerun_gives_the_same_bytes() {
         "the killed runs' folders are left: {left:?}"
     );
 }
+
+/// Names come from scene files and glTF assets: a terrain, a texture and a material named to
+/// climb out of the bake (`../../escape`, `/abs`) write inside `--out`, under sanitized names,
+/// and two terrains whose names sanitize alike are refused with both named. Before the shared
+/// sanitizer, the terrain's OBJ, PLY and glTF buffer landed two folders above the bake.
+#[test]
+fn no_name_in_a_scene_writes_outside_the_bake() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = common::demo_with(dir.path(), |s| {
+        s["render"] = serde_json::json!({ "width": 160, "height": 90 });
+        s["objects"][0]["name"] = "../../escape".into();
+        s["textures"][1]["name"] = "/abs/../texture".into();
+        s["materials"][1]["textures"]["diffuse"] = "/abs/../texture".into();
+        s["materials"][0]["name"] = "../material".into();
+        s["objects"][1]["material"] = "../material".into();
+    });
+    let root = dir.path().join("a/b");
+    std::fs::create_dir_all(&root).unwrap();
+    let out = root.join("out");
+    let output = common::bake_cpu(&demo, &out, &["--no-uniform"]);
+    common::assert_success(&output);
+    let inside = |path: &Path| path.starts_with("a/b/out");
+    let outside: Vec<_> = (common::tree(dir.path()).into_iter())
+        .map(|(path, _)| path)
+        .filter(|path| !inside(path) && path != Path::new(demo.file_name().unwrap()))
+        .collect();
+    assert!(outside.is_empty(), "written outside the bake: {outside:?}");
+    assert!(out.join("______escape.obj").is_file());
+
+    let twins = common::demo_with(dir.path(), |s| {
+        let mut second = s["objects"][0].clone();
+        s["objects"][0]["name"] = "ground/a".into();
+        second["name"] = "ground_a".into();
+        s["objects"].as_array_mut().unwrap().push(second);
+    });
+    let refused = common::bake_cpu(&twins, &dir.path().join("twins"), &["--no-uniform"]);
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success());
+    assert!(
+        stderr.contains("\"ground/a\" and \"ground_a\" map to the same file name ground_a"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("twins").exists(), "nothing written");
+}
