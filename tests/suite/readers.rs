@@ -175,7 +175,7 @@ fn mutated_height_maps_load_finite_or_fail_naming_the_file() {
     };
     for (seed, mutant) in [(&png_path, "mutant.png"), (&exr_path, "mutant.exr")] {
         let bytes = std::fs::read(seed).unwrap();
-        fuzz(
+        let loaded = fuzz(
             &dir.path(mutant),
             &bytes,
             false,
@@ -183,7 +183,137 @@ fn mutated_height_maps_load_finite_or_fail_naming_the_file() {
             HeightMap::load,
             finite,
         );
+        eprintln!("{mutant}: {loaded} of 1500 loaded");
+        // Both outcomes must occur: mutations that all fail test only the error path (and a
+        // reader that refused everything would pass), mutations that all load test nothing of
+        // it. Measured: 22 PNGs and 10 EXRs of 1500 load (most mutations break a PNG chunk's
+        // CRC or an EXR header), so the bound is loose; a CRC-repairing mutator would load more.
+        assert!(
+            (5..1500).contains(&loaded),
+            "{mutant}: {loaded} of 1500 mutations loaded"
+        );
     }
+}
+
+/// Inputs that claim more than they hold are refused before lodplan allocates for them, naming
+/// the file and what is wrong: a glTF accessor of two billion elements on a 36-byte view, a PNG
+/// whose header says 60000 x 60000 (the image decoder's 512 MiB limit), a scene whose
+/// procedural parameters nest 10^5 deep (serde_json's recursion limit of 128).
+#[test]
+fn inputs_that_claim_too_much_are_refused_naming_the_file() {
+    let dir = SceneDir::new();
+    let lodplan = |args: &[&str]| {
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
+            .args(args)
+            .args(["--backend", "cpu"])
+            .output()
+            .unwrap();
+        assert!(!output.status.success(), "{args:?} was accepted");
+        String::from_utf8_lossy(&output.stderr).into_owned()
+    };
+    let triangle: Vec<u8> = [0f32, 0., 0., 1., 0., 0., 0., 1., 0.]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .chain([0u32, 1, 2].iter().flat_map(|i| i.to_le_bytes()))
+        .collect();
+    std::fs::write(dir.path("huge.bin"), &triangle).unwrap();
+    let gltf = serde_json::json!({
+        "asset": { "version": "2.0" }, "scene": 0, "scenes": [{ "nodes": [0, 1] }],
+        "nodes": [{ "mesh": 0 }, { "camera": 0, "translation": [0, 0, 3] }],
+        "cameras": [{ "type": "perspective", "perspective": { "yfov": 0.8, "znear": 0.1 } }],
+        "meshes": [{ "primitives": [{ "attributes": { "POSITION": 0 }, "indices": 1 }] }],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": 2_000_000_000u32, "type": "VEC3",
+              "min": [0, 0, 0], "max": [1, 1, 0] },
+            { "bufferView": 1, "componentType": 5125, "count": 3, "type": "SCALAR" }],
+        "bufferViews": [{ "buffer": 0, "byteLength": 36 },
+                        { "buffer": 0, "byteOffset": 36, "byteLength": 12 }],
+        "buffers": [{ "byteLength": 48, "uri": "huge.bin" }]
+    });
+    let gltf_path = dir.path("huge.gltf");
+    std::fs::write(&gltf_path, gltf.to_string()).unwrap();
+    let err = lodplan(&["plan", gltf_path.to_str().unwrap()]);
+    assert!(
+        err.contains("huge.gltf")
+            && err.contains("2000000000 elements")
+            && err.contains("out of range"),
+        "{err}"
+    );
+
+    // A PNG header of 60000 x 60000 RGBA and almost no data.
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut c = (data.len() as u32).to_be_bytes().to_vec();
+        let body: Vec<u8> = kind.iter().chain(data).copied().collect();
+        c.extend(&body);
+        c.extend(crc32(&body).to_be_bytes());
+        c
+    };
+    let mut header = 60000u32.to_be_bytes().to_vec();
+    header.extend(60000u32.to_be_bytes());
+    header.extend([8, 6, 0, 0, 0]);
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(chunk(b"IHDR", &header));
+    // zlib's compression of 100 zero bytes: a first row's worth, far from 60000 of them.
+    png.extend(chunk(
+        b"IDAT",
+        &[120, 156, 99, 96, 160, 61, 0, 0, 0, 100, 0, 1],
+    ));
+    png.extend(chunk(b"IEND", &[]));
+    std::fs::write(dir.path("huge.png"), png).unwrap();
+    let scene = SCENE.replace(
+        r#""procedural": { "generator": "fbm", "params": { "octaves": 3, "seed": 2 } }"#,
+        r#""image": { "path": "huge.png" }"#,
+    );
+    assert!(scene.contains("huge.png"));
+    image::ImageBuffer::from_fn(9, 7, |x, y| image::Luma([(x * 5000 + y * 3000) as u16]))
+        .save(dir.path("seed.png"))
+        .unwrap();
+    let scene_path = dir.path("huge_image.json");
+    std::fs::write(&scene_path, scene).unwrap();
+    let out = dir.path("bake");
+    let err = lodplan(&[
+        "bake",
+        scene_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("huge.png") && err.contains("Memory limit exceeded"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+
+    let deep = SCENE.replace(
+        r#""octaves": 3, "seed": 2"#,
+        &format!(
+            r#""octaves": 3, "deep": {}{}"#,
+            "[".repeat(100_000),
+            "]".repeat(100_000)
+        ),
+    );
+    let deep_path = dir.path("deep.json");
+    std::fs::write(&deep_path, deep).unwrap();
+    let err = lodplan(&["plan", deep_path.to_str().unwrap()]);
+    assert!(
+        err.contains("deep.json") && err.contains("recursion limit exceeded"),
+        "{err}"
+    );
+}
+
+/// CRC-32 (IEEE), as PNG chunks carry it.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xedb8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
 }
 
 /// A small scene with every kind of input: a terrain on a height map, a textured mesh, a
