@@ -19,6 +19,10 @@ pub struct Fragment {
     pub scene_file: std::path::PathBuf,
     /// The hash of the plan it baked (`lod::plan_hash`).
     pub plan_hash: String,
+    /// The hash of the scene it baked, loaded from `scene_file` (`Scene::content_hash`; empty
+    /// for a bake that is not a shard).
+    #[serde(default)]
+    pub scene_hash: String,
     /// Shard `[k, n]` (1-based), when it is one.
     pub shard: Option<[u32; 2]>,
     /// What it baked, in bake order.
@@ -104,6 +108,7 @@ pub(super) fn bake_part(
         scene: scene.path.display().to_string(),
         scene_file: scene.path.clone(),
         plan_hash: crate::lod::plan_hash(plan),
+        scene_hash: String::new(),
         shard: None,
         items: items.to_vec(),
         textures,

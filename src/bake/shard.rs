@@ -62,6 +62,10 @@ pub fn bake_shard(
     let mut fragment = bake_part(scene, plan, items, staged.path(), &settings, on_texel_row)?;
     fragment.shard = Some([k, n]);
     fragment.scene_file = std::fs::canonicalize(&scene.path).unwrap_or(scene.path.clone());
+    // Hashed as `merge` will load it, from the same path, so only an edit changes the hash.
+    let as_merged = load_scene(&fragment.scene_file)
+        .with_context(|| format!("the scene {}", fragment.scene_file.display()))?;
+    fragment.scene_hash = as_merged.content_hash();
     write_json(&staged.path().join("plan.json"), plan)?;
     write_json(&staged.path().join(FRAGMENT_FILE), &fragment)?;
     staged.publish()?;
@@ -115,6 +119,26 @@ pub fn merge_shards(dir: &Path) -> Result<(Manifest, Plan)> {
             scene_file.display()
         )
     })?;
+    let hash = scene.content_hash();
+    let edited: Vec<String> = (fragments.iter())
+        .filter(|f| f.scene_hash != hash || &f.scene_file != scene_file)
+        .map(|f| {
+            let [k, n] = f.shard.expect("checked");
+            format!(
+                "shard {k} of {n}: baked from {} with hash {}",
+                f.scene_file.display(),
+                f.scene_hash
+            )
+        })
+        .collect();
+    if !edited.is_empty() {
+        bail!(
+            "cannot merge {}: the scene {} (or a file it reads) is not what these shards baked (its hash is now {hash}):\n  {}\nrerun those shards on the scene as it is, then merge again",
+            dir.display(),
+            scene_file.display(),
+            edited.join("\n  ")
+        );
+    }
     for fragment in &fragments {
         let [k, n] = fragment.shard.expect("checked");
         let folder = dir.join(shard_dir_name(k, n));

@@ -72,6 +72,39 @@ impl Scene {
         weight
     }
 
+    /// A hash of what this scene is: every field as loaded but its own path (cameras, lights,
+    /// settings, every material, texture parameter, mesh vertex and height sample), and the
+    /// bytes of every image file it reads, which the loaded scene holds only by path. The same
+    /// files loaded from the same path give the same hash, an edit to any of them another: what
+    /// `merge` holds shards to, beside the plan's hash.
+    pub fn content_hash(&self) -> String {
+        use std::fmt::Write as _;
+        let mut hash = Fnv(0xcbf2_9ce4_8422_2325);
+        let _ = write!(
+            hash,
+            "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}",
+            self.render,
+            self.raster,
+            self.cameras,
+            self.camera_names,
+            self.textures,
+            self.materials,
+            self.objects,
+            self.lights,
+            self.plan
+        );
+        for texture in &self.textures {
+            if let TextureSource::Image {
+                origin: crate::texture::ImageOrigin::File(path),
+                ..
+            } = &texture.source
+            {
+                hash.bytes(&std::fs::read(path).unwrap_or_default());
+            }
+        }
+        format!("{:016x}", hash.0)
+    }
+
     /// Where texture `texture`'s texels come from, as the bake makes them.
     pub fn texel_source(&self, texture: usize) -> crate::texture::TexelSource<'_> {
         use crate::texture::{NormalSpace, TexelSource};
@@ -209,4 +242,23 @@ pub enum Geometry {
     Mesh(TriMesh),
     /// A height-mapped terrain.
     Terrain(Terrain),
+}
+
+/// FNV-1a over what is written into it (as text, streamed: a terrain's samples are never one
+/// string).
+struct Fnv(u64);
+
+impl Fnv {
+    fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+impl std::fmt::Write for Fnv {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.bytes(s.as_bytes());
+        Ok(())
+    }
 }

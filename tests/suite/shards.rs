@@ -153,6 +153,52 @@ fn merge_names_missing_and_foreign_shards_and_a_shard_refuses_an_edited_plan() {
     );
 }
 
+/// Shards baked before their scene or one of its input files was edited are refused by
+/// `merge` (a hash of the scene as loaded and of every image it reads, not only the plan's):
+/// an edited height map, then an edited scene file; the shards rebaked on the scene as it is
+/// merge. Before, both edits merged silently.
+#[test]
+fn merge_refuses_shards_of_a_scene_edited_since_they_were_baked() {
+    let dir = tempfile::tempdir().unwrap();
+    let heights = dir.path().join("heights.png");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::copy(root.join("terrain_fixtures/topobathy.png"), &heights).unwrap();
+    let scene = common::demo_with(dir.path(), |s| {
+        s["objects"][0]["terrain"]["heightmap"] = heights.to_str().unwrap().into();
+    });
+    let plan = dir.path().join("plan.json");
+    sharded_plan(&scene, &plan, 2, &[]);
+    let out = dir.path().join("bake");
+    let bake_both = || {
+        for shard in ["1/2", "2/2"] {
+            common::assert_success(&bake_shard(&scene, &plan, &out, shard));
+        }
+    };
+    bake_both();
+    // One height sample nudged: the plan still fits, the scene JSON is the same.
+    let mut map = image::open(&heights).unwrap().to_luma16();
+    let p = map.get_pixel_mut(10, 10);
+    p.0[0] = p.0[0].wrapping_add(1);
+    map.save(&heights).unwrap();
+    assert_merge_refused(
+        &out,
+        &[
+            "is not what these shards baked",
+            "shard 1 of 2",
+            "shard 2 of 2",
+        ],
+    );
+    bake_both();
+    let mut edited: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
+    edited["objects"][1]["transform"]["translate"][0] = 0.125.into();
+    std::fs::write(&scene, edited.to_string()).unwrap();
+    assert_merge_refused(&out, &["is not what these shards baked"]);
+    assert!(!out.join("manifest.json").exists());
+    bake_both();
+    common::assert_success(&lodplan(&["merge", s(&out)]));
+}
+
 /// What a shard killed half way leaves (its staging folder, never renamed) and a shard folder
 /// whose file was cut short are both refused by name; rerunning the shard completes the bake.
 #[test]
