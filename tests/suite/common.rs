@@ -280,3 +280,28 @@ pub fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     out.sort();
     out
 }
+
+/// The project's `.venv` Python (made by `./scripts/test`) when it can import `module` (an
+/// outside referee: pymeshlab, Pixar's USD); `None` and a line saying so when it cannot, or a
+/// panic under `LODPLAN_REQUIRE_REFEREE=1`, which `./scripts/test` sets.
+pub fn venv_python(module: &str) -> Option<PathBuf> {
+    let python = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
+    let imports = std::process::Command::new(&python)
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if imports {
+        return Some(python);
+    }
+    if std::env::var("LODPLAN_REQUIRE_REFEREE").as_deref() == Ok("1") {
+        panic!(
+            "LODPLAN_REQUIRE_REFEREE=1 but {} cannot import {module}",
+            python.display()
+        );
+    }
+    eprintln!(
+        "skipped: {} cannot import {module} (./scripts/test installs it)",
+        python.display()
+    );
+    None
+}

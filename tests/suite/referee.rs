@@ -12,31 +12,13 @@ use crate::common;
 use lodplan::eval::hausdorff;
 use lodplan::mesh::TriMesh;
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Surface samples per mesh and direction, for both sides.
 const SAMPLES: usize = 200_000;
 /// Both Hausdorff estimates are maxima over surface samples (lower bounds that converge from
 /// below): they must agree within 5 % of the larger, plus 1e-4 of the terrain's extent.
 const RELATIVE: f64 = 0.05;
-
-fn referee_python() -> Option<PathBuf> {
-    let python = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
-    if python.exists() {
-        return Some(python);
-    }
-    if std::env::var("LODPLAN_REQUIRE_REFEREE").as_deref() == Ok("1") {
-        panic!(
-            "LODPLAN_REQUIRE_REFEREE=1 but {} is missing",
-            python.display()
-        );
-    }
-    eprintln!(
-        "referee skipped: no {} (./scripts/test creates it)",
-        python.display()
-    );
-    None
-}
 
 fn bake(scene: &Path, out: &Path) -> Value {
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"))
@@ -55,7 +37,7 @@ fn bake(scene: &Path, out: &Path) -> Value {
 
 #[test]
 fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
-    let Some(python) = referee_python() else {
+    let Some(python) = common::venv_python("pymeshlab") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

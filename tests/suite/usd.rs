@@ -5,31 +5,9 @@
 //! material's UV transform as the scene has it. With `LODPLAN_REQUIRE_REFEREE=1` (set by
 //! `./scripts/test`) a missing `pxr` fails instead of skipping.
 
-use crate::common::{assert_success, bake_cpu, demo_with};
+use crate::common::{assert_success, bake_cpu, demo_with, venv_python};
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
-
-fn usd_python() -> Option<PathBuf> {
-    let python = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
-    let has_pxr = std::process::Command::new(&python)
-        .args(["-c", "import pxr.Usd"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if has_pxr {
-        return Some(python);
-    }
-    if std::env::var("LODPLAN_REQUIRE_REFEREE").as_deref() == Ok("1") {
-        panic!(
-            "LODPLAN_REQUIRE_REFEREE=1 but {} cannot import pxr",
-            python.display()
-        );
-    }
-    eprintln!(
-        "USD checks skipped: no pxr in {} (./scripts/test installs usd-core)",
-        python.display()
-    );
-    None
-}
+use std::path::Path;
 
 fn check(python: &Path, bake: &Path) -> Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/usd_check.py");
@@ -69,7 +47,7 @@ fn check(python: &Path, bake: &Path) -> Value {
 
 #[test]
 fn a_tiled_terrain_bake_is_valid_usd_holding_the_manifests_triangles() {
-    let Some(python) = usd_python() else {
+    let Some(python) = venv_python("pxr.Usd") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -114,7 +92,7 @@ fn a_tiled_terrain_bake_is_valid_usd_holding_the_manifests_triangles() {
 
 #[test]
 fn a_gltf_assets_texture_transforms_reach_usd_as_the_scene_has_them() {
-    let Some(python) = usd_python() else {
+    let Some(python) = venv_python("pxr.Usd") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
