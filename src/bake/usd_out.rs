@@ -27,8 +27,11 @@ pub const USD_FILE: &str = "scene.usda";
 /// Writes `scene.usda` into `dir` from the `scene.gltf` and buffers there.
 pub(super) fn write_usd(dir: &Path) -> Result<()> {
     let gltf_path = dir.join(super::GLTF_FILE);
-    let (document, buffers, _) = gltf::import(&gltf_path)
-        .with_context(|| format!("cannot read {} back for USD", gltf_path.display()))?;
+    // Its buffers, not its images: USD names the texture files, and an EXR is no image the
+    // gltf crate decodes.
+    let context = || format!("cannot read {} back for USD", gltf_path.display());
+    let gltf::Gltf { document, blob } = gltf::Gltf::open(&gltf_path).with_context(context)?;
+    let buffers = gltf::import_buffers(&document, Some(dir), blob).with_context(context)?;
     let path = dir.join(USD_FILE);
     let file =
         std::fs::File::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
