@@ -5,7 +5,7 @@
 
 /// Bottom to top. Modules on one line (a slice) are peers that use neither each other.
 pub const LAYERS: &[&[&str]] = &[
-    &["atomic_file", "file_name", "mesh"],
+    &["atomic_file", "file_name", "fnv", "mesh"],
     &["subdiv"],
     &["terrain"],
     &["texture"],

@@ -14,6 +14,7 @@ pub mod bake;
 pub mod cli;
 pub mod eval;
 pub mod file_name;
+pub mod fnv;
 pub mod layers;
 pub mod lod;
 pub mod mesh;

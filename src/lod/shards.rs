@@ -174,9 +174,7 @@ pub fn plan_hash(plan: &Plan) -> String {
         shards: None,
         ..plan.clone()
     };
-    let json = serde_json::to_vec(&unsharded).expect("a plan serializes");
-    let hash = json.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    });
-    format!("{hash:016x}")
+    let mut hash = crate::fnv::Fnv1a::default();
+    hash.bytes(&serde_json::to_vec(&unsharded).expect("a plan serializes"));
+    hash.hex()
 }

@@ -79,7 +79,7 @@ impl Scene {
     /// `merge` holds shards to, beside the plan's hash.
     pub fn content_hash(&self) -> String {
         use std::fmt::Write as _;
-        let mut hash = Fnv(0xcbf2_9ce4_8422_2325);
+        let mut hash = crate::fnv::Fnv1a::default();
         let _ = write!(
             hash,
             "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}",
@@ -102,7 +102,7 @@ impl Scene {
                 hash.bytes(&std::fs::read(path).unwrap_or_default());
             }
         }
-        format!("{:016x}", hash.0)
+        hash.hex()
     }
 
     /// Where texture `texture`'s texels come from, as the bake makes them.
@@ -242,23 +242,4 @@ pub enum Geometry {
     Mesh(TriMesh),
     /// A height-mapped terrain.
     Terrain(Terrain),
-}
-
-/// FNV-1a over what is written into it (as text, streamed: a terrain's samples are never one
-/// string).
-struct Fnv(u64);
-
-impl Fnv {
-    fn bytes(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-}
-
-impl std::fmt::Write for Fnv {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        self.bytes(s.as_bytes());
-        Ok(())
-    }
 }
