@@ -2,6 +2,7 @@
 //! planned or a uniform terrain from, so that every consumer of a plan builds the same mesh.
 
 use super::rtin::{rtin_bytes, rtin_tile};
+use super::tin::{tin_bytes, tin_tile};
 use super::{build_terrain_tile, estimate_geometry_bytes, estimate_triangles};
 use super::{Partition, Terrain, TerrainMesh};
 use crate::subdiv::Scheme;
@@ -25,6 +26,12 @@ pub enum Meshing {
         grid: u32,
         /// One tolerance per region, world units; infinite where nothing is asked.
         tolerances: Vec<f64>,
+    },
+    /// One greedy TIN of the whole terrain held to one vertical tolerance ([`tin_tile`]): the
+    /// view-independent peer, `mesher: tin`.
+    Tin {
+        /// World units along the terrain's up axis; infinite: the two corner triangles.
+        tolerance: f64,
     },
 }
 
@@ -50,12 +57,13 @@ impl Meshing {
             Self::Rtin { grid, tolerances } => {
                 Ok(rtin_tile(terrain, *grid, partition, tolerances, tile))
             }
+            Self::Tin { tolerance } => Ok(tin_tile(terrain, *tolerance, partition, tile)),
         }
     }
 
     /// Triangles and bytes that building the regions `tile` may need at most, before any of it
     /// is allocated: for refusing oversized requests. Subdivision holds two generations of the
-    /// tile at once; the RTIN holds its whole grid whatever the tile.
+    /// tile at once; the RTIN and the TIN hold their whole grid whatever the tile.
     pub fn estimate(&self, terrain: &Terrain, tile: &[u32]) -> (u64, u64) {
         match self {
             Self::Levels { scheme, levels } => {
@@ -65,6 +73,10 @@ impl Meshing {
                 (triangles, mesh.saturating_mul(2))
             }
             Self::Rtin { grid, .. } => (2 * (*grid as u64).pow(2), rtin_bytes(*grid)),
+            Self::Tin { .. } => {
+                let [w, h] = super::tin_grid(terrain).map(|s| s as u64);
+                (2 * w * h, tin_bytes(terrain))
+            }
         }
     }
 }

@@ -2,6 +2,7 @@
 //! and the proxy grid the prepass draws.
 
 mod build;
+mod cut;
 mod heightmap;
 mod lattice;
 mod meshing;
@@ -10,6 +11,7 @@ mod rtin;
 mod stitch;
 mod tangent;
 mod tile;
+mod tin;
 
 pub use build::{
     build_flat, build_terrain_mesh, build_terrain_tile, displace, estimate_geometry_bytes,
@@ -21,6 +23,7 @@ pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 pub use rtin::{rtin_grid, rtin_steps_per_texel, MAX_RTIN_GRID};
 pub use tangent::TangentFrame;
 pub use tile::{tiles, Tile};
+pub use tin::{tin_grid, GreedyTin};
 
 use crate::mesh::TriMesh;
 use glam::{DVec3, Mat4, Vec2, Vec3};
@@ -97,9 +100,15 @@ impl Terrain {
     /// World position of the displaced surface at (u, v): the one function every vertex goes
     /// through, so vertices shared by regions agree bit for bit.
     pub fn position(&self, uv: Vec2) -> Vec3 {
-        let h = self.height_offset + self.heightmap.sample(uv, self.sampling) * self.height_scale;
+        let h = self.local_height(uv);
         let local = Vec3::new((uv.x - 0.5) * self.size.x, h, (uv.y - 0.5) * self.size.y);
         self.transform.transform_point3(local)
+    }
+
+    /// Height of the displaced surface at (u, v) before the transform: what a greedy TIN's
+    /// vertical error is measured in.
+    pub fn local_height(&self, uv: Vec2) -> f32 {
+        self.height_offset + self.heightmap.sample(uv, self.sampling) * self.height_scale
     }
 
     /// World unit normal of the continuous displaced surface at (u, v), from its mean gradient

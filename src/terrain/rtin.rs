@@ -8,7 +8,6 @@
 //! triangle by triangle where the surface bends instead of region by region.
 
 use super::{Partition, Terrain, TerrainMesh};
-use crate::mesh::TriMesh;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -77,37 +76,15 @@ pub fn rtin_tile(
     let corners = bisect(grid as usize, &position, |x, y| {
         tolerances[region(uv(x, y)) as usize]
     });
-    let centroid = |[a, b, c]: [usize; 3]| {
-        (uv(a % side, a / side) + uv(b % side, b / side) + uv(c % side, c / side)) / 3.0
-    };
-    let mut kept: Vec<(u32, [usize; 3])> = (corners.into_iter())
-        .map(|c| (region(centroid(c)), c))
-        .filter(|(r, _)| tile.binary_search(r).is_ok())
-        .collect();
-    kept.sort_by_key(|&(r, _)| r);
-    // Only the grid points in use, numbered in grid order.
-    let mut index = vec![u32::MAX; side * side];
-    for (_, c) in &kept {
-        c.iter().for_each(|&v| index[v] = 0);
-    }
-    let used: Vec<usize> = (0..side * side).filter(|&i| index[i] == 0).collect();
-    for (n, &i) in used.iter().enumerate() {
-        index[i] = n as u32;
-    }
-    let uvs: Vec<Vec2> = used.iter().map(|&i| uv(i % side, i / side)).collect();
-    let normals = uvs.par_iter().map(|&t| terrain.normal(t)).collect();
-    TerrainMesh {
-        mesh: TriMesh {
-            positions: used.iter().map(|&i| position[i]).collect(),
-            uvs: Some(uvs),
-            triangles: kept
-                .iter()
-                .map(|&(_, c)| counter_clockwise(c, side).map(|v| index[v]))
-                .collect(),
-        },
-        normals,
-        triangle_region: kept.iter().map(|&(r, _)| r).collect(),
-    }
+    super::cut::cut_tile(
+        terrain,
+        side * side,
+        |i| uv(i % side, i / side),
+        |i| position[i],
+        corners.into_iter().map(|c| counter_clockwise(c, side)),
+        partition,
+        tile,
+    )
 }
 
 /// The leaves of the bisection tree over a `grid` square of `position`s (grid-point indices,

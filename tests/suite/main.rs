@@ -24,4 +24,5 @@ mod stability;
 mod terrain;
 mod texture_formula;
 mod textures;
+mod tin;
 mod usd;
