@@ -102,7 +102,7 @@ pub struct ObjectBake {
     pub bytes: u64,
     /// How the planned mesh was made (the plan's `subdivision.mesher`): `rtin`, triangles where
     /// the surface strays from them by more than their region's `tolerance`; `regions`, every
-    /// region refined to its `level`.
+    /// region refined to its `level`; `tin`, a greedy TIN held to one vertical `tolerance`.
     pub mesher: TerrainMesher,
     /// The leaf grid the regions' rectangles count in.
     pub leaves: [u32; 2],
@@ -167,8 +167,9 @@ pub struct RegionBake {
     pub index: u32,
     /// Its subdivision level (the mesh's with `mesher: regions`).
     pub level: u32,
-    /// With `mesher: rtin`, the deviation from the surface its triangles are held to (world
-    /// units; `null` where unseen: no bound).
+    /// With `mesher: rtin`, the deviation from the surface its triangles are held to; with
+    /// `mesher: tin`, the TIN's one vertical tolerance (world units; `null` where unseen: no
+    /// bound).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub tolerance: Option<f64>,
     /// The region's (u, v) rectangle `[u0, v0, u1, v1]`.

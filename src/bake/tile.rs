@@ -134,14 +134,20 @@ fn check_memory((triangles, bytes): (u64, u64), max_gb: f64) -> Result<()> {
 /// level, tolerance, rectangle and what the tile's mesh holds of it.
 fn region_rows(mesh: &TerrainMesh, regions: &[u32], plan: &Plan, object: usize) -> Vec<RegionBake> {
     let settings = &plan.prepass.subdivision;
-    let rtin = settings.mesher == TerrainMesher::Rtin;
     (regions.iter().zip(mesh.region_counts(regions)))
         .map(|(&r, (vertices, triangles))| {
             let region = &plan.objects[object].regions[r as usize];
             RegionBake {
                 index: r,
                 level: region.level,
-                tolerance: Some(region.tolerance(settings)).filter(|t| rtin && t.is_finite()),
+                tolerance: match settings.mesher {
+                    TerrainMesher::Rtin => Some(region.tolerance(settings)),
+                    TerrainMesher::Tin => {
+                        settings.tin_tolerance.or(Some(region.tolerance(settings)))
+                    }
+                    TerrainMesher::Regions => None,
+                }
+                .filter(|t| t.is_finite()),
                 uv_rect: region.uv_rect,
                 vertices,
                 triangles,

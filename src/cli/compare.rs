@@ -5,7 +5,7 @@ use super::{megabytes, write_json};
 use crate::atomic_file::StagedDir;
 use crate::eval::chart::{Chart, Scale, Series};
 use crate::eval::compare::{
-    compare, CompareSettings, Comparison, Point, SeriesKind, MAX_REFERENCE_TRIANGLES,
+    compare, CompareSettings, Comparison, Peer, Point, SeriesKind, MAX_REFERENCE_TRIANGLES,
 };
 use crate::eval::Referee;
 use crate::lod::Planner;
@@ -65,6 +65,14 @@ pub struct CompareOptions {
     /// The renderer family the plans are for; overrides the scene's `plan.target`.
     #[arg(long, value_enum)]
     pub target: Option<crate::scene::RenderTarget>,
+    /// Peer series besides uniform subdivision: `tin`, every terrain one greedy TIN
+    /// (Garland-Heckbert insertion) at several vertical tolerances, reference-size textures.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub peers: Vec<Peer>,
+    /// The `tin` peer's vertical tolerances, world units (default: powers of two from four times
+    /// the coarsest plan's finest region tolerance to half the finest plan's).
+    #[arg(long, value_delimiter = ',')]
+    pub tin_tolerances: Vec<f64>,
     /// The renderer that judges every point, and its rays.
     #[command(flatten)]
     pub referee: super::referee::RefereeOptions,
@@ -113,6 +121,9 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
 }
 
 pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result<Comparison> {
+    if let Some(t) = (options.tin_tolerances.iter()).find(|t| !(t.is_finite() && **t > 0.0)) {
+        bail!("--tin-tolerances must be positive, got {t}");
+    }
     let out = StagedDir::new(&options.out, options.force)?;
     let scene = load(scene_path, options)?;
     let planner = Planner::open(options.backend)?;
@@ -135,6 +146,8 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
         referee: options.referee.referee(&scene),
         supersample: options.referee.supersample,
         cycles_samples: options.referee.samples,
+        peers: options.peers.clone(),
+        tin_tolerances: options.tin_tolerances.clone(),
     };
     let work = out.path().join("work");
     let progress = indicatif::ProgressBar::new(0).with_style(
@@ -209,6 +222,8 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         budgets: Vec::new(),
         budget_mb: None,
         target: None,
+        peers: vec![Peer::Tin],
+        tin_tolerances: Vec::new(),
         referee: super::referee::RefereeOptions {
             referee: None,
             supersample: None,
@@ -237,10 +252,11 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         if let Some(e) = c.equal_error.iter().find(|e| e.planned == p.label) {
             let ratio = |r: Option<f64>| r.map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"));
             println!(
-                "geometry at equal error, textures held equal (plan at 1 px against uniform): {} interpolated, {} at the next level ({})",
+                "geometry at equal error, textures held equal (plan at 1 px against uniform): {} interpolated, {} at the next level ({}); against the greedy TIN: {}",
                 ratio(e.interpolated_geometry_ratio),
                 ratio(e.next_level_geometry_ratio),
-                e.next_level.as_deref().unwrap_or("none below the reference")
+                e.next_level.as_deref().unwrap_or("none below the reference"),
+                ratio(e.tin_geometry_ratio)
             );
         }
     }
@@ -253,9 +269,10 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
 }
 
 fn setting(p: &Point) -> String {
-    match (p.level, p.pixel_error) {
-        (Some(level), _) => format!("level {level}"),
-        (_, Some(pe)) => format!("{pe} px"),
+    match (p.level, p.pixel_error, p.tolerance) {
+        (Some(level), ..) => format!("level {level}"),
+        (_, Some(pe), _) => format!("{pe} px"),
+        (.., Some(tolerance)) => format!("{tolerance} vertical"),
         _ => String::new(),
     }
 }
@@ -340,13 +357,15 @@ pub fn markdown(c: &Comparison) -> String {
          larger than the plan's, each with its own textures. Geometry, textures held equal (plan and \
          uniform both rendered with the reference textures, `geometry MSE`): uniform's geometry at the \
          plan's error, interpolated log-log between the two levels that bracket it, and at the next \
-         level no worse. `-`: no uniform level below the reference is as good (or no terrain).\n"
+         level no worse; the greedy TIN's (series `tin`) at the plan's error, interpolated as \
+         uniform's. `-`: no uniform level below the reference is as good, no two TIN points \
+         bracket the plan's error (or no terrain, or no `tin` series).\n"
     );
     let _ = writeln!(
         s,
-        "| planned | geometry MSE | uniform at equal MSE | memory ratio | geometry ratio, interpolated | uniform at equal geometry MSE | geometry ratio, next level |"
+        "| planned | geometry MSE | uniform at equal MSE | memory ratio | geometry ratio, interpolated | uniform at equal geometry MSE | geometry ratio, next level | TIN geometry ratio |"
     );
-    let _ = writeln!(s, "|---|---:|---|---:|---:|---|---:|");
+    let _ = writeln!(s, "|---|---:|---|---:|---:|---|---:|---:|");
     let ratio = |r: Option<f64>| r.map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"));
     let name = |n: &Option<String>| n.clone().unwrap_or_else(|| "-".to_string());
     for e in &c.equal_error {
@@ -357,7 +376,7 @@ pub fn markdown(c: &Comparison) -> String {
             .map_or(f64::NAN, |p| p.geometry_mse);
         let _ = writeln!(
             s,
-            "| {} | {:.3} | {} | {} | {} | {} | {} |",
+            "| {} | {:.3} | {} | {} | {} | {} | {} | {} |",
             e.planned,
             geometry_mse,
             name(&e.uniform),
@@ -365,6 +384,7 @@ pub fn markdown(c: &Comparison) -> String {
             ratio(e.interpolated_geometry_ratio),
             name(&e.next_level),
             ratio(e.next_level_geometry_ratio),
+            ratio(e.tin_geometry_ratio),
         );
     }
     budget_table(c, &mut s);

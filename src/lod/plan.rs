@@ -336,7 +336,34 @@ impl Plan {
                     .map(|r| r.tolerance(settings))
                     .collect(),
             },
+            TerrainMesher::Tin => Meshing::Tin {
+                tolerances: (planned.regions.iter())
+                    .map(|r| {
+                        settings
+                            .tin_tolerance
+                            .unwrap_or_else(|| r.tolerance(settings))
+                    })
+                    .collect(),
+            },
         }
+    }
+
+    /// The finest tolerance any region of terrain `object` asks (world units; infinite when
+    /// none is seen): what a view-independent mesh must hold everywhere to meet every pixel's
+    /// bound.
+    pub fn finest_tolerance(&self, object: usize) -> f64 {
+        let settings = &self.prepass.subdivision;
+        (self.objects[object].regions.iter())
+            .map(|r| r.tolerance(settings))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The plan with every terrain meshed as a greedy TIN held to `tolerance` (world units,
+    /// vertical): the `tin` peer of a comparison, baked as a user would bake it.
+    pub fn with_tin(mut self, tolerance: f64) -> Self {
+        self.prepass.subdivision.mesher = TerrainMesher::Tin;
+        self.prepass.subdivision.tin_tolerance = Some(tolerance);
+        self
     }
 
     /// Reads a plan file written by `lodplan plan` for `scene` and checks that it fits it (the

@@ -502,6 +502,11 @@ pub enum TerrainMesher {
     /// Every region refined to its planned level by `scheme`, the regions stitched: the paper's
     /// mesh, and what a level means.
     Regions,
+    /// A greedy TIN of the whole terrain (`terrain::tin`: Garland-Heckbert insertion, what hmm,
+    /// Delatin and the terrain tools for Cesium and Mapbox tiles make), every point within its
+    /// region's tolerance (vertical, as the RTIN's), or with `tin_tolerance` within that one
+    /// tolerance everywhere: then blind to the view, the peer a terrain user would use instead.
+    Tin,
 }
 
 /// The `plan.subdivision` block.
@@ -521,6 +526,11 @@ pub struct SubdivisionSettings {
     pub min_level: u32,
     /// The most steps any region gets.
     pub max_level: u32,
+    /// With `mesher: tin`, one vertical deviation (world units) the TIN is held to everywhere,
+    /// whatever the view; absent, each region's own tolerance (`pixel_error` times its finest
+    /// footprint, as the RTIN's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tin_tolerance: Option<f64>,
 }
 
 impl Default for SubdivisionSettings {
@@ -532,6 +542,7 @@ impl Default for SubdivisionSettings {
             pixel_error: 1.0,
             min_level: 0,
             max_level: 12,
+            tin_tolerance: None,
         }
     }
 }

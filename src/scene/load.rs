@@ -388,6 +388,11 @@ fn check_plan_settings(file: &SceneFile) -> Result<()> {
             sub.pixel_error
         );
     }
+    if let Some(t) = sub.tin_tolerance {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("plan.subdivision.tin_tolerance must be positive, got {t}");
+        }
+    }
     if sub.min_level > sub.max_level || sub.max_level > 30 {
         bail!(
             "plan.subdivision: need min_level <= max_level <= 30, got {} and {}",

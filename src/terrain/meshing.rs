@@ -27,11 +27,13 @@ pub enum Meshing {
         /// One tolerance per region, world units; infinite where nothing is asked.
         tolerances: Vec<f64>,
     },
-    /// One greedy TIN of the whole terrain held to one vertical tolerance ([`tin_tile`]): the
-    /// view-independent peer, `mesher: tin`.
+    /// One greedy TIN of the whole terrain, each region's grid points within its vertical
+    /// tolerance ([`tin_tile`]): `mesher: tin`, and with one tolerance everywhere the
+    /// view-independent peer.
     Tin {
-        /// World units along the terrain's up axis; infinite: the two corner triangles.
-        tolerance: f64,
+        /// One tolerance per region, world units along the terrain's up axis; infinite where
+        /// nothing is asked.
+        tolerances: Vec<f64>,
     },
 }
 
@@ -57,7 +59,7 @@ impl Meshing {
             Self::Rtin { grid, tolerances } => {
                 Ok(rtin_tile(terrain, *grid, partition, tolerances, tile))
             }
-            Self::Tin { tolerance } => Ok(tin_tile(terrain, *tolerance, partition, tile)),
+            Self::Tin { tolerances } => Ok(tin_tile(terrain, partition, tolerances, tile)),
         }
     }
 

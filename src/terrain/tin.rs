@@ -11,10 +11,13 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 /// A greedy TIN over a `width x height` grid of heights, refined until its error is within a
-/// tolerance ([`GreedyTin::refine_to`]).
+/// tolerance ([`GreedyTin::refine_to`]); with weights, until every point's error times its
+/// weight is (a tolerance per point: the view-dependent TIN, weight 1 / tolerance).
 #[derive(Debug, Clone)]
 pub struct GreedyTin<'a> {
     heights: &'a [f32],
+    /// Per grid point, what its vertical error is multiplied by; `None`: 1.
+    weights: Option<&'a [f32]>,
     width: usize,
     /// Vertices, as grid points (x, y).
     points: Vec<[i64; 2]>,
@@ -35,9 +38,21 @@ impl<'a> GreedyTin<'a> {
     /// The two triangles over the grid's corners (`heights` row-major, `width` per row, at
     /// least 2 x 2; every height finite).
     pub fn new(heights: &'a [f32], width: usize, height: usize) -> Self {
+        Self::start(heights, None, width, height)
+    }
+
+    /// [`GreedyTin::new`] with every grid point's error multiplied by its weight (finite, at
+    /// least 0; 0: any error): the error [`GreedyTin::refine_to`] bounds.
+    pub fn weighted(heights: &'a [f32], weights: &'a [f32], width: usize, height: usize) -> Self {
+        assert_eq!(weights.len(), heights.len(), "one weight per height");
+        Self::start(heights, Some(weights), width, height)
+    }
+
+    fn start(heights: &'a [f32], weights: Option<&'a [f32]>, width: usize, height: usize) -> Self {
         assert!(width >= 2 && height >= 2 && heights.len() == width * height);
         let mut tin = Self {
             heights,
+            weights,
             width,
             points: Vec::new(),
             corners: Vec::new(),
@@ -158,7 +173,11 @@ impl<'a> GreedyTin<'a> {
                 if w0 >= 0 && w1 >= 0 && w2 >= 0 {
                     was_inside = true;
                     let z = z0 * w0 as f64 + z1 * w1 as f64 + z2 * w2 as f64;
-                    let error = (z - self.height_at([x, y])).abs();
+                    let i = y as usize * self.width + x as usize;
+                    let mut error = (z - self.heights[i] as f64).abs();
+                    if let Some(weights) = self.weights {
+                        error *= weights[i] as f64;
+                    }
                     if error > largest {
                         (largest, at) = (error, [x, y]);
                     }
@@ -391,25 +410,40 @@ pub fn tin_grid(terrain: &Terrain) -> [usize; 2] {
 }
 
 /// The triangles of `tile` (region indices, ascending) of the greedy TIN of `terrain` over
-/// [`tin_grid`], held to `tolerance`: world units along the terrain's up axis (infinite: the
-/// two corner triangles). A triangle belongs to the region of its centroid; triangles come
-/// region by region, in the insertion's order within one.
+/// [`tin_grid`], every grid point held to the tolerance of the region (of `partition`) holding
+/// it: `tolerances`, world units along the terrain's up axis, infinite where nothing is asked
+/// (all infinite: the two corner triangles). A triangle belongs to the region of its centroid;
+/// triangles come region by region, in the insertion's order within one.
 pub fn tin_tile(
     terrain: &Terrain,
-    tolerance: f64,
     partition: &Partition,
+    tolerances: &[f64],
     tile: &[u32],
 ) -> TerrainMesh {
+    assert_eq!(
+        tolerances.len(),
+        partition.regions.len(),
+        "one tolerance per region"
+    );
     let [w, h] = tin_grid(terrain);
     let uv = |x: usize, y: usize| Vec2::new(x as f32 / (w - 1) as f32, y as f32 / (h - 1) as f32);
     let heights: Vec<f32> = (0..w * h)
         .into_par_iter()
         .map(|i| terrain.local_height(uv(i % w, i / w)))
         .collect();
-    // Local heights are world heights through the transform's vertical scale.
+    // Local heights are world heights through the transform's vertical scale: a grid point's
+    // weight is that scale over its region's tolerance, so a weighted error of 1 is the bound.
     let up = terrain.transform.transform_vector3(Vec3::Y).length() as f64;
-    let mut tin = GreedyTin::new(&heights, w, h);
-    tin.refine_to(tolerance / up.max(f64::MIN_POSITIVE));
+    let region_of_leaf = partition.region_of_leaf();
+    let weights: Vec<f32> = (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let region = region_of_leaf[terrain.leaf_of(uv(i % w, i / w)) as usize];
+            (up / tolerances[region as usize]) as f32
+        })
+        .collect();
+    let mut tin = GreedyTin::weighted(&heights, &weights, w, h);
+    tin.refine_to(1.0);
     let points: Vec<Vec2> = (tin.points().iter())
         .map(|&[x, y]| uv(x as usize, y as usize))
         .collect();
@@ -424,12 +458,12 @@ pub fn tin_tile(
     )
 }
 
-/// Bytes the TIN of `terrain` holds at most while it is built: per grid point a height, and
-/// per possible triangle its corners, edges, candidate and queue entry.
+/// Bytes the TIN of `terrain` holds at most while it is built: per grid point a height, a
+/// weight and a vertex, and per possible triangle its corners, edges, candidate and queue entry.
 pub fn tin_bytes(terrain: &Terrain) -> u64 {
     let [w, h] = tin_grid(terrain).map(|s| s as u64);
     let points = w * h;
-    points * 4 + 2 * points * (12 + 12 + 16 + 16 + 4) + points * 16
+    points * (4 + 4 + 16) + 2 * points * (12 + 12 + 16 + 16 + 4)
 }
 
 #[cfg(test)]

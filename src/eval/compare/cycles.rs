@@ -8,7 +8,9 @@
 //! lodplan's own, as in the sweep.
 
 use super::budget::{sizes_of, Geometry as CandidateGeometry};
-use super::report::{Comparison, PairedRepeat, Point, Reference, ReferenceTexture, Reuse};
+use super::report::{
+    Comparison, PairedRepeat, Point, Reference, ReferenceTexture, Reuse, SeriesKind,
+};
 use super::reuse::{reference_surfaces, terrain_meshes, GeometryScores, MeshKey, Sweep};
 use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
@@ -40,10 +42,12 @@ pub(super) fn compare_in_cycles(
         top,
         wanted,
         candidates,
+        tin_tolerances,
     } = points;
     let has_terrain = scene_has_terrain(scene);
     let uniform_levels = if has_terrain { top } else { 0 };
-    progress.set_length((uniform_levels as usize + 2 + plans.len() + candidates.len()) as u64);
+    let count = uniform_levels as usize + 2 + plans.len() + tin_tolerances.len() + candidates.len();
+    progress.set_length(count as u64);
 
     let base = &plans[0].2;
     let reference_sizes: Vec<[u32; 2]> = base.textures.iter().map(|t| t.reference).collect();
@@ -148,6 +152,17 @@ pub(super) fn compare_in_cycles(
         }
         _ => None,
     };
+    for &tolerance in &tin_tolerances {
+        let plan = super::peers::tin_plan(base, scene, &reference_sizes, tolerance);
+        let label = super::peers::tin_label(tolerance);
+        let rendered = render(&label, &plan, 0)?;
+        let mut point = measure(label, &plan, plan_key(scene, &plan), &rendered)?;
+        point.series = SeriesKind::Tin;
+        point.tolerance = Some(tolerance);
+        point.prepass_ms = 0.0;
+        points.push(point);
+        progress.inc(1);
+    }
     for candidate in candidates {
         let label = format!("{}-{}", candidate.series.name(), candidate.budget_mb);
         let (plan, key) = match &candidate.geometry {

@@ -5,9 +5,11 @@
 
 mod budget;
 mod cycles;
+mod peers;
 mod report;
 mod reuse;
 
+pub use peers::Peer;
 pub use report::{
     budget_rank_correlation, cost_at_error, equal_error, Comparison, EqualError, Point, Reference,
     ReferenceTexture, Reuse, SeriesKind,
@@ -51,6 +53,10 @@ pub struct CompareSettings {
     pub supersample: Option<u32>,
     /// Samples per pixel of the Cycles referee.
     pub cycles_samples: u32,
+    /// The peer series besides uniform subdivision.
+    pub peers: Vec<Peer>,
+    /// The `tin` peer's vertical tolerances (world units); empty: spanning the plans' own.
+    pub tin_tolerances: Vec<f64>,
 }
 
 /// Default of [`CompareSettings::max_reference_triangles`]: about 2 GB of renderer geometry.
@@ -83,12 +89,17 @@ pub fn compare(
     let plans = plan_sweep(scene, backend, settings)?;
     let (top, wanted) = reference_level(scene, settings, &plans)?;
     let candidates = budget::candidates(scene, backend, &settings.budgets_mb)?;
+    let tin_tolerances = match settings.peers.contains(&Peer::Tin) && scene_has_terrain(scene) {
+        true => peers::tin_tolerances(scene, &plans, &settings.tin_tolerances),
+        false => Vec::new(),
+    };
     let points = SweepPoints {
         camera,
         plans,
         top,
         wanted,
         candidates,
+        tin_tolerances,
     };
     match judge {
         Judge::Lodplan(sampling) => {
@@ -107,13 +118,14 @@ enum Judge {
 }
 
 /// What every referee's sweep measures: the camera, the plans, the reference level (and the one
-/// wanted) and the budget candidates.
+/// wanted), the budget candidates and the TIN peer's tolerances.
 struct SweepPoints<'a> {
     camera: &'a crate::scene::Camera,
     plans: Vec<SweepPlan>,
     top: u32,
     wanted: u32,
     candidates: Vec<budget::Candidate>,
+    tin_tolerances: Vec<f64>,
 }
 
 /// The sweep in lodplan's own renderer, sampled as `sampling` says.
@@ -132,9 +144,11 @@ fn in_lodplans_renderer(
         top,
         wanted,
         candidates,
+        tin_tolerances,
     } = points;
     let has_terrain = scene_has_terrain(scene);
-    progress.set_length(((top + 1) as usize + plans.len() + candidates.len()) as u64);
+    let count = (top + 1) as usize + plans.len() + tin_tolerances.len() + candidates.len();
+    progress.set_length(count as u64);
 
     // What one bakes without lodplan: every texture at its reference size.
     let reference_sizes: Vec<[u32; 2]> = plans[0].2.textures.iter().map(|t| t.reference).collect();
@@ -174,31 +188,46 @@ fn in_lodplans_renderer(
     save("reference", &reference_image)?;
     let mut sweep = Sweep::new(scene, camera, sampling, &reference_image, surfaces);
 
-    let mut points = Vec::new();
-    for level in 0..=top {
-        progress.set_message(format!("uniform level {level}"));
-        let label = format!("uniform-{level}");
-        // The top uniform level is the reference itself: scored, not rendered again.
-        let (scores, error, render_ms, mesh_ms) = if level == top {
-            let (error, difference) = image_error(&reference_image, &reference_image)?;
-            save(&label, &reference_image)?;
-            save(&format!("{label}.diff"), &difference)?;
-            let scores = sweep.geometry_scores(&reference_meshes);
-            (scores, error, reference_render_ms, reference_mesh_ms)
-        } else {
-            let meshes = sweep.meshes(uniform_key(scene, level))?;
-            let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
-            let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
-            save(&label, &rendered.image)?;
-            save(&format!("{label}.diff"), &rendered.difference)?;
-            (built.scores, rendered.error, rendered.ms, built.ms)
-        };
-        let mut point = point_of(label, scores, error, render_ms);
-        point.level = Some(level);
+    // The top uniform level is the reference itself: scored, not rendered again.
+    let top_label = format!("uniform-{top}");
+    let (error, difference) = image_error(&reference_image, &reference_image)?;
+    save(&top_label, &reference_image)?;
+    save(&format!("{top_label}.diff"), &difference)?;
+    let scores = sweep.geometry_scores(&reference_meshes);
+    let mut top_point = point_of(top_label, scores, error, reference_render_ms);
+    top_point.level = Some(top);
+    top_point.texture_bytes = texture_bytes(&reference_bakes);
+    top_point.bake_ms = reference_mesh_ms + reference_ms;
+    // A point of geometry alone, with every texture at its reference size: uniform and peers.
+    let mut with_reference_textures = |sweep: &mut Sweep, label: String, key| -> Result<Point> {
+        progress.set_message(label.clone());
+        let meshes = sweep.meshes(key)?;
+        let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
+        let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
+        save(&label, &rendered.image)?;
+        save(&format!("{label}.diff"), &rendered.difference)?;
+        let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
         point.texture_bytes = texture_bytes(&reference_bakes);
-        point.bake_ms = mesh_ms + reference_ms;
-        points.push(point);
+        point.bake_ms = built.ms + reference_ms;
         progress.inc(1);
+        Ok(point)
+    };
+    let mut points = Vec::new();
+    for level in 0..top {
+        let label = format!("uniform-{level}");
+        let mut point = with_reference_textures(&mut sweep, label, uniform_key(scene, level))?;
+        point.level = Some(level);
+        points.push(point);
+    }
+    points.push(top_point);
+    progress.inc(1);
+    for &tolerance in &tin_tolerances {
+        let plan = peers::tin_plan(&plans[0].2, scene, &reference_sizes, tolerance);
+        let label = peers::tin_label(tolerance);
+        let mut point = with_reference_textures(&mut sweep, label, plan_key(scene, &plan))?;
+        point.series = SeriesKind::Tin;
+        point.tolerance = Some(tolerance);
+        points.push(point);
     }
     // Plans with the same texture sizes share one set (and each texture is made once).
     let mut sets = TextureSets {
@@ -295,6 +324,7 @@ fn point_of(label: String, scores: GeometryScores, error: ImageError, render_ms:
         series: SeriesKind::Uniform,
         level: None,
         pixel_error: None,
+        tolerance: None,
         label,
         geometry_bytes: scores.geometry_bytes,
         texture_bytes: 0,

@@ -27,11 +27,14 @@ pub enum SeriesKind {
     BudgetMipBias,
     /// Reference textures under a global mip bias with uniform subdivision, at the same memory.
     BudgetUniform,
+    /// The greedy TIN peer (`--peers tin`): every terrain one TIN held to a vertical tolerance,
+    /// reference-size textures, at several tolerances.
+    Tin,
 }
 
 impl SeriesKind {
     /// Every series, in the order the report lists them.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::Uniform,
         Self::PlannedEdge,
         Self::PlannedError,
@@ -41,6 +44,7 @@ impl SeriesKind {
         Self::Budget,
         Self::BudgetMipBias,
         Self::BudgetUniform,
+        Self::Tin,
     ];
 
     /// The series' name in reports and labels.
@@ -55,6 +59,7 @@ impl SeriesKind {
             Self::Budget => "budget",
             Self::BudgetMipBias => "budget-mip-bias",
             Self::BudgetUniform => "budget-uniform",
+            Self::Tin => "tin",
         }
     }
 
@@ -76,6 +81,9 @@ pub struct Point {
     pub level: Option<u32>,
     /// The plan's target (planned series).
     pub pixel_error: Option<f32>,
+    /// The vertical tolerance, world units (the `tin` series).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub tolerance: Option<f64>,
     /// File stem of this point's images.
     pub label: String,
     /// Terrain geometry bytes (planned or uniform meshes).
@@ -200,6 +208,11 @@ pub struct EqualError {
     pub next_level: Option<String>,
     /// That level's geometry over the plan's.
     pub next_level_geometry_ratio: Option<f64>,
+    /// The greedy TIN's geometry at the plan's `geometry_mse`, read off the `tin` series'
+    /// memory-error curve as uniform's is, over the plan's geometry; `null` without that series
+    /// or when no two of its points bracket the plan's error.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub tin_geometry_ratio: Option<f64>,
     /// Uniform geometry at exactly the plan's `geometry_mse`, read off uniform's memory-error
     /// curve by log-log interpolation between the two levels that bracket it, over the plan's
     /// geometry; `null` when no two levels below the reference bracket it.
@@ -243,7 +256,8 @@ pub struct Reuse {
     pub texture_hits: usize,
 }
 
-/// Every planned point against the uniform points below the reference (see [`EqualError`]).
+/// Every planned point against the uniform points below the reference and the `tin` peer (see
+/// [`EqualError`]).
 pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
     let reference = points
         .iter()
@@ -255,9 +269,18 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
         .filter(|p| p.series == SeriesKind::Uniform && p.level != reference)
         .collect();
     uniform.sort_by_key(|u| u.level);
+    // The TIN from its coarsest tolerance to its finest.
+    let mut tin: Vec<&Point> = (points.iter())
+        .filter(|p| p.series == SeriesKind::Tin)
+        .collect();
+    tin.sort_by(|a, b| {
+        b.tolerance
+            .unwrap_or(0.0)
+            .total_cmp(&a.tolerance.unwrap_or(0.0))
+    });
     points
         .iter()
-        .filter(|p| p.series != SeriesKind::Uniform)
+        .filter(|p| !matches!(p.series, SeriesKind::Uniform | SeriesKind::Tin))
         .map(|planned| {
             let cheapest = |error: fn(&Point) -> f64| {
                 uniform
@@ -280,6 +303,10 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
                     .map(|u| geometry_ratio(u.geometry_bytes as f64)),
                 interpolated_geometry_ratio: has_geometry
                     .then(|| interpolate_geometry(&uniform, planned.geometry_mse))
+                    .flatten()
+                    .map(geometry_ratio),
+                tin_geometry_ratio: has_geometry
+                    .then(|| interpolate_geometry(&tin, planned.geometry_mse))
                     .flatten()
                     .map(geometry_ratio),
             }
@@ -331,9 +358,10 @@ pub fn budget_rank_correlation(points: &[Point]) -> Option<f64> {
     (denominator > 0.0).then(|| cov / denominator)
 }
 
-/// Uniform geometry bytes at image error `mse` ([`cost_at_error`] on the levels, sorted by level).
-fn interpolate_geometry(uniform: &[&Point], mse: f64) -> Option<f64> {
-    let curve: Vec<(f64, f64)> = (uniform.iter())
+/// Geometry bytes at image error `mse` on a series' points ordered coarse to fine
+/// ([`cost_at_error`]).
+fn interpolate_geometry(series: &[&Point], mse: f64) -> Option<f64> {
+    let curve: Vec<(f64, f64)> = (series.iter())
         .map(|p| (p.geometry_bytes as f64, p.geometry_mse))
         .collect();
     cost_at_error(&curve, mse)
@@ -369,6 +397,7 @@ mod tests {
             series,
             level,
             pixel_error: level.is_none().then_some(1.0),
+            tolerance: None,
             label: format!("{}-{level:?}", series.name()),
             geometry_bytes,
             texture_bytes: 100,
@@ -423,11 +452,23 @@ mod tests {
             point(SeriesKind::PlannedError, None, 1500, 8.0),
             // Better than every level below the reference: no match.
             point(SeriesKind::PlannedEdge, None, 20000, 1.0),
+            // The TIN, finest tolerance first: read coarse to fine, sqrt(500 * 2000) at MSE 8.
+            Point {
+                tolerance: Some(0.5),
+                ..point(SeriesKind::Tin, None, 2000, 4.0)
+            },
+            Point {
+                tolerance: Some(2.0),
+                ..point(SeriesKind::Tin, None, 500, 16.0)
+            },
         ];
         let e = equal_error(&points);
-        assert_eq!(e.len(), 2);
+        assert_eq!(e.len(), 2, "the TIN's points are peers, not plans");
         let ratio = e[0].interpolated_geometry_ratio.unwrap();
         assert!((ratio - 2.0).abs() < 1e-9, "{ratio}");
+        let tin = e[0].tin_geometry_ratio.unwrap();
+        assert!((tin - 1000.0 / 1500.0).abs() < 1e-9, "{tin}");
+        assert_eq!(e[1].tin_geometry_ratio, None, "finer than the TIN's finest");
         assert_eq!(e[0].next_level.as_deref(), Some("uniform-Some(1)"));
         assert_eq!(e[0].next_level_geometry_ratio, Some(6.0));
         assert_eq!(e[1].uniform, None, "the reference is not a match");

@@ -39,6 +39,10 @@ impl GeometryCosts {
                         .map(|r| estimate_geometry_bytes(terrain, &[r.level], scheme))
                         .collect(),
                     TerrainMesher::Rtin => rtin_region_bytes(plan, o, terrain)?,
+                    TerrainMesher::Tin => anyhow::bail!(
+                        "a memory budget trades regions' levels, and mesher \"tin\" holds terrain {:?} to one tolerance everywhere: budget with mesher \"rtin\" or \"regions\"",
+                        object.name
+                    ),
                 };
                 Ok(Some(regions.iter().map(|r| r.level).zip(bytes).collect()))
             })
