@@ -548,6 +548,43 @@ mod tests {
     }
 
     #[test]
+    fn weights_hold_each_point_to_its_own_tolerance() {
+        let (w, h) = (33, 25);
+        let heights = bumps(w, h);
+        // The left half to 0.01, the right half to 0.5, the top rows to nothing.
+        let tolerance = |x: usize, y: usize| match (x < w / 2, y > 20) {
+            (_, true) => f64::INFINITY,
+            (true, false) => 0.01,
+            (false, false) => 0.5,
+        };
+        let weights: Vec<f32> = (0..w * h)
+            .map(|i| (1.0 / tolerance(i % w, i / w)) as f32)
+            .collect();
+        let mut tin = GreedyTin::weighted(&heights, &weights, w, h);
+        tin.refine_to(1.0);
+        let (mut left, mut right) = (0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let p = [x as i64, y as i64];
+                let z = mesh_height(&tin, &heights, w, p).expect("covered");
+                let error = (z - heights[y * w + x] as f64).abs();
+                assert!(error <= tolerance(x, y) * (1.0 + 1e-6), "{p:?}: {error}");
+            }
+        }
+        for &[x, y] in tin.points() {
+            match (x < w as i64 / 2, y > 20) {
+                (_, true) => {}
+                (true, false) => left += 1,
+                (false, false) => right += 1,
+            }
+        }
+        assert!(
+            left > 3 * right,
+            "{left} vertices held to 0.01, {right} to 0.5"
+        );
+    }
+
+    #[test]
     fn finer_tolerances_insert_more_points_and_all_of_them_at_zero() {
         let (w, h) = (21, 21);
         let heights = bumps(w, h);

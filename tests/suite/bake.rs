@@ -189,16 +189,18 @@ fn no_uniform_bakes_the_plan_alone() {
 }
 
 /// The default mesher bakes the plan's RTIN, each seen region held to `pixel_error` times its
-/// finest footprint (the manifest says so), and `mesher: regions` every region at its level as
-/// `build_terrain_mesh` refines it; on the demo the RTIN needs fewer triangles, and the budget
-/// counts exactly the geometry each bake writes.
+/// finest footprint (the manifest says so), `mesher: regions` every region at its level as
+/// `build_terrain_mesh` refines it, and `mesher: tin` the greedy TIN held to the RTIN's
+/// tolerances; on the demo the RTIN needs fewer triangles than the regions and the TIN fewer
+/// than the RTIN, and the budget counts exactly the geometry each bake writes (and refuses the
+/// TIN, whose one mesh has no levels to trade).
 #[test]
-fn the_rtin_is_baked_by_default_and_regions_on_request() {
+fn the_rtin_is_baked_by_default_and_regions_or_the_tin_on_request() {
     use lodplan::lod::{GeometryCosts, Plan};
     use lodplan::scene::{load_scene, Geometry, TerrainMesher};
     let dir = tempfile::tempdir().unwrap();
     let mut triangles = Vec::new();
-    for mesher in [None, Some("regions")] {
+    for mesher in [None, Some("regions"), Some("tin")] {
         let folder = dir.path().join(mesher.unwrap_or("default"));
         std::fs::create_dir(&folder).unwrap();
         let scene = common::demo_with(&folder, |s| {
@@ -218,11 +220,20 @@ fn the_rtin_is_baked_by_default_and_regions_on_request() {
         for (region, row) in planned.regions.iter().zip(&baked.regions) {
             let tolerance = region.world_per_pixel.map(|sigma| 4.0 * sigma);
             match baked.mesher {
-                TerrainMesher::Rtin => assert_eq!(row.tolerance, tolerance),
+                TerrainMesher::Rtin | TerrainMesher::Tin => assert_eq!(row.tolerance, tolerance),
                 TerrainMesher::Regions => assert_eq!(row.tolerance, None),
             }
         }
-        if mesher.is_some() {
+        if mesher == Some("tin") {
+            assert_eq!(baked.mesher, TerrainMesher::Tin);
+            let meshing = plan.meshing(0, terrain);
+            let mesh = meshing
+                .build(terrain, &planned.partition().unwrap())
+                .unwrap();
+            assert_eq!(baked.triangles, mesh.mesh.triangles.len());
+            let refused = GeometryCosts::of(&scene, &plan).unwrap_err().to_string();
+            assert!(refused.contains("\"tin\""), "{refused}");
+        } else if mesher.is_some() {
             assert_eq!(baked.mesher, TerrainMesher::Regions);
             let partition = planned.partition().unwrap();
             let scheme = scene.plan.subdivision.scheme;
@@ -242,10 +253,10 @@ fn the_rtin_is_baked_by_default_and_regions_on_request() {
         }
         triangles.push(baked.triangles);
     }
-    // Measured: 6,650 against 37,033.
+    // Measured: 6,650 against 37,033 and 3,212.
     assert!(
-        triangles[0] < triangles[1],
-        "RTIN against regions: {triangles:?}"
+        triangles[0] < triangles[1] && triangles[2] < triangles[0],
+        "RTIN, regions, TIN: {triangles:?}"
     );
     // The flag overrides the scene's mesher as the scene key does.
     let scene = common::demo_with(dir.path(), |_| {});

@@ -1,5 +1,6 @@
 //! pymeshlab, the independent referee: every mesh `lodplan bake` writes for the demo scene (and
-//! for the demo from a second, closer camera, one of the stability views) is loaded by pymeshlab,
+//! for the demo from a second, closer camera, one of the stability views, and for the demo meshed
+//! by the greedy TIN) is loaded by pymeshlab,
 //! whose topological measures must agree with lodplan's own report (boundary edges, all on the
 //! terrain border; no non-manifold edges or vertices) and whose Hausdorff distance between the
 //! planned and the uniform mesh must agree with lodplan's within a stated tolerance.
@@ -45,13 +46,19 @@ fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
     let mut meshes = Vec::new();
     let mut expected = Vec::new();
     let mut pairs = Vec::new();
-    for (name, cameras) in [("demo", None), ("closeup", Some(closeup))] {
+    let views = [
+        ("demo", None, "rtin"),
+        ("closeup", Some(closeup), "rtin"),
+        ("demo-tin", None, "tin"),
+    ];
+    for (name, cameras, mesher) in views {
         let scene_dir = dir.path().join(name);
         std::fs::create_dir_all(&scene_dir).unwrap();
         let scene = common::demo_with(&scene_dir, |s| {
             // 8 px: the close-up's finest regions at level 8 (at 1 px, level 10: a 5.7 M
             // triangle uniform mesh, minutes in pymeshlab for no more evidence).
             s["plan"]["subdivision"]["pixel_error"] = serde_json::json!(8.0);
+            s["plan"]["subdivision"]["mesher"] = serde_json::json!(mesher);
             if let Some(c) = &cameras {
                 s["cameras"] = c.clone();
             }
@@ -72,7 +79,7 @@ fn pymeshlab_agrees_with_lodplan_on_every_baked_mesh() {
             pairs.push((planned, uniform, ours));
         }
     }
-    assert!(meshes.len() >= 4, "both bakes have a terrain");
+    assert!(meshes.len() >= 6, "every bake has a terrain");
     let job = dir.path().join("job.json");
     let job_pairs: Vec<Value> = pairs
         .iter()

@@ -214,17 +214,39 @@ fn regions_of_different_sizes_and_levels_are_watertight() {
     }
 }
 
-/// The RTIN mesher over the same mixed partition with each region's own tolerance (none, fine
-/// and coarse side by side): one watertight sheet, without gaps once displaced, whose tiles are
-/// the whole mesh; finer tolerances add triangles, a region held tighter gets more of them than
-/// one held to nothing, and with no tolerance anywhere the terrain is two triangles.
+/// The RTIN and the greedy TIN meshers over the same mixed partition with each region's own
+/// tolerance (none, fine and coarse side by side): one watertight sheet, without gaps once
+/// displaced, whose tiles are the whole mesh; finer tolerances add triangles, a region held
+/// tighter gets more of them than one held to nothing, and with no tolerance anywhere the
+/// terrain is two triangles.
 #[test]
-fn rtin_meshes_with_a_tolerance_per_region_are_watertight_and_tile_as_the_whole() {
+fn rtin_and_tin_meshes_with_a_tolerance_per_region_are_watertight_and_tile_as_the_whole() {
     let dir = SceneDir::new();
     let terrain = wavy_terrain(&dir, [4, 4]);
     let partition = mixed_partition();
     let grid = rtin_grid(&terrain);
     assert_eq!(grid, 256, "four grid steps per texel of the 65^2 map");
+    assert_eq!(
+        lodplan::terrain::tin_grid(&terrain),
+        [257, 257],
+        "and the TIN's"
+    );
+    let rtin = |tolerances| Meshing::Rtin { grid, tolerances };
+    let tin = |tolerances| Meshing::Tin { tolerances };
+    for (name, mesher) in [
+        ("rtin", &rtin as &dyn Fn(Vec<f64>) -> Meshing),
+        ("tin", &tin),
+    ] {
+        tolerances_per_region(&terrain, &partition, name, mesher);
+    }
+}
+
+fn tolerances_per_region(
+    terrain: &Terrain,
+    partition: &Partition,
+    name: &str,
+    mesher: &dyn Fn(Vec<f64>) -> Meshing,
+) {
     let none = f64::INFINITY;
     let layouts: [(&str, [f64; 10]); 4] = [
         ("no tolerance", [none; 10]),
@@ -237,13 +259,13 @@ fn rtin_meshes_with_a_tolerance_per_region_are_watertight_and_tile_as_the_whole(
     ];
     let mut counts = Vec::new();
     for (what, tolerances) in layouts {
-        let tolerances = tolerances.to_vec();
-        let meshing = Meshing::Rtin { grid, tolerances };
-        let mesh = meshing.build(&terrain, &partition).unwrap();
+        let meshing = mesher(tolerances.to_vec());
+        let what = &format!("{name}, {what}");
+        let mesh = meshing.build(terrain, partition).unwrap();
         assert_watertight(&mesh, what);
-        assert_displaced_without_gaps(&mesh, &terrain, &[0.25, 0.5, 0.75], 80, what);
+        assert_displaced_without_gaps(&mesh, terrain, &[0.25, 0.5, 0.75], 80, what);
         for side in [1, 2] {
-            assert_tiles_are_the_whole(&terrain, &partition, &meshing, &mesh, side, what);
+            assert_tiles_are_the_whole(terrain, partition, &meshing, &mesh, side, what);
         }
         let in_region = |r: u32| mesh.triangle_region.iter().filter(|&&t| t == r).count();
         counts.push((mesh.mesh.triangles.len(), in_region(1), in_region(4)));
