@@ -69,8 +69,8 @@ pub struct CompareOptions {
     /// (Garland-Heckbert insertion) at several vertical tolerances, reference-size textures.
     #[arg(long, value_enum, value_delimiter = ',')]
     pub peers: Vec<Peer>,
-    /// The `tin` peer's vertical tolerances, world units (default: powers of two from four times
-    /// the coarsest plan's finest region tolerance to half the finest plan's).
+    /// The `tin` peer's vertical tolerances, world units (default: from the coarsest tolerance
+    /// any plan's region asks to half the finest, powers of two apart, at most 16).
     #[arg(long, value_delimiter = ',')]
     pub tin_tolerances: Vec<f64>,
     /// The renderer that judges every point, and its rays.

@@ -348,16 +348,6 @@ impl Plan {
         }
     }
 
-    /// The finest tolerance any region of terrain `object` asks (world units; infinite when
-    /// none is seen): what a view-independent mesh must hold everywhere to meet every pixel's
-    /// bound.
-    pub fn finest_tolerance(&self, object: usize) -> f64 {
-        let settings = &self.prepass.subdivision;
-        (self.objects[object].regions.iter())
-            .map(|r| r.tolerance(settings))
-            .fold(f64::INFINITY, f64::min)
-    }
-
     /// The plan with every terrain meshed as a greedy TIN held to `tolerance` (world units,
     /// vertical): the `tin` peer of a comparison, baked as a user would bake it.
     pub fn with_tin(mut self, tolerance: f64) -> Self {

@@ -493,20 +493,21 @@ pub enum LevelMetric {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum TerrainMesher {
-    /// The default: one right-triangulated irregular network over the whole terrain
-    /// (`terrain::rtin`), a triangle split wherever the surface strays from it by more than its
-    /// region's tolerance (`pixel_error` times the region's finest footprint): the triangles go
-    /// where the surface and the view need them, not one level per region.
+    /// The default: one greedy TIN of the whole terrain (`terrain::tin`: Garland-Heckbert
+    /// insertion, what hmm, Delatin and the terrain tools for Cesium and Mapbox tiles make),
+    /// every grid point within its region's tolerance (`pixel_error` times the region's finest
+    /// footprint, vertically): the triangles go where the surface and the view need them. With
+    /// `tin_tolerance`, within that one tolerance everywhere: blind to the view, the peer a
+    /// terrain user would use instead of a plan.
     #[default]
+    Tin,
+    /// One right-triangulated irregular network over the whole terrain (`terrain::rtin`), a
+    /// triangle split wherever the surface strays from it by more than its region's tolerance:
+    /// the last release's default (measured against the TIN in the README).
     Rtin,
     /// Every region refined to its planned level by `scheme`, the regions stitched: the paper's
     /// mesh, and what a level means.
     Regions,
-    /// A greedy TIN of the whole terrain (`terrain::tin`: Garland-Heckbert insertion, what hmm,
-    /// Delatin and the terrain tools for Cesium and Mapbox tiles make), every point within its
-    /// region's tolerance (vertical, as the RTIN's), or with `tin_tolerance` within that one
-    /// tolerance everywhere: then blind to the view, the peer a terrain user would use instead.
-    Tin,
 }
 
 /// The `plan.subdivision` block.
@@ -536,7 +537,7 @@ pub struct SubdivisionSettings {
 impl Default for SubdivisionSettings {
     fn default() -> Self {
         Self {
-            mesher: TerrainMesher::Rtin,
+            mesher: TerrainMesher::Tin,
             scheme: crate::subdiv::Scheme::Sqrt3,
             metric: LevelMetric::Error,
             pixel_error: 1.0,

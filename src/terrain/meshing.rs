@@ -2,7 +2,7 @@
 //! planned or a uniform terrain from, so that every consumer of a plan builds the same mesh.
 
 use super::rtin::{rtin_bytes, rtin_tile};
-use super::tin::{tin_bytes, tin_tile};
+use super::tin::{tin_estimate, tin_tile};
 use super::{build_terrain_tile, estimate_geometry_bytes, estimate_triangles};
 use super::{Partition, Terrain, TerrainMesh};
 use crate::subdiv::Scheme;
@@ -75,10 +75,7 @@ impl Meshing {
                 (triangles, mesh.saturating_mul(2))
             }
             Self::Rtin { grid, .. } => (2 * (*grid as u64).pow(2), rtin_bytes(*grid)),
-            Self::Tin { .. } => {
-                let [w, h] = super::tin_grid(terrain).map(|s| s as u64);
-                (2 * w * h, tin_bytes(terrain))
-            }
+            Self::Tin { tolerances } => tin_estimate(terrain, tolerances),
         }
     }
 }

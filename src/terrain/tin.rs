@@ -400,13 +400,40 @@ impl Queue {
     }
 }
 
-/// Grid points per axis the TIN of `terrain` is made over: four per height-map texel step, as
-/// the RTIN's grid ([`super::rtin_grid`]), so the surface between samples can be followed,
-/// fewer where a side would pass [`super::MAX_RTIN_GRID`] steps (one per texel at least).
-pub fn tin_grid(terrain: &Terrain) -> [usize; 2] {
+/// The most grid steps per height-map texel a TIN is made over. What limits the fine end:
+/// measured on the demo (lodplan's renderer, 640x360), four steps held the planned TIN at
+/// MSE 3.76 at 0.5 px and a TIN of every grid point at 2.4 (uniform level 6: 1.67); sixteen,
+/// 3.10 and 1.46.
+pub const MAX_TIN_STEPS: u32 = 16;
+
+/// Grid points per axis the TIN of `terrain` is made over when its finest tolerance is `finest`
+/// (world units, vertical): per height-map texel the fewest steps, a power of two up to
+/// [`MAX_TIN_STEPS`], at which the grid's own linear interpolation of the surface strays less
+/// than `finest` (the `error` metric's bound `(K_axis + K_twist) h^2 / 8`, over the whole map;
+/// `K_axis` only under bicubic sampling, as a bilinear surface is straight along its axes
+/// between the texel lines the grid lies on), fewer where a side would pass
+/// [`super::MAX_RTIN_GRID`] steps (one per texel at least).
+pub fn tin_grid(terrain: &Terrain, finest: f64) -> [usize; 2] {
     let [w, h] = [terrain.heightmap.width, terrain.heightmap.height].map(|s| s.max(2) - 1);
-    let steps = (super::MAX_RTIN_GRID / w.max(h)).clamp(1, 4);
+    let second = (terrain.heightmap).max_second_differences(Vec2::ZERO, Vec2::ONE);
+    let axis = match terrain.sampling {
+        super::Sampling::Bicubic => second.axis,
+        super::Sampling::Bilinear => 0.0,
+    };
+    let up = terrain.transform.transform_vector3(Vec3::Y).length() as f64;
+    let curvature = (axis + second.twist) as f64 * terrain.height_scale.abs() as f64 * up;
+    let wanted = (curvature / (8.0 * finest)).sqrt().ceil();
+    let steps = match wanted.is_finite() {
+        true => (wanted.clamp(1.0, MAX_TIN_STEPS as f64) as u32).next_power_of_two(),
+        false => 1,
+    };
+    let steps = steps.min(super::MAX_RTIN_GRID / w.max(h)).max(1);
     [w, h].map(|s| (s * steps) as usize + 1)
+}
+
+/// The finest of `tolerances` (infinite when none is finite).
+fn finest(tolerances: &[f64]) -> f64 {
+    tolerances.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
 /// The triangles of `tile` (region indices, ascending) of the greedy TIN of `terrain` over
@@ -425,7 +452,7 @@ pub fn tin_tile(
         partition.regions.len(),
         "one tolerance per region"
     );
-    let [w, h] = tin_grid(terrain);
+    let [w, h] = tin_grid(terrain, finest(tolerances));
     let uv = |x: usize, y: usize| Vec2::new(x as f32 / (w - 1) as f32, y as f32 / (h - 1) as f32);
     let heights: Vec<f32> = (0..w * h)
         .into_par_iter()
@@ -458,12 +485,14 @@ pub fn tin_tile(
     )
 }
 
-/// Bytes the TIN of `terrain` holds at most while it is built: per grid point a height, a
-/// weight and a vertex, and per possible triangle its corners, edges, candidate and queue entry.
-pub fn tin_bytes(terrain: &Terrain) -> u64 {
-    let [w, h] = tin_grid(terrain).map(|s| s as u64);
+/// Triangles and bytes the TIN of `terrain` at `tolerances` holds at most while it is built:
+/// per grid point a height, a weight and a vertex, and per possible triangle its corners, edges,
+/// candidate and queue entry.
+pub fn tin_estimate(terrain: &Terrain, tolerances: &[f64]) -> (u64, u64) {
+    let [w, h] = tin_grid(terrain, finest(tolerances)).map(|s| s as u64);
     let points = w * h;
-    points * (4 + 4 + 16) + 2 * points * (12 + 12 + 16 + 16 + 4)
+    let bytes = points * (4 + 4 + 16) + 2 * points * (12 + 12 + 16 + 16 + 4);
+    (2 * points, bytes)
 }
 
 #[cfg(test)]

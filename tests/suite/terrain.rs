@@ -226,10 +226,13 @@ fn rtin_and_tin_meshes_with_a_tolerance_per_region_are_watertight_and_tile_as_th
     let partition = mixed_partition();
     let grid = rtin_grid(&terrain);
     assert_eq!(grid, 256, "four grid steps per texel of the 65^2 map");
-    assert_eq!(
-        lodplan::terrain::tin_grid(&terrain),
-        [257, 257],
-        "and the TIN's"
+    // The TIN's grid: a step per texel where nothing is asked, more steps for finer tolerances.
+    let tin_grid = |finest: f64| lodplan::terrain::tin_grid(&terrain, finest);
+    assert_eq!(tin_grid(f64::INFINITY), [65, 65]);
+    let (coarse, fine) = (tin_grid(0.1), tin_grid(0.001));
+    assert!(
+        coarse[0] < fine[0] && fine[0] <= 16 * 64 + 1,
+        "{coarse:?} {fine:?}"
     );
     let rtin = |tolerances| Meshing::Rtin { grid, tolerances };
     let tin = |tolerances| Meshing::Tin { tolerances };

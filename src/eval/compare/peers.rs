@@ -14,17 +14,15 @@ pub enum Peer {
     Tin,
 }
 
-/// Tolerances of the `tin` series without `--tin-tolerances`: powers of two from four times the
-/// coarsest plan's finest region tolerance down to half the finest plan's, so the TIN's curve
-/// brackets every plan's error (a TIN held to a plan's finest tolerance everywhere is at least as
-/// accurate as the plan); rounded to three significant digits, so labels read as numbers.
-const COARSEST_FACTOR: f64 = 4.0;
-const FINEST_FACTOR: f64 = 0.5;
-/// The most automatic tolerances (the plans' targets span 4 to 0.25 px: 16x, and the factors
-/// add 8x).
-const MAX_TOLERANCES: usize = 12;
+/// The most automatic tolerances of the `tin` series: powers of two apart while they fit,
+/// spread evenly in log over the range when it is wider.
+const MAX_TOLERANCES: usize = 16;
 
-/// The `tin` series' tolerances (world units, coarse to fine): `given`, or spanning the plans'.
+/// The `tin` series' tolerances (world units, coarse to fine): `given`, or from the coarsest
+/// tolerance any plan's region asks (a TIN held to it everywhere is coarser than every plan
+/// there) down to half the finest (held to that everywhere, it is finer than every plan
+/// anywhere), so the TIN's curve brackets every plan's error; rounded to three significant
+/// digits, so labels read as numbers.
 pub(super) fn tin_tolerances(scene: &Scene, plans: &[SweepPlan], given: &[f64]) -> Vec<f64> {
     if !given.is_empty() {
         let mut given = given.to_vec();
@@ -32,32 +30,40 @@ pub(super) fn tin_tolerances(scene: &Scene, plans: &[SweepPlan], given: &[f64]) 
         given.dedup();
         return given;
     }
-    let finest: Vec<f64> = (plans.iter())
+    let tolerances: Vec<f64> = (plans.iter())
         .filter(|(_, pe, _)| pe.is_some())
-        .filter_map(|(_, _, plan)| finest_tolerance(scene, plan))
+        .flat_map(|(_, _, plan)| region_tolerances(scene, plan))
         .collect();
-    let (Some(low), Some(high)) = (
-        finest.iter().copied().reduce(f64::min),
-        finest.iter().copied().reduce(f64::max),
+    let (Some(finest), Some(coarsest)) = (
+        tolerances.iter().copied().reduce(f64::min),
+        tolerances.iter().copied().reduce(f64::max),
     ) else {
         return Vec::new();
     };
-    let (coarsest, last) = (high * COARSEST_FACTOR, low * FINEST_FACTOR);
-    (0..MAX_TOLERANCES)
-        .map(|k| coarsest / 2f64.powi(k as i32))
-        .take_while(|&t| t >= last * (1.0 - 1e-9))
-        .map(three_digits)
+    spanning(finest, coarsest)
+}
+
+/// Tolerances from `coarsest` down to half of `finest`: powers of two apart, or
+/// [`MAX_TOLERANCES`] evenly in log where that would be more.
+fn spanning(finest: f64, coarsest: f64) -> Vec<f64> {
+    let last = finest / 2.0;
+    let steps = ((coarsest / last).log2().ceil() as usize).max(1);
+    let ratio = match steps < MAX_TOLERANCES {
+        true => 2.0,
+        false => (coarsest / last).powf(1.0 / (MAX_TOLERANCES - 1) as f64),
+    };
+    (0..steps.min(MAX_TOLERANCES - 1) + 1)
+        .map(|k| three_digits(coarsest / ratio.powi(k as i32)))
         .collect()
 }
 
-/// The finest tolerance `plan` asks of any terrain: the vertical tolerance a TIN needs to meet
-/// every pixel's bound everywhere. `None` without a seen terrain.
-fn finest_tolerance(scene: &Scene, plan: &Plan) -> Option<f64> {
-    (scene.objects.iter().enumerate())
-        .filter(|(_, o)| matches!(o.geometry, Geometry::Terrain(_)))
-        .map(|(i, _)| plan.finest_tolerance(i))
+/// The finite tolerances `plan` asks of the regions of every terrain.
+fn region_tolerances<'a>(scene: &'a Scene, plan: &'a Plan) -> impl Iterator<Item = f64> + 'a {
+    let settings = &plan.prepass.subdivision;
+    (scene.objects.iter().zip(&plan.objects))
+        .filter(|(o, _)| matches!(o.geometry, Geometry::Terrain(_)))
+        .flat_map(move |(_, planned)| planned.regions.iter().map(|r| r.tolerance(settings)))
         .filter(|t| t.is_finite())
-        .reduce(f64::min)
 }
 
 /// `x` rounded to three significant digits.
@@ -80,6 +86,16 @@ pub(super) fn tin_label(tolerance: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tolerances_span_the_plans_powers_of_two_apart_or_sixteen_in_all() {
+        assert_eq!(spanning(0.01, 0.08), [0.08, 0.04, 0.02, 0.01, 0.005]);
+        let wide = spanning(1e-6, 1.0);
+        assert_eq!(wide.len(), MAX_TOLERANCES);
+        assert_eq!((wide[0], wide[15]), (1.0, 5e-7));
+        assert!(wide.windows(2).all(|w| w[0] > 2.0 * w[1]), "{wide:?}");
+        assert_eq!(spanning(0.3, 0.3), [0.3, 0.15]);
+    }
 
     #[test]
     fn three_digits_rounds_significant_digits() {

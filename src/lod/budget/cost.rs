@@ -2,11 +2,11 @@
 //! ones: what the budget steps with and what its baselines at the same memory are chosen with.
 //!
 //! With `mesher: regions` a region's bytes at a level are the refined grid's, a formula. With
-//! the RTIN they are counted on the plan's own RTIN (built once), and a level off divides them
-//! as it divides the refined grid's: a level multiplies the tolerance by the scheme's edge
-//! shrink squared ([`crate::lod::RegionPlan::tolerance`]), and an RTIN's triangles go as one
-//! over its tolerance (the interpolation error goes as the edge squared), as a grid's go as one
-//! over the edge squared.
+//! the TIN or the RTIN they are counted on the plan's own mesh (built once), and a level off
+//! divides them as it divides the refined grid's: a level multiplies the tolerance by the
+//! scheme's edge shrink squared ([`crate::lod::RegionPlan::tolerance`]), and a TIN's triangles go
+//! as one over its tolerance (the interpolation error goes as the edge squared), as a grid's go
+//! as one over the edge squared.
 
 use crate::lod::Plan;
 use crate::mesh::geometry_bytes;
@@ -38,11 +38,13 @@ impl GeometryCosts {
                     TerrainMesher::Regions => (regions.iter())
                         .map(|r| estimate_geometry_bytes(terrain, &[r.level], scheme))
                         .collect(),
-                    TerrainMesher::Rtin => rtin_region_bytes(plan, o, terrain)?,
-                    TerrainMesher::Tin => anyhow::bail!(
-                        "a memory budget trades regions' levels, and mesher \"tin\" holds terrain {:?} to one tolerance everywhere: budget with mesher \"rtin\" or \"regions\"",
+                    _ if plan.prepass.subdivision.tin_tolerance.is_some() => anyhow::bail!(
+                        "a memory budget trades regions' levels, and tin_tolerance holds terrain {:?} to one tolerance everywhere: budget without it",
                         object.name
                     ),
+                    TerrainMesher::Rtin | TerrainMesher::Tin => {
+                        counted_region_bytes(plan, o, terrain)?
+                    }
                 };
                 Ok(Some(regions.iter().map(|r| r.level).zip(bytes).collect()))
             })
@@ -79,9 +81,9 @@ impl GeometryCosts {
     }
 }
 
-/// Per region, the bytes of its part of the plan's RTIN (its triangles and the vertices they
-/// use, as the bake's manifest counts them).
-fn rtin_region_bytes(plan: &Plan, object: usize, terrain: &Terrain) -> Result<Vec<u64>> {
+/// Per region, the bytes of its part of the plan's RTIN or TIN (its triangles and the vertices
+/// they use, as the bake's manifest counts them).
+fn counted_region_bytes(plan: &Plan, object: usize, terrain: &Terrain) -> Result<Vec<u64>> {
     let partition = (plan.objects[object].partition()).expect("a terrain's plan has leaves");
     let mesh = plan.meshing(object, terrain).build(terrain, &partition)?;
     let all: Vec<u32> = (0..partition.regions.len() as u32).collect();
