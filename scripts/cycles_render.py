@@ -137,7 +137,10 @@ def main():
         mesh = bake if args.mesh == "planned" else bake["uniform"]
         before = set(bpy.data.objects)
         # One OBJ per tile; tiles share their border vertices exactly, so they meet seamlessly.
+        # A tile may hold no triangle (a TIN's triangles can span tiles): nothing to import.
         for tile in mesh["tiles"]:
+            if tile["triangles"] == 0:
+                continue
             path = os.path.join(args.bake, tile["obj"])
             count = len(bpy.data.objects)
             bpy.ops.wm.obj_import(filepath=path, forward_axis="Y", up_axis="Z")

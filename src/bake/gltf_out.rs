@@ -184,7 +184,8 @@ impl GltfScene {
     }
 
     /// Appends a terrain whose tiles' buffers were written by [`write_tile_buffer`]: one mesh
-    /// with one primitive per tile, as a node of its own.
+    /// with one primitive per tile that has triangles (an empty one has no buffer), as a node
+    /// of its own.
     pub fn add_terrain(&mut self, terrain: TerrainData) {
         let mut primitives = Vec::new();
         for tile in terrain.tiles {
@@ -194,7 +195,9 @@ impl GltfScene {
                 tangents: terrain.normal_map.is_some(),
                 uvs: true,
             };
-            let bin = tile.bin.clone().expect("a planned tile has a glTF buffer");
+            let Some(bin) = tile.bin.clone() else {
+                continue;
+            };
             self.tile_buffers.push((bin, layout.byte_length()));
             let buffer = Some(self.tile_buffers.len() - 1);
             let bounds = (Vec3::from(tile.bounds[0]), Vec3::from(tile.bounds[1]));

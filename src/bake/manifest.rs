@@ -126,7 +126,7 @@ pub struct TileBake {
     pub obj: String,
     /// The same mesh as binary little-endian PLY.
     pub ply: String,
-    /// The same mesh as the glTF scene's buffer (planned meshes only).
+    /// The same mesh as the glTF scene's buffer (planned meshes with triangles only).
     pub bin: Option<String>,
     /// Vertices of the tile.
     pub vertices: usize,

@@ -70,7 +70,9 @@ pub(super) fn bake_tile(
     );
     let (obj, ply) = (format!("{stem}.obj"), format!("{stem}.ply"));
     write_mesh(dir, &obj, &ply, &mesh)?;
-    let bin = (!uniform)
+    // An empty tile (no triangle's centroid in it: a TIN's triangles may span tiles) has no
+    // buffer, as glTF refuses empty accessors.
+    let bin = (!uniform && !mesh.mesh.triangles.is_empty())
         .then(|| -> Result<String> {
             let bin = format!("{stem}.bin");
             // With a normal map, the mesh carries the frame the tangent-space map is in.

@@ -628,6 +628,27 @@ mod tests {
     }
 
     #[test]
+    fn the_grid_takes_the_steps_a_twisted_surface_needs_up_to_sixteen() {
+        use glam::Mat4;
+        // A saddle, h = x y / 16 over a 9 x 9 map: every bilinear texel twisted by 1/16.
+        let values = (0..81).map(|i| ((i % 9) * (i / 9)) as f32 / 16.0).collect();
+        let heightmap = crate::terrain::HeightMap {
+            path: "saddle".into(),
+            width: 9,
+            height: 9,
+            values,
+        };
+        let terrain = Terrain::for_tests(heightmap, Vec2::splat(8.0), Mat4::IDENTITY);
+        // K_twist = 2 |h_xy| = 1/8: steps = sqrt(K / (8 t)), up to the next power of two.
+        let steps = |t: f64| (tin_grid(&terrain, t)[0] - 1) / 8;
+        assert_eq!(steps(f64::INFINITY), 1);
+        assert_eq!(steps(1.0 / 64.0), 1);
+        assert_eq!(steps(1.0 / 256.0), 2);
+        assert_eq!(steps(1.0 / 2048.0), 8);
+        assert_eq!(steps(1e-9), MAX_TIN_STEPS as usize);
+    }
+
+    #[test]
     fn the_triangulation_is_delaunay() {
         let (w, h) = (31, 23);
         let heights = bumps(w, h);

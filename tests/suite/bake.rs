@@ -188,19 +188,19 @@ fn no_uniform_bakes_the_plan_alone() {
     );
 }
 
-/// The default mesher bakes the plan's RTIN, each seen region held to `pixel_error` times its
-/// finest footprint (the manifest says so), `mesher: regions` every region at its level as
-/// `build_terrain_mesh` refines it, and `mesher: tin` the greedy TIN held to the RTIN's
-/// tolerances; on the demo the RTIN needs fewer triangles than the regions and the TIN fewer
-/// than the RTIN, and the budget counts exactly the geometry each bake writes (and refuses the
-/// TIN, whose one mesh has no levels to trade).
+/// The default mesher bakes the plan's greedy TIN, each seen region held to `pixel_error` times
+/// its finest footprint (the manifest says so), `mesher: rtin` the RTIN held to the same
+/// tolerances, and `mesher: regions` every region at its level as `build_terrain_mesh` refines
+/// it; on the demo the TIN needs fewer triangles than the RTIN and the RTIN fewer than the
+/// regions, and the budget counts exactly the geometry each bake of the TIN or the RTIN writes
+/// (and refuses a TIN held to one `tin_tolerance`, which has no levels to trade).
 #[test]
-fn the_rtin_is_baked_by_default_and_regions_or_the_tin_on_request() {
+fn the_tin_is_baked_by_default_and_the_rtin_or_regions_on_request() {
     use lodplan::lod::{GeometryCosts, Plan};
     use lodplan::scene::{load_scene, Geometry, TerrainMesher};
     let dir = tempfile::tempdir().unwrap();
     let mut triangles = Vec::new();
-    for mesher in [None, Some("regions"), Some("tin")] {
+    for mesher in [None, Some("rtin"), Some("regions")] {
         let folder = dir.path().join(mesher.unwrap_or("default"));
         std::fs::create_dir(&folder).unwrap();
         let scene = common::demo_with(&folder, |s| {
@@ -224,39 +224,31 @@ fn the_rtin_is_baked_by_default_and_regions_or_the_tin_on_request() {
                 TerrainMesher::Regions => assert_eq!(row.tolerance, None),
             }
         }
-        if mesher == Some("tin") {
-            assert_eq!(baked.mesher, TerrainMesher::Tin);
-            let meshing = plan.meshing(0, terrain);
-            let mesh = meshing
-                .build(terrain, &planned.partition().unwrap())
-                .unwrap();
-            assert_eq!(baked.triangles, mesh.mesh.triangles.len());
-            let refused = GeometryCosts::of(&scene, &plan).unwrap_err().to_string();
-            assert!(refused.contains("\"tin\""), "{refused}");
-        } else if mesher.is_some() {
-            assert_eq!(baked.mesher, TerrainMesher::Regions);
-            let partition = planned.partition().unwrap();
-            let scheme = scene.plan.subdivision.scheme;
-            let mesh = lodplan::terrain::build_terrain_mesh(
-                terrain,
-                &partition,
-                &planned.levels(),
-                scheme,
-            )
-            .unwrap();
-            assert_eq!(baked.triangles, mesh.mesh.triangles.len());
-        } else {
-            assert_eq!(baked.mesher, TerrainMesher::Rtin);
+        let expected = match mesher {
+            None => TerrainMesher::Tin,
+            Some("rtin") => TerrainMesher::Rtin,
+            _ => TerrainMesher::Regions,
+        };
+        assert_eq!(baked.mesher, expected);
+        let partition = planned.partition().unwrap();
+        let mesh = plan.meshing(0, terrain).build(terrain, &partition).unwrap();
+        assert_eq!(baked.triangles, mesh.mesh.triangles.len());
+        if expected != TerrainMesher::Regions {
             let counted: u64 = baked.regions.iter().map(|r| r.bytes).sum();
             let costs = GeometryCosts::of(&scene, &plan).unwrap();
             assert_eq!(costs.total(&scene, |_| None), counted);
         }
+        if expected == TerrainMesher::Tin {
+            let one = plan.clone().with_tin(0.01);
+            let refused = GeometryCosts::of(&scene, &one).unwrap_err().to_string();
+            assert!(refused.contains("tin_tolerance"), "{refused}");
+        }
         triangles.push(baked.triangles);
     }
-    // Measured: 6,650 against 37,033 and 3,212.
+    // Measured: 3,212, 6,650 and 37,033.
     assert!(
-        triangles[0] < triangles[1] && triangles[2] < triangles[0],
-        "RTIN, regions, TIN: {triangles:?}"
+        triangles[0] < triangles[1] && triangles[1] < triangles[2],
+        "TIN, RTIN, regions: {triangles:?}"
     );
     // The flag overrides the scene's mesher as the scene key does.
     let scene = common::demo_with(dir.path(), |_| {});

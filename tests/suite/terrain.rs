@@ -226,14 +226,11 @@ fn rtin_and_tin_meshes_with_a_tolerance_per_region_are_watertight_and_tile_as_th
     let partition = mixed_partition();
     let grid = rtin_grid(&terrain);
     assert_eq!(grid, 256, "four grid steps per texel of the 65^2 map");
-    // The TIN's grid: a step per texel where nothing is asked, more steps for finer tolerances.
-    let tin_grid = |finest: f64| lodplan::terrain::tin_grid(&terrain, finest);
-    assert_eq!(tin_grid(f64::INFINITY), [65, 65]);
-    let (coarse, fine) = (tin_grid(0.1), tin_grid(0.001));
-    assert!(
-        coarse[0] < fine[0] && fine[0] <= 16 * 64 + 1,
-        "{coarse:?} {fine:?}"
-    );
+    // The TIN's grid: the waves are separable, so every bilinear texel is a plane and one grid
+    // step per texel follows the surface whatever the tolerance.
+    for finest in [f64::INFINITY, 0.1, 1e-4] {
+        assert_eq!(lodplan::terrain::tin_grid(&terrain, finest), [65, 65]);
+    }
     let rtin = |tolerances| Meshing::Rtin { grid, tolerances };
     let tin = |tolerances| Meshing::Tin { tolerances };
     for (name, mesher) in [
