@@ -26,8 +26,8 @@ pub struct PlanOptions {
     /// Subdivision level metric; overrides the scene's `plan.subdivision.metric`.
     #[arg(long, value_enum)]
     pub metric: Option<LevelMetric>,
-    /// How terrain meshes are made (an RTIN held to each region's tolerance, or each region at
-    /// its level); overrides the scene's `plan.subdivision.mesher`.
+    /// How terrain meshes are made (a greedy TIN or an RTIN held to each region's tolerance, or
+    /// each region at its level); overrides the scene's `plan.subdivision.mesher`.
     #[arg(long, value_enum)]
     pub mesher: Option<TerrainMesher>,
     /// Rendered pixels an edge or a deviation may span; overrides `plan.subdivision.pixel_error`.

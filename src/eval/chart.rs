@@ -200,10 +200,13 @@ impl Chart<'_> {
     }
 }
 
-/// Tick labels without trailing zeros: 0.5, 20, 1500.
+/// Tick labels without trailing zeros: 0.5, 20, 1500; below 0.01, in scientific notation
+/// (1e-4), so a log axis's small ticks never read as 0.
 fn format_tick(v: f64) -> String {
     if v.abs() >= 10.0 {
         format!("{v:.0}")
+    } else if v != 0.0 && v.abs() < 0.01 {
+        format!("{v:.0e}")
     } else {
         format!("{v:.2}")
             .trim_end_matches('0')
@@ -215,6 +218,14 @@ fn format_tick(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ticks_drop_trailing_zeros_and_small_ones_never_read_as_zero() {
+        let ticks: Vec<String> = [1500.0, 20.0, 0.5, 0.01, 0.001, 0.0001, 0.0]
+            .map(format_tick)
+            .into();
+        assert_eq!(ticks, ["1500", "20", "0.5", "0.01", "1e-3", "1e-4", "0"]);
+    }
 
     #[test]
     fn the_front_keeps_only_undominated_points() {

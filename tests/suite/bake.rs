@@ -245,7 +245,7 @@ fn the_tin_is_baked_by_default_and_the_rtin_or_regions_on_request() {
         }
         triangles.push(baked.triangles);
     }
-    // Measured: 3,212, 6,650 and 37,033.
+    // Measured: 3,966, 6,650 and 37,033.
     assert!(
         triangles[0] < triangles[1] && triangles[1] < triangles[2],
         "TIN, RTIN, regions: {triangles:?}"
