@@ -4,7 +4,9 @@
     blender -b --factory-startup -noaudio -P cycles_gltf.py -- \
         --gltf BAKE/scene.gltf --out IMAGE.exr --resolution WxH --samples N --seed S \
         [--camera NAME] [--sun R,G,B --sun-direction X,Y,Z --ambient R,G,B \
-         --sky-horizon R,G,B --sky-zenith R,G,B]
+         --sky-horizon R,G,B --sky-zenith R,G,B] \
+        [--adaptive OBJECT --heightmap PNG --height-scale S --height-offset O \
+         --interpolation Linear|Cubic --dicing-rate PX]
 
 Blender's own glTF importer reads the file: its meshes, every material and texture (base colour,
 normal, metallic-roughness, emission, KHR_texture_transform), its cameras. What glTF has no slot
@@ -17,6 +19,14 @@ Lights are lodplan's (`scene.lights`, passed as arguments; lodplan's defaults ot
 sun of the scene's irradiance (a Cycles sun of strength pi x the colour's largest channel: a
 diffuse surface then reflects albedo x irradiance, as lodplan's Lambert does), and a world that
 diffuse rays see as the uniform ambient and camera and glossy rays as the sky gradient.
+
+With `--adaptive`, the terrain node OBJECT (its mesh a coarse uniform bake, its transform without
+rotation or scale) is what a Cycles user makes instead of a plan: flattened, given Cycles'
+adaptive subdivision (experimental feature set, a simple subdivision modifier, dicing by
+`--dicing-rate` pixels) and displaced at render time by the height map through the material's
+displacement output (`offset + value * scale`, the map's samples at its texel corners as
+lodplan's `HeightMap::sample` reads them, row 0 at v = 0); the material's normal map stays, as it
+is in the flat tangent frame lodplan bakes it in. `compare --peers cycles-adaptive`.
 
 Image: the camera named (else the file's first), box pixel filter one pixel wide (as lodplan's
 supersampled referee), N samples at fixed seed, no adaptive sampling, no denoising, direct light
@@ -71,6 +81,12 @@ def parse_args():
     p.add_argument("--samples", type=int, default=64)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--camera", help="the camera node's name (default: the first camera)")
+    p.add_argument("--adaptive", help="the terrain node to subdivide and displace at render time")
+    p.add_argument("--heightmap")
+    p.add_argument("--height-scale", type=float, default=1.0)
+    p.add_argument("--height-offset", type=float, default=0.0)
+    p.add_argument("--interpolation", choices=["Linear", "Cubic"], default="Linear")
+    p.add_argument("--dicing-rate", type=float, default=1.0)
     for name in DEFAULT:
         p.add_argument("--" + name.replace("_", "-"), type=triple, default=DEFAULT[name])
     return p.parse_args(argv)
@@ -185,6 +201,47 @@ def sun(args, scene):
     obj.rotation_euler = (-towards).to_track_quat("-Z", "Y").to_euler()
 
 
+def adaptive_terrain(args, scene):
+    """The terrain node flattened and displaced by the height map at render time, diced by
+    Cycles' adaptive subdivision."""
+    matches = [o for o in scene.objects if o.type == "MESH" and o.name.split(".")[0] == args.adaptive]
+    if not matches or not args.heightmap:
+        fail(f"no terrain node {args.adaptive!r} (or no --heightmap) to subdivide adaptively")
+    image = bpy.data.images.load(bpy.path.abspath(args.heightmap), check_existing=True)
+    image.colorspace_settings.name = "Non-Color"
+    w, h = image.size
+    for obj in matches:
+        for v in obj.data.vertices:
+            v.co.z = 0.0
+        obj.cycles.use_adaptive_subdivision = True
+        modifier = obj.modifiers.new("adaptive", "SUBSURF")
+        modifier.subdivision_type = "SIMPLE"
+        for material in obj.data.materials:
+            material.cycles.displacement_method = "DISPLACEMENT"
+            tree = material.node_tree
+            coords = tree.nodes.new("ShaderNodeTexCoord")
+            # Samples at texel corners (uv 0 and 1 on the first and last sample), row 0 at v = 0:
+            # u' = (u (w - 1) + 0.5) / w, v' = 1 - (v (h - 1) + 0.5) / h.
+            mapping = tree.nodes.new("ShaderNodeMapping")
+            mapping.inputs["Scale"].default_value = ((w - 1) / w, -(h - 1) / h, 1.0)
+            mapping.inputs["Location"].default_value = (0.5 / w, (h - 0.5) / h, 0.0)
+            texture = tree.nodes.new("ShaderNodeTexImage")
+            texture.image = image
+            texture.interpolation = args.interpolation
+            texture.extension = "EXTEND"
+            displacement = tree.nodes.new("ShaderNodeDisplacement")
+            displacement.inputs["Midlevel"].default_value = -args.height_offset / args.height_scale
+            displacement.inputs["Scale"].default_value = args.height_scale
+            tree.links.new(coords.outputs["UV"], mapping.inputs["Vector"])
+            tree.links.new(mapping.outputs["Vector"], texture.inputs["Vector"])
+            tree.links.new(texture.outputs["Color"], displacement.inputs["Height"])
+            output = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
+            tree.links.new(displacement.outputs["Displacement"], output.inputs["Displacement"])
+    scene.cycles.feature_set = "EXPERIMENTAL"
+    scene.cycles.dicing_rate = args.dicing_rate
+    scene.cycles.max_subdivisions = 16
+
+
 def main():
     args = parse_args()
     try:
@@ -217,6 +274,8 @@ def main():
 
     scene.world = world(args)
     sun(args, scene)
+    if args.adaptive is not None:
+        adaptive_terrain(args, scene)
 
     render = scene.render
     render.resolution_x, render.resolution_y = width, height

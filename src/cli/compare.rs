@@ -66,13 +66,18 @@ pub struct CompareOptions {
     #[arg(long, value_enum)]
     pub target: Option<crate::scene::RenderTarget>,
     /// Peer series besides uniform subdivision: `tin`, every terrain one greedy TIN
-    /// (Garland-Heckbert insertion) at several vertical tolerances, reference-size textures.
+    /// (Garland-Heckbert insertion) at several vertical tolerances, reference-size textures;
+    /// `cycles-adaptive` (with `--referee cycles`), Cycles' own adaptive subdivision of the
+    /// terrain, displaced by its height map at render time, at `--dicing-rates`.
     #[arg(long, value_enum, value_delimiter = ',')]
     pub peers: Vec<Peer>,
     /// The `tin` peer's vertical tolerances, world units (default: from the coarsest tolerance
     /// any plan's region asks to half the finest, powers of two apart, at most 16).
     #[arg(long, value_delimiter = ',')]
     pub tin_tolerances: Vec<f64>,
+    /// The `cycles-adaptive` peer's dicing rates (pixels per diced edge).
+    #[arg(long, value_delimiter = ',', default_values_t = [4.0, 2.0, 1.0, 0.5])]
+    pub dicing_rates: Vec<f64>,
     /// The renderer that judges every point, and its rays.
     #[command(flatten)]
     pub referee: super::referee::RefereeOptions,
@@ -124,6 +129,9 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
     if let Some(t) = (options.tin_tolerances.iter()).find(|t| !(t.is_finite() && **t > 0.0)) {
         bail!("--tin-tolerances must be positive, got {t}");
     }
+    if let Some(r) = (options.dicing_rates.iter()).find(|r| !(r.is_finite() && **r > 0.0)) {
+        bail!("--dicing-rates must be positive, got {r}");
+    }
     let out = StagedDir::new(&options.out, options.force)?;
     let scene = load(scene_path, options)?;
     let planner = Planner::open(options.backend)?;
@@ -148,6 +156,7 @@ pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result
         cycles_samples: options.referee.samples,
         peers: options.peers.clone(),
         tin_tolerances: options.tin_tolerances.clone(),
+        dicing_rates: options.dicing_rates.clone(),
     };
     let work = out.path().join("work");
     let progress = indicatif::ProgressBar::new(0).with_style(
@@ -224,6 +233,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         target: None,
         peers: vec![Peer::Tin],
         tin_tolerances: Vec::new(),
+        dicing_rates: Vec::new(),
         referee: super::referee::RefereeOptions {
             referee: None,
             supersample: None,
@@ -273,7 +283,9 @@ fn setting(p: &Point) -> String {
         (Some(level), ..) => format!("level {level}"),
         (_, Some(pe), _) => format!("{pe} px"),
         (.., Some(tolerance)) => format!("{tolerance} vertical"),
-        _ => String::new(),
+        _ => p
+            .dicing_rate
+            .map_or_else(String::new, |r| format!("dicing {r} px")),
     }
 }
 
@@ -325,16 +337,16 @@ pub fn markdown(c: &Comparison) -> String {
     }
     let _ = writeln!(
         s,
-        "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px |"
+        "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px | Blender peak MB |"
     );
     let _ = writeln!(
         s,
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for p in &c.points {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} | {} |",
             p.series.name(),
             setting(p),
             p.triangles,
@@ -348,7 +360,9 @@ pub fn markdown(c: &Comparison) -> String {
             p.flip,
             p.hausdorff,
             p.terrain.max_vertical,
-            p.terrain.max_screen_px
+            p.terrain.max_screen_px,
+            p.peak_memory_mb
+                .map_or_else(|| "-".to_string(), |m| format!("{m:.0}"))
         );
     }
     let _ = writeln!(
@@ -358,14 +372,15 @@ pub fn markdown(c: &Comparison) -> String {
          uniform both rendered with the reference textures, `geometry MSE`): uniform's geometry at the \
          plan's error, interpolated log-log between the two levels that bracket it, and at the next \
          level no worse; the greedy TIN's (series `tin`) at the plan's error, interpolated as \
-         uniform's. `-`: no uniform level below the reference is as good, no two TIN points \
-         bracket the plan's error (or no terrain, or no `tin` series).\n"
+         uniform's; Cycles' adaptive subdivision's Blender peak memory at the plan's MSE over the \
+         plan's own (series `cycles-adaptive`). `-`: no uniform level below the reference is as \
+         good, no two peer points bracket the plan's error (or no terrain, or no such series).\n"
     );
     let _ = writeln!(
         s,
-        "| planned | geometry MSE | uniform at equal MSE | memory ratio | geometry ratio, interpolated | uniform at equal geometry MSE | geometry ratio, next level | TIN geometry ratio |"
+        "| planned | geometry MSE | uniform at equal MSE | memory ratio | geometry ratio, interpolated | uniform at equal geometry MSE | geometry ratio, next level | TIN geometry ratio | Cycles adaptive peak memory ratio |"
     );
-    let _ = writeln!(s, "|---|---:|---|---:|---:|---|---:|---:|");
+    let _ = writeln!(s, "|---|---:|---|---:|---:|---|---:|---:|---:|");
     let ratio = |r: Option<f64>| r.map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"));
     let name = |n: &Option<String>| n.clone().unwrap_or_else(|| "-".to_string());
     for e in &c.equal_error {
@@ -376,7 +391,7 @@ pub fn markdown(c: &Comparison) -> String {
             .map_or(f64::NAN, |p| p.geometry_mse);
         let _ = writeln!(
             s,
-            "| {} | {:.3} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {:.3} | {} | {} | {} | {} | {} | {} | {} |",
             e.planned,
             geometry_mse,
             name(&e.uniform),
@@ -385,6 +400,7 @@ pub fn markdown(c: &Comparison) -> String {
             name(&e.next_level),
             ratio(e.next_level_geometry_ratio),
             ratio(e.tin_geometry_ratio),
+            ratio(e.cycles_adaptive_memory_ratio),
         );
     }
     budget_table(c, &mut s);
@@ -509,6 +525,23 @@ fn write_charts(c: &Comparison, dir: &Path) -> Result<()> {
             pareto: false,
         }
         .write(dir, "error_vs_budget")?;
+    }
+    let blender_series = series_by(
+        |p| p.peak_memory_mb.is_some(),
+        |p| p.mse,
+        |p| p.peak_memory_mb.unwrap_or(0.0),
+    );
+    if !blender_series.is_empty() {
+        Chart {
+            title: "Blender's peak memory against image error",
+            x_label: "image error (MSE on 0-255, log; the reference, MSE 0, is off the axis)",
+            y_label: "Blender peak memory while rendering (MB, log)",
+            series: blender_series,
+            x_scale: Scale::Log,
+            y_scale: Scale::Log,
+            pareto: true,
+        }
+        .write(dir, "blender_memory_vs_error")?;
     }
     Chart {
         title: "Time against image error",

@@ -34,10 +34,66 @@ pub struct Cycles {
     pub samples: u32,
 }
 
+/// Cycles' adaptive subdivision of a terrain (`compare --peers cycles-adaptive`): the terrain
+/// node of a coarse bake flattened, diced at render time to `dicing_rate` pixels and displaced by
+/// the height map, what a Cycles user does instead of baking a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adaptive {
+    /// The terrain's node name in the bake's glTF (its object's).
+    pub object: String,
+    /// Its height map file.
+    pub heightmap: PathBuf,
+    /// World height of a sample of 1, and of 0.
+    pub height_scale: f32,
+    /// See `height_scale`.
+    pub height_offset: f32,
+    /// Bicubic sampling (Blender's cubic is a B-spline, not lodplan's Catmull-Rom).
+    pub cubic: bool,
+    /// Pixels per diced edge.
+    pub dicing_rate: f64,
+}
+
+impl Adaptive {
+    /// The adaptive peer of `scene`'s one terrain at `dicing_rate`; refused for scenes with
+    /// several terrains, or one whose transform rotates or scales (the script displaces along
+    /// Blender's z).
+    pub fn of(scene: &Scene, dicing_rate: f64) -> Result<Self> {
+        let terrains: Vec<_> = (scene.objects.iter())
+            .filter_map(|o| match &o.geometry {
+                crate::scene::Geometry::Terrain(t) => Some((o, t)),
+                crate::scene::Geometry::Mesh(_) => None,
+            })
+            .collect();
+        let [(object, terrain)] = terrains[..] else {
+            bail!(
+                "Cycles' adaptive subdivision peer takes a scene with one terrain, this one has {}",
+                terrains.len()
+            );
+        };
+        let linear = glam::Mat3::from_mat4(terrain.transform);
+        if !linear.abs_diff_eq(glam::Mat3::IDENTITY, 1e-6) {
+            bail!(
+                "terrain {:?}: Cycles' adaptive subdivision peer takes a terrain that is only translated",
+                object.name
+            );
+        }
+        Ok(Self {
+            object: object.name.clone(),
+            heightmap: terrain.heightmap.path.clone(),
+            height_scale: terrain.height_scale,
+            height_offset: terrain.height_offset,
+            cubic: terrain.sampling == crate::terrain::Sampling::Bicubic,
+            dicing_rate,
+        })
+    }
+}
+
 /// One plan baked and rendered in Cycles.
 pub struct CyclesRender {
     /// The image through lodplan's tone map.
     pub image: RgbImage,
+    /// Blender's peak memory while it rendered (its own count, as it prints it), MB.
+    pub peak_memory_mb: f64,
     /// The bake's manifest: its bytes and triangles.
     pub manifest: Manifest,
     /// Blender's wall time for the render (import included).
@@ -77,13 +133,14 @@ impl Cycles {
 
     /// Bakes `plan` into `dir` (no uniform reference, reproducible) and renders its glTF from
     /// the scene's first camera at the scene's render size, under the scene's lights, with
-    /// sample seed `seed`.
+    /// sample seed `seed`; with `adaptive`, its terrain subdivided by Cycles at render time.
     pub fn render_plan(
         &self,
         scene: &Scene,
         plan: &Plan,
         dir: &Path,
         seed: u32,
+        adaptive: Option<&Adaptive>,
     ) -> Result<CyclesRender> {
         let start = std::time::Instant::now();
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -99,24 +156,34 @@ impl Cycles {
         let manifest = bake(scene, plan, dir, &settings, &|| {})?;
         let bake_ms = start.elapsed().as_secs_f64() * 1e3;
         let start = std::time::Instant::now();
-        let image = self.render_gltf(scene, &dir.join(GLTF_FILE), seed)?;
+        let (image, peak_memory_mb) =
+            self.render_gltf(scene, &dir.join(GLTF_FILE), seed, adaptive)?;
         Ok(CyclesRender {
             image,
+            peak_memory_mb,
             manifest,
             render_ms: start.elapsed().as_secs_f64() * 1e3,
             bake_ms,
         })
     }
 
-    /// Renders the glTF at `gltf` (a bake of `scene`) from the scene's first camera.
-    pub fn render_gltf(&self, scene: &Scene, gltf: &Path, seed: u32) -> Result<RgbImage> {
+    /// Renders the glTF at `gltf` (a bake of `scene`) from the scene's first camera (with
+    /// `adaptive`, its terrain diced at render time); the image and Blender's peak memory (MB).
+    pub fn render_gltf(
+        &self,
+        scene: &Scene,
+        gltf: &Path,
+        seed: u32,
+        adaptive: Option<&Adaptive>,
+    ) -> Result<(RgbImage, f64)> {
         let Some(camera) = scene.camera_names.first() else {
             bail!("{}: the scene has no camera to render from", gltf.display());
         };
         let out = gltf.with_file_name(format!("cycles-{seed}.exr"));
         let lights = &scene.lights;
         let rgb = |v: Vec3| format!("{},{},{}", v.x, v.y, v.z);
-        let output = Command::new(&self.blender)
+        let mut command = Command::new(&self.blender);
+        command
             .args(["-b", "--factory-startup", "-noaudio", "-P"])
             .arg(&self.script)
             .arg("--")
@@ -134,7 +201,19 @@ impl Cycles {
             .arg(format!("--sun-direction={}", rgb(lights.sun_direction)))
             .arg(format!("--ambient={}", rgb(lights.ambient)))
             .arg(format!("--sky-horizon={}", rgb(lights.sky_horizon)))
-            .arg(format!("--sky-zenith={}", rgb(lights.sky_zenith)))
+            .arg(format!("--sky-zenith={}", rgb(lights.sky_zenith)));
+        if let Some(a) = adaptive {
+            command
+                .arg("--adaptive")
+                .arg(&a.object)
+                .arg("--heightmap")
+                .arg(&a.heightmap)
+                .arg(format!("--height-scale={}", a.height_scale))
+                .arg(format!("--height-offset={}", a.height_offset))
+                .arg(format!("--dicing-rate={}", a.dicing_rate))
+                .args(["--interpolation", if a.cubic { "Cubic" } else { "Linear" }]);
+        }
+        let output = command
             .output()
             .with_context(|| format!("cannot run {}: {INSTALL_HINT}", self.blender.display()))?;
         if !output.status.success() || !out.is_file() {
@@ -158,7 +237,41 @@ impl Cycles {
         for (to, from) in image.pixels_mut().zip(linear.pixels()) {
             to.0 = tone_map(Vec3::from(from.0));
         }
-        Ok(image)
+        Ok((
+            image,
+            peak_memory_mb(&String::from_utf8_lossy(&output.stdout)),
+        ))
+    }
+}
+
+/// The largest of Blender's status lines' `(Peak 919.62M)`, MB (0 when it printed none).
+fn peak_memory_mb(stdout: &str) -> f64 {
+    (stdout.split("(Peak ").skip(1))
+        .filter_map(|rest| {
+            let end = rest.find(')')?;
+            let value = &rest[..end];
+            let (number, unit) = value.split_at(value.len().checked_sub(1)?);
+            let scale = match unit {
+                "K" => 1e-3,
+                "M" => 1.0,
+                "G" => 1e3,
+                _ => return None,
+            };
+            Some(number.parse::<f64>().ok()? * scale)
+        })
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn blenders_peak_memory_is_read_off_its_status_lines() {
+        let stdout =
+            "Fra:1 Mem:632.15M (Peak 919.62M) | Time:00:06.22 | Mem:649.52M, Peak:808.98M\n\
+                      Fra:1 Mem:1.20G (Peak 1.52G) | Sample 0/16\n\
+                      Fra:1 Mem:12.0M (Peak 30.5M) | Finished\n";
+        assert_eq!(super::peak_memory_mb(stdout), 1520.0);
+        assert_eq!(super::peak_memory_mb("no status"), 0.0);
     }
 }
 

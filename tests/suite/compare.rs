@@ -291,3 +291,75 @@ fn traced_reflections_beat_the_screen_cap_at_less_memory() {
         );
     }
 }
+
+/// `--peers tin` on the ground fixture (a real DEM seen from the plain): the greedy TIN is a
+/// series of its own (tolerances coarse to fine, more triangles as they tighten, every texture at
+/// its reference size, spanning the plans' errors), and at equal error the plan needs a fraction
+/// of its geometry. Held under what this configuration measures (4.59x at 2 px, 5.24x at
+/// 0.5 px) so a regression of the README's ratio against the TIN fails here. Cycles' adaptive
+/// subdivision is Cycles' alone: asked of lodplan's renderer, it is refused before planning.
+#[test]
+fn the_plan_needs_a_fraction_of_the_view_independent_tins_geometry() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("terrain_fixtures/ground/scene.json");
+    let out = dir.path().join("cmp");
+    let args = [
+        "--render",
+        "240x135",
+        "--pixel-errors",
+        "2,0.5",
+        "--peers",
+        "tin",
+        "--hausdorff-samples",
+        "50000",
+    ];
+    common::assert_success(&compare(&scene, &out, &args));
+    let c = read_comparison(&out);
+    let tin: Vec<&Point> = c
+        .points
+        .iter()
+        .filter(|p| p.series == SeriesKind::Tin)
+        .collect();
+    assert!(tin.len() >= 8, "{} TIN points", tin.len());
+    let reference = c
+        .points
+        .iter()
+        .find(|p| p.level == Some(c.reference.level))
+        .unwrap();
+    for pair in tin.windows(2) {
+        assert!(pair[0].tolerance > pair[1].tolerance, "coarse to fine");
+        assert!(
+            pair[0].triangles < pair[1].triangles,
+            "{} {}",
+            pair[0].label,
+            pair[1].label
+        );
+    }
+    for p in &tin {
+        assert_eq!(p.texture_bytes, reference.texture_bytes, "{}", p.label);
+        assert_eq!(p.mse, p.geometry_mse, "{}", p.label);
+    }
+    let planned_error =
+        |e: &&lodplan::eval::compare::EqualError| e.planned.starts_with("planned-error");
+    let ratios: Vec<f64> = (c.equal_error.iter().filter(planned_error))
+        .map(|e| e.tin_geometry_ratio.expect("the TIN brackets every plan"))
+        .collect();
+    assert_eq!(ratios.len(), 2);
+    assert!(ratios.iter().all(|&r| r >= 3.5), "{ratios:?}");
+    assert!(c.equal_error.iter().all(|e| !e.planned.starts_with("tin")));
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(
+        md.contains("| TIN geometry ratio |") && md.contains("| tin | "),
+        "{md}"
+    );
+
+    let refused = compare(
+        &scene,
+        &dir.path().join("adaptive"),
+        &["--peers", "cycles-adaptive"],
+    );
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(stderr.contains("--referee cycles"), "{stderr}");
+    assert!(!dir.path().join("adaptive").exists(), "nothing written");
+}

@@ -48,7 +48,7 @@ pub(super) fn run(runs: usize) -> Result<Vec<CyclesRow>> {
     let bar = progress(SAMPLES.len() * 2 * runs + 1)?;
     bar.set_message("bake");
     // Bakes the plan into `work` (and renders it once, which warms Blender's caches).
-    Cycles::find(SAMPLES[0], &work)?.render_plan(&scene, &plan, &work, 0)?;
+    Cycles::find(SAMPLES[0], &work)?.render_plan(&scene, &plan, &work, 0, None)?;
     bar.inc(1);
     let gltf = work.join(crate::bake::GLTF_FILE);
     println!(
@@ -63,7 +63,7 @@ pub(super) fn run(runs: usize) -> Result<Vec<CyclesRow>> {
             for (seed, image) in images.iter_mut().enumerate() {
                 bar.set_message(format!("{samples} samples, seed {seed}"));
                 let start = Instant::now();
-                *image = Some(cycles.render_gltf(&scene, &gltf, seed as u32)?);
+                *image = Some(cycles.render_gltf(&scene, &gltf, seed as u32, None)?.0);
                 times.push(start.elapsed().as_secs_f64() * 1e3);
                 bar.inc(1);
             }

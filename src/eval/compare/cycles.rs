@@ -15,7 +15,7 @@ use super::reuse::{reference_surfaces, terrain_meshes, GeometryScores, MeshKey, 
 use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
 };
-use crate::eval::cycles::{Cycles, CyclesRender};
+use crate::eval::cycles::{Adaptive, Cycles, CyclesRender};
 use crate::eval::{image_error, mse, Referee, Sampling};
 use crate::lod::Plan;
 use crate::scene::Scene;
@@ -23,8 +23,9 @@ use anyhow::Result;
 use std::path::Path;
 use std::rc::Rc;
 
-/// What a render is of: the texture sizes, the terrain meshes and the seed.
-type RenderKey = (Vec<[u32; 2]>, MeshKey, u32);
+/// What a render is of: the texture sizes, the terrain meshes, the seed, and the dicing rate of
+/// Cycles' own subdivision (its bits; `None`: the baked mesh as it is).
+type RenderKey = (Vec<[u32; 2]>, MeshKey, u32, Option<u64>);
 
 /// Runs the sweep's `points` in Cycles with `cycles`, baking under `work`.
 pub(super) fn compare_in_cycles(
@@ -43,10 +44,12 @@ pub(super) fn compare_in_cycles(
         wanted,
         candidates,
         tin_tolerances,
+        dicing_rates,
     } = points;
     let has_terrain = scene_has_terrain(scene);
     let uniform_levels = if has_terrain { top } else { 0 };
-    let count = uniform_levels as usize + 2 + plans.len() + tin_tolerances.len() + candidates.len();
+    let peers = tin_tolerances.len() + dicing_rates.len();
+    let count = uniform_levels as usize + 2 + plans.len() + peers + candidates.len();
     progress.set_length(count as u64);
 
     let base = &plans[0].2;
@@ -58,20 +61,21 @@ pub(super) fn compare_in_cycles(
     // a budget that keeps the plan) share one render: Cycles takes seconds to minutes a frame.
     let mut made: Vec<(RenderKey, Rc<CyclesRender>)> = Vec::new();
     let mut hits = 0;
-    let mut render = |label: &str, plan: &Plan, seed: u32| -> Result<Rc<CyclesRender>> {
-        let key = (sizes_of(plan), plan_key(scene, plan), seed);
+    let mut render = |label: &str, plan: &Plan, seed: u32, adaptive: Option<&Adaptive>| {
+        let dicing = adaptive.map(|a| a.dicing_rate.to_bits());
+        let key = (sizes_of(plan), plan_key(scene, plan), seed, dicing);
         if let Some((_, done)) = made.iter().find(|(k, _)| *k == key) {
             hits += 1;
             return Ok(done.clone());
         }
         progress.set_message(format!("{label} in Cycles"));
         let dir = work.join(format!("{}-{label}", made.len() + 1));
-        let done = Rc::new(cycles.render_plan(scene, plan, &dir, seed)?);
+        let done = Rc::new(cycles.render_plan(scene, plan, &dir, seed, adaptive)?);
         made.push((key, done.clone()));
-        Ok(done)
+        anyhow::Ok(done)
     };
-    let reference = render("reference", &uniform(&reference_sizes, top), 0)?;
-    let second_seed = render("reference-seed-1", &uniform(&reference_sizes, top), 1)?;
+    let reference = render("reference", &uniform(&reference_sizes, top), 0, None)?;
+    let second_seed = render("reference-seed-1", &uniform(&reference_sizes, top), 1, None)?;
     let noise_floor_mse = mse(&reference.image, &second_seed.image);
     save("reference", &reference.image)?;
     save("reference-seed-1", &second_seed.image)?;
@@ -105,6 +109,7 @@ pub(super) fn compare_in_cycles(
             }
         };
         let mut point = point_of(label, scores, error, rendered.render_ms);
+        point.peak_memory_mb = Some(rendered.peak_memory_mb);
         point.texture_bytes = rendered.manifest.totals.texture_bytes;
         point.bake_ms = rendered.bake_ms;
         point.prepass_ms = plan.prepass.millis;
@@ -115,7 +120,7 @@ pub(super) fn compare_in_cycles(
     for level in 0..=uniform_levels {
         let label = format!("uniform-{level}");
         let plan = uniform(&reference_sizes, level);
-        let rendered = render(&label, &plan, 0)?;
+        let rendered = render(&label, &plan, 0, None)?;
         let mut point = measure(label, &plan, uniform_key(scene, level), &rendered)?;
         point.level = Some(level);
         point.prepass_ms = 0.0;
@@ -127,14 +132,14 @@ pub(super) fn compare_in_cycles(
             Some(pe) => format!("{}-{pe}", series.name()),
             None => series.name().to_string(),
         };
-        let rendered = render(&label, plan, 0)?;
+        let rendered = render(&label, plan, 0, None)?;
         let mut point = measure(label.clone(), plan, plan_key(scene, plan), &rendered)?;
         point.series = *series;
         point.pixel_error = *pe;
         // With a terrain, the same meshes with the reference textures too: geometry alone.
         if has_terrain {
             let geometry_only = plan.with_content(scene, &reference_sizes, None);
-            let alone = render(&format!("{label}-geometry"), &geometry_only, 0)?;
+            let alone = render(&format!("{label}-geometry"), &geometry_only, 0, None)?;
             point.geometry_mse = mse(&reference.image, &alone.image);
         }
         points.push(point);
@@ -144,7 +149,7 @@ pub(super) fn compare_in_cycles(
     // paired measurement (point and reference at one seed) moves with the seed.
     let paired_repeat = match (plans.first(), points.get(uniform_levels as usize + 1)) {
         (Some((_, _, plan)), Some(first)) => {
-            let again = render(&format!("{}-seed-1", first.label), plan, 1)?;
+            let again = render(&format!("{}-seed-1", first.label), plan, 1, None)?;
             Some(PairedRepeat {
                 point: first.label.clone(),
                 mse: [first.mse, mse(&second_seed.image, &again.image)],
@@ -155,10 +160,25 @@ pub(super) fn compare_in_cycles(
     for &tolerance in &tin_tolerances {
         let plan = super::peers::tin_plan(base, scene, &reference_sizes, tolerance);
         let label = super::peers::tin_label(tolerance);
-        let rendered = render(&label, &plan, 0)?;
+        let rendered = render(&label, &plan, 0, None)?;
         let mut point = measure(label, &plan, plan_key(scene, &plan), &rendered)?;
         point.series = SeriesKind::Tin;
         point.tolerance = Some(tolerance);
+        point.prepass_ms = 0.0;
+        points.push(point);
+        progress.inc(1);
+    }
+    // Cycles' own adaptive subdivision of uniform level 0 (the base mesh), displaced by the
+    // height map at render time. Its geometry scores and bytes are the base mesh's: the diced
+    // mesh lives only inside Cycles, and what it costs is Blender's peak memory.
+    for &rate in &dicing_rates {
+        let adaptive = Adaptive::of(scene, rate)?;
+        let plan = uniform(&reference_sizes, 0);
+        let label = format!("{}-{rate}", SeriesKind::CyclesAdaptive.name());
+        let rendered = render(&label, &plan, 0, Some(&adaptive))?;
+        let mut point = measure(label, &plan, uniform_key(scene, 0), &rendered)?;
+        point.series = SeriesKind::CyclesAdaptive;
+        point.dicing_rate = Some(rate);
         point.prepass_ms = 0.0;
         points.push(point);
         progress.inc(1);
@@ -172,7 +192,7 @@ pub(super) fn compare_in_cycles(
                 uniform_key(scene, *level),
             ),
         };
-        let rendered = render(&label, &plan, 0)?;
+        let rendered = render(&label, &plan, 0, None)?;
         let mut point = measure(label, &plan, key, &rendered)?;
         point.series = candidate.series;
         point.budget_mb = Some(candidate.budget_mb);

@@ -57,6 +57,8 @@ pub struct CompareSettings {
     pub peers: Vec<Peer>,
     /// The `tin` peer's vertical tolerances (world units); empty: spanning the plans' own.
     pub tin_tolerances: Vec<f64>,
+    /// The `cycles-adaptive` peer's dicing rates (pixels).
+    pub dicing_rates: Vec<f64>,
 }
 
 /// Default of [`CompareSettings::max_reference_triangles`]: about 2 GB of renderer geometry.
@@ -83,8 +85,18 @@ pub fn compare(
     }
     // Blender first: a missing referee is refused before any planning.
     let judge = match settings.referee.sampling(settings.supersample) {
+        Some(_) if settings.peers.contains(&Peer::CyclesAdaptive) => {
+            bail!("the cycles-adaptive peer is Cycles' own subdivision: it needs --referee cycles")
+        }
         Some(sampling) => Judge::Lodplan(sampling),
         None => Judge::Cycles(super::cycles::Cycles::find(settings.cycles_samples, work)?),
+    };
+    let dicing_rates = match settings.peers.contains(&Peer::CyclesAdaptive) {
+        true => {
+            super::cycles::Adaptive::of(scene, 1.0)?;
+            settings.dicing_rates.clone()
+        }
+        false => Vec::new(),
     };
     let plans = plan_sweep(scene, backend, settings)?;
     let (top, wanted) = reference_level(scene, settings, &plans)?;
@@ -100,6 +112,7 @@ pub fn compare(
         wanted,
         candidates,
         tin_tolerances,
+        dicing_rates,
     };
     match judge {
         Judge::Lodplan(sampling) => {
@@ -118,7 +131,7 @@ enum Judge {
 }
 
 /// What every referee's sweep measures: the camera, the plans, the reference level (and the one
-/// wanted), the budget candidates and the TIN peer's tolerances.
+/// wanted), the budget candidates, the TIN peer's tolerances and Cycles' dicing rates.
 struct SweepPoints<'a> {
     camera: &'a crate::scene::Camera,
     plans: Vec<SweepPlan>,
@@ -126,6 +139,7 @@ struct SweepPoints<'a> {
     wanted: u32,
     candidates: Vec<budget::Candidate>,
     tin_tolerances: Vec<f64>,
+    dicing_rates: Vec<f64>,
 }
 
 /// The sweep in lodplan's own renderer, sampled as `sampling` says.
@@ -145,6 +159,7 @@ fn in_lodplans_renderer(
         wanted,
         candidates,
         tin_tolerances,
+        dicing_rates: _,
     } = points;
     let has_terrain = scene_has_terrain(scene);
     let count = (top + 1) as usize + plans.len() + tin_tolerances.len() + candidates.len();
@@ -325,6 +340,8 @@ fn point_of(label: String, scores: GeometryScores, error: ImageError, render_ms:
         level: None,
         pixel_error: None,
         tolerance: None,
+        dicing_rate: None,
+        peak_memory_mb: None,
         label,
         geometry_bytes: scores.geometry_bytes,
         texture_bytes: 0,

@@ -1,7 +1,8 @@
 //! The peers a plan is measured against besides uniform subdivision: what a terrain user would
 //! make instead of planning. `tin`: every terrain one greedy TIN (`terrain::tin`), held to a
 //! vertical tolerance whatever the view, with every texture at its reference size, at several
-//! tolerances spanning the plans' own.
+//! tolerances spanning the plans' own. `cycles-adaptive`: Cycles' own adaptive subdivision at
+//! render time (`eval::cycles::Adaptive`, measured in `compare::cycles`).
 
 use super::SweepPlan;
 use crate::lod::Plan;
@@ -12,6 +13,9 @@ use crate::scene::{Geometry, Scene};
 pub enum Peer {
     /// A greedy TIN of every terrain at several vertical tolerances (series `tin`).
     Tin,
+    /// Cycles' adaptive subdivision of the terrain, displaced by its height map at render time,
+    /// at several dicing rates (series `cycles-adaptive`; `--referee cycles` only).
+    CyclesAdaptive,
 }
 
 /// The most automatic tolerances of the `tin` series: powers of two apart while they fit,

@@ -30,11 +30,14 @@ pub enum SeriesKind {
     /// The greedy TIN peer (`--peers tin`): every terrain one TIN held to a vertical tolerance,
     /// reference-size textures, at several tolerances.
     Tin,
+    /// Cycles' adaptive subdivision at render time (`--peers cycles-adaptive`), at several dicing
+    /// rates; its cost is Blender's peak memory, its geometry scores the base mesh's.
+    CyclesAdaptive,
 }
 
 impl SeriesKind {
     /// Every series, in the order the report lists them.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 11] = [
         Self::Uniform,
         Self::PlannedEdge,
         Self::PlannedError,
@@ -45,6 +48,7 @@ impl SeriesKind {
         Self::BudgetMipBias,
         Self::BudgetUniform,
         Self::Tin,
+        Self::CyclesAdaptive,
     ];
 
     /// The series' name in reports and labels.
@@ -60,7 +64,14 @@ impl SeriesKind {
             Self::BudgetMipBias => "budget-mip-bias",
             Self::BudgetUniform => "budget-uniform",
             Self::Tin => "tin",
+            Self::CyclesAdaptive => "cycles-adaptive",
         }
+    }
+
+    /// Whether the equal-error table measures this series' points against uniform and the
+    /// peers: every series but uniform and the peers themselves.
+    fn is_measured_against_peers(self) -> bool {
+        !matches!(self, Self::Uniform | Self::Tin | Self::CyclesAdaptive)
     }
 
     pub(super) fn of_policy(policy: ReflectionPolicy) -> Self {
@@ -84,6 +95,12 @@ pub struct Point {
     /// The vertical tolerance, world units (the `tin` series).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub tolerance: Option<f64>,
+    /// Pixels per diced edge (the `cycles-adaptive` series).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub dicing_rate: Option<f64>,
+    /// Blender's peak memory while it rendered this point, MB (the Cycles referee).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub peak_memory_mb: Option<f64>,
     /// File stem of this point's images.
     pub label: String,
     /// Terrain geometry bytes (planned or uniform meshes).
@@ -213,6 +230,11 @@ pub struct EqualError {
     /// or when no two of its points bracket the plan's error.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub tin_geometry_ratio: Option<f64>,
+    /// Cycles' adaptive subdivision's peak memory in Blender at the plan's MSE, read off the
+    /// `cycles-adaptive` series' (peak memory, MSE) curve, over the plan's own peak; `null`
+    /// without that series or when its points do not bracket the plan's error.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub cycles_adaptive_memory_ratio: Option<f64>,
     /// Uniform geometry at exactly the plan's `geometry_mse`, read off uniform's memory-error
     /// curve by log-log interpolation between the two levels that bracket it, over the plan's
     /// geometry; `null` when no two levels below the reference bracket it.
@@ -278,9 +300,21 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
             .unwrap_or(0.0)
             .total_cmp(&a.tolerance.unwrap_or(0.0))
     });
+    // Cycles' dicing from its coarsest rate to its finest, costed by Blender's peak memory.
+    let mut diced: Vec<&Point> = (points.iter())
+        .filter(|p| p.series == SeriesKind::CyclesAdaptive)
+        .collect();
+    diced.sort_by(|a, b| {
+        b.dicing_rate
+            .unwrap_or(0.0)
+            .total_cmp(&a.dicing_rate.unwrap_or(0.0))
+    });
+    let diced: Vec<(f64, f64)> = (diced.iter())
+        .filter_map(|p| Some((p.peak_memory_mb?, p.mse)))
+        .collect();
     points
         .iter()
-        .filter(|p| !matches!(p.series, SeriesKind::Uniform | SeriesKind::Tin))
+        .filter(|p| p.series.is_measured_against_peers())
         .map(|planned| {
             let cheapest = |error: fn(&Point) -> f64| {
                 uniform
@@ -309,6 +343,9 @@ pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
                     .then(|| interpolate_geometry(&tin, planned.geometry_mse))
                     .flatten()
                     .map(geometry_ratio),
+                cycles_adaptive_memory_ratio: planned.peak_memory_mb.and_then(|own| {
+                    Some(cost_at_error(&diced, planned.mse)? / own.max(f64::MIN_POSITIVE))
+                }),
             }
         })
         .collect()
@@ -398,6 +435,8 @@ mod tests {
             level,
             pixel_error: level.is_none().then_some(1.0),
             tolerance: None,
+            dicing_rate: None,
+            peak_memory_mb: None,
             label: format!("{}-{level:?}", series.name()),
             geometry_bytes,
             texture_bytes: 100,
