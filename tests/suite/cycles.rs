@@ -177,6 +177,63 @@ fn in_cycles_the_plan_needs_a_quarter_of_uniform_geometry_at_equal_error() {
     );
 }
 
+/// In Cycles, on the ground fixture (a real DEM seen from the plain), the plan needs less geometry
+/// than a greedy TIN held everywhere to one tolerance (what terrain tools make, blind to the
+/// view) at equal image error: the TIN at the plan's own finest tolerance, and at 4, 16 and 64
+/// times it, the cheapest of them whose error is no larger than the plan's has more than twice
+/// the plan's bytes (measured: 4.6x here; `compare --referee cycles --peers tin`: 4.3x at 1 px).
+#[test]
+fn in_cycles_the_plan_needs_less_geometry_than_a_view_independent_tin_at_equal_error() {
+    let Some(blender) = blender() else { return };
+    let dir = SceneDir::new();
+    let scene_path = ground_scene(&dir);
+    let planned = dir.path("planned");
+    assert_success(&bake_cpu(&scene_path, &planned, &[]));
+    let object = Manifest::load(&planned).unwrap().objects.remove(0);
+    let reference = dir.path("reference");
+    bake_uniform(
+        &scene_path,
+        &reference,
+        object.uniform.as_ref().unwrap().level as u64 + 1,
+    );
+    let render = |bake: &Path, mesh: &str, name: &str| {
+        cycles(&blender, &scene_path, bake, mesh, &dir.path(name))
+    };
+    let reference_image = render(&reference, "uniform", "ref.png");
+    let plan_mse = lodplan::eval::mse(&reference_image, &render(&planned, "planned", "plan.png"));
+    let finest = (object.regions.iter())
+        .filter_map(|r| r.tolerance)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        finest.is_finite(),
+        "the plan holds its seen regions to a tolerance"
+    );
+    let scene: Value =
+        serde_json::from_str(&std::fs::read_to_string(&scene_path).unwrap()).unwrap();
+    let mut tins = Vec::new();
+    for factor in [1.0, 4.0, 16.0, 64.0] {
+        let mut variant = scene.clone();
+        variant["plan"]["subdivision"] = serde_json::json!({ "tin_tolerance": finest * factor });
+        let path = dir.write(&format!("tin-{factor}.json"), &variant.to_string());
+        let bake = dir.path(&format!("tin-{factor}"));
+        assert_success(&bake_cpu(&path, &bake, &["--no-uniform"]));
+        let tin = Manifest::load(&bake).unwrap().objects.remove(0);
+        let image = render(&bake, "planned", &format!("tin-{factor}.png"));
+        tins.push((tin.bytes, lodplan::eval::mse(&reference_image, &image)));
+    }
+    eprintln!(
+        "Cycles MSE: plan {plan_mse:.4} at {} bytes; TINs {tins:?}",
+        object.bytes
+    );
+    let cheapest = (tins.iter()).filter(|t| t.1 <= plan_mse).map(|t| t.0).min();
+    let at_least = cheapest.unwrap_or(tins[0].0);
+    assert!(
+        at_least > 2 * object.bytes,
+        "a view-independent TIN at the plan's error ({at_least} bytes) is not twice the plan's {}",
+        object.bytes
+    );
+}
+
 /// A bake in tiles (one OBJ per tile, the script imports them all) renders in Cycles exactly as
 /// the whole mesh does: the tiles' border vertices are the same bits, so nothing shows a seam.
 #[test]
