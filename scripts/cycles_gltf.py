@@ -25,8 +25,8 @@ rotation or scale) is what a Cycles user makes instead of a plan: flattened, giv
 adaptive subdivision (experimental feature set, a simple subdivision modifier, dicing by
 `--dicing-rate` pixels) and displaced at render time by the height map through the material's
 displacement output (`offset + value * scale`, the map's samples at its texel corners as
-lodplan's `HeightMap::sample` reads them, row 0 at v = 0); the material's normal map stays, as it
-is in the flat tangent frame lodplan bakes it in. `compare --peers cycles-adaptive`.
+lodplan's `HeightMap::sample` reads them, row 0 at v = 0); the material's normal map stays, read
+in object space (it is baked in the flat terrain's frame). `compare --peers cycles-adaptive`.
 
 Image: the camera named (else the file's first), box pixel filter one pixel wide (as lodplan's
 supersampled referee), N samples at fixed seed, no adaptive sampling, no denoising, direct light
@@ -201,6 +201,26 @@ def sun(args, scene):
     obj.rotation_euler = (-towards).to_track_quat("-Z", "Y").to_euler()
 
 
+def object_space_normals(tree, node):
+    """The terrain's normal map read in object space: it is baked in the flat terrain's tangent
+    frame, which on the flat base mesh is Blender's object frame with v along -y, so the map's
+    green flips and nothing else moves. Read in tangent space it would tilt the displaced
+    surface's normal by its own slope a second time."""
+    node.space = "OBJECT"
+    source = node.inputs["Color"].links[0].from_socket
+    split = tree.nodes.new("ShaderNodeSeparateRGB")
+    join = tree.nodes.new("ShaderNodeCombineRGB")
+    flip = tree.nodes.new("ShaderNodeMath")
+    flip.operation = "SUBTRACT"
+    flip.inputs[0].default_value = 1.0
+    tree.links.new(source, split.inputs[0])
+    tree.links.new(split.outputs[0], join.inputs[0])
+    tree.links.new(split.outputs[1], flip.inputs[1])
+    tree.links.new(flip.outputs[0], join.inputs[1])
+    tree.links.new(split.outputs[2], join.inputs[2])
+    tree.links.new(join.outputs[0], node.inputs["Color"])
+
+
 def adaptive_terrain(args, scene):
     """The terrain node flattened and displaced by the height map at render time, diced by
     Cycles' adaptive subdivision."""
@@ -237,6 +257,9 @@ def adaptive_terrain(args, scene):
             tree.links.new(texture.outputs["Color"], displacement.inputs["Height"])
             output = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
             tree.links.new(displacement.outputs["Displacement"], output.inputs["Displacement"])
+            for node in tree.nodes:
+                if node.type == "NORMAL_MAP":
+                    object_space_normals(tree, node)
     scene.cycles.feature_set = "EXPERIMENTAL"
     scene.cycles.dicing_rate = args.dicing_rate
     scene.cycles.max_subdivisions = 16
