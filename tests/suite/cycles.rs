@@ -234,6 +234,54 @@ fn in_cycles_the_plan_needs_less_geometry_than_a_view_independent_tin_at_equal_e
     );
 }
 
+/// Cycles' adaptive subdivision of the ground fixture (the peer `compare --peers cycles-adaptive`
+/// measures): uniform level 0 flattened, diced at 1 px and displaced by the height map at render
+/// time, renders as the baked plan does (measured: MSE 1.78 at 240x135; with the normal map read
+/// in tangent space on the displaced mesh, 231), and Blender reports more peak memory for it
+/// than for the plan's few thousand triangles.
+#[test]
+fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
+    use lodplan::eval::cycles::{Adaptive, Cycles};
+    use lodplan::lod::{plan_loaded, PlanRun};
+    use lodplan::prepass::Backend;
+    if blender().is_none() {
+        return;
+    }
+    let dir = SceneDir::new();
+    let mut scene = lodplan::scene::load_scene(&ground_scene(&dir)).unwrap();
+    scene.render = lodplan::scene::Resolution {
+        width: 240,
+        height: 135,
+    };
+    let plan = plan_loaded(&scene, &Backend::Cpu, &PlanRun::reproducible()).unwrap();
+    let cycles = Cycles::find(16, &dir.path("work")).unwrap();
+    let baked = cycles
+        .render_plan(&scene, &plan, &dir.path("plan"), 0, None)
+        .unwrap();
+    let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
+    let base = plan.with_content(&scene, &sizes, Some(0));
+    let adaptive = Adaptive::of(&scene, 1.0).unwrap();
+    let diced =
+        (cycles.render_plan(&scene, &base, &dir.path("diced"), 0, Some(&adaptive))).unwrap();
+    let error = lodplan::eval::mse(&baked.image, &diced.image);
+    eprintln!(
+        "adaptive against the plan: MSE {error:.3}; Blender peak {:.0} MB against {:.0} MB",
+        diced.peak_memory_mb, baked.peak_memory_mb
+    );
+    assert!(
+        error < 2.0,
+        "Cycles' displaced terrain is not the plan's: MSE {error}"
+    );
+    assert!(diced.peak_memory_mb > baked.peak_memory_mb && baked.peak_memory_mb > 0.0);
+    // A scene with a rotated terrain has no such peer.
+    let mut tilted = scene.clone();
+    if let lodplan::scene::Geometry::Terrain(t) = &mut tilted.objects[0].geometry {
+        t.transform = glam::Mat4::from_rotation_y(0.3);
+    }
+    let refused = Adaptive::of(&tilted, 1.0).unwrap_err().to_string();
+    assert!(refused.contains("only translated"), "{refused}");
+}
+
 /// A bake in tiles (one OBJ per tile, the script imports them all) renders in Cycles exactly as
 /// the whole mesh does: the tiles' border vertices are the same bits, so nothing shows a seam.
 #[test]
