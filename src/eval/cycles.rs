@@ -262,6 +262,14 @@ fn peak_memory_mb(stdout: &str) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// `name` in one of the `PATH`'s folders.
+fn on_path(name: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(name))
+        .find(|p| p.is_file())
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -275,10 +283,3 @@ mod tests {
     }
 }
 
-/// `name` in one of the `PATH`'s folders.
-fn on_path(name: &str) -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|dir| dir.join(name))
-        .find(|p| p.is_file())
-}
