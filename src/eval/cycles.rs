@@ -282,4 +282,3 @@ mod tests {
         assert_eq!(super::peak_memory_mb("no status"), 0.0);
     }
 }
-
