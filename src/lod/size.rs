@@ -45,7 +45,12 @@ pub(super) fn plan_texture(
         }
     };
     let size = if settings.mip_chain() && requirement.is_some() {
-        on_mip_chain(size, reference)
+        let on_chain = on_mip_chain(size, reference);
+        let fitted = within_max_size(on_chain, settings.max_size);
+        if fitted != on_chain {
+            limited_by = Some(TextureLimit::MaxSize);
+        }
+        fitted
     } else {
         size
     };
@@ -90,6 +95,16 @@ fn on_mip_chain(size: [u32; 2], reference: [u32; 2]) -> [u32; 2] {
     }
 }
 
+/// `size`, a level of a mip chain, halved down the chain (as [`on_mip_chain`] halves) until no
+/// side passes `max_size`: a reference larger than `max_size` (a 17280 x 8640 terrain's normal
+/// map under the default 16384) rounds up onto its chain past the clamp.
+fn within_max_size(mut size: [u32; 2], max_size: u32) -> [u32; 2] {
+    while size.iter().any(|&s| s > max_size.max(1)) {
+        size = size.map(|s| (s / 2).max(1));
+    }
+    size
+}
+
 /// Relative slack below which a requirement counts as the integer under it: f32 derivatives
 /// carry about 1e-7 of noise, which must not turn an exact 256 into 257.
 const ROUNDING_SLACK: f64 = 1e-5;
@@ -122,6 +137,31 @@ mod tests {
         assert_eq!(on_mip_chain([100, 40], [1000, 600]), [125, 75]);
         assert_eq!(on_mip_chain([1, 1], [4, 2]), [1, 1]);
         assert_eq!(on_mip_chain([5000, 10], [4096, 4096]), [4096, 4096]);
+    }
+
+    #[test]
+    fn a_chain_past_max_size_steps_down_to_the_level_within_it() {
+        assert_eq!(within_max_size([17280, 8640], 16384), [8640, 4320]);
+        assert_eq!(within_max_size([16384, 100], 16384), [16384, 100]);
+        // The planned size of a seen texture whose reference passes max_size.
+        let texture = crate::scene::Texture {
+            name: "globe.normal".into(),
+            usage: crate::scene::TextureUsage::Normal,
+            source: TextureSource::TerrainNormal {
+                object: 0,
+                width: 17280,
+                height: 8640,
+            },
+        };
+        let requirement = Requirement {
+            width: 16000.0,
+            height: 8000.0,
+            pixels: 1,
+            source: Source::Direct,
+        };
+        let plan = plan_texture(&texture, Some(requirement), &PlanSettings::default());
+        assert_eq!([plan.width, plan.height], [8640, 4320]);
+        assert_eq!(plan.limited_by, Some(TextureLimit::MaxSize));
     }
 
     #[test]

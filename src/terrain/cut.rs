@@ -7,13 +7,12 @@ use crate::mesh::TriMesh;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-/// The triangles (indices of `points` points, wound as terrain meshes are) of `tile` (region
-/// indices of `partition`, ascending), region by region and in their given order within one;
-/// the vertices in use numbered in point order, at `uv_of(i)` and `position_of(i)`, shaded with
-/// [`Terrain::normal`].
+/// The triangles (point ids, wound as terrain meshes are) of `tile` (region indices of
+/// `partition`, ascending), region by region and in their given order within one; the vertices
+/// in use numbered in id order, at `uv_of(id)` and `position_of(id)`, shaded with
+/// [`Terrain::normal`]. Ids need not be dense: a tile of a large grid holds a few of them.
 pub(super) fn cut_tile(
     terrain: &Terrain,
-    points: usize,
     uv_of: impl Fn(usize) -> Vec2 + Sync,
     position_of: impl Fn(usize) -> Vec3,
     triangles: impl IntoIterator<Item = [usize; 3]>,
@@ -28,21 +27,17 @@ pub(super) fn cut_tile(
         .filter(|(r, _)| tile.binary_search(r).is_ok())
         .collect();
     kept.sort_by_key(|&(r, _)| r);
-    let mut index = vec![u32::MAX; points];
-    for (_, c) in &kept {
-        c.iter().for_each(|&v| index[v] = 0);
-    }
-    let used: Vec<usize> = (0..points).filter(|&i| index[i] == 0).collect();
-    for (n, &i) in used.iter().enumerate() {
-        index[i] = n as u32;
-    }
+    let mut used: Vec<usize> = kept.iter().flat_map(|(_, c)| *c).collect();
+    used.par_sort_unstable();
+    used.dedup();
+    let index = |v: usize| used.binary_search(&v).expect("a used point") as u32;
     let uvs: Vec<Vec2> = used.iter().map(|&i| uv_of(i)).collect();
     let normals = uvs.par_iter().map(|&t| terrain.normal(t)).collect();
     TerrainMesh {
         mesh: TriMesh {
             positions: used.iter().map(|&i| position_of(i)).collect(),
             uvs: Some(uvs),
-            triangles: kept.iter().map(|&(_, c)| c.map(|v| index[v])).collect(),
+            triangles: kept.iter().map(|&(_, c)| c.map(index)).collect(),
         },
         normals,
         triangle_region: kept.iter().map(|&(r, _)| r).collect(),

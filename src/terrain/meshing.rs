@@ -2,7 +2,7 @@
 //! planned or a uniform terrain from, so that every consumer of a plan builds the same mesh.
 
 use super::rtin::{rtin_bytes, rtin_tile};
-use super::tin::{tin_estimate, tin_tile};
+use super::tin_blocks::{tin_estimate, tin_tile};
 use super::{build_terrain_tile, estimate_geometry_bytes, estimate_triangles};
 use super::{Partition, Terrain, TerrainMesh};
 use crate::subdiv::Scheme;

@@ -12,6 +12,7 @@ mod stitch;
 mod tangent;
 mod tile;
 mod tin;
+mod tin_blocks;
 
 pub use build::{
     build_flat, build_terrain_mesh, build_terrain_tile, displace, estimate_geometry_bytes,
@@ -23,7 +24,8 @@ pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 pub use rtin::{rtin_grid, rtin_steps_per_texel, MAX_RTIN_GRID};
 pub use tangent::TangentFrame;
 pub use tile::{tiles, Tile};
-pub use tin::{tin_grid, GreedyTin};
+pub use tin::GreedyTin;
+pub use tin_blocks::{tin_grid, MAX_TIN_STEPS, MAX_WHOLE_TIN_STEPS, TIN_BLOCK_STEPS};
 
 use crate::mesh::TriMesh;
 use glam::{DVec3, Mat4, Vec2, Vec3};

@@ -78,7 +78,6 @@ pub fn rtin_tile(
     });
     super::cut::cut_tile(
         terrain,
-        side * side,
         |i| uv(i % side, i / side),
         |i| position[i],
         corners.into_iter().map(|c| counter_clockwise(c, side)),

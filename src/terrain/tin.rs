@@ -6,10 +6,6 @@
 //! error-bounded everywhere, the peer a terrain user would pick instead of a plan
 //! (`plan.subdivision.mesher: tin`, and `compare --peers tin`).
 
-use super::{Partition, Terrain, TerrainMesh};
-use glam::{Vec2, Vec3};
-use rayon::prelude::*;
-
 /// A greedy TIN over a `width x height` grid of heights, refined until its error is within a
 /// tolerance ([`GreedyTin::refine_to`]); with weights, until every point's error times its
 /// weight is (a tolerance per point: the view-dependent TIN, weight 1 / tolerance).
@@ -70,6 +66,28 @@ impl<'a> GreedyTin<'a> {
         tin.add_triangle([p0, p3, p1], [t0, NONE, NONE], None);
         tin.flush();
         tin
+    }
+
+    /// Inserts `points` (grid points on the grid's border, none a corner, none twice), in order,
+    /// splitting the border edges they lie on: a side shared with a neighbouring block is fixed
+    /// first, the same way on both. Give those points weight 0, so that nothing is inserted on
+    /// the side again.
+    pub fn insert_border(&mut self, points: &[[i64; 2]]) {
+        for &p in points {
+            let on = |e: usize| {
+                let [a, b] =
+                    [e, e - e % 3 + (e + 1) % 3].map(|i| self.points[self.corners[i] as usize]);
+                let between = (p[0] - a[0]) * (p[0] - b[0]) + (p[1] - a[1]) * (p[1] - b[1]) < 0;
+                self.opposite[e] == NONE && orient(a, b, p) == 0 && between
+            };
+            let e = (0..self.opposite.len())
+                .find(|&e| on(e))
+                .unwrap_or_else(|| panic!("{p:?} lies on no border edge"));
+            self.remove(e as u32 / 3);
+            let pn = self.add_point(p);
+            self.split_edge(pn, e as u32);
+        }
+        self.flush();
     }
 
     /// Inserts points until no grid point is farther than `tolerance` (height units) from the
@@ -400,101 +418,6 @@ impl Queue {
     }
 }
 
-/// The most grid steps per height-map texel a TIN is made over. What limits the fine end:
-/// measured on the demo (lodplan's renderer, 640x360), four steps held the planned TIN at
-/// MSE 3.76 at 0.5 px and a TIN of every grid point at 2.4 (uniform level 6: 1.67); sixteen,
-/// 3.10 and 1.46.
-pub const MAX_TIN_STEPS: u32 = 16;
-
-/// Grid points per axis the TIN of `terrain` is made over when its finest tolerance is `finest`
-/// (world units, vertical): per height-map texel the fewest steps, a power of two up to
-/// [`MAX_TIN_STEPS`], at which the grid's own linear interpolation of the surface strays less
-/// than `finest` (the `error` metric's bound `(K_axis + K_twist) h^2 / 8`, over the whole map;
-/// `K_axis` only under bicubic sampling, as a bilinear surface is straight along its axes
-/// between the texel lines the grid lies on), fewer where a side would pass
-/// [`super::MAX_RTIN_GRID`] steps (one per texel at least).
-pub fn tin_grid(terrain: &Terrain, finest: f64) -> [usize; 2] {
-    let [w, h] = [terrain.heightmap.width, terrain.heightmap.height].map(|s| s.max(2) - 1);
-    let second = (terrain.heightmap).max_second_differences(Vec2::ZERO, Vec2::ONE);
-    let axis = match terrain.sampling {
-        super::Sampling::Bicubic => second.axis,
-        super::Sampling::Bilinear => 0.0,
-    };
-    let up = terrain.transform.transform_vector3(Vec3::Y).length() as f64;
-    let curvature = (axis + second.twist) as f64 * terrain.height_scale.abs() as f64 * up;
-    let wanted = (curvature / (8.0 * finest)).sqrt().ceil();
-    let steps = match wanted.is_finite() {
-        true => (wanted.clamp(1.0, MAX_TIN_STEPS as f64) as u32).next_power_of_two(),
-        false => 1,
-    };
-    let steps = steps.min(super::MAX_RTIN_GRID / w.max(h)).max(1);
-    [w, h].map(|s| (s * steps) as usize + 1)
-}
-
-/// The finest of `tolerances` (infinite when none is finite).
-fn finest(tolerances: &[f64]) -> f64 {
-    tolerances.iter().copied().fold(f64::INFINITY, f64::min)
-}
-
-/// The triangles of `tile` (region indices, ascending) of the greedy TIN of `terrain` over
-/// [`tin_grid`], every grid point held to the tolerance of the region (of `partition`) holding
-/// it: `tolerances`, world units along the terrain's up axis, infinite where nothing is asked
-/// (all infinite: the two corner triangles). A triangle belongs to the region of its centroid;
-/// triangles come region by region, in the insertion's order within one.
-pub fn tin_tile(
-    terrain: &Terrain,
-    partition: &Partition,
-    tolerances: &[f64],
-    tile: &[u32],
-) -> TerrainMesh {
-    assert_eq!(
-        tolerances.len(),
-        partition.regions.len(),
-        "one tolerance per region"
-    );
-    let [w, h] = tin_grid(terrain, finest(tolerances));
-    let uv = |x: usize, y: usize| Vec2::new(x as f32 / (w - 1) as f32, y as f32 / (h - 1) as f32);
-    let heights: Vec<f32> = (0..w * h)
-        .into_par_iter()
-        .map(|i| terrain.local_height(uv(i % w, i / w)))
-        .collect();
-    // Local heights are world heights through the transform's vertical scale: a grid point's
-    // weight is that scale over its region's tolerance, so a weighted error of 1 is the bound.
-    let up = terrain.transform.transform_vector3(Vec3::Y).length() as f64;
-    let region_of_leaf = partition.region_of_leaf();
-    let weights: Vec<f32> = (0..w * h)
-        .into_par_iter()
-        .map(|i| {
-            let region = region_of_leaf[terrain.leaf_of(uv(i % w, i / w)) as usize];
-            (up / tolerances[region as usize]) as f32
-        })
-        .collect();
-    let mut tin = GreedyTin::weighted(&heights, &weights, w, h);
-    tin.refine_to(1.0);
-    let points: Vec<Vec2> = (tin.points().iter())
-        .map(|&[x, y]| uv(x as usize, y as usize))
-        .collect();
-    super::cut::cut_tile(
-        terrain,
-        points.len(),
-        |i| points[i],
-        |i| terrain.position(points[i]),
-        (tin.triangles().into_iter()).map(|t| t.map(|v| v as usize)),
-        partition,
-        tile,
-    )
-}
-
-/// Triangles and bytes the TIN of `terrain` at `tolerances` holds at most while it is built:
-/// per grid point a height, a weight and a vertex, and per possible triangle its corners, edges,
-/// candidate and queue entry.
-pub fn tin_estimate(terrain: &Terrain, tolerances: &[f64]) -> (u64, u64) {
-    let [w, h] = tin_grid(terrain, finest(tolerances)).map(|s| s as u64);
-    let points = w * h;
-    let bytes = points * (4 + 4 + 16) + 2 * points * (12 + 12 + 16 + 16 + 4);
-    (2 * points, bytes)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -625,27 +548,6 @@ mod tests {
             last = tin.points().len();
         }
         assert_eq!(last, w * h, "at 0 every grid point is a vertex");
-    }
-
-    #[test]
-    fn the_grid_takes_the_steps_a_twisted_surface_needs_up_to_sixteen() {
-        use glam::Mat4;
-        // A saddle, h = x y / 16 over a 9 x 9 map: every bilinear texel twisted by 1/16.
-        let values = (0..81).map(|i| ((i % 9) * (i / 9)) as f32 / 16.0).collect();
-        let heightmap = crate::terrain::HeightMap {
-            path: "saddle".into(),
-            width: 9,
-            height: 9,
-            values,
-        };
-        let terrain = Terrain::for_tests(heightmap, Vec2::splat(8.0), Mat4::IDENTITY);
-        // K_twist = 2 |h_xy| = 1/8: steps = sqrt(K / (8 t)), up to the next power of two.
-        let steps = |t: f64| (tin_grid(&terrain, t)[0] - 1) / 8;
-        assert_eq!(steps(f64::INFINITY), 1);
-        assert_eq!(steps(1.0 / 64.0), 1);
-        assert_eq!(steps(1.0 / 256.0), 2);
-        assert_eq!(steps(1.0 / 2048.0), 8);
-        assert_eq!(steps(1e-9), MAX_TIN_STEPS as usize);
     }
 
     #[test]
