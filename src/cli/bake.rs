@@ -241,7 +241,7 @@ fn warn_coarse_rtin_grids(scene: &Scene, plan: &Plan) {
         let steps = rtin_steps_per_texel(terrain);
         if steps < 2.0 {
             eprintln!(
-                "terrain {:?}: its {}x{} height map gets {steps:.2} RTIN grid steps per texel (the grid stops at {MAX_RTIN_GRID}), so the mesh misses detail between grid points; --mesher regions meshes it by region levels",
+                "terrain {:?}: its {}x{} height map gets {steps:.2} RTIN grid steps per texel (the grid stops at {MAX_RTIN_GRID}), so the mesh misses detail between grid points; --mesher tin (the default) meshes it at one step per texel at least, in blocks",
                 object.name, terrain.heightmap.width, terrain.heightmap.height
             );
         }

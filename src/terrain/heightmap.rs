@@ -20,7 +20,7 @@ pub enum Sampling {
 /// A height map as a grid of samples, row 0 at v = 0, texel centres on the grid nodes (u = 0 is
 /// the first column, u = 1 the last). Integer formats are normalized to [0, 1]; EXR values are
 /// kept as they are.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct HeightMap {
     /// The file it was loaded from.
     pub path: PathBuf,
@@ -30,6 +30,27 @@ pub struct HeightMap {
     pub height: u32,
     /// Row-major samples, normalized (integer formats) or as stored (EXR).
     pub values: Vec<f32>,
+}
+
+/// Its samples as their count and hash, not one by one: `Scene::content_hash` formats the scene
+/// with `Debug`, and a 149 M-texel map's samples took most of a shard's time there (and fill a
+/// panic message).
+impl std::fmt::Debug for HeightMap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut hash = crate::fnv::Fnv1a::default();
+        for v in &self.values {
+            hash.bytes(&v.to_le_bytes());
+        }
+        f.debug_struct("HeightMap")
+            .field("path", &self.path)
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field(
+                "values",
+                &format_args!("{} samples, FNV-1a {}", self.values.len(), hash.hex()),
+            )
+            .finish()
+    }
 }
 
 impl HeightMap {
@@ -272,6 +293,20 @@ mod tests {
         let path = dir.path().join(name);
         img.save(&path).unwrap();
         (dir, path)
+    }
+
+    #[test]
+    fn debug_names_the_samples_by_count_and_hash() {
+        let map = |v: f32| HeightMap {
+            path: "m.png".into(),
+            width: 2,
+            height: 2,
+            values: vec![0.0, 0.5, v, 1.0],
+        };
+        let (a, b) = (format!("{:?}", map(0.25)), format!("{:?}", map(0.26)));
+        assert!(a.contains("4 samples"), "{a}");
+        assert_ne!(a, b, "a changed sample changes the scene's content hash");
+        assert!(!a.contains("0.25"), "{a}");
     }
 
     #[test]
