@@ -4,7 +4,8 @@
 use crate::scene::{Camera, Resolution, TriMesh};
 use crate::terrain::Terrain;
 use glam::{Vec2, Vec3, Vec3A};
-use obvhs::bvh2::{builder::build_bvh2_from_tris, node::Bvh2Node, Bvh2};
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::{builder::build_bvh2, node::Bvh2Node, Bvh2};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use rayon::prelude::*;
@@ -95,28 +96,49 @@ pub fn terrain_error(
     }
 }
 
-/// Closest-point queries against one mesh.
-struct PointQuery {
-    triangles: Vec<Triangle>,
+/// A mesh's triangles for closest-point searches: a BVH2 over clusters of consecutive triangles
+/// (meshes emit neighbours side by side: a lattice row, a region, an insertion's splits), read
+/// from the mesh itself. On the demo's 4.5 M-triangle reference a BVH of single triangles and
+/// their copies held about 1.2 GB at its build (PLOC's buffers, the nodes, 48-byte triangles),
+/// the largest part of `compare`'s peak; clusters of 8 ([`crate::trace::triangles_per_cluster`])
+/// hold an eighth of the nodes.
+struct PointQuery<'m> {
+    mesh: &'m TriMesh,
+    /// Triangles per cluster: the BVH's primitive `c` is triangles `c * cluster..`.
+    cluster: usize,
     bvh: Bvh2,
 }
 
-impl PointQuery {
-    fn new(mesh: &TriMesh) -> Self {
-        let triangles: Vec<Triangle> = mesh
-            .triangles
-            .iter()
-            .map(|t| {
-                let [v0, v1, v2] = t.map(|v| Vec3A::from(mesh.positions[v as usize]));
-                Triangle { v0, v1, v2 }
+impl<'m> PointQuery<'m> {
+    fn new(mesh: &'m TriMesh) -> Self {
+        Self::clustered(
+            mesh,
+            crate::trace::triangles_per_cluster(mesh.triangles.len()),
+        )
+    }
+
+    fn clustered(mesh: &'m TriMesh, cluster: usize) -> Self {
+        let boxes: Vec<Aabb> = (mesh.triangles.par_chunks(cluster))
+            .map(|triangles| {
+                let mut aabb = Aabb::empty();
+                for &v in triangles.iter().flatten() {
+                    aabb.extend(Vec3A::from(mesh.positions[v as usize]));
+                }
+                aabb
             })
             .collect();
-        let bvh = build_bvh2_from_tris(
-            &triangles,
+        let bvh = build_bvh2(
+            &boxes,
             BvhBuildParams::fast_build(),
             &mut Default::default(),
         );
-        Self { triangles, bvh }
+        Self { mesh, cluster, bvh }
+    }
+
+    fn triangle(&self, t: usize) -> Triangle {
+        let [v0, v1, v2] =
+            self.mesh.triangles[t].map(|v| Vec3A::from(self.mesh.positions[v as usize]));
+        Triangle { v0, v1, v2 }
     }
 
     /// Distance from `p` to the mesh when it is at least `floor`, `None` when some triangle
@@ -128,10 +150,11 @@ impl PointQuery {
     /// `near` are when it is returned.
     fn distance_beyond(&self, p: Vec3, floor: f32, near: &mut Neighbourhood) -> Option<f32> {
         let nodes = &self.bvh.nodes;
-        let (Some(root), Some(first)) = (nodes.first(), self.triangles.get(near.triangle)) else {
+        let triangles = self.mesh.triangles.len();
+        let (Some(root), true) = (nodes.first(), near.triangle < triangles) else {
             return Some(f32::INFINITY);
         };
-        let mut best = point_triangle_distance(p, first);
+        let mut best = point_triangle_distance(p, &self.triangle(near.triangle));
         if best < floor {
             return None;
         }
@@ -153,10 +176,12 @@ impl PointQuery {
             let node = &nodes[index as usize];
             if node.is_leaf() {
                 for i in node.first_index..node.first_index + node.prim_count {
-                    let t = self.bvh.primitive_indices[i as usize] as usize;
-                    let d = point_triangle_distance(p, &self.triangles[t]);
-                    if d < best {
-                        (best, near.triangle) = (d, t);
+                    let first = self.bvh.primitive_indices[i as usize] as usize * self.cluster;
+                    for t in first..(first + self.cluster).min(triangles) {
+                        let d = point_triangle_distance(p, &self.triangle(t));
+                        if d < best {
+                            (best, near.triangle) = (d, t);
+                        }
                     }
                 }
                 if best < floor {
@@ -199,11 +224,27 @@ fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
     };
     let total: f32 = mesh.triangles.iter().map(area).sum();
     let density = budget as f32 / total.max(f32::MIN_POSITIVE);
-    let mut samples = mesh.positions.clone();
+    let segments = |t: &[u32; 3]| {
+        ((2.0 * area(t) * density).sqrt().ceil() as u32).clamp(1, MAX_SAMPLES_PER_EDGE)
+    };
+    // Sized once: grown by doubling, the reference's 6.7 M samples held 107 MB twice over.
+    let grid = |k: u32| {
+        if k > 1 {
+            ((k + 1) * (k + 2) / 2) as usize
+        } else {
+            0
+        }
+    };
+    let count = mesh.positions.len()
+        + (mesh.triangles.par_iter())
+            .map(|t| 1 + grid(segments(t)))
+            .sum::<usize>();
+    let mut samples = Vec::with_capacity(count);
+    samples.extend_from_slice(&mesh.positions);
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
         samples.push((a + b + c) / 3.0);
-        let k = ((2.0 * area(t) * density).sqrt().ceil() as u32).clamp(1, MAX_SAMPLES_PER_EDGE);
+        let k = segments(t);
         if k > 1 {
             samples.extend(barycentric_grid(k).map(|(u, v)| a * (1.0 - u - v) + b * u + c * v));
         }
@@ -222,7 +263,7 @@ pub fn hausdorff(a: &TriMesh, b: &TriMesh, samples: usize) -> f64 {
 /// [`hausdorff`] would otherwise rebuild for every call.
 pub struct HausdorffTarget<'a> {
     mesh: &'a TriMesh,
-    query: PointQuery,
+    query: PointQuery<'a>,
     samples: Vec<Vec3>,
     budget: usize,
 }
@@ -390,17 +431,22 @@ mod tests {
                 )
             })
             .collect();
-        let triangles = &query.triangles;
         let exhaustive = points
             .iter()
             .map(|&p| {
-                (triangles.iter())
-                    .map(|t| point_triangle_distance(p, t))
+                (0..bumpy.triangles.len())
+                    .map(|t| point_triangle_distance(p, &query.triangle(t)))
                     .fold(f32::INFINITY, f32::min)
             })
             .fold(0.0f32, f32::max);
         assert!(exhaustive > 0.5, "{exhaustive}");
         assert_eq!(farthest(&points, &query), exhaustive);
+        // Clusters of consecutive triangles (the huge reference's) give the same answer, the
+        // last cluster short.
+        for cluster in [2, 8, 5] {
+            let clustered = PointQuery::clustered(&bumpy, cluster);
+            assert_eq!(farthest(&points, &clustered), exhaustive, "{cluster}");
+        }
     }
 
     #[test]

@@ -8,7 +8,9 @@ use crate::scene::{Geometry, Scene};
 use crate::terrain::TerrainMesh;
 use anyhow::{bail, Result};
 use glam::{Vec2, Vec3};
-use obvhs::cwbvh::{builder::build_cwbvh_from_tris, CwBvh};
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
+use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
@@ -44,6 +46,8 @@ pub struct TriangleShading {
 pub struct SceneGeometry {
     triangles: Vec<Triangle>,
     shading: Vec<ShadingInputs>,
+    /// Consecutive triangles per BVH primitive ([`super::triangles_per_cluster`]).
+    cluster: usize,
     bvh: CwBvh,
 }
 
@@ -169,10 +173,12 @@ impl SceneGeometry {
                 });
             }
         }
-        let bvh = build_cwbvh_from_tris(&triangles, params, &mut Default::default());
+        let cluster = super::triangles_per_cluster(count);
+        let bvh = cluster_bvh(&triangles, params, cluster);
         Ok(Self {
             triangles,
             shading,
+            cluster,
             bvh,
         })
     }
@@ -204,22 +210,24 @@ impl SceneGeometry {
         let ray = Ray::new(origin.into(), direction.into(), t_min, f32::INFINITY);
         let exact = WatertightRay::new(origin, direction);
         let mut hit = RayHit::none();
-        let mut barycentric = Vec2::ZERO;
+        let (mut barycentric, mut nearest) = (Vec2::ZERO, 0);
         if !self.bvh.ray_traverse(ray, &mut hit, |ray, id| {
-            let triangle = self.bvh.primitive_indices[id] as usize;
-            match exact.intersect(self.triangle(triangle), ray.tmin, ray.tmax) {
-                Some((t, bary)) if t < ray.tmax => {
-                    barycentric = bary;
-                    t
+            let mut best = f32::INFINITY;
+            for triangle in self.cluster_triangles(id) {
+                match exact.intersect(self.triangle(triangle), ray.tmin, ray.tmax.min(best)) {
+                    Some((t, bary)) if t < ray.tmax && t < best => {
+                        (best, barycentric, nearest) = (t, bary, triangle);
+                    }
+                    _ => {}
                 }
-                _ => f32::INFINITY,
             }
+            best
         }) {
             return None;
         }
         Some(Hit {
             t: hit.t,
-            triangle: self.bvh.primitive_indices[hit.primitive_id as usize] as usize,
+            triangle: nearest,
             barycentric,
         })
     }
@@ -229,11 +237,29 @@ impl SceneGeometry {
         let ray = Ray::new(origin.into(), direction.into(), t_min, f32::INFINITY);
         let exact = WatertightRay::new(origin, direction);
         !self.bvh.ray_traverse_miss(ray, |ray, id| {
-            let triangle = self.bvh.primitive_indices[id] as usize;
-            exact
-                .intersect(self.triangle(triangle), ray.tmin, ray.tmax)
+            (self.cluster_triangles(id))
+                .find_map(|t| exact.intersect(self.triangle(t), ray.tmin, ray.tmax))
                 .map_or(f32::INFINITY, |(t, _)| t)
         })
+    }
+
+    /// The triangles of the BVH's primitive at `id` (an index into its primitive indices).
+    fn cluster_triangles(&self, id: usize) -> std::ops::Range<usize> {
+        let first = self.bvh.primitive_indices[id] as usize * self.cluster;
+        first..(first + self.cluster).min(self.triangles.len())
+    }
+}
+
+/// A CWBVH over `triangles`, each primitive `cluster` consecutive ones (the last fewer).
+fn cluster_bvh(triangles: &[Triangle], params: BvhBuildParams, cluster: usize) -> CwBvh {
+    match cluster {
+        1 => build_cwbvh_from_tris(triangles, params, &mut Default::default()),
+        _ => {
+            let boxes: Vec<Aabb> = (triangles.chunks(cluster))
+                .map(|c| c.iter().fold(Aabb::empty(), |b, t| b.union(&t.aabb())))
+                .collect();
+            build_cwbvh(&boxes, params, &mut Default::default())
+        }
     }
 }
 
@@ -327,6 +353,54 @@ fn normal_curvature(p: [Vec3; 3], n: [Vec3; 3]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clustered_triangles_give_the_hits_single_ones_do() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("terrain_fixtures/demo/scene.json");
+        let scene = crate::scene::load_scene(&path).unwrap();
+        let single = SceneGeometry::prepass_proxy(&scene);
+        assert_eq!(single.cluster, 1);
+        let camera = &scene.cameras[0];
+        let rays: Vec<Vec3> = (0..4096)
+            .map(|i| {
+                let (x, y) = ((i % 64) as f32 / 32.0 - 1.0, (i / 64) as f32 / 32.0 - 1.0);
+                let forward = (camera.target - camera.eye).normalize();
+                let side = forward.cross(Vec3::Y).normalize();
+                (forward + side * x * 0.6 + side.cross(forward) * y * 0.4).normalize()
+            })
+            .collect();
+        for cluster in [3, 8] {
+            let mut clustered = SceneGeometry::prepass_proxy(&scene);
+            clustered.cluster = cluster;
+            clustered.bvh = cluster_bvh(
+                &clustered.triangles,
+                BvhBuildParams::medium_build(),
+                cluster,
+            );
+            let (mut hits, mut same) = (0, 0);
+            for &d in &rays {
+                let (a, b) = (
+                    single.intersect(camera.eye, d, 0.0),
+                    clustered.intersect(camera.eye, d, 0.0),
+                );
+                assert_eq!(a.map(|h| h.t), b.map(|h| h.t), "{d:?}");
+                if let (Some(a), Some(b)) = (a, b) {
+                    hits += 1;
+                    same += usize::from(a.triangle == b.triangle && a.barycentric == b.barycentric);
+                }
+                assert_eq!(
+                    single.occluded(camera.eye, d, 0.0),
+                    clustered.occluded(camera.eye, d, 0.0)
+                );
+            }
+            // Only a ray through a shared edge may name either triangle.
+            assert!(
+                hits > 2000 && same * 100 >= hits * 99,
+                "{cluster}: {same} of {hits}"
+            );
+        }
+    }
 
     /// A small triangle on a sphere of radius `r` around the origin, near the direction `d`,
     /// with the sphere's exact outward normals.

@@ -6,3 +6,14 @@ mod geometry;
 mod watertight;
 
 pub use geometry::{interpolate, Hit, SceneGeometry, TriangleShading};
+
+/// How many consecutive triangles a BVH primitive holds for a mesh of `triangles`: `triangles /
+/// 2^19` rounded up to a power of two, 1 to 8. One below a million triangles (a search then tests
+/// exactly the triangles a box admits, and every sweep point but the reference is there); eight
+/// at the demo's 4.5 M-triangle reference, whose BVH builds over single triangles held a
+/// gigabyte each (PLOC's buffers and the nodes, 127 bytes per primitive). Meshes emit neighbours
+/// side by side (a lattice's rows, a region, an insertion's splits), so a cluster's box stays
+/// small.
+pub fn triangles_per_cluster(triangles: usize) -> usize {
+    (triangles >> 19).next_power_of_two().clamp(1, 8)
+}
