@@ -14,6 +14,10 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Most samples along a triangle edge; keeps huge coarse triangles from costing minutes.
 const MAX_SAMPLES_PER_EDGE: u32 = 64;
+const _: () = assert!(
+    MAX_SAMPLES_PER_EDGE <= u8::MAX as u32,
+    "segments are stored as bytes"
+);
 
 /// How far a terrain mesh is from its height field.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -224,10 +228,14 @@ fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
     };
     let total: f32 = mesh.triangles.iter().map(area).sum();
     let density = budget as f32 / total.max(f32::MIN_POSITIVE);
-    let segments = |t: &[u32; 3]| {
-        ((2.0 * area(t) * density).sqrt().ceil() as u32).clamp(1, MAX_SAMPLES_PER_EDGE)
-    };
-    // Sized once: grown by doubling, the reference's 6.7 M samples held 107 MB twice over.
+    // Segments per edge of each triangle (at most MAX_SAMPLES_PER_EDGE, so a byte), found once:
+    // they size the samples, allocated once (grown by doubling, the reference's 6.7 M samples
+    // held 107 MB twice over), and then place them.
+    let segments: Vec<u8> = (mesh.triangles.par_iter())
+        .map(|t| {
+            ((2.0 * area(t) * density).sqrt().ceil() as u32).clamp(1, MAX_SAMPLES_PER_EDGE) as u8
+        })
+        .collect();
     let grid = |k: u32| {
         if k > 1 {
             ((k + 1) * (k + 2) / 2) as usize
@@ -235,16 +243,13 @@ fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
             0
         }
     };
-    let count = mesh.positions.len()
-        + (mesh.triangles.par_iter())
-            .map(|t| 1 + grid(segments(t)))
-            .sum::<usize>();
+    let count = mesh.positions.len() + segments.iter().map(|&k| 1 + grid(k as u32)).sum::<usize>();
     let mut samples = Vec::with_capacity(count);
     samples.extend_from_slice(&mesh.positions);
-    for t in &mesh.triangles {
+    for (t, &k) in mesh.triangles.iter().zip(&segments) {
         let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
         samples.push((a + b + c) / 3.0);
-        let k = segments(t);
+        let k = k as u32;
         if k > 1 {
             samples.extend(barycentric_grid(k).map(|(u, v)| a * (1.0 - u - v) + b * u + c * v));
         }
