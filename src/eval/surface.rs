@@ -133,7 +133,7 @@ impl<'m> PointQuery<'m> {
             .collect();
         let bvh = build_bvh2(
             &boxes,
-            BvhBuildParams::fast_build(),
+            crate::trace::clustered_params(BvhBuildParams::fast_build(), cluster),
             &mut Default::default(),
         );
         Self { mesh, cluster, bvh }

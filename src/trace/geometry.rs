@@ -258,7 +258,11 @@ fn cluster_bvh(triangles: &[Triangle], params: BvhBuildParams, cluster: usize) -
             let boxes: Vec<Aabb> = (triangles.chunks(cluster))
                 .map(|c| c.iter().fold(Aabb::empty(), |b, t| b.union(&t.aabb())))
                 .collect();
-            build_cwbvh(&boxes, params, &mut Default::default())
+            build_cwbvh(
+                &boxes,
+                super::clustered_params(params, cluster),
+                &mut Default::default(),
+            )
         }
     }
 }

@@ -17,3 +17,15 @@ pub use geometry::{interpolate, Hit, SceneGeometry, TriangleShading};
 pub fn triangles_per_cluster(triangles: usize) -> usize {
     (triangles >> 19).next_power_of_two().clamp(1, 8)
 }
+
+/// `params` for a BVH whose primitives are clusters of `cluster` triangles: a leaf holds as many
+/// triangles as it would hold single ones (at least one cluster), so a search tests no more
+/// triangles per leaf. Left at its 8 primitives, a leaf of the demo's clustered reference held
+/// up to 64 triangles, and the Hausdorff distances took twice the triangle tests.
+pub fn clustered_params(
+    mut params: obvhs::BvhBuildParams,
+    cluster: usize,
+) -> obvhs::BvhBuildParams {
+    params.max_prims_per_leaf = (params.max_prims_per_leaf / cluster as u32).max(1);
+    params
+}
