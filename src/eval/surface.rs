@@ -219,8 +219,16 @@ struct Neighbourhood {
     stack: Vec<(f32, u32)>,
 }
 
-/// Sample points on a mesh's surface, about `budget` in all, spread by area; every vertex and
-/// every triangle's centroid are among them.
+/// Sample points on a mesh's surface: every vertex, and about `budget` more spread by area. A
+/// mesh with fewer vertices and triangles than the budget keeps every triangle's centroid too,
+/// and a grid on each triangle larger than the budget's spacing. On a denser mesh the small
+/// triangles give a centroid each time the area walked over them passes another
+/// `1 / density`. Its vertices stay: on a height field, where two meshes are farthest apart
+/// lies at a vertex of one of them (their vertical distance is linear between), and a
+/// reference's vertices are its samples of the surface. Every centroid of the demo's
+/// 4.5 M-triangle reference as well made 6.7 M samples for a budget of 200 k, each searched
+/// against every mesh of the sweep: a third of `compare`'s Hausdorff time, for centroids that
+/// lie within a tiny triangle of three vertices.
 fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
     let area = |t: &[u32; 3]| {
         let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
@@ -228,9 +236,9 @@ fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
     };
     let total: f32 = mesh.triangles.iter().map(area).sum();
     let density = budget as f32 / total.max(f32::MIN_POSITIVE);
+    let dense = mesh.positions.len() + mesh.triangles.len() > budget;
     // Segments per edge of each triangle (at most MAX_SAMPLES_PER_EDGE, so a byte), found once:
-    // they size the samples, allocated once (grown by doubling, the reference's 6.7 M samples
-    // held 107 MB twice over), and then place them.
+    // they size the samples, allocated once, and then place them.
     let segments: Vec<u8> = (mesh.triangles.par_iter())
         .map(|t| {
             ((2.0 * area(t) * density).sqrt().ceil() as u32).clamp(1, MAX_SAMPLES_PER_EDGE) as u8
@@ -243,13 +251,27 @@ fn surface_samples(mesh: &TriMesh, budget: usize) -> Vec<Vec3> {
             0
         }
     };
-    let count = mesh.positions.len() + segments.iter().map(|&k| 1 + grid(k as u32)).sum::<usize>();
-    let mut samples = Vec::with_capacity(count);
+    let grids: usize = segments.iter().map(|&k| grid(k as u32)).sum();
+    let centroids = match dense {
+        // Every grid's triangle's, at most `budget` of the others.
+        true => budget + segments.iter().filter(|&&k| k > 1).count(),
+        false => mesh.triangles.len(),
+    };
+    let mut samples = Vec::with_capacity(mesh.positions.len() + centroids + grids);
     samples.extend_from_slice(&mesh.positions);
+    // Expected samples of the small triangles walked since the last centroid of theirs.
+    let mut walked = 0.0f32;
     for (t, &k) in mesh.triangles.iter().zip(&segments) {
         let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-        samples.push((a + b + c) / 3.0);
         let k = k as u32;
+        if dense && k == 1 {
+            walked += area(t) * density;
+            if walked < 1.0 {
+                continue;
+            }
+            walked -= 1.0;
+        }
+        samples.push((a + b + c) / 3.0);
         if k > 1 {
             samples.extend(barycentric_grid(k).map(|(u, v)| a * (1.0 - u - v) + b * u + c * v));
         }
@@ -452,6 +474,30 @@ mod tests {
             let clustered = PointQuery::clustered(&bumpy, cluster);
             assert_eq!(farthest(&points, &clustered), exhaustive, "{cluster}");
         }
+    }
+
+    #[test]
+    fn a_mesh_denser_than_the_budget_keeps_its_vertices_and_about_the_budget_more() {
+        // 80 k triangles and 40 k vertices for a budget of 5 k: every vertex, not every centroid.
+        let dense = square(0.0, 200);
+        let samples = surface_samples(&dense, 5000);
+        let vertices = dense.positions.len();
+        assert_eq!(samples[..vertices], dense.positions[..]);
+        let centroids = samples.len() - vertices;
+        assert!((4990..=5000).contains(&centroids), "{centroids}");
+        let mut cells = [0u32; 100];
+        for p in &samples[vertices..] {
+            let cell = |x: f32| ((x * 10.0) as usize).min(9);
+            cells[cell(p.y) * 10 + cell(p.x)] += 1;
+        }
+        // 50 per tenth-square cell on average: every cell within a fifth of it.
+        assert!(cells.iter().all(|&n| (40..=60).contains(&n)), "{cells:?}");
+        // A coarse mesh keeps its vertices and centroids whatever it adds.
+        let coarse = square(0.0, 4);
+        let samples = surface_samples(&coarse, 5000);
+        assert!(coarse.positions.iter().all(|v| samples.contains(v)));
+        let d = hausdorff(&dense, &square(0.3, 7), 5000);
+        assert!((d - 0.3).abs() < 1e-5, "{d}");
     }
 
     #[test]

@@ -272,6 +272,10 @@ pub struct Reuse {
     pub renders: usize,
     /// Images that had been rendered already (a plan's geometry-only image is often uniform's).
     pub render_hits: usize,
+    /// Mesh sets traced again to render with other textures after other sets (the sweep keeps
+    /// one set's tracer geometry at a time).
+    #[serde(default)]
+    pub geometry_rebuilds: usize,
     /// Distinct (texture, size) bakes made.
     pub textures_made: usize,
     /// Textures copied from an earlier bake at the same size.

@@ -31,10 +31,10 @@ pub(super) struct GeometryScores {
     pub terrain: TerrainError,
 }
 
-/// One distinct set of terrain meshes: built, traced and measured.
+/// One distinct set of terrain meshes: built and measured (its tracer's geometry is the
+/// sweep's live one while it is the latest, [`Sweep::render`]).
 pub(super) struct BuiltMeshes {
     key: MeshKey,
-    geometry: SceneGeometry,
     /// Time to build the meshes, when they were built.
     pub ms: f64,
     pub scores: GeometryScores,
@@ -62,6 +62,11 @@ pub(super) struct Sweep<'a> {
     /// Per object, the reference terrain prepared for Hausdorff distances.
     reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
     built: Vec<BuiltMeshes>,
+    /// The tracer's geometry of one of `built` (its index): the latest built, or the latest
+    /// rendered again. Keeping every point's held them all to the end, the demo's 28 sets most
+    /// of its peak memory (0.8 GB of triangles, shading and BVHs); a set rendered again after
+    /// others (a budget candidate's uniform level) is traced anew from its key.
+    live: Option<(usize, SceneGeometry)>,
     rendered: Vec<Rendered>,
     /// What was made and what was reused.
     pub reuse: Reuse,
@@ -84,6 +89,7 @@ impl<'a> Sweep<'a> {
             reference_image,
             reference_surfaces,
             built: Vec::new(),
+            live: None,
             rendered: Vec::new(),
             reuse: Reuse::default(),
         }
@@ -98,20 +104,28 @@ impl<'a> Sweep<'a> {
         let start = Instant::now();
         let meshes = terrain_meshes(self.scene, &key)?;
         let ms = start.elapsed().as_secs_f64() * 1e3;
+        self.live = None;
         // The tracer's BVH build is serial: the parallel measurements run beside it.
         let (geometry, scores) = rayon::join(
             || SceneGeometry::build(self.scene, &as_refs(&meshes)),
             || self.geometry_scores(&meshes),
         );
-        let geometry = geometry?;
-        self.built.push(BuiltMeshes {
-            key,
-            geometry,
-            ms,
-            scores,
-        });
+        self.live = Some((self.built.len(), geometry?));
+        self.built.push(BuiltMeshes { key, ms, scores });
         self.reuse.meshes_built += 1;
         Ok(self.built.len() - 1)
+    }
+
+    /// The tracer's geometry of the meshes at `index`, traced anew from their key when another
+    /// set's is live.
+    fn geometry(&mut self, index: usize) -> Result<&SceneGeometry> {
+        if !matches!(self.live, Some((live, _)) if live == index) {
+            self.live = None;
+            let meshes = terrain_meshes(self.scene, &self.built[index].key)?;
+            self.live = Some((index, SceneGeometry::build(self.scene, &as_refs(&meshes))?));
+            self.reuse.geometry_rebuilds += 1;
+        }
+        Ok(&self.live.as_ref().expect("set above").1)
     }
 
     /// The meshes at `index` of [`Sweep::meshes`].
@@ -137,12 +151,11 @@ impl<'a> Sweep<'a> {
                 indices.push(i);
                 continue;
             }
+            let (scene, camera, render, sampling) =
+                (self.scene, self.camera, self.scene.render, self.sampling);
+            let geometry = self.geometry(meshes)?;
             let start = Instant::now();
-            let image = Renderer::new(self.scene, &self.built[meshes].geometry, textures).render(
-                self.camera,
-                self.scene.render,
-                self.sampling,
-            );
+            let image = Renderer::new(scene, geometry, textures).render(camera, render, sampling);
             indices.push(self.rendered.len());
             self.rendered.push(Rendered {
                 meshes,
