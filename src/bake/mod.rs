@@ -78,11 +78,16 @@ pub fn bake(
 
 /// The process's peak resident set so far (`VmHWM` in `/proc/self/status`), 0 where there is
 /// no such file.
-fn peak_rss_bytes() -> u64 {
+pub fn peak_rss_bytes() -> u64 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    vm_hwm_bytes(&status).unwrap_or(0)
+}
+
+/// The peak resident set (`VmHWM`) of a `/proc/PID/status` text, bytes.
+pub fn vm_hwm_bytes(status: &str) -> Option<u64> {
     (status.lines())
         .find_map(|line| line.strip_prefix("VmHWM:"))
         .and_then(|rest| rest.trim().strip_suffix("kB"))
         .and_then(|kb| kb.trim().parse::<u64>().ok())
-        .map_or(0, |kb| kb * 1024)
+        .map(|kb| kb * 1024)
 }

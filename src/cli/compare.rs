@@ -326,6 +326,13 @@ pub fn markdown(c: &Comparison) -> String {
             repeat.point, repeat.mse[0], repeat.mse[1]
         );
     }
+    if c.peak_rss_bytes > 0 {
+        let _ = writeln!(
+            s,
+            "Peak resident memory of the sweep: {:.0} MB.\n",
+            megabytes(c.peak_rss_bytes)
+        );
+    }
     if let Some(wanted) = r.wanted_level {
         let _ = writeln!(
             s,

@@ -137,6 +137,9 @@ pub enum Command {
         /// Repetitions per configuration.
         #[arg(long, default_value_t = 5)]
         runs: usize,
+        /// `demo` only: another lodplan binary (an earlier build) to run the demo beside.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
         /// Also write the measurements as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -176,6 +179,11 @@ pub fn run(cli: Cli) -> Result<()> {
             output,
             repair,
         } => subdivide::run_subdivide(&input, scheme, steps, &output, repair),
-        Command::Bench { suite, runs, json } => bench::run_bench(suite, runs, json.as_deref()),
+        Command::Bench {
+            suite,
+            runs,
+            baseline,
+            json,
+        } => bench::run_bench(suite, runs, baseline.as_deref(), json.as_deref()),
     }
 }

@@ -7,7 +7,7 @@ use crate::mesh::{area_weighted_normals, TriMesh};
 use crate::scene::{Geometry, Scene};
 use crate::terrain::TerrainMesh;
 use anyhow::{bail, Result};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::cwbvh::CwBvh;
@@ -42,24 +42,27 @@ pub struct TriangleShading {
     pub curvature: f32,
 }
 
-/// Every object's world-space triangles with their shading data, in an obvhs CWBVH.
+/// Every object's world-space triangles with their shading data, in an obvhs CWBVH. Indexed:
+/// a vertex's position, normal and UV are stored once, a triangle is three indices (the
+/// demo's 4.5 M-triangle reference: 30 bytes a triangle, where corners and shading inputs per
+/// triangle took 116, 0.5 GB of its peak); a hit gathers its corners, and computes its shading
+/// in a few dozen operations, the same bits every time.
 pub struct SceneGeometry {
-    triangles: Vec<Triangle>,
-    shading: Vec<ShadingInputs>,
+    /// World-space vertices of every object, one after the other.
+    positions: Vec<Vec3>,
+    /// Their shading normals.
+    normals: Vec<Vec3>,
+    /// Their UVs after their material's transform (zero without UVs).
+    uvs: Vec<Vec2>,
+    /// Each triangle's corners, indices into the vertex arrays.
+    triangles: Vec<[u32; 3]>,
+    /// `(first triangle, object)` of every object with triangles, in triangle order.
+    object_starts: Vec<(u32, u32)>,
+    /// Each triangle's terrain region, where anybody asks for them (the prepass's proxies).
+    regions: Option<Vec<u32>>,
     /// Consecutive triangles per BVH primitive ([`super::triangles_per_cluster`]).
     cluster: usize,
     bvh: CwBvh,
-}
-
-/// What a triangle's [`TriangleShading`] is computed from beside its corners, kept instead of
-/// the 112 bytes it expands to (68 here): on the demo's 4.5 M-triangle reference that is 200 MB,
-/// and a hit computes it in a few dozen operations, the same bits every time.
-#[derive(Debug, Clone, Copy)]
-struct ShadingInputs {
-    object: u32,
-    region: u32,
-    uvs: [Vec2; 3],
-    corner_normals: [Vec3; 3],
 }
 
 /// A ray's closest hit: distance, triangle, and barycentrics of corners 1 and 2.
@@ -102,7 +105,7 @@ impl SceneGeometry {
                 (Geometry::Mesh(mesh), _) => Ok(ObjectTriangles::mesh(mesh)),
                 (Geometry::Terrain(_), Some(Some(baked))) => Ok(ObjectTriangles {
                     mesh: std::borrow::Cow::Borrowed(&baked.mesh),
-                    normals: baked.normals.clone(),
+                    normals: std::borrow::Cow::Borrowed(&baked.normals),
                     regions: None,
                 }),
                 (Geometry::Terrain(_), _) => {
@@ -123,7 +126,10 @@ impl SceneGeometry {
                 Geometry::Terrain(terrain) => {
                     let (mesh, regions) = terrain.proxy_mesh();
                     ObjectTriangles {
-                        normals: area_weighted_normals(&mesh.positions, &mesh.triangles),
+                        normals: std::borrow::Cow::Owned(area_weighted_normals(
+                            &mesh.positions,
+                            &mesh.triangles,
+                        )),
                         mesh: std::borrow::Cow::Owned(mesh),
                         regions: Some(regions),
                     }
@@ -141,11 +147,23 @@ impl SceneGeometry {
         let objects = (scene.objects.iter().enumerate())
             .map(|(index, object)| triangles_of(index, object))
             .collect::<Result<Vec<_>>>()?;
-        // Sized once: growing by doubling held up to 1.5x the final arrays at each reallocation
-        // (on the demo's 4.5 M-triangle reference, 1.3 GB at the peak for 0.7 GB of triangles).
-        let count = objects.iter().map(|o| o.mesh.triangles.len()).sum();
-        let mut triangles = Vec::with_capacity(count);
-        let mut shading = Vec::with_capacity(count);
+        // Sized once: growing by doubling held up to 1.5x the final arrays at each reallocation.
+        let vertices: usize = objects.iter().map(|o| o.mesh.positions.len()).sum();
+        let count: usize = objects.iter().map(|o| o.mesh.triangles.len()).sum();
+        if u32::try_from(vertices.max(count)).is_err() {
+            bail!("{vertices} vertices and {count} triangles: more than a tracer's 32-bit indices");
+        }
+        let with_regions = objects.iter().any(|o| o.regions.is_some());
+        let mut geometry = Self {
+            positions: Vec::with_capacity(vertices),
+            normals: Vec::with_capacity(vertices),
+            uvs: Vec::with_capacity(vertices),
+            triangles: Vec::with_capacity(count),
+            object_starts: Vec::new(),
+            regions: with_regions.then(|| Vec::with_capacity(count)),
+            cluster: super::triangles_per_cluster(count),
+            bvh: CwBvh::default(),
+        };
         for ((index, object), made) in scene.objects.iter().enumerate().zip(objects) {
             let uv_of = scene.materials[object.material].uv_transform.mapper();
             let ObjectTriangles {
@@ -153,34 +171,27 @@ impl SceneGeometry {
                 normals,
                 regions,
             } = made;
-            for (t, tri) in mesh.triangles.iter().enumerate() {
-                let p = tri.map(|v| mesh.positions[v as usize]);
-                let uvs = tri.map(|v| {
-                    mesh.uvs
-                        .as_ref()
-                        .map_or(Vec2::ZERO, |uvs| uv_of(uvs[v as usize]))
-                });
-                triangles.push(Triangle {
-                    v0: p[0].into(),
-                    v1: p[1].into(),
-                    v2: p[2].into(),
-                });
-                shading.push(ShadingInputs {
-                    object: index as u32,
-                    region: regions.as_ref().map_or(0, |r| r[t]),
-                    uvs,
-                    corner_normals: tri.map(|v| normals[v as usize]),
-                });
+            if mesh.triangles.is_empty() {
+                continue;
+            }
+            let first = geometry.positions.len() as u32;
+            geometry.positions.extend_from_slice(&mesh.positions);
+            geometry.normals.extend_from_slice(&normals);
+            match &mesh.uvs {
+                Some(uvs) => geometry.uvs.extend(uvs.iter().map(|&uv| uv_of(uv))),
+                None => (geometry.uvs).resize(geometry.positions.len(), Vec2::ZERO),
+            }
+            (geometry.object_starts).push((geometry.triangles.len() as u32, index as u32));
+            (geometry.triangles).extend(mesh.triangles.iter().map(|t| t.map(|v| first + v)));
+            if let Some(all) = geometry.regions.as_mut() {
+                match regions {
+                    Some(regions) => all.extend_from_slice(&regions),
+                    None => all.resize(geometry.triangles.len(), 0),
+                }
             }
         }
-        let cluster = super::triangles_per_cluster(count);
-        let bvh = cluster_bvh(&triangles, params, cluster);
-        Ok(Self {
-            triangles,
-            shading,
-            cluster,
-            bvh,
-        })
+        geometry.bvh = cluster_bvh(&geometry, params);
+        Ok(geometry)
     }
 
     /// Triangles in the scene.
@@ -190,17 +201,24 @@ impl SceneGeometry {
 
     /// The corners of a triangle, world space.
     pub fn triangle(&self, triangle: usize) -> [Vec3; 3] {
-        let t = &self.triangles[triangle];
-        [t.v0.into(), t.v1.into(), t.v2.into()]
+        self.triangles[triangle].map(|v| self.positions[v as usize])
     }
 
     /// The shading data of `triangle`.
     pub fn shading(&self, triangle: usize) -> TriangleShading {
-        let inputs = &self.shading[triangle];
-        let p = self.triangle(triangle);
+        let corners = self.triangles[triangle];
+        let at = self
+            .object_starts
+            .partition_point(|&(first, _)| first as usize <= triangle);
+        let object = self.object_starts[at - 1].1;
         TriangleShading {
-            region: inputs.region,
-            ..triangle_shading(inputs.object, p, inputs.uvs, inputs.corner_normals)
+            region: self.regions.as_ref().map_or(0, |r| r[triangle]),
+            ..triangle_shading(
+                object,
+                self.triangle(triangle),
+                corners.map(|v| self.uvs[v as usize]),
+                corners.map(|v| self.normals[v as usize]),
+            )
         }
     }
 
@@ -250,13 +268,32 @@ impl SceneGeometry {
     }
 }
 
-/// A CWBVH over `triangles`, each primitive `cluster` consecutive ones (the last fewer).
-fn cluster_bvh(triangles: &[Triangle], params: BvhBuildParams, cluster: usize) -> CwBvh {
-    match cluster {
-        1 => build_cwbvh_from_tris(triangles, params, &mut Default::default()),
-        _ => {
-            let boxes: Vec<Aabb> = (triangles.chunks(cluster))
-                .map(|c| c.iter().fold(Aabb::empty(), |b, t| b.union(&t.aabb())))
+/// A CWBVH over `geometry`'s triangles, each primitive `geometry.cluster` consecutive ones (the
+/// last fewer).
+fn cluster_bvh(geometry: &SceneGeometry, params: BvhBuildParams) -> CwBvh {
+    let corners = |t: usize| geometry.triangle(t).map(Vec3A::from);
+    let count = geometry.triangle_count();
+    match geometry.cluster {
+        1 => {
+            let triangles: Vec<Triangle> = (0..count)
+                .map(|t| {
+                    let [v0, v1, v2] = corners(t);
+                    Triangle { v0, v1, v2 }
+                })
+                .collect();
+            build_cwbvh_from_tris(&triangles, params, &mut Default::default())
+        }
+        cluster => {
+            let boxes: Vec<Aabb> = (0..count)
+                .step_by(cluster)
+                .map(|first| {
+                    (first..(first + cluster).min(count))
+                        .flat_map(corners)
+                        .fold(Aabb::empty(), |mut b, p| {
+                            b.extend(p);
+                            b
+                        })
+                })
                 .collect();
             build_cwbvh(
                 &boxes,
@@ -270,14 +307,17 @@ fn cluster_bvh(triangles: &[Triangle], params: BvhBuildParams, cluster: usize) -
 /// One object's triangles as [`SceneGeometry::flatten`] takes them.
 struct ObjectTriangles<'a> {
     mesh: std::borrow::Cow<'a, TriMesh>,
-    normals: Vec<Vec3>,
+    normals: std::borrow::Cow<'a, [Vec3]>,
     regions: Option<Vec<u32>>,
 }
 
 impl<'a> ObjectTriangles<'a> {
     fn mesh(mesh: &'a TriMesh) -> Self {
         Self {
-            normals: area_weighted_normals(&mesh.positions, &mesh.triangles),
+            normals: std::borrow::Cow::Owned(area_weighted_normals(
+                &mesh.positions,
+                &mesh.triangles,
+            )),
             mesh: std::borrow::Cow::Borrowed(mesh),
             regions: None,
         }
@@ -377,11 +417,7 @@ mod tests {
         for cluster in [3, 8] {
             let mut clustered = SceneGeometry::prepass_proxy(&scene);
             clustered.cluster = cluster;
-            clustered.bvh = cluster_bvh(
-                &clustered.triangles,
-                BvhBuildParams::medium_build(),
-                cluster,
-            );
+            clustered.bvh = cluster_bvh(&clustered, BvhBuildParams::medium_build());
             let (mut hits, mut same) = (0, 0);
             for &d in &rays {
                 let (a, b) = (
@@ -404,6 +440,48 @@ mod tests {
                 "{cluster}: {same} of {hits}"
             );
         }
+    }
+
+    #[test]
+    fn an_indexed_triangle_keeps_its_objects_corners_normals_and_uvs() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("terrain_fixtures/demo/scene.json");
+        let scene = crate::scene::load_scene(&path).unwrap();
+        let geometry = SceneGeometry::prepass_proxy(&scene);
+        let mut first = 0;
+        for (index, object) in scene.objects.iter().enumerate() {
+            let made = match &object.geometry {
+                Geometry::Mesh(mesh) => ObjectTriangles::mesh(mesh),
+                Geometry::Terrain(terrain) => {
+                    let (mesh, regions) = terrain.proxy_mesh();
+                    ObjectTriangles {
+                        mesh: std::borrow::Cow::Owned(mesh),
+                        normals: std::borrow::Cow::Owned(Vec::new()),
+                        regions: Some(regions),
+                    }
+                }
+            };
+            let uv_of = scene.materials[object.material].uv_transform.mapper();
+            let mesh = &made.mesh;
+            for (t, corners) in mesh.triangles.iter().enumerate() {
+                let shading = geometry.shading(first + t);
+                assert_eq!(shading.object, index as u32);
+                assert_eq!(shading.region, made.regions.as_ref().map_or(0, |r| r[t]));
+                let p = corners.map(|v| mesh.positions[v as usize]);
+                assert_eq!(geometry.triangle(first + t), p);
+                if let Some(uvs) = &mesh.uvs {
+                    assert_eq!(shading.uvs, corners.map(|v| uv_of(uvs[v as usize])));
+                }
+                if let Geometry::Mesh(_) = object.geometry {
+                    let n = corners.map(|v| made.normals[v as usize].normalize_or_zero());
+                    for (got, want) in shading.corner_normals.iter().zip(n) {
+                        assert!(want == Vec3::ZERO || got.distance(want) < 1e-6);
+                    }
+                }
+            }
+            first += mesh.triangles.len();
+        }
+        assert_eq!(first, geometry.triangle_count());
     }
 
     /// A small triangle on a sphere of radius `r` around the origin, near the direction `d`,

@@ -66,6 +66,20 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
     assert_eq!(reference.level, Some(top));
     assert_eq!(reference.mse, 0.0, "the reference is uniform level {top}");
     assert_eq!(reference.flip, 0.0);
+    // The sweep's peak follows its reference's mesh, tracer and closest-point search: 642 MB
+    // here for a 4.5 M-triangle reference (143 bytes a triangle). A sweep that kept every
+    // point's tracer geometry, or a triangle's corners and shading inputs per triangle, peaked
+    // far above it (the demo: 1.21 and 1.06 GB, now 0.78).
+    if c.peak_rss_bytes > 0 {
+        let bound = 180 * reference.triangles as u64;
+        assert!(
+            c.peak_rss_bytes < bound,
+            "peak {} MB for a reference of {} triangles (bound {} MB)",
+            c.peak_rss_bytes / 1_000_000,
+            reference.triangles,
+            bound / 1_000_000
+        );
+    }
 
     for p in &planned {
         let label = &p.label;

@@ -3,6 +3,7 @@
 
 mod bandwidth;
 mod cycles;
+mod demo;
 mod peers;
 mod prepass;
 mod sqrt3;
@@ -32,7 +33,10 @@ pub enum Suite {
     /// Blender Cycles' render time and noise floor per sample count (needs Blender; not in
     /// `all`).
     Cycles,
-    /// Every suite but `cycles`.
+    /// `lodplan demo` as its own process, beside `--baseline` (an earlier build) in the same
+    /// run: wall time and peak resident memory (not in `all`).
+    Demo,
+    /// Every suite but `cycles` and `demo`.
     All,
 }
 
@@ -55,15 +59,28 @@ struct Report {
     tiles: Option<Vec<tiles::TilesRow>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     cycles: Option<Vec<cycles::CyclesRow>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    demo: Option<Vec<demo::DemoRow>>,
 }
 
-pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Result<()> {
+pub(super) fn run_bench(
+    suite: Suite,
+    runs: usize,
+    baseline: Option<&Path>,
+    json: Option<&Path>,
+) -> Result<()> {
+    if baseline.is_some() && suite != Suite::Demo {
+        anyhow::bail!("--baseline is a binary to run the demo beside: it needs `bench demo`");
+    }
     let runs = runs.max(1);
     let mut report = Report::default();
     if matches!(suite, Suite::Prepass | Suite::All) {
         report.prepass = Some(prepass::run(runs)?);
     }
-    if !matches!(suite, Suite::Prepass | Suite::Tiles | Suite::Cycles) {
+    if !matches!(
+        suite,
+        Suite::Prepass | Suite::Tiles | Suite::Cycles | Suite::Demo
+    ) {
         report.copy_bandwidth = Some(bandwidth::measure(runs));
     }
     let copy = report.copy_bandwidth;
@@ -84,6 +101,9 @@ pub(super) fn run_bench(suite: Suite, runs: usize, json: Option<&Path>) -> Resul
     }
     if suite == Suite::Cycles {
         report.cycles = Some(cycles::run(runs)?);
+    }
+    if suite == Suite::Demo {
+        report.demo = Some(demo::run(runs, baseline)?);
     }
     if let Some(path) = json {
         super::write_json(path, &report)?;

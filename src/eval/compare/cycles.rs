@@ -232,5 +232,6 @@ pub(super) fn compare_in_cycles(
         budget_rank_correlation: super::budget_rank_correlation(&points),
         points,
         reuse,
+        peak_rss_bytes: 0,
     })
 }

@@ -114,14 +114,16 @@ pub fn compare(
         tin_tolerances,
         dicing_rates,
     };
-    match judge {
+    let mut comparison = match judge {
         Judge::Lodplan(sampling) => {
             in_lodplans_renderer(scene, settings, sampling, points, work, save, progress)
         }
         Judge::Cycles(cycles) => {
             cycles::compare_in_cycles(scene, settings, &cycles, points, work, save, progress)
         }
-    }
+    }?;
+    comparison.peak_rss_bytes = crate::bake::peak_rss_bytes();
+    Ok(comparison)
 }
 
 /// The renderer that draws the sweep's images.
@@ -328,6 +330,7 @@ fn in_lodplans_renderer(
         budget_rank_correlation: budget_rank_correlation(&points),
         points,
         reuse,
+        peak_rss_bytes: 0,
     })
 }
 

@@ -258,6 +258,11 @@ pub struct Comparison {
     pub budget_rank_correlation: Option<f64>,
     /// What the sweep made and what it reused.
     pub reuse: Reuse,
+    /// The process's peak resident memory when the sweep was done (Linux's `VmHWM`; 0 where
+    /// there is none): what the comparison cost the machine, its reference's mesh and tracer
+    /// the largest part.
+    #[serde(default)]
+    pub peak_rss_bytes: u64,
 }
 
 /// What a sweep made and what it took from its own earlier work: points whose plans agree
