@@ -39,9 +39,15 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Writes `value` as pretty JSON with a final newline, atomically ([`write_atomically`]): every
 /// JSON file lodplan writes (plans, manifests, fragments, reports).
 pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    write_atomically(path, json_text(value)?.as_bytes())
+}
+
+/// The text [`write_json`] writes: pretty JSON with a final newline (what a script gets from
+/// the Python package is byte for byte the file).
+pub fn json_text(value: &impl serde::Serialize) -> Result<String> {
     let mut json = serde_json::to_string_pretty(value)?;
     json.push('\n');
-    write_atomically(path, json.as_bytes())
+    Ok(json)
 }
 
 /// What a staging folder's name says after `.NAME.`, before `-PID`.

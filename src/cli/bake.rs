@@ -93,7 +93,9 @@ fn parse_shard(text: &str) -> Result<[u32; 2], String> {
     }
 }
 
-pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
+/// The scene as `lodplan bake` plans it (its overrides applied) and its plan: `--plan`'s file,
+/// or the scene planned. The first step of [`bake_planned`], the library form of `lodplan bake`.
+pub fn plan_for_bake(scene_path: &Path, options: &BakeOptions) -> Result<(Scene, Plan)> {
     let mut scene = load_scene(scene_path)?;
     let plan = match &options.plan_file {
         Some(path) => {
@@ -108,23 +110,55 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
         }
     };
     warn_coarse_rtin_grids(&scene, &plan);
-    let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows(options.shard))
-        .with_message("synthesizing textures");
-    // A sharded plan bakes, whole or as shards, in the layout its shards were cut for.
+    Ok((scene, plan))
+}
+
+/// The bake settings `options` ask for: a sharded plan bakes, whole or as shards, in the layout
+/// its shards were cut for.
+fn settings(options: &BakeOptions, plan: &Plan) -> BakeSettings {
     let layout = match &plan.shards {
         Some(table) if !options.layout.given() => table.layout,
         _ => options.layout.layout(),
     };
-    let settings = BakeSettings {
+    BakeSettings {
         layout,
         max_memory_gb: options.max_memory_gb,
         reproducible: options.plan.reproducible,
         texture_format: options.texture_format,
-    };
+    }
+}
+
+/// Bakes `plan` whole into `options.out`: filled under a staging name and renamed into place
+/// with `plan.json` and `manifest.json`, so that a failure leaves nothing. `on_texel_row` is
+/// called per synthesized texel row (of [`Plan::procedural_texel_rows`]); `cancelled` is asked
+/// before the output is published, and a `true` discards it with an error.
+pub fn bake_planned(
+    scene: &Scene,
+    plan: &Plan,
+    options: &BakeOptions,
+    on_texel_row: &(dyn Fn() + Sync),
+    cancelled: &dyn Fn() -> bool,
+) -> Result<Manifest> {
+    let out = StagedDir::new(&options.out, options.force)?;
+    let manifest = bake(scene, plan, out.path(), &settings(options, plan), on_texel_row)?;
+    write_json(&out.path().join("plan.json"), plan)?;
+    write_json(&out.path().join("manifest.json"), &manifest)?;
+    if cancelled() {
+        bail!("interrupted: nothing written to {}", options.out.display());
+    }
+    out.publish()?;
+    Ok(manifest)
+}
+
+pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
+    let (scene, plan) = plan_for_bake(scene_path, options)?;
+    let bar = indicatif::ProgressBar::new(plan.procedural_texel_rows(options.shard))
+        .with_message("synthesizing textures");
     if let Some(shard) = options.shard {
         if options.layout.given() {
             bail!("--shard bakes with the layout its plan's shard table names; drop --tile-leaves, --uniform and --no-uniform");
         }
+        let settings = settings(options, &plan);
         let fragment = bake_shard(&scene, &plan, shard, &options.out, &settings, &|| {
             bar.inc(1)
         })?;
@@ -147,13 +181,9 @@ pub(super) fn run_bake(scene_path: &Path, options: &BakeOptions) -> Result<()> {
         );
         return Ok(());
     }
-    let out = StagedDir::new(&options.out, options.force)?;
-    let manifest = bake(&scene, &plan, out.path(), &settings, &|| bar.inc(1))?;
+    let manifest = bake_planned(&scene, &plan, options, &|| bar.inc(1), &|| false)?;
     bar.finish_and_clear();
-    write_json(&out.path().join("plan.json"), &plan)?;
-    write_json(&out.path().join("manifest.json"), &manifest)?;
     print_bake(&manifest, options.verbose);
-    out.publish()?;
     println!("baked into {}", options.out.display());
     Ok(())
 }

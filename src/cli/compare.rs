@@ -125,7 +125,9 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
     Ok(scene)
 }
 
-pub(super) fn run_compare(scene_path: &Path, options: &CompareOptions) -> Result<Comparison> {
+/// Runs `lodplan compare` on the scene at `scene_path`: the output folder complete (staged and
+/// renamed into place) and the report printed; the library form of the command.
+pub fn compare_scene(scene_path: &Path, options: &CompareOptions) -> Result<Comparison> {
     if let Some(t) = (options.tin_tolerances.iter()).find(|t| !(t.is_finite() && **t > 0.0)) {
         bail!("--tin-tolerances must be positive, got {t}");
     }
@@ -241,7 +243,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         },
     };
     let demo = super::demo::DemoScene::write()?;
-    let c = run_compare(&demo.scene_path(), &options)?;
+    let c = compare_scene(&demo.scene_path(), &options)?;
     let reference = c.points.iter().find(|p| p.level == Some(c.reference.level));
     let planned = c
         .points

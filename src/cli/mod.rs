@@ -15,6 +15,8 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
+pub use bake::{bake_planned, plan_for_bake, BakeOptions, LayoutOptions};
+pub use compare::{compare_scene, CompareOptions};
 pub use plan::{plan_scene, PlanOptions};
 
 #[derive(Debug, Parser)]
@@ -168,7 +170,7 @@ pub fn run(cli: Cli) -> Result<()> {
             referee,
             output,
         } => render::run_render(&scene, &bake, size, &referee, &output),
-        Command::Compare { scene, options } => compare::run_compare(&scene, &options).map(|_| ()),
+        Command::Compare { scene, options } => compare::compare_scene(&scene, &options).map(|_| ()),
         Command::Demo { out, full, backend } => compare::run_demo(out, full, backend),
         Command::Bake { scene, options } => bake::run_bake(&scene, &options),
         Command::Stability { scene, options } => stability::run_stability(&scene, &options),

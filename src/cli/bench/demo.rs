@@ -17,12 +17,13 @@ pub(super) struct DemoRow {
     median_s: f64,
     /// Median peak resident memory, MB.
     peak_mb: f64,
-    /// This build's median time over this row's (the baseline row only).
+    /// The baseline's median time over this row's: how many times faster this row runs (this
+    /// build's row, with a baseline).
     #[serde(skip_serializing_if = "Option::is_none")]
-    speedup: Option<f64>,
-    /// This row's peak over this build's (the baseline row only).
+    speed_vs_baseline: Option<f64>,
+    /// This row's peak over the baseline's (this build's row, with a baseline).
     #[serde(skip_serializing_if = "Option::is_none")]
-    memory_ratio: Option<f64>,
+    peak_vs_baseline: Option<f64>,
 }
 
 pub(super) fn run(runs: usize, baseline: Option<&Path>) -> Result<Vec<DemoRow>> {
@@ -48,31 +49,33 @@ pub(super) fn run(runs: usize, baseline: Option<&Path>) -> Result<Vec<DemoRow>> 
     }
     progress.finish_and_clear();
     let _ = std::fs::remove_dir_all(&work);
-    let mut rows: Vec<DemoRow> = Vec::new();
-    println!(
-        "{:>9} {:>8} {:>8} {:>9}  binary",
-        "median s", "peak MB", "speedup", "of peak"
-    );
-    for (binary, (times, peaks)) in binaries.into_iter().zip(samples) {
-        let (median_s, peak_mb) = (median(times), median(peaks));
-        let this = rows.first();
-        let row = DemoRow {
-            speedup: this.map(|t| median_s / t.median_s),
-            memory_ratio: this.map(|t| peak_mb / t.peak_mb),
+    let mut rows: Vec<DemoRow> = (binaries.into_iter().zip(samples))
+        .map(|(binary, (times, peaks))| DemoRow {
             binary,
-            median_s,
-            peak_mb,
-        };
-        let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}x"));
+            median_s: median(times),
+            peak_mb: median(peaks),
+            speed_vs_baseline: None,
+            peak_vs_baseline: None,
+        })
+        .collect();
+    if let [this, baseline] = &mut rows[..] {
+        this.speed_vs_baseline = Some(baseline.median_s / this.median_s);
+        this.peak_vs_baseline = Some(this.peak_mb / baseline.peak_mb);
+    }
+    println!(
+        "{:>9} {:>8} {:>14} {:>14}  binary",
+        "median s", "peak MB", "speed vs base", "peak vs base"
+    );
+    let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}x"));
+    for row in &rows {
         println!(
-            "{:>9.1} {:>8.0} {:>8} {:>9}  {}",
+            "{:>9.1} {:>8.0} {:>14} {:>14}  {}",
             row.median_s,
             row.peak_mb,
-            ratio(row.speedup),
-            ratio(row.memory_ratio),
+            ratio(row.speed_vs_baseline),
+            ratio(row.peak_vs_baseline),
             row.binary.display()
         );
-        rows.push(row);
     }
     Ok(rows)
 }
