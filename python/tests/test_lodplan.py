@@ -2,6 +2,7 @@
 bundled demo scene. Run by ./scripts/test in .venv after `pip install ./python`; LODPLAN_BIN
 names the lodplan binary to compare with."""
 
+import json
 import os
 import re
 import signal
@@ -108,3 +109,16 @@ def test_the_readme_example_runs(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert "triangles" in result.stdout, result.stdout
+
+
+def test_compare_returns_the_report_it_writes(tmp_path):
+    out = tmp_path / "cmp"
+    report = lodplan.compare(
+        DEMO, out, backend="cpu", render=(160, 90), reference_size=64,
+        pixel_errors=[16], levels=3, hausdorff_samples=2000,
+    )
+    written = json.loads((out / "compare.json").read_text())
+    assert report.to_dict() == written
+    assert report.reference.level == 3
+    series = {p.series for p in report.points}
+    assert {"uniform", "planned-edge", "planned-error"} <= series, series
