@@ -140,7 +140,13 @@ pub fn bake_planned(
     cancelled: &dyn Fn() -> bool,
 ) -> Result<Manifest> {
     let out = StagedDir::new(&options.out, options.force)?;
-    let manifest = bake(scene, plan, out.path(), &settings(options, plan), on_texel_row)?;
+    let manifest = bake(
+        scene,
+        plan,
+        out.path(),
+        &settings(options, plan),
+        on_texel_row,
+    )?;
     write_json(&out.path().join("plan.json"), plan)?;
     write_json(&out.path().join("manifest.json"), &manifest)?;
     if cancelled() {
