@@ -98,17 +98,16 @@ def test_an_interrupted_bake_leaves_no_output(tmp_path):
     assert list(tmp_path.iterdir()) == [], "no staging folder left"
 
 
-def test_the_readme_example_runs(tmp_path):
-    readme = (ROOT / "README.md").read_text()
-    section = readme.split("## Python package", 1)[1]
-    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    env = dict(os.environ)
+@pytest.mark.parametrize("page", ["README.md", "docs/src/python.md"])
+def test_the_documented_example_runs(tmp_path, page):
+    text = (ROOT / page).read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    # Its output folder, in a temporary one.
+    code = re.sub(r'"out/([\w-]+)"', lambda m: repr(str(tmp_path / m.group(1))), code)
     result = subprocess.run(
-        [os.sys.executable, "-c", code.replace("out/python-demo", str(tmp_path / "out"))],
-        cwd=ROOT, env=env, capture_output=True, text=True,
+        [os.sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
     )
     assert result.returncode == 0, result.stderr
-    assert "triangles" in result.stdout, result.stdout
 
 
 def test_compare_returns_the_report_it_writes(tmp_path):

@@ -358,7 +358,7 @@ pub enum RenderTarget {
 
 impl RenderTarget {
     /// Texels per rendered pixel (per axis) a plan for this target gives its most demanding
-    /// pixel. Supersampled: 2 (README, "Texel contracts and referees"): a bilinear lookup on
+    /// pixel. Supersampled: 2 (the guide, docs/src/texel-contracts.md): a bilinear lookup on
     /// level 0 passes 81 % of the pixel's Nyquist frequency at 2 texels a pixel (41 % at 1), and
     /// on the alley under the supersampled referee the error fell 3.3x from 1 to 2 texels per
     /// pixel for 3.1x the memory.
@@ -503,7 +503,7 @@ pub enum TerrainMesher {
     Tin,
     /// One right-triangulated irregular network over the whole terrain (`terrain::rtin`), a
     /// triangle split wherever the surface strays from it by more than its region's tolerance:
-    /// the last release's default (measured against the TIN in the README).
+    /// the last release's default (measured against the TIN in the guide, docs/src/terrain.md).
     Rtin,
     /// Every region refined to its planned level by `scheme`, the regions stitched: the paper's
     /// mesh, and what a level means.
@@ -578,7 +578,7 @@ impl PlanSettings {
 
     /// Whether sizes go onto the reference's mip chain: `mip_chain`, else yes for the
     /// mip-filtered target, whose filter reproduces the reference exactly on its own chain and
-    /// resamples everything off it (README, "Texel contracts and referees": at equal memory the
+    /// resamples everything off it (the guide, docs/src/texel-contracts.md: at equal memory the
     /// chain scores 20 to 150 times lower error under that referee on the alley and the
     /// dungeon), and no for the supersampled target, whose samples read level 0 of whatever
     /// size they are given.

@@ -21,7 +21,7 @@ pub struct Lighting {
     pub sky_zenith: Vec3,
 }
 
-/// The lights of a scene that names none. Documented in the README; tests derive expected
+/// The lights of a scene that names none. Documented in the guide (docs/src/scene-format.md); tests derive expected
 /// pixels from it.
 pub const DEFAULT_LIGHTING: Lighting = Lighting {
     sun_direction: Vec3::new(-0.408_248_3, 0.816_496_6, 0.408_248_3),

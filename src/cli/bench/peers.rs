@@ -73,7 +73,7 @@ pub(super) fn run(runs: usize) -> Result<Vec<PeerRow>> {
         let ok = s.is_built();
         if !ok {
             eprintln!(
-                "bench subdiv: {} skipped (not built in; see README)",
+                "bench subdiv: {} skipped (not built in; see docs/src/benchmarks.md)",
                 s.name()
             );
         }

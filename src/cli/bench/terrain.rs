@@ -75,7 +75,7 @@ pub(super) fn run(runs: usize, copy: Option<Bandwidth>) -> Result<Vec<TerrainRow
         .context("cannot build a thread pool")?;
     let with_loop = Scheme::Loop.is_built();
     if !with_loop {
-        eprintln!("bench terrain: loop skipped (not built in; see README)");
+        eprintln!("bench terrain: loop skipped (not built in; see docs/src/benchmarks.md)");
     }
     let builds = 3 + usize::from(with_loop);
     let bar = progress(cases.len() * LEVELS.len() * builds * (runs + 1))?;
