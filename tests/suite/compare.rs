@@ -108,7 +108,7 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
     // At equal or lower error, uniform needs more memory than every plan; with textures held
     // equal, the default (error) metric at 4 px needs less geometry than uniform, read both ways.
     // Held to margins under what this configuration measures (memory 2.2x to 2.9x; geometry at
-    // 4 px 4.07x interpolated, 4.88x at the next level), so that a regression of the README's
+    // 4 px 4.07x interpolated, 4.88x at the next level), so that a regression of the guide's
     // headline ratios fails here, not only a loss to uniform.
     assert_eq!(c.equal_error.len(), planned.len());
     for e in &c.equal_error {
@@ -310,7 +310,7 @@ fn traced_reflections_beat_the_screen_cap_at_less_memory() {
 /// series of its own (tolerances coarse to fine, more triangles as they tighten, every texture at
 /// its reference size, spanning the plans' errors), and at equal error the plan needs a fraction
 /// of its geometry. Held under what this configuration measures (4.59x at 2 px, 5.24x at
-/// 0.5 px) so a regression of the README's ratio against the TIN fails here. Cycles' adaptive
+/// 0.5 px) so a regression of the guide's ratio against the TIN fails here. Cycles' adaptive
 /// subdivision is Cycles' alone: asked of lodplan's renderer, it is refused before planning.
 #[test]
 fn the_plan_needs_a_fraction_of_the_view_independent_tins_geometry() {
