@@ -4,6 +4,7 @@ mod bake;
 mod bench;
 mod compare;
 mod demo;
+mod layout;
 mod plan;
 mod referee;
 mod render;
@@ -15,8 +16,9 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-pub use bake::{bake_planned, plan_for_bake, BakeOptions, LayoutOptions};
+pub use bake::{bake_planned, plan_for_bake, BakeOptions};
 pub use compare::{compare_scene, CompareOptions};
+pub use layout::LayoutOptions;
 pub use plan::{plan_scene, PlanOptions};
 
 #[derive(Debug, Parser)]

@@ -135,7 +135,7 @@ pub struct ShardOptions {
     pub shards: Option<u32>,
     /// How the shards' bake is tiled, and its uniform reference.
     #[command(flatten)]
-    pub layout: super::bake::LayoutOptions,
+    pub layout: super::layout::LayoutOptions,
 }
 
 pub(super) fn run_plan(

@@ -27,7 +27,7 @@ pub struct Plan {
     pub views: Option<Vec<ViewPlan>>,
     /// What `--budget-mb` gave up to fit, when a budget was set.
     #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub budget: Option<super::budget::BudgetReport>,
+    pub budget: Option<super::budget::report::BudgetReport>,
     /// The bake cut into shards (`lodplan plan --shards N`), with this plan's hash.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub shards: Option<super::shards::ShardTable>,

@@ -14,8 +14,9 @@
 
 use super::lattice::{from_steps, LatticeRegion};
 pub use super::stitch::FlatMesh;
-use super::stitch::{stitch, Lattice, ListedRegion, RegionMesh};
+use super::stitch::{stitch, Lattice, RegionMesh};
 use super::tile::with_neighbours;
+use super::weld::ListedRegion;
 use super::{LeafRect, Partition, Terrain};
 use crate::mesh::TriMesh;
 use crate::subdiv::{subdivide, Base, Scheme, Smoothing};

@@ -17,20 +17,9 @@
 //! order, row by row, so it never sorts, and it stores nothing: the stitch asks it for each
 //! vertex and triangle as it writes the welded mesh.
 
-use super::stitch::{Key, ListedRegion};
+use super::weld::{Key, ListedRegion, RegionFrame};
 use crate::mesh::EdgeTable;
 use glam::DVec3;
-
-/// Where a region lies on the welding lattice and how its base grid is cut.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct RegionFrame {
-    /// Lattice key of the region's (u, v) minimum corner.
-    pub origin: Key,
-    /// Base cells along u and v.
-    pub cells: [u32; 2],
-    /// Lattice units per base cell along u and v (a multiple of `3^(level / 2 + 1)`).
-    pub cell_units: [i64; 2],
-}
 
 /// A region refined `level` steps, known as a lattice: its vertices, triangles and border are
 /// formulas of their index, so nothing is stored until the stitch writes the welded mesh.

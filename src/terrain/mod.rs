@@ -13,6 +13,7 @@ mod tangent;
 mod tile;
 mod tin;
 mod tin_blocks;
+mod weld;
 
 pub use build::{
     build_flat, build_terrain_mesh, build_terrain_tile, displace, estimate_geometry_bytes,

@@ -4,7 +4,8 @@
 //! points, several smaller neighbours' corners) becomes a fan through them ([`BorderLines`]
 //! finds them), so no T-junction is left.
 
-use super::lattice::{LatticeRegion, RegionFrame};
+use super::lattice::LatticeRegion;
+use super::weld::{Key, ListedRegion, RegionFrame};
 use super::{LeafRect, Partition, Terrain};
 use glam::{DVec3, Vec2};
 use std::collections::HashMap;
@@ -15,19 +16,6 @@ pub(super) enum RegionMesh {
     Lattice(LatticeRegion),
     /// Made by a scheme's steps.
     Listed(ListedRegion),
-}
-
-/// A region made by a scheme's steps: its vertices and triangles as lists.
-pub(super) struct ListedRegion {
-    /// Every vertex's lattice key (of its nearest lattice point when it is off the lattice).
-    pub keys: Vec<Key>,
-    /// Every vertex's (u, v, 0) when a scheme moves interior vertices off the lattice (Loop
-    /// and Catmull-Clark smooth within the plane); `None` when every vertex is its key.
-    pub off_lattice: Option<Vec<DVec3>>,
-    /// Triangles over them.
-    pub triangles: Vec<[u32; 3]>,
-    /// Boundary edges `[a, b]`, directed as their triangle runs.
-    pub border: Vec<[u32; 2]>,
 }
 
 impl RegionMesh {
@@ -94,9 +82,6 @@ pub struct FlatMesh {
     /// Per triangle, its region.
     pub triangle_region: Vec<u32>,
 }
-
-/// A lattice point: integer (u, v) in units of a third of the finest border segment.
-pub(super) type Key = (i64, i64);
 
 /// The lattice every vertex of every region lies on: a region of `w` leaves has cells of
 /// `w / C` leaves, border points at `j / segments` of a cell and an odd level's centroids at a

@@ -3,7 +3,7 @@
 //! Values are linear RGB in [0, 1]; scalar generators return equal channels.
 
 use super::noise::{perlin, perlin_with_gradient, worley, Lanes};
-use super::params::Params;
+use super::params::{NoiseParams, Params};
 use anyhow::{bail, Context, Result};
 use glam::{Vec2, Vec3};
 use serde_json::{Map, Value};
@@ -22,33 +22,6 @@ pub const GENERATORS: &[&str] = &[
     "wood",
     "normal_from",
 ];
-
-/// Shared by the noise-based generators: frequency, octaves, and the seed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NoiseParams {
-    /// Lattice periods across the unit square (an integer, so the texture tiles).
-    pub scale: u32,
-    /// Octaves of fBm.
-    pub octaves: u32,
-    /// Amplitude ratio between successive octaves.
-    pub gain: f32,
-    /// Frequency ratio between successive octaves (an integer, so every octave tiles).
-    pub lacunarity: u32,
-    /// Permutes the noise lattice.
-    pub seed: u32,
-}
-
-impl Default for NoiseParams {
-    fn default() -> Self {
-        Self {
-            scale: 4,
-            octaves: 6,
-            gain: 0.5,
-            lacunarity: 2,
-            seed: 0,
-        }
-    }
-}
 
 /// A validated generator: a pure function of (u, v).
 #[derive(Debug, Clone)]

@@ -3,10 +3,36 @@
 //! the ones it does. (serde's `deny_unknown_fields` does not combine with flattened shared
 //! groups such as the noise parameters, which several generators take.)
 
-use super::generators::NoiseParams;
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use serde_json::{Map, Value};
+
+/// Shared by the noise-based generators: frequency, octaves, and the seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseParams {
+    /// Lattice periods across the unit square (an integer, so the texture tiles).
+    pub scale: u32,
+    /// Octaves of fBm.
+    pub octaves: u32,
+    /// Amplitude ratio between successive octaves.
+    pub gain: f32,
+    /// Frequency ratio between successive octaves (an integer, so every octave tiles).
+    pub lacunarity: u32,
+    /// Permutes the noise lattice.
+    pub seed: u32,
+}
+
+impl Default for NoiseParams {
+    fn default() -> Self {
+        Self {
+            scale: 4,
+            octaves: 6,
+            gain: 0.5,
+            lacunarity: 2,
+            seed: 0,
+        }
+    }
+}
 
 /// The parameters of one generator, and which of them it has read.
 pub(super) struct Params<'a> {
