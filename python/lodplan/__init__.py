@@ -210,6 +210,8 @@ def bake(
     mesher: Optional[str] = None,
     pixel_error: Optional[float] = None,
     reflections: Optional[str] = None,
+    per_view: bool = False,
+    camera: Optional[str] = None,
     progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Bake:
     """Plans ``scene`` (or takes ``plan``: a :class:`Plan` or a plan file) and bakes it into
