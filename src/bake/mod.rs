@@ -62,6 +62,30 @@ pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<Texture
 /// into `dir`, then the glTF scene, and returns the manifest (not written: the caller decides
 /// where). `on_texel_row` is called per synthesized texel row ([`Plan::procedural_texel_rows`]
 /// in all).
+///
+/// ```
+/// use lodplan::bake::{bake, BakeSettings};
+/// use lodplan::lod::{BakeLayout, Planner, UniformReference};
+/// use lodplan::prepass::BackendChoice;
+///
+/// let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/terrain_fixtures/demo/scene.json");
+/// let mut scene = lodplan::scene::load_scene(std::path::Path::new(demo))?;
+/// scene.render = lodplan::scene::Resolution { width: 160, height: 90 };
+/// scene.plan.procedural_reference_size = 64;
+/// let plan = Planner::open(BackendChoice::Cpu)?.reproducible(true).plan(&scene)?;
+/// let dir = tempfile::tempdir()?;
+/// let settings = BakeSettings {
+///     layout: BakeLayout { tile_leaves: None, uniform: UniformReference::Skip },
+///     max_memory_gb: 1.0,
+///     reproducible: true,
+///     texture_format: None,
+/// };
+/// let manifest = bake(&scene, &plan, dir.path(), &settings, &|| {})?;
+/// let terrain = manifest.objects.iter().find(|o| o.name == "terrain").unwrap();
+/// assert!(terrain.triangles > 0 && terrain.uniform.is_none());
+/// assert!(dir.path().join("scene.gltf").is_file());
+/// # anyhow::Ok(())
+/// ```
 pub fn bake(
     scene: &Scene,
     plan: &Plan,

@@ -126,7 +126,27 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
 }
 
 /// Runs `lodplan compare` on the scene at `scene_path`: the output folder complete (staged and
-/// renamed into place) and the report printed; the library form of the command.
+/// renamed into place) and the report printed; the library form of the command. Its options
+/// are the command's, most simply parsed from its command line:
+///
+/// ```
+/// use clap::Parser;
+/// use lodplan::cli::{compare_scene, Cli, Command};
+///
+/// let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/terrain_fixtures/demo/scene.json");
+/// let out = tempfile::tempdir()?.keep().join("cmp");
+/// let args = ["lodplan", "compare", demo, "--out", out.to_str().unwrap(), "--backend", "cpu",
+///     "--render", "80x45", "--reference-size", "32", "--levels", "1", "--pixel-errors", "16",
+///     "--hausdorff-samples", "500"];
+/// let Command::Compare { scene, options } = Cli::try_parse_from(args)?.command else {
+///     unreachable!()
+/// };
+/// let comparison = compare_scene(&scene, &options)?;
+/// assert_eq!(comparison.reference.level, 1);
+/// assert!(out.join("compare.json").is_file());
+/// # std::fs::remove_dir_all(out.parent().unwrap())?;
+/// # anyhow::Ok(())
+/// ```
 pub fn compare_scene(scene_path: &Path, options: &CompareOptions) -> Result<Comparison> {
     if let Some(t) = (options.tin_tolerances.iter()).find(|t| !(t.is_finite() && **t > 0.0)) {
         bail!("--tin-tolerances must be positive, got {t}");

@@ -20,6 +20,16 @@ pub const DEFAULT_RASTER_LONG_SIDE: u32 = 512;
 
 /// Loads and validates the scene at `path`. Every error names the scene file, and the element
 /// (camera, texture, material, object) and file at fault.
+///
+/// ```
+/// let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/terrain_fixtures/demo/scene.json");
+/// let scene = lodplan::scene::load_scene(std::path::Path::new(demo))?;
+/// let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+/// assert_eq!(names, ["terrain", "bunny", "mirror", "sign_behind_camera"]);
+/// let missing = lodplan::scene::load_scene(std::path::Path::new("no/such/scene.json"));
+/// assert!(format!("{:#}", missing.unwrap_err()).contains("no/such/scene.json"));
+/// # anyhow::Ok(())
+/// ```
 pub fn load_scene(path: &Path) -> Result<Scene> {
     if is_gltf(path) {
         return load_gltf(path);
