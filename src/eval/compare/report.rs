@@ -416,7 +416,7 @@ fn interpolate_geometry(series: &[&Point], mse: f64) -> Option<f64> {
 /// The cost at image error `mse` on a curve of `(cost, error)` points from coarse to fine,
 /// interpolated log-log between the consecutive points whose errors bracket it; `None` outside
 /// their range or where an error is 0 (no logarithm). What "uniform at equal error" means in
-/// every report, lodplan's renderer or Cycles (`examples/cycles_sweep.rs`).
+/// every report, lodplan's renderer or Cycles (`compare --referee cycles`).
 pub fn cost_at_error(curve: &[(f64, f64)], mse: f64) -> Option<f64> {
     if mse <= 0.0 {
         return None;
