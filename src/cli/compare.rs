@@ -205,6 +205,8 @@ pub fn compare_scene(scene_path: &Path, options: &CompareOptions) -> Result<Comp
     let report = markdown(&comparison);
     std::fs::write(out.path().join("compare.md"), &report).context("cannot write compare.md")?;
     write_charts(&comparison, out.path())?;
+    let page = super::report_html::report_html(&comparison, out.path())?;
+    std::fs::write(out.path().join("report.html"), page).context("cannot write report.html")?;
     out.publish()?;
     print!("{report}");
     println!("report: {}", options.out.join("compare.md").display());
@@ -300,17 +302,6 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
     Ok(())
 }
 
-fn setting(p: &Point) -> String {
-    match (p.level, p.pixel_error, p.tolerance) {
-        (Some(level), ..) => format!("level {level}"),
-        (_, Some(pe), _) => format!("{pe} px"),
-        (.., Some(tolerance)) => format!("{tolerance} vertical"),
-        _ => p
-            .dicing_rate
-            .map_or_else(String::new, |r| format!("dicing {r} px")),
-    }
-}
-
 /// The report: what the reference is, the table of points, memory at equal error.
 pub fn markdown(c: &Comparison) -> String {
     let mut s = String::new();
@@ -377,7 +368,7 @@ pub fn markdown(c: &Comparison) -> String {
             s,
             "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} | {} |",
             p.series.name(),
-            setting(p),
+            p.setting(),
             p.triangles,
             megabytes(p.geometry_bytes),
             megabytes(p.texture_bytes),

@@ -8,6 +8,7 @@ mod layout;
 mod plan;
 mod referee;
 mod render;
+mod report_html;
 mod stability;
 mod subdivide;
 

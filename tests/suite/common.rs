@@ -181,17 +181,37 @@ pub fn bake_cpu(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Outpu
 /// Blender on `PATH`, or `None` (with a note); with `LODPLAN_REQUIRE_CYCLES` set (by
 /// `./scripts/test`, which installs Blender as root) a missing Blender fails instead.
 pub fn blender() -> Option<PathBuf> {
+    tool_on_path(
+        "blender",
+        "LODPLAN_REQUIRE_CYCLES",
+        "Debian package `blender`",
+    )
+}
+
+/// Chromium on `PATH` (the headless browser that opens `report.html`), or `None` (with a note);
+/// with `LODPLAN_REQUIRE_BROWSER` set (by `./scripts/test`, which installs it as root) a missing
+/// one fails instead.
+pub fn chromium() -> Option<PathBuf> {
+    tool_on_path(
+        "chromium",
+        "LODPLAN_REQUIRE_BROWSER",
+        "Debian package `chromium`",
+    )
+}
+
+/// `name` on `PATH`, or `None` with a note; a failure instead while `require` is set.
+fn tool_on_path(name: &str, require: &str, package: &str) -> Option<PathBuf> {
     let found = std::env::var_os("PATH").and_then(|paths| {
         std::env::split_paths(&paths)
-            .map(|p| p.join("blender"))
+            .map(|p| p.join(name))
             .find(|p| p.is_file())
     });
     if found.is_none() {
         assert!(
-            std::env::var_os("LODPLAN_REQUIRE_CYCLES").is_none(),
-            "LODPLAN_REQUIRE_CYCLES is set but no `blender` is on PATH"
+            std::env::var_os(require).is_none(),
+            "{require} is set but no `{name}` is on PATH"
         );
-        eprintln!("skipped: no blender on PATH (Debian package `blender`)");
+        eprintln!("skipped: no {name} on PATH ({package})");
     }
     found
 }

@@ -21,6 +21,59 @@ fn compare(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// `report.html` holds the reference, the plan and uniform with their error maps, and the
+/// charts, each a decodable data URI; opened in headless Chromium, every one of them loads.
+fn report_page_shows_every_image(page: &Path) {
+    use base64::Engine;
+    let html = std::fs::read_to_string(page).unwrap();
+    let images: Vec<&str> = html.split("src=\"data:").skip(1).collect();
+    // Reference, plan and uniform with their two error maps; three charts.
+    assert_eq!(images.len(), 8, "images and charts in the page");
+    for image in &images {
+        let (mime, rest) = image.split_once(";base64,").unwrap();
+        let encoded = rest.split('"').next().unwrap();
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(encoded)
+            .unwrap();
+        match mime {
+            "image/png" => assert!(bytes.starts_with(b"\x89PNG"), "a PNG"),
+            "image/svg+xml" => assert!(String::from_utf8_lossy(&bytes).contains("<svg")),
+            other => panic!("unexpected {other}"),
+        }
+    }
+    let Some(chromium) = common::chromium() else {
+        return;
+    };
+    let profile = tempfile::tempdir().unwrap();
+    let output = std::process::Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+        ])
+        .args([
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(["--virtual-time-budget=10000", "--dump-dom"])
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&output.stdout);
+    // The page's script counts its images and the decoded ones once it has loaded.
+    assert!(
+        dom.contains("data-images=\"8\" data-loaded=\"8\""),
+        "Chromium: {}",
+        dom.lines()
+            .find(|l| l.contains("<body"))
+            .unwrap_or("no body")
+    );
+}
+
 fn read_comparison(out: &Path) -> Comparison {
     serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap()
 }
@@ -66,6 +119,7 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
     assert_eq!(reference.level, Some(top));
     assert_eq!(reference.mse, 0.0, "the reference is uniform level {top}");
     assert_eq!(reference.flip, 0.0);
+    report_page_shows_every_image(&out.join("report.html"));
     // The sweep's peak follows its reference's mesh, tracer and closest-point search: 642 MB
     // here for a 4.5 M-triangle reference (143 bytes a triangle). A sweep that kept every
     // point's tracer geometry, or a triangle's corners and shading inputs per triangle, peaked

@@ -142,6 +142,17 @@ impl Point {
         self.geometry_bytes + self.texture_bytes
     }
 
+    /// What the point was made at, as reports print it: `level 3`, `2 px`, `0.05 vertical`,
+    /// `dicing 1 px`, or nothing (the reflection series).
+    pub fn setting(&self) -> String {
+        match (self.level, self.pixel_error, self.tolerance) {
+            (Some(level), ..) => format!("level {level}"),
+            (_, Some(pe), _) => format!("{pe} px"),
+            (.., Some(tolerance)) => format!("{tolerance} vertical"),
+            _ => (self.dicing_rate).map_or_else(String::new, |r| format!("dicing {r} px")),
+        }
+    }
+
     /// Prepass, bake and render time together.
     pub fn total_ms(&self) -> f64 {
         self.prepass_ms + self.bake_ms + self.render_ms
