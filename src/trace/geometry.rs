@@ -398,11 +398,16 @@ fn normal_curvature(p: [Vec3; 3], n: [Vec3; 3]) -> f32 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn clustered_triangles_give_the_hits_single_ones_do() {
+    /// The bundled demo scene: terrain, the bunny, a mirror, a sign behind the camera.
+    fn demo_scene() -> Scene {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("terrain_fixtures/demo/scene.json");
-        let scene = crate::scene::load_scene(&path).unwrap();
+        crate::scene::load_scene(&path).unwrap()
+    }
+
+    #[test]
+    fn clustered_triangles_give_the_hits_single_ones_do() {
+        let scene = demo_scene();
         let single = SceneGeometry::prepass_proxy(&scene);
         assert_eq!(single.cluster, 1);
         let camera = &scene.cameras[0];
@@ -444,9 +449,7 @@ mod tests {
 
     #[test]
     fn an_indexed_triangle_keeps_its_objects_corners_normals_and_uvs() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("terrain_fixtures/demo/scene.json");
-        let scene = crate::scene::load_scene(&path).unwrap();
+        let scene = demo_scene();
         let geometry = SceneGeometry::prepass_proxy(&scene);
         let mut first = 0;
         for (index, object) in scene.objects.iter().enumerate() {
