@@ -89,11 +89,17 @@ def test_a_missing_scene_raises_with_its_path():
 
 def test_an_interrupted_bake_leaves_no_output(tmp_path):
     out = tmp_path / "bake"
+    # Ctrl-C as an interactive interpreter takes it: a shell that starts a command in the
+    # background (CI's may) leaves SIGINT ignored, and Python then installs no handler.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        lodplan.bake(DEMO, out, backend="cpu")
-    timer.cancel()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            lodplan.bake(DEMO, out, backend="cpu")
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert not out.exists()
     assert list(tmp_path.iterdir()) == [], "no staging folder left"
 
