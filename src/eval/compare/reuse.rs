@@ -63,9 +63,9 @@ pub(super) struct Sweep<'a> {
     reference_surfaces: Vec<Option<HausdorffTarget<'a>>>,
     built: Vec<BuiltMeshes>,
     /// The tracer's geometry of one of `built` (its index): the latest built, or the latest
-    /// rendered again. Keeping every point's held them all to the end, the demo's 28 sets most
-    /// of its peak memory (0.8 GB of triangles, shading and BVHs); a set rendered again after
-    /// others (a budget candidate's uniform level) is traced anew from its key.
+    /// rendered again. Keeping every point's held all 29 of the demo's sets (their triangles,
+    /// shading and BVHs) to the end: its peak fell 1.21 -> 1.06 GB without them. A set rendered
+    /// again after others (a budget candidate's uniform level) is traced anew from its key.
     live: Option<(usize, SceneGeometry)>,
     rendered: Vec<Rendered>,
     /// What was made and what was reused.
