@@ -7,7 +7,7 @@
 use lodplan::cli::{bake_planned, compare_scene, plan_for_bake, plan_scene, Cli, Command};
 use lodplan::lod::Plan;
 use lodplan::scene::{Geometry, Scene};
-use numpy::{PyArray1, PyArray2};
+use numpy::PyArray1;
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -103,31 +103,30 @@ impl Baked {
         let made = py
             .detach(|| meshing.build(terrain, &partition))
             .map_err(error)?;
-        let rows3 = |v: &[glam::Vec3]| v.iter().map(|p| p.to_array().to_vec()).collect();
-        let positions: Vec<Vec<f32>> = rows3(&made.mesh.positions);
-        let normals: Vec<Vec<f32>> = rows3(&made.normals);
-        let uvs: Vec<Vec<f32>> = (made.mesh.uvs.as_deref().unwrap_or_default().iter())
-            .map(|t| t.to_array().to_vec())
-            .collect();
-        let indices: Vec<Vec<u32>> = (made.mesh.triangles.iter()).map(|t| t.to_vec()).collect();
         let dict = PyDict::new(py);
-        let matrix = |rows: Vec<Vec<f32>>, width: usize| -> PyResult<Bound<'py, PyArray2<f32>>> {
-            match rows.is_empty() {
-                true => Ok(PyArray2::zeros(py, [0, width], false)),
-                false => Ok(PyArray2::from_vec2(py, &rows)?),
-            }
-        };
-        dict.set_item("positions", matrix(positions, 3)?)?;
-        dict.set_item("normals", matrix(normals, 3)?)?;
-        dict.set_item("uvs", matrix(uvs, 2)?)?;
-        let indices = match indices.is_empty() {
-            true => PyArray2::<u32>::zeros(py, [0, 3], false),
-            false => PyArray2::from_vec2(py, &indices)?,
-        };
-        dict.set_item("indices", indices)?;
+        let positions = made.mesh.positions.iter().map(|p| p.to_array());
+        dict.set_item("positions", matrix(py, positions)?)?;
+        dict.set_item(
+            "normals",
+            matrix(py, made.normals.iter().map(|n| n.to_array()))?,
+        )?;
+        let uvs = made.mesh.uvs.as_deref().unwrap_or_default().iter();
+        dict.set_item("uvs", matrix(py, uvs.map(|t| t.to_array()))?)?;
+        dict.set_item("indices", matrix(py, made.mesh.triangles.iter().copied())?)?;
         dict.set_item("regions", PyArray1::from_vec(py, made.triangle_region))?;
         Ok(dict)
     }
+}
+
+/// `rows` as an N x W array: one flat copy, reshaped (an empty mesh gives 0 x W).
+fn matrix<'py, T: numpy::Element, const W: usize>(
+    py: Python<'py>,
+    rows: impl Iterator<Item = [T; W]>,
+) -> PyResult<Bound<'py, numpy::PyArray2<T>>> {
+    use numpy::PyArrayMethods;
+    let flat: Vec<T> = rows.flatten().collect();
+    let count = flat.len() / W;
+    PyArray1::from_vec(py, flat).reshape([count, W])
 }
 
 /// `lodplan bake ARGS` (a whole bake, not a shard). The bake runs on a thread of its own while
