@@ -31,13 +31,21 @@ use std::path::Path;
 pub struct BakeSettings {
     /// How terrains are tiled, and the uniform reference written beside the plan.
     pub layout: BakeLayout,
-    /// Refuse a tile whose estimated geometry exceeds this many GB (10^9 bytes).
+    /// Refuse a terrain tile whose estimated geometry, or an image texture whose decode and
+    /// resize, would exceed this many GB (10^9 bytes); the image decoder is held to it too.
     pub max_memory_gb: f64,
     /// Write 0 for every time, so that the same plan gives the same manifest.
     pub reproducible: bool,
     /// The texture file format; `None`: resized images keep their format's family, the rest
     /// is PNG.
     pub texture_format: Option<crate::texture::TextureFormat>,
+}
+
+impl BakeSettings {
+    /// `max_memory_gb` in bytes; `None` when unlimited.
+    pub fn max_memory_bytes(&self) -> Option<u64> {
+        (self.max_memory_gb.is_finite()).then(|| (self.max_memory_gb.max(0.0) * 1e9) as u64)
+    }
 }
 
 /// The requests that bake every texture of `scene` at `sizes` (scene order, one per texture).

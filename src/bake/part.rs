@@ -149,7 +149,13 @@ fn bake_texture_items(
             ..all[t]
         });
     }
-    let mut baked = bake_textures(&requests, dir, settings.texture_format, on_texel_row)?;
+    let mut baked = bake_textures(
+        &requests,
+        dir,
+        settings.texture_format,
+        settings.max_memory_bytes(),
+        on_texel_row,
+    )?;
     let tangent_maps = baked.split_off(indices.len());
     let mut tangent_paths = normal_maps
         .iter()

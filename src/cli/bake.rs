@@ -35,7 +35,8 @@ pub struct BakeOptions {
     /// Print one row per texture.
     #[arg(long)]
     pub verbose: bool,
-    /// Refuse tiles whose estimated geometry exceeds this many GB (10^9 bytes).
+    /// Refuse a terrain tile whose estimated geometry, or an image texture whose decode and
+    /// resize, would exceed this many GB (10^9 bytes; each texture on its own).
     #[arg(long, default_value_t = 8.0)]
     pub max_memory_gb: f64,
     /// Texture files: png, jpeg (colour, normal and packed maps; scalar data stays 16-bit PNG)

@@ -2,8 +2,8 @@
 //! sampled trilinearly with repeat addressing, as a GPU would with the same LOD.
 
 use crate::texture::TextureUsage;
-use crate::texture::{is_colour, srgb_to_linear, stores_linear};
-use anyhow::{Context, Result};
+use crate::texture::{is_colour, srgb_to_linear, stores_linear, ImageOrigin};
+use anyhow::Result;
 use glam::{Vec2, Vec3};
 use std::path::Path;
 use std::sync::Arc;
@@ -26,8 +26,7 @@ pub struct MipTexture {
 impl MipTexture {
     /// Decodes a texture file as `usage` stores it (colour sRGB-decoded, data as is).
     pub fn load(path: &Path, usage: TextureUsage) -> Result<Self> {
-        let img =
-            image::open(path).with_context(|| format!("cannot decode image {}", path.display()))?;
+        let img = ImageOrigin::File(path.to_path_buf()).decode()?;
         let srgb = is_colour(usage) && !stores_linear(&img);
         let decode = |c: f32| {
             if srgb {

@@ -56,7 +56,7 @@ pub fn bake_texture_set(
         .filter(|&i| !cache.made.contains_key(&(i, sizes[i])))
         .collect();
     let to_make: Vec<_> = missing.iter().map(|&i| requests[i]).collect();
-    let made = bake_textures(&to_make, dir, None, on_texel_row)?;
+    let made = bake_textures(&to_make, dir, None, None, on_texel_row)?;
     let loaded: Vec<Result<_>> = (missing.par_iter().zip(made))
         .map(|(&i, bake)| {
             let path = dir.join(&bake.path);

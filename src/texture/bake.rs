@@ -86,6 +86,7 @@ pub fn bake_textures(
     requests: &[TextureRequest],
     dir: &Path,
     format: Option<TextureFormat>,
+    max_bytes: Option<u64>,
     on_texel_row: &(dyn Fn() + Sync),
 ) -> Result<Vec<BakedTexture>> {
     let folder = dir.join("textures");
@@ -132,7 +133,7 @@ pub fn bake_textures(
                         .with_context(|| format!("texture {:?}", request.name))?;
                 return Ok(done(size[0], size[1], relative, file_bytes));
             }
-            let made = texels(request, on_texel_row)
+            let made = texels(request, max_bytes, on_texel_row)
                 .with_context(|| format!("texture {:?}", request.name))?;
             let (width, height) = (made.width, made.height);
             let native = match request.source {
@@ -160,9 +161,11 @@ pub fn bake_textures(
     results.into_iter().collect()
 }
 
-/// The texels of one request and the size they came out at (a resized image keeps its aspect).
+/// The texels of one request and the size they came out at (a resized image keeps its aspect);
+/// an image whose decode and resize would need more than `max_bytes` is refused.
 pub(super) fn texels(
     request: &TextureRequest,
+    max_bytes: Option<u64>,
     on_texel_row: &(dyn Fn() + Sync),
 ) -> Result<Resized> {
     let (width, height) = (request.width, request.height);
@@ -177,7 +180,7 @@ pub(super) fn texels(
             opaque(synthesize(function, width, height, on_texel_row)?)
         }
         TexelSource::Image(origin, weight) => {
-            resize_image(origin, request.usage, weight, width, height)?
+            resize_image(origin, request.usage, weight, [width, height], max_bytes)?
         }
         TexelSource::TerrainNormal(..) => {
             let mut texels = vec![Vec3::ZERO; width as usize * height as usize];

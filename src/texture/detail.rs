@@ -15,7 +15,7 @@ use glam::Vec3;
 /// `size / 2^(j+1)` (both axes) removes, as a mean square per texel and channel. The texture is
 /// made at the request's size; the chain stops where an axis reaches one texel.
 pub fn band_energies(request: &TextureRequest) -> Result<Vec<f64>> {
-    let made = texels(request, &|| {})?;
+    let made = texels(request, None, &|| {})?;
     let colour = is_colour(request.usage);
     let stored = |t: Vec3| {
         if colour {

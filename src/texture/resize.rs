@@ -32,6 +32,22 @@ pub struct Resized {
     pub alpha: Option<Vec<f32>>,
 }
 
+/// What decoding a `source`-sized image of `texel_bytes` per decoded texel and resizing it to
+/// `target` holds at once: the decoded image, its float working copy (RGBA and alpha, 20 bytes
+/// a texel) and the target's float texels, alpha and resampling buffer (36 bytes a texel).
+pub fn resize_bytes(source: [u32; 2], texel_bytes: u64, target: [u32; 2]) -> u64 {
+    let texels = |[w, h]: [u32; 2]| u64::from(w) * u64::from(h);
+    texels(source) * (texel_bytes + 20) + texels(target) * 36
+}
+
+/// `bytes` in MB below 0.1 GB, else in GB (10^6 and 10^9 bytes, as `--max-memory-gb`).
+fn shown_bytes(bytes: u64) -> String {
+    match bytes < 100_000_000 {
+        true => format!("{:.1} MB", bytes as f64 / 1e6),
+        false => format!("{:.1} GB", bytes as f64 / 1e9),
+    }
+}
+
 /// Which texels a material shows, so which ones a resized colour averages over (images with
 /// alpha; without, every texel).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,15 +71,31 @@ impl ColourWeight {
 }
 
 /// Decodes the image at `origin` and resizes it to at most `width x height` (each axis clamped
-/// to the source's: never upscaled), its colour averaged by `weight`.
+/// to the source's: never upscaled), its colour averaged by `weight`. With `max_bytes`, an
+/// image whose decode and resize would need more (estimated from its header, before anything
+/// is allocated: [`resize_bytes`]) is refused, and the decoder is held to it too.
 pub fn resize_image(
     origin: &ImageOrigin,
     usage: TextureUsage,
     weight: ColourWeight,
-    width: u32,
-    height: u32,
+    [width, height]: [u32; 2],
+    max_bytes: Option<u64>,
 ) -> Result<Resized> {
-    let img = origin.decode()?;
+    if let Some(max) = max_bytes {
+        let (sw, sh, texel) = origin.header()?;
+        let need = resize_bytes([sw, sh], texel, [width.min(sw), height.min(sh)]);
+        if need > max {
+            bail!(
+                "image {origin} is {sw}x{sh}: decoding it and resizing it to {}x{} needs about \
+                 {}, over the limit of {} (--max-memory-gb)",
+                width.min(sw),
+                height.min(sh),
+                shown_bytes(need),
+                shown_bytes(max)
+            );
+        }
+    }
+    let img = origin.decode_within(max_bytes)?;
     if width == 0 || height == 0 {
         bail!("cannot resize {origin} to {width}x{height}");
     }

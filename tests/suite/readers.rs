@@ -1,14 +1,18 @@
-//! Every reader against thousands of mutated inputs (scene JSON, OBJ, PNG and EXR height maps):
-//! no panic, an error that names the file, and what loads is usable (finite, in range), and a
-//! scene that loads plans without NaN. Mutations come from a fixed-seed generator, so a failure
-//! reproduces; the failing input is printed.
+//! Every reader of outside files (scene, plan and manifest JSON, OBJ, PNG, JPEG, EXR, glTF and
+//! .glb) against the fuzz corpus kept in `fuzz/corpus/`, every crash the fuzzer found
+//! (`fuzz/regressions/`), and a few thousand mutations of each seed on every run, with the
+//! fuzz target's own checks (`fuzz/readers.rs`): no panic, an error that names the file, and what
+//! loads is usable (finite, in range; a scene's plan without NaN). Mutations come from a
+//! fixed-seed generator, so a failure reproduces; the failing input is printed. Inputs that
+//! claim more than they hold are refused before anything is allocated for them.
 
-use crate::common::{self, SceneDir};
-use lodplan::lod::{plan_loaded, PlanRun};
-use lodplan::mesh::TriMesh;
-use lodplan::prepass::Backend;
-use lodplan::scene::load_scene_str;
-use lodplan::terrain::HeightMap;
+// The fuzz target uses what the suite does not (a reader by name); one copy serves both.
+#[allow(dead_code)]
+#[path = "../../fuzz/readers.rs"]
+mod checks;
+
+use crate::common::SceneDir;
+use checks::{Outcome, Reader, Workspace, SCENE};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
@@ -93,104 +97,79 @@ fn mutate(rng: &mut Rng, input: &[u8], text: bool) -> Vec<u8> {
     out
 }
 
-/// Runs `read` on `cases` mutations of `seed_input` written to `path`; each must not panic, and
-/// an error must name the file. `check` judges what loaded. Returns how many loaded.
-fn fuzz<T>(
-    path: &Path,
-    seed_input: &[u8],
-    text: bool,
-    cases: usize,
-    read: impl Fn(&Path) -> anyhow::Result<T>,
-    check: impl Fn(&T) -> Result<(), String>,
-) -> usize {
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ seed_input.len() as u64);
-    let name = path.file_name().unwrap().to_str().unwrap().to_string();
-    let mut loaded = 0;
-    for case in 0..cases {
-        let input = mutate(&mut rng, seed_input, text);
-        std::fs::write(path, &input).unwrap();
+/// Mutations of each reader's seeds per run, beside its kept corpus and crashes.
+const MUTATIONS: usize = 2000;
+
+/// Runs `reader` on every file under `fuzz/<kind>/<reader>` and on [`MUTATIONS`] mutations of
+/// its seeds; returns how many inputs loaded and how many were refused. Panics, naming the
+/// input, when one breaks a rule or panics.
+fn replay(workspace: &Workspace, reader: Reader) -> (usize, usize) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
+    let mut kept: Vec<(String, Vec<u8>)> = Vec::new();
+    for kind in ["corpus", "regressions"] {
+        let Ok(entries) = std::fs::read_dir(root.join(kind).join(reader.name())) else {
+            continue;
+        };
+        let mut files: Vec<_> = entries.map(|e| e.unwrap().path()).collect();
+        files.sort();
+        kept.extend(
+            files
+                .into_iter()
+                .map(|f| (f.display().to_string(), std::fs::read(&f).unwrap())),
+        );
+    }
+    let seeds = workspace.seeds(reader);
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mutants = (0..MUTATIONS).map(|case| {
+        let seed = &seeds[case % seeds.len()];
+        (
+            format!("mutation {case}"),
+            mutate(&mut rng, seed, reader.is_text()),
+        )
+    });
+    let (mut loaded, mut refused) = (0, 0);
+    for (label, input) in kept.into_iter().chain(mutants) {
         let shown = || String::from_utf8_lossy(&input[..input.len().min(600)]).into_owned();
-        match catch_unwind(AssertUnwindSafe(|| read(path))) {
-            Err(_) => panic!("{name}, case {case}: the reader panicked on\n{}", shown()),
-            Ok(Err(e)) => {
-                let message = format!("{e:#}");
-                assert!(message.contains(&name), "{name}, case {case}: {message}");
-            }
-            Ok(Ok(value)) => {
-                if let Err(why) = check(&value) {
-                    panic!("{name}, case {case}: loaded but {why}:\n{}", shown());
-                }
-                loaded += 1;
-            }
+        match catch_unwind(AssertUnwindSafe(|| workspace.check(reader, &input))) {
+            Err(_) => panic!(
+                "{}, {label}: the reader panicked on\n{}",
+                reader.name(),
+                shown()
+            ),
+            Ok(Err(why)) => panic!("{}, {label}: {why}:\n{}", reader.name(), shown()),
+            Ok(Ok(Outcome::Loaded)) => loaded += 1,
+            Ok(Ok(Outcome::Refused)) => refused += 1,
         }
     }
-    loaded
+    (loaded, refused)
 }
 
 #[test]
-fn mutated_obj_files_load_finite_and_in_range_or_fail_naming_the_file() {
-    let dir = SceneDir::new();
-    let obj = std::fs::read(dir.path("quad.obj")).unwrap();
-    let loaded = fuzz(
-        &dir.path("mutant.obj"),
-        &obj,
-        true,
-        3000,
-        TriMesh::load_obj,
-        |mesh| {
-            let n = mesh.positions.len() as u32;
-            if !mesh.positions.iter().all(|p| p.is_finite()) {
-                return Err("a position is not finite".into());
-            }
-            if mesh.uvs.iter().flatten().any(|t| !t.is_finite()) {
-                return Err("a UV is not finite".into());
-            }
-            if mesh.triangles.iter().flatten().any(|&i| i >= n) {
-                return Err("a triangle indexes past the vertices".into());
-            }
-            Ok(())
-        },
-    );
-    assert!(loaded > 100, "the mutations still load sometimes: {loaded}");
-}
-
-#[test]
-fn mutated_height_maps_load_finite_or_fail_naming_the_file() {
-    let dir = SceneDir::new();
-    let png_path = dir.path("seed.png");
-    image::ImageBuffer::from_fn(9, 7, |x, y| image::Luma([(x * 7000 + y * 900) as u16]))
-        .save(&png_path)
-        .unwrap();
-    let exr_path = dir.path("seed.exr");
-    common::write_exr(&exr_path, 8, |u, v| u * u - v);
-    let finite = |map: &HeightMap| {
-        let n = (map.width * map.height) as usize;
-        if map.values.len() != n {
-            return Err(format!("{} values for {n} samples", map.values.len()));
+fn every_reader_survives_its_corpus_its_crashes_and_thousands_of_mutations() {
+    let workspace = Workspace::new();
+    for reader in Reader::ALL {
+        for seed in workspace.seeds(reader) {
+            let outcome = workspace.check(reader, &seed);
+            assert_eq!(outcome, Ok(Outcome::Loaded), "{}'s seed", reader.name());
         }
-        match map.values.iter().all(|v| v.is_finite()) {
-            true => Ok(()),
-            false => Err("a sample is not finite".to_string()),
-        }
-    };
-    for (seed, mutant) in [(&png_path, "mutant.png"), (&exr_path, "mutant.exr")] {
-        let bytes = std::fs::read(seed).unwrap();
-        let loaded = fuzz(
-            &dir.path(mutant),
-            &bytes,
-            false,
-            1500,
-            HeightMap::load,
-            finite,
-        );
-        eprintln!("{mutant}: {loaded} of 1500 loaded");
-        // Both outcomes must occur: mutations that all fail test only the error path (and a
-        // reader that refused everything would pass), mutations that all load test nothing of
-        // it. Measured: 22 PNGs and 10 EXRs of 1500 load (most mutations break a PNG chunk's
-        // CRC or an EXR header), so the bound is loose; a CRC-repairing mutator would load more.
+    }
+    let workspace = &workspace;
+    let counts: Vec<(Reader, (usize, usize))> = std::thread::scope(|s| {
+        let runs: Vec<_> = (Reader::ALL.iter())
+            .map(|&r| (r, s.spawn(move || replay(workspace, r))))
+            .collect();
+        runs.into_iter()
+            .map(|(r, h)| (r, h.join().unwrap()))
+            .collect()
+    });
+    for (reader, (loaded, refused)) in counts {
+        eprintln!("{}: {loaded} loaded, {refused} refused", reader.name());
+        // Both outcomes must occur: inputs that all fail test only the error path (and a reader
+        // that refused everything would pass), inputs that all load test nothing of it.
         assert!(
-            (5..1500).contains(&loaded),
-            "{mutant}: {loaded} of 1500 mutations loaded"
+            loaded >= 5 && refused >= 5,
+            "{}: {loaded} loaded, {refused} refused",
+            reader.name()
         );
     }
 }
@@ -268,20 +247,39 @@ fn inputs_that_claim_too_much_are_refused_naming_the_file() {
     image::ImageBuffer::from_fn(9, 7, |x, y| image::Luma([(x * 5000 + y * 3000) as u16]))
         .save(dir.path("seed.png"))
         .unwrap();
-    let scene_path = dir.path("huge_image.json");
-    std::fs::write(&scene_path, scene).unwrap();
-    let out = dir.path("bake");
-    let err = lodplan(&[
-        "bake",
-        scene_path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let bake_with = |image: &str, extra: &[&str]| {
+        let scene = scene.replace("huge.png", image);
+        let scene_path = dir.path("image_scene.json");
+        std::fs::write(&scene_path, scene).unwrap();
+        let out = dir.path("bake");
+        let args = [
+            &[
+                "bake",
+                scene_path.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            extra,
+        ];
+        let err = lodplan(&args.concat());
+        assert!(!out.exists(), "nothing written");
+        err
+    };
+    // Refused from its header, before the decoder allocates: --max-memory-gb covers textures.
+    let err = bake_with("huge.png", &[]);
     assert!(
-        err.contains("huge.png") && err.contains("Memory limit exceeded"),
+        err.contains("huge.png") && err.contains("60000x60000") && err.contains("--max-memory-gb"),
         "{err}"
     );
-    assert!(!out.exists(), "nothing written");
+    // An ordinary image over a small limit is refused the same way, naming the limit.
+    image::RgbImage::from_fn(256, 256, |x, y| image::Rgb([x as u8, y as u8, 7]))
+        .save(dir.path("paint.png"))
+        .unwrap();
+    let err = bake_with("paint.png", &["--max-memory-gb", "0.0001"]);
+    assert!(
+        err.contains("paint.png") && err.contains("256x256") && err.contains("limit of 0.1 MB"),
+        "{err}"
+    );
 
     let deep = SCENE.replace(
         r#""octaves": 3, "seed": 2"#,
@@ -314,62 +312,4 @@ fn crc32(bytes: &[u8]) -> u32 {
         }
     }
     !crc
-}
-
-/// A small scene with every kind of input: a terrain on a height map, a textured mesh, a
-/// procedural texture, a camera.
-const SCENE: &str = r#"{
-  "render": { "width": 64, "height": 48 },
-  "cameras": [{ "eye": [0, 3, 6], "target": [0, 0, 0], "fov_y_deg": 50, "near": 0.1, "far": 100 }],
-  "textures": [{ "name": "paint", "usage": "diffuse",
-                 "procedural": { "generator": "fbm", "params": { "octaves": 3, "seed": 2 } } }],
-  "materials": [{ "name": "m", "textures": { "diffuse": "paint" }, "uv_transform": { "scale": [2, 2] } }],
-  "objects": [
-    { "name": "ground", "material": "m",
-      "terrain": { "heightmap": "seed.png", "size": [8, 6], "height_scale": 1, "regions": [2, 2] } },
-    { "name": "quad", "material": "m", "mesh": { "path": "quad.obj" },
-      "transform": { "translate": [0, 1, 0], "scale": [2, 2, 2] } }
-  ],
-  "plan": { "subdivision": { "pixel_error": 2 } }
-}"#;
-
-#[test]
-fn mutated_scenes_load_and_plan_without_nan_or_fail_naming_the_scene() {
-    let dir = SceneDir::new();
-    image::ImageBuffer::from_fn(9, 7, |x, y| image::Luma([(x * 5000 + y * 3000) as u16]))
-        .save(dir.path("seed.png"))
-        .unwrap();
-    load_scene_str(SCENE, dir.dir.path()).expect("the seed scene loads");
-    let planned = std::cell::Cell::new(0);
-    let loaded = fuzz(
-        &dir.path("mutant.json"),
-        SCENE.as_bytes(),
-        true,
-        1500,
-        lodplan::scene::load_scene,
-        |scene| {
-            // Planning is the slow part: every fourth scene that loads.
-            planned.set(planned.get() + 1);
-            if planned.get() % 4 != 1 {
-                return Ok(());
-            }
-            let plan = plan_loaded(scene, &Backend::Cpu, &PlanRun::reproducible())
-                .map_err(|e| format!("its plan failed: {e:#}"))?;
-            let finite = |x: f64| x.is_finite();
-            for t in &plan.textures {
-                if !t.required.is_none_or(|r| r.into_iter().all(finite)) || t.width == 0 {
-                    return Err(format!("texture {} planned {:?}", t.name, t));
-                }
-            }
-            for o in &plan.objects {
-                for r in &o.regions {
-                    if !r.world_per_pixel.is_none_or(finite) {
-                        return Err(format!("region {} of {}: {r:?}", r.index, o.name));
-                    }
-                }
-            }
-            Ok(())
-        },
-    );
-    assert!(loaded > 10, "the mutations still load sometimes: {loaded}");
 }

@@ -832,7 +832,7 @@ fn terrain_normal_maps_bake_in_bands_as_the_whole_map() {
             height: h,
         };
         let out = tempfile::tempdir().unwrap();
-        let baked = bake_textures(&[request], out.path(), None, &|| {}).unwrap();
+        let baked = bake_textures(&[request], out.path(), None, None, &|| {}).unwrap();
         let banded = image::open(out.path().join(&baked[0].path)).unwrap();
         let mut whole = vec![Vec3::ZERO; (w * h) as usize];
         terrain.normal_rows(w, h, 0, &mut whole);

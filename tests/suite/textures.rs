@@ -177,8 +177,8 @@ fn a_size_on_the_sources_mip_chain_is_the_box_mean_of_its_blocks() {
         &origin,
         TextureUsage::Roughness,
         ColourWeight::Every,
-        16,
-        16,
+        [16, 16],
+        None,
     );
     let texels = resized.unwrap().texels;
     for (i, t) in texels.iter().enumerate() {
@@ -195,8 +195,8 @@ fn a_size_on_the_sources_mip_chain_is_the_box_mean_of_its_blocks() {
         &origin,
         TextureUsage::Roughness,
         ColourWeight::Every,
-        16,
-        32,
+        [16, 32],
+        None,
     );
     assert_eq!(off_chain.unwrap().height, 32);
 }
@@ -218,8 +218,8 @@ fn downscaling_averages_in_linear_light() {
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
         ColourWeight::Every,
-        32,
-        32,
+        [32, 32],
+        None,
     )
     .unwrap();
     assert_eq!((w, h), (32, 32));
@@ -241,8 +241,8 @@ fn downscaling_averages_in_linear_light() {
         &ImageOrigin::File(path.clone()),
         TextureUsage::Roughness,
         ColourWeight::Every,
-        32,
-        32,
+        [32, 32],
+        None,
     )
     .unwrap();
     assert!(data
@@ -260,8 +260,8 @@ fn downscaling_averages_in_linear_light() {
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
         ColourWeight::Every,
-        25,
-        9,
+        [25, 9],
+        None,
     )
     .unwrap();
     assert_eq!((w, h), (25, 9));
@@ -290,8 +290,8 @@ fn alpha_is_kept_and_colour_averages_over_the_texels_the_material_shows() {
         &ImageOrigin::File(path),
         TextureUsage::Diffuse,
         ColourWeight::Alpha,
-        16,
-        16,
+        [16, 16],
+        None,
     )
     .unwrap();
     let alpha = resized.alpha.clone().expect("the source has alpha");
@@ -324,7 +324,7 @@ fn alpha_is_kept_and_colour_averages_over_the_texels_the_material_shows() {
     // a chain level's 4 x 4 blocks would not straddle it.)
     let straight = |weight| {
         let origin = ImageOrigin::File(dir.path().join("half.png"));
-        resize_image(&origin, TextureUsage::Diffuse, weight, 12, 12).unwrap()
+        resize_image(&origin, TextureUsage::Diffuse, weight, [12, 12], None).unwrap()
     };
     let every = straight(ColourWeight::Every);
     let [red, green] = [every.texels[0], every.texels[11]];
@@ -363,8 +363,8 @@ fn images_are_never_upscaled() {
         &ImageOrigin::File(path.clone()),
         TextureUsage::Diffuse,
         ColourWeight::Every,
-        64,
-        8,
+        [64, 8],
+        None,
     )
     .unwrap();
     assert_eq!((w, h), (16, 8), "each axis clamped to the source");
@@ -389,8 +389,8 @@ fn zero_sized_entries_and_broken_images_are_errors() {
             &ImageOrigin::File(truncated.clone()),
             TextureUsage::Diffuse,
             ColourWeight::Every,
-            8,
-            8
+            [8, 8],
+            None,
         )
         .unwrap_err()
     );
@@ -596,7 +596,7 @@ fn procedural_textures_bake_in_bands_with_bounded_memory() {
             width: w,
             height: h,
         };
-        let baked = bake_textures(&[request], dir.path(), None, &|| {}).unwrap();
+        let baked = bake_textures(&[request], dir.path(), None, None, &|| {}).unwrap();
         let banded = image::open(dir.path().join(&baked[0].path)).unwrap();
         let whole = encode_png(usage, w, h, &synthesize(&g, w, h, &|| {}).unwrap()).unwrap();
         let whole = image::load_from_memory(&whole).unwrap();

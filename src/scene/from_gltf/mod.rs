@@ -72,6 +72,7 @@ fn import_document(
     {
         bail!("requires extension {missing}, which lodplan does not read (compressed meshes: decompress them first, e.g. with `gltf-transform copy`)");
     }
+    refuse_what_the_crate_trusts(unchecked.document.as_json())?;
     let gltf = gltf::Gltf::from_slice(&bytes).context("it breaks the glTF 2.0 rules")?;
     let folder = path.parent().unwrap_or(Path::new("."));
     for buffer in gltf.document.buffers() {
@@ -105,6 +106,31 @@ fn import_document(
         objects,
         cameras,
     })
+}
+
+/// Refuses what the `gltf` crate (1.4) indexes or unwraps unchecked, and would panic on, found by
+/// fuzzing: its validation reads each primitive's POSITION accessor before checking the index,
+/// and an image's source assumes a `mimeType` beside a `bufferView` and a `uri` without one.
+fn refuse_what_the_crate_trusts(root: &gltf::json::Root) -> Result<()> {
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let indices = (primitive.attributes.values()).chain(primitive.indices.as_ref());
+            if let Some(bad) = indices.map(|i| i.value()).find(|&i| i >= accessors) {
+                bail!(
+                    "mesh {m} primitive {p}: accessor {bad} does not exist ({accessors} accessors)"
+                );
+            }
+        }
+    }
+    for (i, image) in root.images.iter().enumerate() {
+        match (&image.buffer_view, &image.uri, &image.mime_type) {
+            (Some(_), _, None) => bail!("image {i}: in a buffer view without a mimeType"),
+            (None, None, _) => bail!("image {i}: neither a uri nor a bufferView"),
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// The scene of the default scene index, else the first; its nodes' world matrices visited
