@@ -58,18 +58,27 @@ fn the_four_sweeps_stay_within_their_bounds() {
     let g = &r.grazing;
     assert!(g.all_finite && g.monotone && g.within_max_size, "{g:?}");
     assert_eq!(g.points.last().unwrap().angle_deg, 89.9);
+    // Each raster against the largest (itself the reference, so only the smaller ones say
+    // anything): the textures plan within one octave from a raster 4x smaller (measured: 0).
+    // The terrain's levels do not (measured 9 levels at 64 and 128: a region a coarse raster
+    // barely covers), so they are not held here.
     let raster = &r.raster.points;
     assert_eq!(raster.len(), 3);
-    assert_eq!(raster[2].distance.levels, 0.0);
-    assert!(r.raster.smallest_stable.is_some());
+    for p in &raster[..2] {
+        assert!(p.distance.octaves <= 1.0, "{p:?}");
+    }
+    // The dolly moves the camera, so the frames' plans differ, and the union plan is their
+    // element-wise maximum: no frame over it, and, as every texture of this dolly peaks in the
+    // same frame, that frame's textures exactly at it (not an over-estimate).
     let a = &r.animation;
     assert_eq!((a.path.as_str(), a.frames.len()), ("dolly", 4));
-    assert!(a.texture_octave_changes <= a.texture_changes, "{a:?}");
+    assert!(a.level_changes > 0, "{a:?}");
     for f in &a.frames {
-        // The union plan is the element-wise maximum: never less than any frame.
         assert!(f.terrain_triangles <= a.union_terrain_triangles, "{f:?}");
         assert!(f.texture_bytes <= a.union_texture_bytes, "{f:?}");
     }
+    let largest = a.frames.iter().map(|f| f.texture_bytes).max();
+    assert_eq!(largest, Some(a.union_texture_bytes), "{a:?}");
     for chart in [
         "perturbation",
         "grazing_texture",
