@@ -299,25 +299,18 @@ fn a_killed_bake_leaves_nothing_partial_and_a_rerun_gives_the_same_bytes() {
     let whole = start.elapsed();
     let want = common::tree(&reference);
     let out = dir.path().join("out");
-    let mut complete = 0;
-    for point in 0..20u32 {
-        let mut child = (bake(&out).stdout(std::process::Stdio::null()))
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(whole * point / 20);
-        let _ = child.kill();
-        let _ = child.wait();
-        if out.exists() {
-            assert_eq!(
-                common::tree(&out),
-                want,
-                "kill point {point}: a partial output"
-            );
-            complete += 1;
-        }
-    }
-    assert!(complete < 20, "no kill landed before the bake finished");
+    let finished = common::kill_at_points(
+        || bake(&out),
+        whole,
+        20,
+        |point| {
+            if out.exists() {
+                let got = common::tree(&out);
+                assert_eq!(got, want, "kill point {point}: a partial output");
+            }
+        },
+    );
+    assert!(finished < 20, "no kill landed before the bake finished");
     common::assert_success(&bake(&out).output().unwrap());
     assert_eq!(common::tree(&out), want, "the rerun");
     let left: Vec<String> = (std::fs::read_dir(dir.path()).unwrap().flatten())

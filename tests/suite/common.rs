@@ -282,6 +282,32 @@ pub fn assert_budget_beats_baselines(
     c
 }
 
+/// Starts `command()` at `points` kill points spread over `whole` (what one uninterrupted run
+/// takes), killing each run there with SIGKILL (no destructor, no clean-up) and calling `after`
+/// with the point; returns how many runs had finished before their kill.
+pub fn kill_at_points(
+    command: impl Fn() -> std::process::Command,
+    whole: std::time::Duration,
+    points: u32,
+    mut after: impl FnMut(u32),
+) -> u32 {
+    let mut finished = 0;
+    for point in 0..points {
+        let mut child = (command().stdout(std::process::Stdio::null()))
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(whole * point / points);
+        // A run that finished first is reaped by `wait` and counted.
+        let _ = child.kill();
+        if child.wait().unwrap().success() {
+            finished += 1;
+        }
+        after(point);
+    }
+    finished
+}
+
 /// Every file under `dir`, relative, with its bytes.
 pub fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     let mut out = Vec::new();

@@ -234,6 +234,55 @@ fn a_killed_shard_leaves_nothing_a_merge_takes_and_a_rerun_completes_it() {
     assert_same_tree(&single, &out);
 }
 
+/// One shard killed outright (SIGKILL) at 20 points over its run: its folder is each time
+/// absent or complete, byte for byte; `merge` refuses the set while it is absent, naming it; a
+/// rerun completes it and the merge is the single-process bake.
+#[test]
+fn a_shard_killed_at_twenty_points_is_absent_or_complete_and_a_rerun_completes_the_bake() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |_| {});
+    let plan = dir.path().join("plan.json");
+    sharded_plan(&scene, &plan, 2, &["--no-uniform"]);
+    let reference = dir.path().join("reference");
+    let start = std::time::Instant::now();
+    common::assert_success(&bake_shard(&scene, &plan, &reference, "2/2"));
+    let whole = start.elapsed();
+    let want = common::tree(&reference.join("shard-2-of-2"));
+    let out = dir.path().join("bake");
+    common::assert_success(&bake_shard(&scene, &plan, &out, "1/2"));
+    let shard2 = out.join("shard-2-of-2");
+    let mut absent = 0;
+    let command = || {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_lodplan"));
+        c.args(["bake", s(&scene), "--plan", s(&plan), "--shard", "2/2"]);
+        c.args(["--out", s(&out), "--reproducible"]);
+        c
+    };
+    let finished = common::kill_at_points(command, whole, 20, |point| {
+        if shard2.exists() {
+            assert!(
+                common::tree(&shard2) == want,
+                "kill point {point}: a partial shard"
+            );
+            std::fs::remove_dir_all(&shard2).unwrap();
+        } else {
+            absent += 1;
+            if absent == 1 {
+                assert_merge_refused(&out, &["shard 2 of 2: missing"]);
+            }
+        }
+    });
+    assert!(
+        finished < 20 && absent > 0,
+        "no kill landed before the shard finished"
+    );
+    common::assert_success(&bake_shard(&scene, &plan, &out, "2/2"));
+    common::assert_success(&lodplan(&["merge", s(&out)]));
+    let single = dir.path().join("single");
+    bake_whole(&scene, &plan, &single);
+    assert_same_tree(&single, &out);
+}
+
 /// The Slurm reference engine: `scripts/slurm/submit` runs the shards as a job array and the
 /// merge after them on the cluster `SLURM_CONF` names (`./scripts/test` starts a one-machine
 /// cluster as root: `scripts/slurm/start-local-cluster`); the merged bake is the
