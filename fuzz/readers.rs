@@ -103,7 +103,16 @@ pub enum Outcome {
     Loaded,
     /// It was refused with an error naming the file.
     Refused,
+    /// An image whose header claims more than [`MOST_TEXELS_DECODED`]: its header was read
+    /// and checked, not its texels.
+    HeaderOnly,
 }
+
+/// The most texels an image input is decoded at. A few hundred bytes of JPEG or PNG can claim
+/// millions of texels, and decoding them takes time in proportion to the claim, not to the
+/// input: real work, which `--max-memory-gb` bounds in a bake (it refuses from the header), not
+/// a hang. Above this only the header is read, so the 1 s bound speaks about the readers.
+pub const MOST_TEXELS_DECODED: u64 = 1 << 20;
 
 /// A small scene with every kind of input: a terrain on a height map, a textured mesh, a
 /// procedural texture, a camera.
@@ -343,6 +352,14 @@ fn judge(loaded: anyhow::Result<Result<(), String>>, name: &str) -> Result<Outco
 /// A loaded image, as a height map and as a texture: each usable or refused naming the file,
 /// and the header's size the decoded image's.
 fn check_image(path: &Path, name: &str) -> Result<Outcome, String> {
+    let origin = ImageOrigin::File(path.to_path_buf());
+    match origin.header() {
+        Err(e) => return judge(Err(e), name),
+        Ok((w, h, _)) if u64::from(w) * u64::from(h) > MOST_TEXELS_DECODED => {
+            return Ok(Outcome::HeaderOnly)
+        }
+        Ok(_) => {}
+    }
     let height_map = HeightMap::load(path).map(|map| {
         let n = map.width as usize * map.height as usize;
         match (
@@ -367,7 +384,6 @@ fn check_image(path: &Path, name: &str) -> Result<Outcome, String> {
         }
     });
     let as_texture = judge(texture, name)?;
-    let origin = ImageOrigin::File(path.to_path_buf());
     if let (Ok(header), Ok(decoded)) = (origin.dimensions(), origin.decode()) {
         if header != (decoded.width(), decoded.height()) {
             return Err(format!(

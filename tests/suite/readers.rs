@@ -138,7 +138,7 @@ fn replay(workspace: &Workspace, reader: Reader) -> (usize, usize) {
             ),
             Ok(Err(why)) => panic!("{}, {label}: {why}:\n{}", reader.name(), shown()),
             Ok(Ok(Outcome::Loaded)) => loaded += 1,
-            Ok(Ok(Outcome::Refused)) => refused += 1,
+            Ok(Ok(Outcome::Refused | Outcome::HeaderOnly)) => refused += 1,
         }
     }
     (loaded, refused)
