@@ -5,7 +5,9 @@ use super::{for_each_node, node_label};
 use crate::mesh::TriMesh;
 use anyhow::{bail, Context, Result};
 use glam::{Mat4, Vec2, Vec3};
+use gltf::accessor::{DataType, DataType::*, Dimensions};
 use gltf::mesh::Mode;
+use gltf::Semantic;
 use std::collections::BTreeSet;
 
 /// Every triangle primitive of every mesh node of the default scene: its name
@@ -72,6 +74,14 @@ fn primitive_mesh(
     }
     if let Some(indices) = primitive.indices() {
         check_accessor(&indices, buffers).context("indices")?;
+        check_format(&indices, &[U8, U16, U32], Dimensions::Scalar).context("indices")?;
+    }
+    if let Some(positions) = primitive.get(&Semantic::Positions) {
+        check_format(&positions, &[F32], Dimensions::Vec3).context("attribute POSITION")?;
+    }
+    if let Some(uvs) = primitive.get(&Semantic::TexCoords(material.uv_set)) {
+        check_format(&uvs, &[U8, U16, F32], Dimensions::Vec2)
+            .with_context(|| format!("attribute TEXCOORD_{}", material.uv_set))?;
     }
     let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<Vec3> = reader
@@ -136,6 +146,23 @@ fn primitive_mesh(
         uvs,
         triangles,
     })
+}
+
+/// Fails unless `accessor` holds `dimensions` of one of `types`, what glTF allows for the
+/// attribute (the `gltf` crate's readers assume it, and panic on anything else: found by fuzzing).
+fn check_format(
+    accessor: &gltf::Accessor,
+    types: &[DataType],
+    dimensions: Dimensions,
+) -> Result<()> {
+    let (t, d) = (accessor.data_type(), accessor.dimensions());
+    if !types.contains(&t) || d != dimensions {
+        bail!(
+            "accessor {} holds {d:?} of {t:?}, where glTF allows {dimensions:?} of {types:?}",
+            accessor.index()
+        );
+    }
+    Ok(())
 }
 
 /// Fails unless every element of `accessor` lies inside its buffer view and the view inside its
