@@ -62,6 +62,7 @@ fn import_document(
     with_cameras: bool,
 ) -> Result<Imported> {
     let bytes = std::fs::read(path).context("cannot read the file")?;
+    check_glb_length(&bytes)?;
     // Parsed without the crate's validation first, so that a required extension lodplan lacks
     // is refused by name (the crate would say only "Unsupported").
     let unchecked =
@@ -106,6 +107,24 @@ fn import_document(
         objects,
         cameras,
     })
+}
+
+/// Refuses a .glb whose header's total length is shorter than the header itself or longer than
+/// the file: the `gltf` crate (1.4) subtracts the header's 12 bytes from it unchecked (an
+/// overflow panic in a debug build; found by fuzzing).
+fn check_glb_length(bytes: &[u8]) -> Result<()> {
+    let Some(header) = bytes.strip_prefix(b"glTF") else {
+        return Ok(());
+    };
+    let length = (header.get(4..8)).map(|l| u32::from_le_bytes([l[0], l[1], l[2], l[3]]));
+    match length {
+        Some(length) if (12..=bytes.len() as u64).contains(&u64::from(length)) => Ok(()),
+        Some(length) => bail!(
+            "its .glb header says {length} bytes, the file has {} (and the header 12)",
+            bytes.len()
+        ),
+        None => bail!("its .glb header is cut short ({} bytes)", bytes.len()),
+    }
 }
 
 /// Refuses what the `gltf` crate (1.4) indexes or unwraps unchecked, and would panic on, found by
