@@ -266,22 +266,22 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
     };
     let demo = super::demo::DemoScene::write()?;
     let c = compare_scene(&demo.scene_path(), &options)?;
-    let reference = c.points.iter().find(|p| p.level == Some(c.reference.level));
+    // Uniform points carry every texture at its reference size.
+    let uniform = (c.points.iter()).find(|p| p.series == SeriesKind::Uniform);
     let planned = c
         .points
         .iter()
         .find(|p| p.series == SeriesKind::PlannedError && p.pixel_error == Some(1.0));
-    if let (Some(r), Some(p)) = (reference, planned) {
+    if let (Some(u), Some(p)) = (uniform, planned) {
         println!(
-            "summary: textures {:.2} MB -> {:.2} MB ({:.1}x), terrain {} -> {} triangles ({:.2}x), plan at 1 px: MSE {:.3}, FLIP {:.4} against the reference",
-            megabytes(r.texture_bytes),
+            "summary: textures {:.2} MB -> {:.2} MB ({:.1}x); the plan at 1 px: {} terrain triangles, MSE {:.3}, FLIP {:.4} against the reference ({})",
+            megabytes(u.texture_bytes),
             megabytes(p.texture_bytes),
-            r.texture_bytes as f64 / p.texture_bytes.max(1) as f64,
-            r.triangles,
+            u.texture_bytes as f64 / p.texture_bytes.max(1) as f64,
             p.triangles,
-            r.triangles as f64 / p.triangles.max(1) as f64,
             p.mse,
-            p.flip
+            p.flip,
+            reference_terrain(&c.reference)
         );
         if let Some(e) = c.equal_error.iter().find(|e| e.planned == p.label) {
             let ratio = |r: Option<f64>| r.map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"));
@@ -302,6 +302,19 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
     Ok(())
 }
 
+/// What the reference's terrain is, in words.
+pub(super) fn reference_terrain(r: &crate::eval::compare::Reference) -> String {
+    match r.cells_per_texel {
+        Some(k) => format!(
+            "the terrain's texel grid at {k} x {k} cells per texel ({} triangles; MSE {} against the grid at {} cells)",
+            r.triangles,
+            r.half_grid_mse.map_or_else(|| "-".to_string(), |m| format!("{m:.3}")),
+            k / 2
+        ),
+        None => format!("uniform level {} ({} triangles)", r.level, r.triangles),
+    }
+}
+
 /// The report: what the reference is, the table of points, memory at equal error.
 pub fn markdown(c: &Comparison) -> String {
     let mut s = String::new();
@@ -314,8 +327,8 @@ pub fn markdown(c: &Comparison) -> String {
     let _ = writeln!(s, "# lodplan compare: {}\n", c.scene);
     let _ = writeln!(
         s,
-        "Reference: uniform level {} with every texture at its reference size ({}), rendered at {}x{} by the {} referee ({} from camera {}.\n",
-        r.level,
+        "Reference: {} with every texture at its reference size ({}), rendered at {}x{} by the {} referee ({} from camera {}.\n",
+        reference_terrain(r),
         textures.join(", "),
         r.render[0],
         r.render[1],

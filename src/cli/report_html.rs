@@ -19,10 +19,10 @@ pub fn report_html(c: &Comparison, dir: &Path) -> Result<String> {
         s,
         "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
          <title>lodplan compare: {scene}</title><style>{STYLE}</style></head>\n<body>\n\
-         <h1>lodplan compare</h1>\n<p>{scene}: reference uniform level {level}, rendered at \
+         <h1>lodplan compare</h1>\n<p>{scene}: reference {terrain}, rendered at \
          {w} x {h} by the {referee} referee.</p>\n",
         scene = escape(&c.scene),
-        level = c.reference.level,
+        terrain = escape(&super::compare::reference_terrain(&c.reference)),
         w = c.reference.render[0],
         h = c.reference.render[1],
         referee = c.reference.referee.name(),
@@ -76,7 +76,8 @@ fn side_by_side(c: &Comparison) -> Option<(&Point, &Point)> {
             .abs()
     };
     let uniform = (c.points.iter())
-        .filter(|p| p.series == SeriesKind::Uniform && p.level != Some(c.reference.level))
+        // Not the reference's own point, when the reference is a uniform level.
+        .filter(|p| p.series == SeriesKind::Uniform && p.mse > 0.0)
         .min_by(|a, b| distance(a).total_cmp(&distance(b)))?;
     Some((plan, uniform))
 }

@@ -231,6 +231,30 @@ impl HeightMap {
     }
 }
 
+impl HeightMap {
+    /// The largest twist `|h00 - h10 - h01 + h11|` (value units) of a texel touching the (u, v)
+    /// rectangle `[lo, hi]`: what is left of a bilinear texel once its four corners are matched,
+    /// the part no triangle can follow ([`super::texel_grid`]).
+    pub fn max_texel_twist(&self, lo: Vec2, hi: Vec2) -> f32 {
+        let (x0, y0) = self.texel(lo);
+        let (x1, y1) = self.texel(hi);
+        let (w, h) = (self.width as i64, self.height as i64);
+        let xs = (x0.floor() as i64).clamp(0, (w - 2).max(0))
+            ..=(x1.ceil() as i64 - 1).clamp(0, (w - 2).max(0));
+        let ys = (y0.floor() as i64).clamp(0, (h - 2).max(0))
+            ..=(y1.ceil() as i64 - 1).clamp(0, (h - 2).max(0));
+        let mut worst = 0.0f32;
+        for y in ys {
+            for x in xs.clone() {
+                let d =
+                    self.at(x, y) - self.at(x + 1, y) - self.at(x, y + 1) + self.at(x + 1, y + 1);
+                worst = worst.max(d.abs());
+            }
+        }
+        worst
+    }
+}
+
 /// See [`HeightMap::max_second_differences`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SecondDifferences {

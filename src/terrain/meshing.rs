@@ -2,6 +2,7 @@
 //! planned or a uniform terrain from, so that every consumer of a plan builds the same mesh.
 
 use super::rtin::{rtin_bytes, rtin_tile};
+use super::texel_grid::{texel_grid_tile, texel_grid_triangles};
 use super::tin_blocks::{tin_estimate, tin_tile};
 use super::{build_terrain_tile, estimate_geometry_bytes, estimate_triangles};
 use super::{Partition, Terrain, TerrainMesh};
@@ -35,6 +36,13 @@ pub enum Meshing {
         /// nothing is asked.
         tolerances: Vec<f64>,
     },
+    /// The height map's texel grid, every texel cut into `cells_per_texel`^2 cells of two
+    /// triangles ([`texel_grid_tile`]): exact along the texel lines, the converged reference
+    /// of `compare`.
+    TexelGrid {
+        /// Cells per texel side.
+        cells_per_texel: u32,
+    },
 }
 
 impl Meshing {
@@ -60,6 +68,9 @@ impl Meshing {
                 Ok(rtin_tile(terrain, *grid, partition, tolerances, tile))
             }
             Self::Tin { tolerances } => Ok(tin_tile(terrain, partition, tolerances, tile)),
+            Self::TexelGrid { cells_per_texel } => {
+                Ok(texel_grid_tile(terrain, *cells_per_texel, partition, tile))
+            }
         }
     }
 
@@ -76,6 +87,14 @@ impl Meshing {
             }
             Self::Rtin { grid, .. } => (2 * (*grid as u64).pow(2), rtin_bytes(*grid)),
             Self::Tin { tolerances } => tin_estimate(terrain, tolerances),
+            // The whole grid, whatever the tile: its vertex index spans it.
+            Self::TexelGrid { cells_per_texel } => {
+                let triangles = texel_grid_triangles(&terrain.heightmap, *cells_per_texel);
+                (
+                    triangles,
+                    crate::mesh::geometry_bytes(triangles as usize / 2, triangles as usize),
+                )
+            }
         }
     }
 }

@@ -108,36 +108,60 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
         .points
         .iter()
         .partition(|p| p.series == SeriesKind::Uniform);
-    assert_eq!(uniform.len() as u32, top + 1, "uniform levels 0..={top}");
     for series in [SeriesKind::PlannedEdge, SeriesKind::PlannedError] {
         let pes: Vec<f32> = (planned.iter().filter(|p| p.series == series))
             .map(|p| p.pixel_error.unwrap())
             .collect();
         assert_eq!(pes, [16.0, 4.0], "{series:?}");
     }
-    let reference = uniform.last().unwrap();
-    assert_eq!(reference.level, Some(top));
-    assert_eq!(reference.mse, 0.0, "the reference is uniform level {top}");
-    assert_eq!(reference.flip, 0.0);
+    // Uniform levels from 0 up, stopping at the first finer than every plan (or at the top).
+    let finest = (planned.iter())
+        .map(|p| p.mse.min(p.geometry_mse))
+        .fold(f64::INFINITY, f64::min);
+    let levels: Vec<u32> = uniform.iter().map(|u| u.level.unwrap()).collect();
+    assert_eq!(levels, (0..uniform.len() as u32).collect::<Vec<_>>());
+    assert!(levels.len() as u32 <= top + 1, "{levels:?} past {top}");
+    let (last, below) = uniform.split_last().unwrap();
+    assert!(
+        below.iter().all(|u| u.mse > finest),
+        "{levels:?}: stopped late"
+    );
+    assert!(
+        last.mse <= finest || last.level == Some(top),
+        "stopped early at {}",
+        last.label
+    );
+    // The reference is the terrain's converged texel grid, and it measures how converged it
+    // is: its own error (about a third of the MSE to the grid at half its cells) is a small
+    // part of the finest plan's.
+    let r = &c.reference;
+    let k = r.cells_per_texel.expect("a texel-grid reference");
+    assert!(k >= 2, "{r:?}");
+    let half = r.half_grid_mse.unwrap();
+    assert!(
+        half > 0.0 && half / 3.0 < finest / 4.0,
+        "{half} against {finest}"
+    );
     report_page_shows_every_image(&out.join("report.html"));
-    // The sweep's peak follows its reference's mesh, tracer and closest-point search: 642 MB
-    // here for a 4.5 M-triangle reference (143 bytes a triangle). A sweep that kept every
-    // point's tracer geometry, or a triangle's corners and shading inputs per triangle, peaked
-    // far above it (the demo: 1.21 and 1.06 GB, now 0.78).
+    // The sweep's peak follows its largest terrain (the reference's, or the finest uniform
+    // level's): its mesh, tracer and closest-point search, beside the scene and textures.
+    // Measured 110 MB here (the reference 192,780 triangles); with uniform level 7 as the
+    // reference (4.5 M triangles) it was 642 MB.
+    let largest = (c.points.iter().map(|p| p.triangles)).fold(r.triangles, usize::max);
     if c.peak_rss_bytes > 0 {
-        let bound = 180 * reference.triangles as u64;
+        let bound = 96_000_000 + 180 * largest as u64;
         assert!(
             c.peak_rss_bytes < bound,
-            "peak {} MB for a reference of {} triangles (bound {} MB)",
+            "peak {} MB for a largest terrain of {largest} triangles (bound {} MB)",
             c.peak_rss_bytes / 1_000_000,
-            reference.triangles,
             bound / 1_000_000
         );
     }
+    let reference = *last;
 
     for p in &planned {
         let label = &p.label;
-        // Less geometry and texture memory than the reference level...
+        // Less geometry and texture memory than the finest uniform level...
         assert!(p.geometry_bytes < reference.geometry_bytes, "{label}");
         assert!(p.texture_bytes < reference.texture_bytes, "{label}");
         // ...and on or below the uniform series: no uniform point is both cheaper and better.
@@ -167,10 +191,11 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
     assert_eq!(c.equal_error.len(), planned.len());
     for e in &c.equal_error {
         assert!(e.memory_ratio.is_some_and(|r| r >= 1.8), "{e:?}");
-        assert_ne!(
-            e.uniform.as_deref(),
-            Some(format!("uniform-{top}").as_str()),
-            "the reference is never the match: {e:?}"
+        let matched =
+            (e.uniform.as_ref()).map(|u| c.points.iter().find(|p| &p.label == u).unwrap());
+        assert!(
+            matched.is_none_or(|u| u.mse > 0.0),
+            "a point, not the reference: {e:?}"
         );
         if e.planned == "planned-error-4" {
             for ratio in [e.interpolated_geometry_ratio, e.next_level_geometry_ratio] {
@@ -221,7 +246,9 @@ fn the_plan_beats_uniform_subdivision_and_the_report_is_complete() {
     }
     let report = std::fs::read_to_string(out.join("compare.md")).unwrap();
     assert!(
-        report.contains(&format!("Reference: uniform level {top}")),
+        report.contains(&format!(
+            "Reference: the terrain's texel grid at {k} x {k} cells per texel"
+        )),
         "{report}"
     );
     assert!(
@@ -388,11 +415,17 @@ fn the_plan_needs_a_fraction_of_the_view_independent_tins_geometry() {
         .iter()
         .filter(|p| p.series == SeriesKind::Tin)
         .collect();
-    assert!(tin.len() >= 8, "{} TIN points", tin.len());
-    let reference = c
-        .points
-        .iter()
-        .find(|p| p.level == Some(c.reference.level))
+    // From the coarsest tolerance to the first finer than every plan.
+    let finest = (c.points.iter())
+        .filter(|p| !matches!(p.series, SeriesKind::Uniform | SeriesKind::Tin))
+        .map(|p| p.mse.min(p.geometry_mse))
+        .fold(f64::INFINITY, f64::min);
+    let (last, before) = tin.split_last().unwrap();
+    assert!(tin.len() >= 4, "{} TIN points", tin.len());
+    assert!(last.mse <= finest && before.iter().all(|p| p.mse > finest));
+    // Uniform points hold every texture at its reference size.
+    let reference = (c.points.iter())
+        .find(|p| p.series == SeriesKind::Uniform)
         .unwrap();
     for pair in tin.windows(2) {
         assert!(pair[0].tolerance > pair[1].tolerance, "coarse to fine");

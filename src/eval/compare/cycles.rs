@@ -83,6 +83,9 @@ pub(super) fn compare_in_cycles(
 
     let top_key = uniform_key(scene, top);
     let reference_meshes = terrain_meshes(scene, &top_key)?;
+    let reference_triangles = (reference_meshes.iter().flatten())
+        .map(|m| m.mesh.triangles.len())
+        .sum();
     let surfaces = reference_surfaces(&reference_meshes, settings.hausdorff_samples);
     // Geometry scores only: lodplan's renderer draws nothing here.
     let sweep = Sweep::new(
@@ -213,6 +216,9 @@ pub(super) fn compare_in_cycles(
         scene: scene.path.display().to_string(),
         reference: Reference {
             level: top,
+            cells_per_texel: None,
+            triangles: reference_triangles,
+            half_grid_mse: None,
             wanted_level: (top < wanted).then_some(wanted),
             render: [scene.render.width, scene.render.height],
             referee: Referee::Cycles,

@@ -6,6 +6,7 @@
 mod budget;
 mod cycles;
 mod peers;
+mod reference;
 mod report;
 mod reuse;
 
@@ -26,6 +27,7 @@ use crate::texture::BakedTexture;
 use crate::trace::SceneGeometry;
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
+use reference::ReferenceTerrain;
 use reuse::{as_refs, reference_surfaces, terrain_meshes, GeometryScores, MeshKey, Sweep};
 use std::path::Path;
 use std::time::Instant;
@@ -172,19 +174,24 @@ fn in_lodplans_renderer(
     let mut texture_cache = TextureCache::default();
     progress.set_message("baking reference textures");
     let reference_dir = work.join("reference");
+    let reference_terrain = ReferenceTerrain::choose(scene, settings, &plans);
+    let reference_key = reference_terrain.key(scene, top);
     // The reference meshes are built serially, beside the parallel texture bake.
     let bake_reference = || {
         let cache = &mut texture_cache;
         timed(|| bake_texture_set(scene, &reference_sizes, &reference_dir, cache, &|| {}))
     };
-    let build_reference = || timed(|| terrain_meshes(scene, &uniform_key(scene, top)));
+    let build_reference = || timed(|| terrain_meshes(scene, &reference_key));
     let ((reference_set, reference_ms), (reference_meshes, reference_mesh_ms)) =
         rayon::join(bake_reference, build_reference);
     let (reference_bakes, reference_textures) = reference_set?;
     let texture_bytes = |bakes: &[BakedTexture]| bakes.iter().map(|b| b.bytes).sum();
     let reference_meshes = reference_meshes?;
+    let reference_triangles = (reference_meshes.iter().flatten())
+        .map(|m| m.mesh.triangles.len())
+        .sum();
 
-    progress.set_message(format!("rendering the reference (uniform level {top})"));
+    progress.set_message("rendering the reference");
     let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;
     // The reference's closest-point BVH is built serially, beside the parallel render.
     let render_reference = || {
@@ -199,53 +206,26 @@ fn in_lodplans_renderer(
     let prepare_surfaces = || reference_surfaces(&reference_meshes, settings.hausdorff_samples);
     let ((reference_image, reference_render_ms), surfaces) =
         rayon::join(render_reference, prepare_surfaces);
-    // The top level's triangles, BVH and shading are the sweep's largest (the demo's reference:
-    // 4.5 M triangles, most of a gigabyte): nothing renders them again.
+    // The reference's triangles, BVH and shading are the sweep's largest: nothing renders
+    // them again.
     drop(reference_geometry);
     save("reference", &reference_image)?;
+    let half_grid_mse = match reference_terrain {
+        ReferenceTerrain::TexelGrid(k) if k >= 2 => {
+            progress.set_message("rendering the reference at half its cells");
+            let half = terrain_meshes(scene, &ReferenceTerrain::TexelGrid(k / 2).key(scene, top))?;
+            let geometry = SceneGeometry::build(scene, &as_refs(&half))?;
+            let image = Renderer::new(scene, &geometry, &reference_textures).render(
+                camera,
+                scene.render,
+                sampling,
+            );
+            Some(super::mse(&reference_image, &image))
+        }
+        _ => None,
+    };
     let mut sweep = Sweep::new(scene, camera, sampling, &reference_image, surfaces);
 
-    // The top uniform level is the reference itself: scored, not rendered again.
-    let top_label = format!("uniform-{top}");
-    let (error, difference) = image_error(&reference_image, &reference_image)?;
-    save(&top_label, &reference_image)?;
-    save(&format!("{top_label}.diff"), &difference)?;
-    let scores = sweep.geometry_scores(&reference_meshes);
-    let mut top_point = point_of(top_label, scores, error, reference_render_ms);
-    top_point.level = Some(top);
-    top_point.texture_bytes = texture_bytes(&reference_bakes);
-    top_point.bake_ms = reference_mesh_ms + reference_ms;
-    // A point of geometry alone, with every texture at its reference size: uniform and peers.
-    let mut with_reference_textures = |sweep: &mut Sweep, label: String, key| -> Result<Point> {
-        progress.set_message(label.clone());
-        let meshes = sweep.meshes(key)?;
-        let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
-        let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
-        save(&label, &rendered.image)?;
-        save(&format!("{label}.diff"), &rendered.difference)?;
-        let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
-        point.texture_bytes = texture_bytes(&reference_bakes);
-        point.bake_ms = built.ms + reference_ms;
-        progress.inc(1);
-        Ok(point)
-    };
-    let mut points = Vec::new();
-    for level in 0..top {
-        let label = format!("uniform-{level}");
-        let mut point = with_reference_textures(&mut sweep, label, uniform_key(scene, level))?;
-        point.level = Some(level);
-        points.push(point);
-    }
-    points.push(top_point);
-    progress.inc(1);
-    for &tolerance in &tin_tolerances {
-        let plan = peers::tin_plan(&plans[0].2, scene, &reference_sizes, tolerance);
-        let label = peers::tin_label(tolerance);
-        let mut point = with_reference_textures(&mut sweep, label, plan_key(scene, &plan))?;
-        point.series = SeriesKind::Tin;
-        point.tolerance = Some(tolerance);
-        points.push(point);
-    }
     // Plans with the same texture sizes share one set (and each texture is made once).
     let mut sets = TextureSets {
         baked: Vec::new(),
@@ -277,6 +257,8 @@ fn in_lodplans_renderer(
         progress.inc(1);
         Ok(point)
     };
+    // The plans first: the peers' series stop once they are finer than every plan.
+    let mut planned = Vec::new();
     for (series, pe, plan) in &plans {
         let label = match pe {
             Some(pe) => format!("{}-{pe}", series.name()),
@@ -287,7 +269,7 @@ fn in_lodplans_renderer(
         point.series = *series;
         point.pixel_error = *pe;
         point.prepass_ms = plan.prepass.millis;
-        points.push(point);
+        planned.push(point);
     }
     for candidate in candidates {
         let label = format!("{}-{}", candidate.series.name(), candidate.budget_mb);
@@ -300,9 +282,67 @@ fn in_lodplans_renderer(
         point.budget_mb = Some(candidate.budget_mb);
         point.predicted_error = candidate.predicted_error;
         point.prepass_ms = candidate.prepass_ms;
-        points.push(point);
+        planned.push(point);
     }
     let texture_cache = sets.cache;
+    let finest = finest_error(&planned);
+
+    // A uniform reference is the top uniform level itself: scored, not rendered again.
+    let mut top_point = match reference_terrain {
+        ReferenceTerrain::Uniform => {
+            let label = format!("uniform-{top}");
+            let (error, difference) = image_error(&reference_image, &reference_image)?;
+            save(&label, &reference_image)?;
+            save(&format!("{label}.diff"), &difference)?;
+            let scores = sweep.geometry_scores(&reference_meshes);
+            let mut point = point_of(label, scores, error, reference_render_ms);
+            point.texture_bytes = texture_bytes(&reference_bakes);
+            point.bake_ms = reference_mesh_ms + reference_ms;
+            Some(point)
+        }
+        ReferenceTerrain::TexelGrid(_) => None,
+    };
+    // A point of geometry alone, with every texture at its reference size: uniform and peers.
+    let mut with_reference_textures = |sweep: &mut Sweep, label: String, key| -> Result<Point> {
+        progress.set_message(label.clone());
+        let meshes = sweep.meshes(key)?;
+        let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
+        let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
+        save(&label, &rendered.image)?;
+        save(&format!("{label}.diff"), &rendered.difference)?;
+        let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
+        point.texture_bytes = texture_bytes(&reference_bakes);
+        point.bake_ms = built.ms + reference_ms;
+        progress.inc(1);
+        Ok(point)
+    };
+    let mut points = Vec::new();
+    for level in 0..=top {
+        let label = format!("uniform-{level}");
+        let mut point = match (level == top, top_point.take()) {
+            (true, Some(point)) => point,
+            _ => with_reference_textures(&mut sweep, label, uniform_key(scene, level))?,
+        };
+        point.level = Some(level);
+        let done = point.mse <= finest;
+        points.push(point);
+        if done {
+            break;
+        }
+    }
+    for &tolerance in &tin_tolerances {
+        let plan = peers::tin_plan(&plans[0].2, scene, &reference_sizes, tolerance);
+        let label = peers::tin_label(tolerance);
+        let mut point = with_reference_textures(&mut sweep, label, plan_key(scene, &plan))?;
+        point.series = SeriesKind::Tin;
+        point.tolerance = Some(tolerance);
+        let done = point.mse <= finest;
+        points.push(point);
+        if done {
+            break;
+        }
+    }
+    points.append(&mut planned);
     let mut reuse = sweep.reuse;
     reuse.textures_made = texture_cache.made_count;
     reuse.texture_hits = texture_cache.hits;
@@ -310,6 +350,12 @@ fn in_lodplans_renderer(
         scene: scene.path.display().to_string(),
         reference: Reference {
             level: top,
+            cells_per_texel: match reference_terrain {
+                ReferenceTerrain::TexelGrid(k) => Some(k),
+                ReferenceTerrain::Uniform => None,
+            },
+            triangles: reference_triangles,
+            half_grid_mse,
             wanted_level: (top < wanted).then_some(wanted),
             render: [scene.render.width, scene.render.height],
             referee: settings.referee,
@@ -332,6 +378,14 @@ fn in_lodplans_renderer(
         reuse,
         peak_rss_bytes: 0,
     })
+}
+
+/// The smallest error of `planned`, with its textures or with the reference's: below it a
+/// peer's series has passed every plan, and its finer points would match none.
+fn finest_error(planned: &[Point]) -> f64 {
+    (planned.iter())
+        .map(|p| p.mse.min(p.geometry_mse))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// A uniform point (the caller sets series, level, sizes and times other than rendering) from

@@ -162,8 +162,22 @@ impl Point {
 /// What the reference is, stated in the report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Reference {
-    /// The uniform level the reference is.
+    /// The finest uniform level the sweep may measure (one above the finest planned, within
+    /// `max_reference_triangles`), and the reference itself when `cells_per_texel` is absent.
     pub level: u32,
+    /// The reference's terrains are their height maps' texel grids with this many cells per
+    /// texel side (the converged surface, [`crate::terrain::Meshing::TexelGrid`]); absent:
+    /// uniform level `level` (the Cycles referee, and grids too large to build).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub cells_per_texel: Option<u32>,
+    /// Triangles of the reference's terrains.
+    #[serde(default)]
+    pub triangles: usize,
+    /// MSE between the reference and the texel grid at half its cells per texel (rounded
+    /// down): how converged the reference is. The grid's image error falls about as `1 / k^2`,
+    /// so the reference's own is about a third of this.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub half_grid_mse: Option<f64>,
     /// The level the sweep would have used, when `max_reference_triangles` brought it down.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub wanted_level: Option<u32>,
@@ -301,14 +315,11 @@ pub struct Reuse {
 /// Every planned point against the uniform points below the reference and the `tin` peer (see
 /// [`EqualError`]).
 pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
-    let reference = points
-        .iter()
-        .filter(|p| p.series == SeriesKind::Uniform)
-        .filter_map(|p| p.level)
-        .max();
+    // The reference's own point (a uniform reference scored against itself, MSE 0) is no
+    // peer: every plan would match it.
     let mut uniform: Vec<&Point> = points
         .iter()
-        .filter(|p| p.series == SeriesKind::Uniform && p.level != reference)
+        .filter(|p| p.series == SeriesKind::Uniform && p.mse > 0.0)
         .collect();
     uniform.sort_by_key(|u| u.level);
     // The TIN from its coarsest tolerance to its finest.
