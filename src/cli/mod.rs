@@ -102,7 +102,7 @@ pub enum Command {
         /// The scene's own render size (1920x1080) and 4096 reference textures: minutes more.
         #[arg(long)]
         full: bool,
-        /// Rasterizer: the GPU when one opens (auto), the GPU or fail (gpu), the CPU (cpu).
+        /// Rasterizer: a hardware GPU when one opens, else the CPU (auto); the GPU, lavapipe too, or fail (gpu); the CPU (cpu).
         #[arg(long, value_enum, default_value_t = crate::prepass::BackendChoice::Auto)]
         backend: crate::prepass::BackendChoice,
     },

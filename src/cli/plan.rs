@@ -13,7 +13,7 @@ use std::path::Path;
 /// Options of `lodplan plan`, shared by the commands that plan.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct PlanOptions {
-    /// Rasterizer: the GPU when one opens (auto), the GPU or fail (gpu), the CPU (cpu).
+    /// Rasterizer: a hardware GPU when one opens, else the CPU (auto); the GPU, lavapipe too, or fail (gpu); the CPU (cpu).
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
     /// The renderer family the plan is for (how many texels a pixel needs); overrides the

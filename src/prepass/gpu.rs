@@ -35,8 +35,11 @@ pub struct NoGpuAdapter {
 
 impl GpuContext {
     /// Opens a headless device, with every limit the adapter supports (large scenes need big
-    /// vertex buffers).
-    pub fn new() -> Result<Self> {
+    /// vertex buffers). With `software: false` a software rasterizer (Mesa's lavapipe, wgpu's
+    /// `DeviceType::Cpu`) is refused before its device is made: it draws the prepass about 2x
+    /// slower than lodplan's own CPU rasterizer (`lodplan bench prepass`) and its device
+    /// reserves about 70 MB.
+    pub fn new(software: bool) -> Result<Self> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: wgpu::Backends::VULKAN,
             ..wgpu::InstanceDescriptor::new_without_display_handle_from_env()
@@ -50,6 +53,13 @@ impl GpuContext {
         .map_err(|e| NoGpuAdapter {
             reason: e.to_string(),
         })?;
+        let info = adapter.get_info();
+        if !software && info.device_type == wgpu::DeviceType::Cpu {
+            bail!(
+                "the only GPU adapter is a software rasterizer ({}), slower than the CPU backend",
+                info.name
+            );
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("lodplan"),
             required_limits: adapter.limits(),
@@ -59,7 +69,7 @@ impl GpuContext {
         Ok(Self {
             device,
             queue,
-            adapter: adapter.get_info(),
+            adapter: info,
         })
     }
 
@@ -157,9 +167,10 @@ pub struct GpuPrepass {
 }
 
 impl GpuPrepass {
-    /// Opens an adapter and builds the pipelines; fails when no adapter opens.
-    pub fn new() -> Result<Self> {
-        let context = GpuContext::new()?;
+    /// Opens an adapter and builds the pipelines; fails when no adapter opens, or when the only
+    /// one is a software rasterizer and `software` is false ([`GpuContext::new`]).
+    pub fn new(software: bool) -> Result<Self> {
+        let context = GpuContext::new(software)?;
         let device = &context.device;
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("prepass"),

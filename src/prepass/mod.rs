@@ -37,10 +37,11 @@ use traced::TracedScene;
 /// Which rasterizer the user asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum BackendChoice {
-    /// The GPU when an adapter exists, the CPU rasterizer otherwise.
+    /// The GPU when a hardware adapter exists, the CPU rasterizer otherwise (a software
+    /// adapter, lavapipe, is slower than it).
     #[default]
     Auto,
-    /// The GPU (wgpu), or fail.
+    /// The GPU (wgpu; lavapipe counts), or fail.
     Gpu,
     /// lodplan's own CPU rasterizer.
     Cpu,
@@ -133,8 +134,9 @@ impl Backend {
         let start = Instant::now();
         let (backend, fallback_reason) = match choice {
             BackendChoice::Cpu => (Backend::Cpu, None),
-            BackendChoice::Gpu => (Backend::Gpu(Box::new(GpuPrepass::new()?)), None),
-            BackendChoice::Auto => match GpuPrepass::new() {
+            BackendChoice::Gpu => (Backend::Gpu(Box::new(GpuPrepass::new(true)?)), None),
+            // A hardware GPU only: lavapipe is slower than the CPU backend.
+            BackendChoice::Auto => match GpuPrepass::new(false) {
                 Ok(gpu) => (Backend::Gpu(Box::new(gpu)), None),
                 Err(e) => (Backend::Cpu, Some(format!("{e:#}"))),
             },

@@ -105,11 +105,10 @@ impl<'a> Sweep<'a> {
         let meshes = terrain_meshes(self.scene, &key)?;
         let ms = start.elapsed().as_secs_f64() * 1e3;
         self.live = None;
-        // The tracer's BVH build is serial: the parallel measurements run beside it.
-        let (geometry, scores) = rayon::join(
-            || SceneGeometry::build(self.scene, &as_refs(&meshes)),
-            || self.geometry_scores(&meshes),
-        );
+        // One after the other: beside the tracer's BVH build, the closest-point BVH's build and
+        // the samples raised the demo's peak by 45 MB (638 -> 593 MB), for no time saved.
+        let scores = self.geometry_scores(&meshes);
+        let geometry = SceneGeometry::build(self.scene, &as_refs(&meshes));
         self.live = Some((self.built.len(), geometry?));
         self.built.push(BuiltMeshes { key, ms, scores });
         self.reuse.meshes_built += 1;
