@@ -38,6 +38,35 @@ def compare_equal_error(data):
     return rows
 
 
+def compare_points(data):
+    r = data["reference"]
+    k = r.get("cells_per_texel")
+    reference = (
+        f"the texel grid at {k} x {k} cells per texel, {r['triangles']:,} triangles "
+        f"(MSE {r['half_grid_mse']:.3f} against the grid at {k // 2})"
+        if k else f"uniform level {r['level']}, {r['triangles']:,} triangles"
+    )
+    rows = [
+        f"Reference: {reference}.",
+        "",
+        "| series | setting | triangles | geometry MB | MSE | geometry MSE | FLIP |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for p in data["points"]:
+        if p["series"] not in ("uniform", "tin", "planned-error"):
+            continue
+        setting = (
+            f"level {p['level']}" if p["series"] == "uniform"
+            else f"{p['tolerance']:.3g} vertical" if p["series"] == "tin"
+            else f"{p['pixel_error']:g} px"
+        )
+        rows.append(
+            f"| {p['series']} | {setting} | {p['triangles']:,} | {p['geometry_bytes'] / 1e6:.3f} | "
+            f"{p['mse']:.2f} | {p['geometry_mse']:.2f} | {p['flip']:.3f} |"
+        )
+    return rows
+
+
 def bench_demo(data):
     rows = [
         "| build | median wall | peak resident | speed vs baseline | peak vs baseline |",
@@ -54,6 +83,7 @@ def bench_demo(data):
 
 KINDS = {
     "compare-equal-error": ("compare.json", compare_equal_error),
+    "compare-points": ("compare.json", compare_points),
     "bench-demo": ("bench.json", bench_demo),
 }
 
