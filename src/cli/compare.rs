@@ -24,7 +24,7 @@ pub struct CompareOptions {
     /// Replace an existing output directory.
     #[arg(long)]
     pub force: bool,
-    /// Highest uniform level, also the reference's (default: one above the largest planned level).
+    /// Highest uniform level, the reference's in Cycles (default: one above the largest planned level).
     #[arg(long)]
     pub levels: Option<u32>,
     /// The plan's targets, each run with both level metrics.

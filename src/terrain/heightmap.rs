@@ -234,7 +234,7 @@ impl HeightMap {
 impl HeightMap {
     /// The largest twist `|h00 - h10 - h01 + h11|` (value units) of a texel touching the (u, v)
     /// rectangle `[lo, hi]`: what is left of a bilinear texel once its four corners are matched,
-    /// the part no triangle can follow ([`super::texel_grid`]).
+    /// the part no triangle can follow (the texel grid, `Meshing::TexelGrid`).
     pub fn max_texel_twist(&self, lo: Vec2, hi: Vec2) -> f32 {
         let (x0, y0) = self.texel(lo);
         let (x1, y1) = self.texel(hi);

@@ -1,7 +1,8 @@
-//! The cost-against-error sweep: uniform subdivision at every level 0..=N with reference-size
+//! The cost-against-error sweep: uniform subdivision at levels 0..=N with reference-size
 //! textures (what one bakes without a plan), and lodplan's plan at several `pixel_error` targets
-//! under both level metrics, each baked, rendered and measured against one reference: uniform
-//! level N with reference textures, rendered from the scene's first camera.
+//! under both level metrics, each baked, rendered and measured against one reference: every
+//! terrain as its converged surface (`reference`; uniform level N in Cycles) with reference
+//! textures, rendered from the scene's first camera.
 
 mod budget;
 mod cycles;
@@ -35,8 +36,8 @@ use std::time::Instant;
 /// What the sweep covers and how much it may build.
 #[derive(Debug, Clone)]
 pub struct CompareSettings {
-    /// Highest uniform level, the reference's; default: one above the largest planned level,
-    /// at most the scene's `max_level`.
+    /// Highest uniform level (the reference's where that is uniform); default: one above the
+    /// largest planned level, at most the scene's `max_level`.
     pub levels: Option<u32>,
     /// The plan's targets, run under both metrics.
     pub pixel_errors: Vec<f32>,

@@ -232,8 +232,8 @@ pub struct ReferenceTexture {
     pub size: [u32; 2],
 }
 
-/// A planned point against uniform subdivision at the same image error. The reference (uniform
-/// at the top level, MSE 0 by construction) is never a match: only the levels below it are.
+/// A planned point against uniform subdivision at the same image error. A uniform reference's
+/// own point (MSE 0 by construction) is never a match: only the levels measured against it are.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EqualError {
     /// The planned point's label.
