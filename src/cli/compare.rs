@@ -281,7 +281,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
             p.triangles,
             p.mse,
             p.flip,
-            reference_terrain(&c.reference)
+            c.reference.terrain()
         );
         if let Some(e) = c.equal_error.iter().find(|e| e.planned == p.label) {
             let ratio = |r: Option<f64>| r.map_or_else(|| "-".to_string(), |r| format!("{r:.2}x"));
@@ -302,19 +302,6 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
     Ok(())
 }
 
-/// What the reference's terrain is, in words.
-pub(super) fn reference_terrain(r: &crate::eval::compare::Reference) -> String {
-    match r.cells_per_texel {
-        Some(k) => format!(
-            "the terrain's texel grid at {k} x {k} cells per texel ({} triangles; MSE {} against the grid at {} cells)",
-            r.triangles,
-            r.half_grid_mse.map_or_else(|| "-".to_string(), |m| format!("{m:.3}")),
-            k / 2
-        ),
-        None => format!("uniform level {} ({} triangles)", r.level, r.triangles),
-    }
-}
-
 /// The report: what the reference is, the table of points, memory at equal error.
 pub fn markdown(c: &Comparison) -> String {
     let mut s = String::new();
@@ -328,7 +315,7 @@ pub fn markdown(c: &Comparison) -> String {
     let _ = writeln!(
         s,
         "Reference: {} with every texture at its reference size ({}), rendered at {}x{} by the {} referee ({} from camera {}.\n",
-        reference_terrain(r),
+        r.terrain(),
         textures.join(", "),
         r.render[0],
         r.render[1],

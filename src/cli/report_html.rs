@@ -22,7 +22,7 @@ pub fn report_html(c: &Comparison, dir: &Path) -> Result<String> {
          <h1>lodplan compare</h1>\n<p>{scene}: reference {terrain}, rendered at \
          {w} x {h} by the {referee} referee.</p>\n",
         scene = escape(&c.scene),
-        terrain = escape(&super::compare::reference_terrain(&c.reference)),
+        terrain = escape(&c.reference.terrain()),
         w = c.reference.render[0],
         h = c.reference.render[1],
         referee = c.reference.referee.name(),

@@ -12,7 +12,7 @@
 //! ([`HeightMap::max_texel_twist`]).
 
 use super::{HeightMap, Partition, Terrain, TerrainMesh};
-use crate::scene::TriMesh;
+use crate::mesh::TriMesh;
 use glam::Vec2;
 
 /// Largest deviation (in height-map sample units) of the grid with `cells_per_texel` cells

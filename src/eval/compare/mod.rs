@@ -291,38 +291,41 @@ fn in_lodplans_renderer(
     // A uniform reference is the top uniform level itself: scored, not rendered again.
     let mut top_point = match reference_terrain {
         ReferenceTerrain::Uniform => {
-            let label = format!("uniform-{top}");
             let (error, difference) = image_error(&reference_image, &reference_image)?;
-            save(&label, &reference_image)?;
-            save(&format!("{label}.diff"), &difference)?;
             let scores = sweep.geometry_scores(&reference_meshes);
-            let mut point = point_of(label, scores, error, reference_render_ms);
+            let mut point = point_of(format!("uniform-{top}"), scores, error, reference_render_ms);
             point.texture_bytes = texture_bytes(&reference_bakes);
             point.bake_ms = reference_mesh_ms + reference_ms;
-            Some(point)
+            Some((point, difference))
         }
         ReferenceTerrain::TexelGrid(_) => None,
     };
     // A point of geometry alone, with every texture at its reference size: uniform and peers.
-    let mut with_reference_textures = |sweep: &mut Sweep, label: String, key| -> Result<Point> {
-        progress.set_message(label.clone());
-        let meshes = sweep.meshes(key)?;
-        let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
-        let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
-        save(&label, &rendered.image)?;
-        save(&format!("{label}.diff"), &rendered.difference)?;
-        let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
-        point.texture_bytes = texture_bytes(&reference_bakes);
-        point.bake_ms = built.ms + reference_ms;
-        progress.inc(1);
-        Ok(point)
-    };
+    let with_reference_textures =
+        |sweep: &mut Sweep, save: &mut ImageSink, label: String, key| -> Result<Point> {
+            progress.set_message(label.clone());
+            let meshes = sweep.meshes(key)?;
+            let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
+            let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
+            save(&label, &rendered.image)?;
+            save(&format!("{label}.diff"), &rendered.difference)?;
+            let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
+            point.texture_bytes = texture_bytes(&reference_bakes);
+            point.bake_ms = built.ms + reference_ms;
+            progress.inc(1);
+            Ok(point)
+        };
     let mut points = Vec::new();
     for level in 0..=top {
         let label = format!("uniform-{level}");
-        let mut point = match (level == top, top_point.take()) {
-            (true, Some(point)) => point,
-            _ => with_reference_textures(&mut sweep, label, uniform_key(scene, level))?,
+        let mut point = match top_point.take_if(|_| level == top) {
+            Some((point, difference)) => {
+                save(&label, &reference_image)?;
+                save(&format!("{label}.diff"), &difference)?;
+                progress.inc(1);
+                point
+            }
+            None => with_reference_textures(&mut sweep, save, label, uniform_key(scene, level))?,
         };
         point.level = Some(level);
         let done = point.mse <= finest;
@@ -334,7 +337,7 @@ fn in_lodplans_renderer(
     for &tolerance in &tin_tolerances {
         let plan = peers::tin_plan(&plans[0].2, scene, &reference_sizes, tolerance);
         let label = peers::tin_label(tolerance);
-        let mut point = with_reference_textures(&mut sweep, label, plan_key(scene, &plan))?;
+        let mut point = with_reference_textures(&mut sweep, save, label, plan_key(scene, &plan))?;
         point.series = SeriesKind::Tin;
         point.tolerance = Some(tolerance);
         let done = point.mse <= finest;

@@ -209,6 +209,21 @@ pub struct Reference {
     pub textures: Vec<ReferenceTexture>,
 }
 
+impl Reference {
+    /// What the reference's terrain is, in words (the report's and the page's).
+    pub fn terrain(&self) -> String {
+        match self.cells_per_texel {
+            Some(k) => format!(
+                "the terrain's texel grid at {k} x {k} cells per texel ({} triangles; MSE {} against the grid at {} cells)",
+                self.triangles,
+                self.half_grid_mse.map_or_else(|| "-".to_string(), |m| format!("{m:.3}")),
+                k / 2
+            ),
+            None => format!("uniform level {} ({} triangles)", self.level, self.triangles),
+        }
+    }
+}
+
 /// One point measured at two seeds, each against the reference at the same seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PairedRepeat {
