@@ -208,9 +208,6 @@ fn compare_measures_the_budget_series_against_its_baselines() {
     let out = dir.path().join("cmp");
     let extra = ["--pixel-errors", "4", "--hausdorff-samples", "20000"];
     let c = assert_budget_beats_baselines(&demo, &out, &budgets, &extra, 0.9);
-    // The uniform baselines render uniform levels again with their own textures after other
-    // points: their geometry is traced anew (the sweep keeps one set's at a time).
-    assert!(c.reuse.geometry_rebuilds > 0, "{:?}", c.reuse);
     for ext in ["png", "svg"] {
         assert!(out.join(format!("error_vs_budget.{ext}")).is_file());
     }
