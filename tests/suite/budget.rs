@@ -207,7 +207,7 @@ fn compare_measures_the_budget_series_against_its_baselines() {
     let budgets = budgets_of(need, &[0.2, 0.5, 1.0]);
     let out = dir.path().join("cmp");
     let extra = ["--pixel-errors", "4", "--hausdorff-samples", "20000"];
-    let c = assert_budget_beats_baselines(&demo, &out, &budgets, &extra, 0.9);
+    assert_budget_beats_baselines(&demo, &out, &budgets, &extra, 0.9);
     for ext in ["png", "svg"] {
         assert!(out.join(format!("error_vs_budget.{ext}")).is_file());
     }
