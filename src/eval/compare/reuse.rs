@@ -233,3 +233,73 @@ pub(super) fn terrain_meshes(scene: &Scene, key: &MeshKey) -> Result<Vec<Option<
 pub(super) fn as_refs(meshes: &[Option<TerrainMesh>]) -> Vec<Option<&TerrainMesh>> {
     meshes.iter().map(Option::as_ref).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::{bake_texture_set, TextureCache};
+    use crate::scene::Resolution;
+
+    /// A set rendered again after another set was built is traced anew, counted, and draws the
+    /// image it drew while it was live.
+    #[test]
+    fn a_set_rendered_after_another_is_traced_anew_and_draws_the_same_image() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("terrain_fixtures/demo/scene.json");
+        let mut scene = crate::scene::load_scene(&path).unwrap();
+        scene.render = Resolution {
+            width: 48,
+            height: 27,
+        };
+        let work = tempfile::tempdir().unwrap();
+        let (small, large) = (
+            vec![[4, 4]; scene.textures.len()],
+            vec![[8, 8]; scene.textures.len()],
+        );
+        let mut cache = TextureCache::default();
+        let (_, small_textures) =
+            bake_texture_set(&scene, &small, &work.path().join("a"), &mut cache, &|| {}).unwrap();
+        let (_, large_textures) =
+            bake_texture_set(&scene, &large, &work.path().join("b"), &mut cache, &|| {}).unwrap();
+        let camera = scene.cameras[0];
+        let blank = RgbImage::new(48, 27);
+        let surfaces = (scene.objects.iter()).map(|_| None).collect();
+        let mut sweep = Sweep::new(&scene, &camera, Sampling::MIP_FILTERED, &blank, surfaces);
+        let uniform = |level| super::super::uniform_key(&scene, level);
+        let coarse = sweep.meshes(uniform(0)).unwrap();
+        let first = sweep.render(coarse, &[(&small, &small_textures)]).unwrap()[0];
+        let fine = sweep.meshes(uniform(1)).unwrap();
+        let other = sweep.render(fine, &[(&small, &small_textures)]).unwrap()[0];
+        let image = |i: usize| &sweep.rendered(i).image;
+        assert_ne!(
+            image(other),
+            image(first),
+            "the two sets draw different images"
+        );
+        assert_eq!(sweep.reuse.geometry_rebuilds, 0, "each rendered while live");
+        // The coarse set again, with other textures: traced anew.
+        let again = sweep
+            .render(
+                coarse,
+                &[(&large, &large_textures), (&small, &small_textures)],
+            )
+            .unwrap();
+        assert_eq!(sweep.reuse.geometry_rebuilds, 1);
+        assert_eq!(again[1], first, "a known image is not rendered again");
+        let fresh = Renderer::new(
+            &scene,
+            &SceneGeometry::build(
+                &scene,
+                &as_refs(&terrain_meshes(&scene, &uniform(0)).unwrap()),
+            )
+            .unwrap(),
+            &large_textures,
+        )
+        .render(&camera, scene.render, Sampling::MIP_FILTERED);
+        assert_eq!(
+            sweep.rendered(again[0]).image,
+            fresh,
+            "the rebuilt set draws what a fresh one does"
+        );
+    }
+}
