@@ -76,8 +76,7 @@ fn side_by_side(c: &Comparison) -> Option<(&Point, &Point)> {
             .abs()
     };
     let uniform = (c.points.iter())
-        // Not the reference's own point, when the reference is a uniform level.
-        .filter(|p| p.series == SeriesKind::Uniform && p.mse > 0.0)
+        .filter(|p| p.is_measured_uniform())
         .min_by(|a, b| distance(a).total_cmp(&distance(b)))?;
     Some((plan, uniform))
 }

@@ -11,7 +11,8 @@ use super::budget::{sizes_of, Geometry as CandidateGeometry};
 use super::report::{
     Comparison, PairedRepeat, Point, Reference, ReferenceTexture, Reuse, SeriesKind,
 };
-use super::reuse::{reference_surfaces, terrain_meshes, GeometryScores, MeshKey, Sweep};
+use super::reuse::{reference_surfaces, terrain_meshes, triangle_count, GeometryScores};
+use super::reuse::{MeshKey, Sweep};
 use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
 };
@@ -83,9 +84,7 @@ pub(super) fn compare_in_cycles(
 
     let top_key = uniform_key(scene, top);
     let reference_meshes = terrain_meshes(scene, &top_key)?;
-    let reference_triangles = (reference_meshes.iter().flatten())
-        .map(|m| m.mesh.triangles.len())
-        .sum();
+    let reference_triangles = triangle_count(&reference_meshes);
     let surfaces = reference_surfaces(&reference_meshes, settings.hausdorff_samples);
     // Geometry scores only: lodplan's renderer draws nothing here.
     let sweep = Sweep::new(

@@ -29,7 +29,8 @@ use crate::trace::SceneGeometry;
 use anyhow::{bail, Context, Result};
 use image::RgbImage;
 use reference::ReferenceTerrain;
-use reuse::{as_refs, reference_surfaces, terrain_meshes, GeometryScores, MeshKey, Sweep};
+use reuse::{as_refs, reference_surfaces, terrain_meshes, triangle_count};
+use reuse::{GeometryScores, MeshKey, Sweep};
 use std::path::Path;
 use std::time::Instant;
 
@@ -188,9 +189,7 @@ fn in_lodplans_renderer(
     let (reference_bakes, reference_textures) = reference_set?;
     let texture_bytes = |bakes: &[BakedTexture]| bakes.iter().map(|b| b.bytes).sum();
     let reference_meshes = reference_meshes?;
-    let reference_triangles = (reference_meshes.iter().flatten())
-        .map(|m| m.mesh.triangles.len())
-        .sum();
+    let reference_triangles = triangle_count(&reference_meshes);
 
     progress.set_message("rendering the reference");
     let reference_geometry = SceneGeometry::build(scene, &as_refs(&reference_meshes))?;

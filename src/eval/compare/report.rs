@@ -137,6 +137,12 @@ pub struct Point {
 }
 
 impl Point {
+    /// A uniform point measured against the reference, not a uniform reference's own point
+    /// (scored against itself, MSE 0): what plans are compared with.
+    pub fn is_measured_uniform(&self) -> bool {
+        self.series == SeriesKind::Uniform && self.mse > 0.0
+    }
+
     /// Geometry plus texture bytes.
     pub fn memory_bytes(&self) -> u64 {
         self.geometry_bytes + self.texture_bytes
@@ -330,12 +336,8 @@ pub struct Reuse {
 /// Every planned point against the uniform points below the reference and the `tin` peer (see
 /// [`EqualError`]).
 pub fn equal_error(points: &[Point]) -> Vec<EqualError> {
-    // The reference's own point (a uniform reference scored against itself, MSE 0) is no
-    // peer: every plan would match it.
-    let mut uniform: Vec<&Point> = points
-        .iter()
-        .filter(|p| p.series == SeriesKind::Uniform && p.mse > 0.0)
-        .collect();
+    // The reference's own point is no peer: every plan would match it.
+    let mut uniform: Vec<&Point> = points.iter().filter(|p| p.is_measured_uniform()).collect();
     uniform.sort_by_key(|u| u.level);
     // The TIN from its coarsest tolerance to its finest.
     let mut tin: Vec<&Point> = (points.iter())

@@ -229,6 +229,15 @@ pub(super) fn terrain_meshes(scene: &Scene, key: &MeshKey) -> Result<Vec<Option<
         .collect()
 }
 
+/// Triangles of every terrain mesh of `meshes`.
+pub(super) fn triangle_count(meshes: &[Option<TerrainMesh>]) -> usize {
+    meshes
+        .iter()
+        .flatten()
+        .map(|m| m.mesh.triangles.len())
+        .sum()
+}
+
 /// The meshes as the tracer takes them.
 pub(super) fn as_refs(meshes: &[Option<TerrainMesh>]) -> Vec<Option<&TerrainMesh>> {
     meshes.iter().map(Option::as_ref).collect()
