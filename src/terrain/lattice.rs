@@ -19,7 +19,7 @@
 
 use super::weld::{Key, ListedRegion, RegionFrame};
 use crate::mesh::EdgeTable;
-use glam::DVec3;
+use glam::{DVec3, Vec2};
 
 /// A region refined `level` steps, known as a lattice: its vertices, triangles and border are
 /// formulas of their index, so nothing is stored until the stitch writes the welded mesh.
@@ -100,14 +100,43 @@ impl LatticeRegion {
         }
     }
 
-    /// Calls `f` with every vertex's key, in vertex order.
-    pub fn for_each_key(&self, mut f: impl FnMut(Key)) {
+    /// Calls `f` with every vertex's key and (u, v), in vertex order. `u_of` and `v_of` map a
+    /// key's coordinates to the flat domain; they run once per column and once per row, not
+    /// per vertex (their divisions were most of welding's time).
+    pub fn for_each_key_uv(
+        &self,
+        u_of: impl Fn(i64) -> f32,
+        v_of: impl Fn(i64) -> f32,
+        mut f: impl FnMut(Key, Vec2),
+    ) {
         let [mx, mz] = self.fine.map(|m| m as i64);
+        // A row's columns, at `offset` thirds of a fine cell: nodes (0), A (1) and B (2)
+        // centroids.
+        let columns = |offset: i64, count: i64| -> Vec<(i64, f32)> {
+            (0..count)
+                .map(|i| {
+                    let kx = self.key_at(3 * i + offset, 0).0;
+                    (kx, u_of(kx))
+                })
+                .collect()
+        };
+        let nodes = columns(0, mx + 1);
+        let [a, b] = match self.odd {
+            true => [columns(1, mx), columns(2, mx)],
+            false => [Vec::new(), Vec::new()],
+        };
+        let mut row = |columns: &[(i64, f32)], z: i64| {
+            let kz = self.key_at(0, z).1;
+            let v = v_of(kz);
+            for &(kx, u) in columns {
+                f((kx, kz), Vec2::new(u, v));
+            }
+        };
         for j in 0..=mz {
-            (0..=mx).for_each(|i| f(self.key_at(3 * i, 3 * j)));
+            row(&nodes, 3 * j);
             if self.odd && j < mz {
-                (0..mx).for_each(|i| f(self.key_at(3 * i + 1, 3 * j + 1)));
-                (0..mx).for_each(|i| f(self.key_at(3 * i + 2, 3 * j + 2)));
+                row(&a, 3 * j + 1);
+                row(&b, 3 * j + 2);
             }
         }
     }

@@ -54,14 +54,6 @@ impl RegionMesh {
         }
     }
 
-    /// Calls `f` with every vertex's key, in vertex order.
-    fn for_each_key(&self, f: impl FnMut(Key)) {
-        match self {
-            Self::Lattice(l) => l.for_each_key(f),
-            Self::Listed(l) => l.keys.iter().copied().for_each(f),
-        }
-    }
-
     /// Calls `f` with every triangle, and whether it may have a side on the border.
     fn for_each_triangle(&self, mut f: impl FnMut([u32; 3], bool)) {
         match self {
@@ -124,11 +116,17 @@ impl Lattice {
     }
 
     fn uv_of_key(&self, (kx, kz): Key) -> Vec2 {
-        let [ux, uz] = self.units;
-        Vec2::new(
-            (kx as f64 / ux as f64) as f32,
-            (kz as f64 / uz as f64) as f32,
-        )
+        Vec2::new(self.u_of(kx), self.v_of(kz))
+    }
+
+    /// The u of a key's `kx`.
+    fn u_of(&self, kx: i64) -> f32 {
+        (kx as f64 / self.units[0] as f64) as f32
+    }
+
+    /// The v of a key's `kz`.
+    fn v_of(&self, kz: i64) -> f32 {
+        (kz as f64 / self.units[1] as f64) as f32
     }
 }
 
@@ -184,8 +182,7 @@ pub(super) fn stitch(
         // other region's border vertex on it (a finer neighbour's, a smaller neighbour's
         // corner), in order. Only segments that hold such points are kept.
         let split_segments: HashMap<[u32; 2], Vec<Key>, KeyHashing> = (border.iter())
-            .map(|&(edge, [a, b])| (edge, lines.points_from(a, b)))
-            .filter(|(_, points)| points.len() > 1)
+            .filter_map(|&(edge, [a, b])| Some((edge, lines.points_from(a, b)?)))
             .collect();
         let sides = Sides {
             region,
@@ -194,14 +191,17 @@ pub(super) fn stitch(
             split_segments: &split_segments,
             welded: &welded,
         };
+        let global = weld.global.as_slice();
         region.for_each_triangle(|tri, on_border| {
             if on_border {
-                sides.stitch_triangle(tri, id, &mut out);
+                sides.stitch_triangle(tri, &mut out);
             } else {
-                out.triangles.push(tri.map(|v| weld.global[v as usize]));
-                out.triangle_region.push(id);
+                out.triangles.push(tri.map(|v| global[v as usize]));
             }
         });
+        // Every triangle the region added, fans included, is the region's: one fill, not a
+        // push per triangle.
+        out.triangle_region.resize(out.triangles.len(), id);
     }
     if emitted.iter().all(|&e| e) {
         // Every vertex belongs to an emitted region's triangles.
@@ -256,24 +256,32 @@ fn weld(
         on_border[b as usize] = true;
     }
     let mut global = Vec::with_capacity(on_border.len());
-    let off_lattice = region.off_lattice();
-    let mut v = 0;
-    region.for_each_key(|key| {
-        let mut push = |uv: Vec2| {
+    // Vertex `global.len()` of the region, at `key` and `uv`: welded when on the border.
+    let mut place = |key: Key, uv: Vec2| {
+        let mut push = || {
             uvs.push(uv);
             uvs.len() as u32 - 1
         };
-        global.push(if on_border[v] {
-            *welded
-                .entry(key)
-                .or_insert_with(|| push(lattice.uv_of_key(key)))
-        } else if let Some(uv) = off_lattice {
-            push(Vec2::new(uv[v].x as f32, uv[v].y as f32))
-        } else {
-            push(lattice.uv_of_key(key))
-        });
-        v += 1;
-    });
+        let id = match on_border[global.len()] {
+            true => *welded.entry(key).or_insert_with(push),
+            false => push(),
+        };
+        global.push(id);
+    };
+    match region {
+        RegionMesh::Lattice(l) => {
+            l.for_each_key_uv(|kx| lattice.u_of(kx), |kz| lattice.v_of(kz), place)
+        }
+        RegionMesh::Listed(l) => {
+            for (v, &key) in l.keys.iter().enumerate() {
+                let uv = match &l.off_lattice {
+                    Some(uv) if !on_border[v] => Vec2::new(uv[v].x as f32, uv[v].y as f32),
+                    _ => lattice.uv_of_key(key),
+                };
+                place(key, uv);
+            }
+        }
+    }
     Weld { global, on_border }
 }
 
@@ -317,14 +325,13 @@ impl Sides<'_> {
     }
 
     /// Appends to `out` the triangles that replace `tri`: itself when no side holds other
-    /// points, a fan otherwise. A fan through a centroid appends that vertex.
-    fn stitch_triangle(&self, tri: [u32; 3], region: u32, out: &mut FlatMesh) {
+    /// points, a fan otherwise. A fan through a centroid appends that vertex. Kept out of line:
+    /// the interior triangles' loop around it stays small enough to inline.
+    #[inline(never)]
+    fn stitch_triangle(&self, tri: [u32; 3], out: &mut FlatMesh) {
         let global = &self.weld.global;
         let splits = [0, 1, 2].map(|k| self.split(tri, k));
-        let mut push = |t: [u32; 3]| {
-            out.triangles.push(t);
-            out.triangle_region.push(region);
-        };
+        let mut push = |t: [u32; 3]| out.triangles.push(t);
         if splits.iter().all(Option::is_none) {
             push(tri.map(|v| global[v as usize]));
             return;
@@ -409,8 +416,9 @@ impl BorderLines {
     }
 
     /// The points of the segment from `a` to `b` (on a line of constant u or v): `a`, then every
-    /// border vertex strictly between them, in order from `a`; `b` is the next segment's.
-    fn points_from(&self, a: Key, b: Key) -> Vec<Key> {
+    /// border vertex strictly between them, in order from `a`; `b` is the next segment's. None
+    /// when nothing lies between them (most segments: nothing to allocate for them).
+    fn points_from(&self, a: Key, b: Key) -> Option<Vec<Key>> {
         // `along_u` keys a line by its kz and holds kx; `along_v` the other way round.
         let along_u = a.1 == b.1;
         debug_assert!(along_u || a.0 == b.0, "region borders run along u or v");
@@ -420,18 +428,20 @@ impl BorderLines {
             (&self.along_v, a.0, a.1, b.1)
         };
         let point = |along: i64| if along_u { (along, at) } else { (at, along) };
-        let mut points = vec![a];
-        if let Some(line) = lines.get(&at) {
-            let (lo, hi) = (from.min(to), from.max(to));
-            let inner =
-                &line[line.partition_point(|&k| k <= lo)..line.partition_point(|&k| k < hi)];
-            if from < to {
-                points.extend(inner.iter().map(|&k| point(k)));
-            } else {
-                points.extend(inner.iter().rev().map(|&k| point(k)));
-            }
+        let line = lines.get(&at)?;
+        let (lo, hi) = (from.min(to), from.max(to));
+        let inner = &line[line.partition_point(|&k| k <= lo)..line.partition_point(|&k| k < hi)];
+        if inner.is_empty() {
+            return None;
         }
-        points
+        let mut points = Vec::with_capacity(inner.len() + 1);
+        points.push(a);
+        if from < to {
+            points.extend(inner.iter().map(|&k| point(k)));
+        } else {
+            points.extend(inner.iter().rev().map(|&k| point(k)));
+        }
+        Some(points)
     }
 }
 
@@ -491,11 +501,19 @@ mod tests {
             [(6, 3), (8, 3)],
             [(2, 5), (4, 5)],
         ]);
-        assert_eq!(lines.points_from((0, 3), (6, 3)), [(0, 3), (2, 3), (4, 3)]);
+        assert_eq!(
+            lines.points_from((0, 3), (6, 3)),
+            Some(vec![(0, 3), (2, 3), (4, 3)])
+        );
         // Run backwards, the points come from the other end.
-        assert_eq!(lines.points_from((6, 3), (0, 3)), [(6, 3), (4, 3), (2, 3)]);
-        // Along v, on a line that holds only the segment's own ends.
+        assert_eq!(
+            lines.points_from((6, 3), (0, 3)),
+            Some(vec![(6, 3), (4, 3), (2, 3)])
+        );
+        // Along v, on a line that holds only the segment's own ends: nothing splits it.
         let lines = BorderLines::of_segments([[(2, 3), (2, 5)], [(2, 5), (4, 5)]]);
-        assert_eq!(lines.points_from((2, 5), (2, 3)), [(2, 5)]);
+        assert_eq!(lines.points_from((2, 5), (2, 3)), None);
+        // A line nobody's segment lies on.
+        assert_eq!(lines.points_from((7, 1), (7, 3)), None);
     }
 }
