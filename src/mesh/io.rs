@@ -38,15 +38,44 @@ pub fn write_obj(out: &mut impl Write, mesh: &TriMesh, normals: &[Vec3]) -> std:
     for n in normals {
         writeln!(out, "vn {} {} {}", n.x, n.y, n.z)?;
     }
+    // Faces are most of a large OBJ's lines: written as bytes, not through `fmt` (its
+    // per-argument calls were a fifth of a 13 M triangle bake under `perf`), the same text.
+    let mut line = Vec::with_capacity(96);
     for t in &mesh.triangles {
-        let [a, b, c] = t.map(|v| v + 1);
-        if mesh.uvs.is_some() {
-            writeln!(out, "f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}")?;
-        } else {
-            writeln!(out, "f {a}//{a} {b}//{b} {c}//{c}")?;
+        line.clear();
+        line.push(b'f');
+        for &v in t {
+            let mut digits = [0u8; 10];
+            let index = decimal(v as u64 + 1, &mut digits);
+            line.push(b' ');
+            line.extend_from_slice(index);
+            if mesh.uvs.is_some() {
+                line.push(b'/');
+                line.extend_from_slice(index);
+                line.push(b'/');
+            } else {
+                line.extend_from_slice(b"//");
+            }
+            line.extend_from_slice(index);
         }
+        line.push(b'\n');
+        out.write_all(&line)?;
     }
     Ok(())
+}
+
+/// `n` in decimal, written into the end of `digits`: the slice that holds it (a u32 + 1 has at
+/// most 10 digits).
+fn decimal(mut n: u64, digits: &mut [u8; 10]) -> &[u8] {
+    let mut start = digits.len();
+    loop {
+        start -= 1;
+        digits[start] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            return &digits[start..];
+        }
+    }
 }
 
 /// Binary PLY: float x y z nx ny nz s t per vertex, `uchar`-counted `int` lists per face.
@@ -75,4 +104,55 @@ pub fn write_ply(out: &mut impl Write, mesh: &TriMesh, normals: &[Vec3]) -> std:
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec2;
+
+    fn mesh(uvs: bool) -> TriMesh {
+        TriMesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(0.0, 0.5, -1.25)],
+            triangles: vec![[0, 1, 2], [2, 1, 0]],
+            uvs: uvs.then(|| vec![Vec2::ZERO, Vec2::X, Vec2::new(0.25, 1.0)]),
+        }
+    }
+
+    #[test]
+    fn obj_faces_name_every_attribute_by_the_one_based_index() {
+        let normals = [Vec3::Y; 3];
+        let mut with_uvs = Vec::new();
+        write_obj(&mut with_uvs, &mesh(true), &normals).unwrap();
+        assert_eq!(
+            String::from_utf8(with_uvs).unwrap(),
+            "# written by lodplan\nv 0 0 0\nv 1 0 0\nv 0 0.5 -1.25\nvt 0 0\nvt 1 0\nvt 0.25 1\n\
+             vn 0 1 0\nvn 0 1 0\nvn 0 1 0\nf 1/1/1 2/2/2 3/3/3\nf 3/3/3 2/2/2 1/1/1\n"
+        );
+        let mut without = Vec::new();
+        write_obj(&mut without, &mesh(false), &normals).unwrap();
+        let text = String::from_utf8(without).unwrap();
+        assert!(
+            text.ends_with("f 1//1 2//2 3//3\nf 3//3 2//2 1//1\n"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn decimals_match_display() {
+        for n in [
+            0u64,
+            1,
+            9,
+            10,
+            99,
+            100,
+            12_345,
+            u32::MAX as u64,
+            u32::MAX as u64 + 1,
+        ] {
+            let mut digits = [0u8; 10];
+            assert_eq!(decimal(n, &mut digits), n.to_string().as_bytes());
+        }
+    }
 }
