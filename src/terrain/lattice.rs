@@ -102,7 +102,7 @@ impl LatticeRegion {
 
     /// Calls `f` with every vertex's key and (u, v), in vertex order. `u_of` and `v_of` map a
     /// key's coordinates to the flat domain; they run once per column and once per row, not
-    /// per vertex (their divisions were most of welding's time).
+    /// per vertex (their divisions per vertex were a third of welding's samples under `perf`).
     pub fn for_each_key_uv(
         &self,
         u_of: impl Fn(i64) -> f32,
