@@ -3,6 +3,7 @@
 
 use anyhow::{bail, Result};
 use image::RgbImage;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// How far an image is from a reference.
@@ -28,11 +29,7 @@ pub fn image_error(reference: &RgbImage, test: &RgbImage) -> Result<(ImageError,
     let (width, height) = reference.dimensions();
     let mse = mse(reference, test);
     let psnr = (mse > 0.0).then(|| 10.0 * (255.0f64 * 255.0 / mse).log10());
-    let flip_map = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(width, height, reference.as_raw()),
-        nv_flip::FlipImageRgb8::with_data(width, height, test.as_raw()),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
+    let flip_map = flip_in_bands(reference, test);
     let flip = nv_flip::FlipPool::from_image(&flip_map).mean() as f64;
     let difference = RgbImage::from_raw(
         width,
@@ -41,6 +38,53 @@ pub fn image_error(reference: &RgbImage, test: &RgbImage) -> Result<(ImageError,
     )
     .expect("FLIP's colour map has the image's size");
     Ok((ImageError { mse, psnr, flip }, difference))
+}
+
+/// Rows of a band of [`flip_in_bands`], beside its margins.
+const FLIP_BAND_ROWS: u32 = 128;
+
+/// FLIP's widest filter, in pixels either side of a pixel, at `ppd` pixels per degree: its
+/// spatial filter's (three standard deviations of its widest Gaussian, of scale 0.04) or its
+/// feature filter's (three of 0.5 x 0.082 degrees), sized as FLIP's `calculateSpatialFilterRadius`
+/// and `setFeatureFilter` size them; 10 and 9 at 67 pixels per degree.
+fn flip_reach(ppd: f32) -> u32 {
+    let spatial = 3.0 * (0.04f32 / (2.0 * std::f32::consts::PI.powi(2))).sqrt() * ppd;
+    let feature = 3.0 * 0.5 * 0.082 * ppd;
+    spatial.max(feature).ceil() as u32
+}
+
+/// FLIP's error map of `test` against `reference`, in bands of rows computed in parallel (FLIP's
+/// own code is serial here). Every filter FLIP applies is separable and reaches [`flip_reach`]
+/// pixels, clamped at the image's edges, and the rest is per pixel: a band computed with that
+/// many rows more on each side (one more for rounding) gives its rows' values bit for bit, and
+/// the bands' rows are the whole map's. A test holds it to FLIP on the whole image.
+fn flip_in_bands(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFloat {
+    let (width, height) = reference.dimensions();
+    let ppd = nv_flip::DEFAULT_PIXELS_PER_DEGREE;
+    let margin = flip_reach(ppd) + 1;
+    let row_bytes = width as usize * 3;
+    let flip_rows = |rows: std::ops::Range<u32>| {
+        let bytes = |image: &RgbImage| {
+            let raw =
+                &image.as_raw()[rows.start as usize * row_bytes..rows.end as usize * row_bytes];
+            nv_flip::FlipImageRgb8::with_data(width, rows.len() as u32, raw)
+        };
+        nv_flip::flip(bytes(reference), bytes(test), ppd)
+    };
+    if height <= FLIP_BAND_ROWS + 2 * margin {
+        return flip_rows(0..height);
+    }
+    let bands: Vec<Vec<f32>> = (0..height.div_ceil(FLIP_BAND_ROWS))
+        .into_par_iter()
+        .map(|band| {
+            let rows = band * FLIP_BAND_ROWS..((band + 1) * FLIP_BAND_ROWS).min(height);
+            let padded = rows.start.saturating_sub(margin)..(rows.end + margin).min(height);
+            let map = flip_rows(padded.clone()).to_vec();
+            let skip = (rows.start - padded.start) as usize * width as usize;
+            map[skip..skip + rows.len() * width as usize].to_vec()
+        })
+        .collect();
+    nv_flip::FlipImageFloat::with_data(width, height, &bands.concat())
 }
 
 /// Mean squared error over every channel of every pixel (8-bit units).
@@ -70,5 +114,32 @@ mod tests {
         let (same, map) = image_error(&a, &a).unwrap();
         assert_eq!((same.mse, same.psnr, same.flip), (0.0, None, 0.0));
         assert_eq!(map.dimensions(), (8, 8));
+    }
+
+    #[test]
+    fn flip_in_bands_is_flip_on_the_whole_image_bit_for_bit() {
+        assert_eq!(flip_reach(nv_flip::DEFAULT_PIXELS_PER_DEGREE), 10);
+        // Noise, so that any row a band missed would change its neighbours' values; heights
+        // with a short last band and one band only.
+        let mut state = 0x2545_f491_u32;
+        let mut noise = |width: u32, height: u32| {
+            RgbImage::from_fn(width, height, |_, _| {
+                image::Rgb(std::array::from_fn(|_| {
+                    state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    (state >> 24) as u8
+                }))
+            })
+        };
+        for (width, height) in [(61, 360), (40, 301), (30, 150)] {
+            let (a, b) = (noise(width, height), noise(width, height));
+            let whole = nv_flip::flip(
+                nv_flip::FlipImageRgb8::with_data(width, height, a.as_raw()),
+                nv_flip::FlipImageRgb8::with_data(width, height, b.as_raw()),
+                nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+            );
+            let banded = flip_in_bands(&a, &b).to_vec();
+            assert!(banded.iter().all(|e| *e > 0.0), "{width}x{height}");
+            assert!(banded == whole.to_vec(), "{width}x{height}");
+        }
     }
 }

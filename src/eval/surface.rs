@@ -108,8 +108,11 @@ pub fn terrain_error(
 /// hold an eighth of the nodes.
 struct PointQuery<'m> {
     mesh: &'m TriMesh,
-    /// Triangles per cluster: the BVH's primitive `c` is triangles `c * cluster..`.
+    /// Triangles per cluster: the BVH's primitive `c` is triangles `c * cluster..` of `order`.
     cluster: usize,
+    /// The mesh's triangles in the order clusters take them ([`crate::trace::cluster_order`]);
+    /// empty for single triangles, which keep the mesh's.
+    order: Vec<u32>,
     bvh: Bvh2,
 }
 
@@ -122,11 +125,18 @@ impl<'m> PointQuery<'m> {
     }
 
     fn clustered(mesh: &'m TriMesh, cluster: usize) -> Self {
-        let boxes: Vec<Aabb> = (mesh.triangles.par_chunks(cluster))
-            .map(|triangles| {
+        let order = match cluster {
+            1 => Vec::new(),
+            _ => crate::trace::cluster_order(&mesh.positions, &mesh.triangles),
+        };
+        let boxes: Vec<Aabb> = ((0..mesh.triangles.len()).into_par_iter().step_by(cluster))
+            .map(|first| {
                 let mut aabb = Aabb::empty();
-                for &v in triangles.iter().flatten() {
-                    aabb.extend(Vec3A::from(mesh.positions[v as usize]));
+                for t in first..(first + cluster).min(mesh.triangles.len()) {
+                    let corners = mesh.triangles[order.get(t).map_or(t, |&o| o as usize)];
+                    for v in corners {
+                        aabb.extend(Vec3A::from(mesh.positions[v as usize]));
+                    }
                 }
                 aabb
             })
@@ -136,10 +146,17 @@ impl<'m> PointQuery<'m> {
             crate::trace::clustered_params(BvhBuildParams::fast_build(), cluster),
             &mut Default::default(),
         );
-        Self { mesh, cluster, bvh }
+        Self {
+            mesh,
+            cluster,
+            order,
+            bvh,
+        }
     }
 
+    /// The `t`-th triangle in the clusters' order.
     fn triangle(&self, t: usize) -> Triangle {
+        let t = self.order.get(t).map_or(t, |&o| o as usize);
         let [v0, v1, v2] =
             self.mesh.triangles[t].map(|v| Vec3A::from(self.mesh.positions[v as usize]));
         Triangle { v0, v1, v2 }

@@ -20,7 +20,7 @@ pub use plan::{
     ViewPlan, Visibility,
 };
 pub use reduce::build_plan;
-pub use run::{plan_loaded, PlanRun, Planner};
+pub use run::{plan_from_prepass, plan_loaded, prepass_of, PlanRun, Planner};
 pub use shards::{
     bake_items, plan_hash, split_into_shards, BakeItem, BakeLayout, Shard, ShardTable,
     UniformReference,

@@ -3,7 +3,7 @@
 //! callers, [`plan_loaded`] beneath it for those that hold a backend already.
 
 use super::{build_plan, Plan, PrepassInfo, Stages};
-use crate::prepass::{Backend, BackendChoice};
+use crate::prepass::{Backend, BackendChoice, PrepassOutput};
 use crate::scene::Scene;
 use anyhow::{Context, Result};
 
@@ -113,10 +113,26 @@ impl PlanRun {
 
 /// Plans an already loaded scene on an opened backend.
 pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Plan> {
-    let mut output = backend
-        .run(scene)
-        .with_context(|| format!("prepass of {}", scene.path.display()))?;
-    output.timings.device_ms += run.device_ms;
+    plan_from_prepass(scene, backend, &prepass_of(scene, backend)?, run)
+}
+
+/// The prepass of `scene` on `backend`, for [`plan_from_prepass`].
+pub fn prepass_of(scene: &Scene, backend: &Backend) -> Result<PrepassOutput> {
+    (backend.run(scene)).with_context(|| format!("prepass of {}", scene.path.display()))
+}
+
+/// The plan of `scene` from `output`, the prepass of `scene` or of a scene that differs from it
+/// only in what the prepass does not read: the subdivision's metric (`compare` plans both
+/// metrics at a target from one prepass; a test holds the two plans equal). Every plan made
+/// from `output` reports its time.
+pub fn plan_from_prepass(
+    scene: &Scene,
+    backend: &Backend,
+    output: &PrepassOutput,
+    run: &PlanRun,
+) -> Result<Plan> {
+    let mut timings = output.timings;
+    timings.device_ms += run.device_ms;
     let info = PrepassInfo {
         backend: backend.name().to_string(),
         adapter: backend.adapter(),
@@ -133,9 +149,9 @@ pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Pl
         texels_per_pixel: scene.plan.texels_per_pixel(),
         tracing: output.tracing,
         millis: 0.0,
-        stages: Stages::new(output.timings, 0.0),
+        stages: Stages::new(timings, 0.0),
     };
-    let mut plan = build_plan(scene, &output, info, run.per_view);
+    let mut plan = build_plan(scene, output, info, run.per_view);
     if let Some(budget) = run.budget_bytes {
         plan = super::fit_budget(scene, &output.views, plan, budget)
             .with_context(|| format!("budget for {}", scene.path.display()))?;
@@ -146,4 +162,33 @@ pub fn plan_loaded(scene: &Scene, backend: &Backend, run: &PlanRun) -> Result<Pl
         plan.prepass.tracing.bvh_ms = 0.0;
     }
     Ok(plan)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::LevelMetric;
+
+    /// The prepass reads no metric: both metrics' plans from one prepass are the plans each
+    /// makes from its own, and they differ (so the comparison could fail).
+    #[test]
+    fn both_metrics_plan_from_one_prepass_as_from_their_own() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("terrain_fixtures/demo/scene.json");
+        let mut scene = crate::scene::load_scene(&path).unwrap();
+        let backend = Backend::open(BackendChoice::Cpu).unwrap().backend;
+        scene.plan.subdivision.metric = LevelMetric::Edge;
+        let shared = prepass_of(&scene, &backend).unwrap();
+        let json = |plan: &Plan| serde_json::to_string(plan).unwrap();
+        let mut plans = Vec::new();
+        for metric in [LevelMetric::Edge, LevelMetric::Error] {
+            scene.plan.subdivision.metric = metric;
+            let run = PlanRun::reproducible();
+            let own = plan_loaded(&scene, &backend, &run).unwrap();
+            let from_shared = plan_from_prepass(&scene, &backend, &shared, &run).unwrap();
+            assert_eq!(json(&from_shared), json(&own), "{metric:?}");
+            plans.push(json(&own));
+        }
+        assert_ne!(plans[0], plans[1]);
+    }
 }

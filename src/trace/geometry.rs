@@ -101,6 +101,7 @@ impl SceneGeometry {
         Self::flatten(
             scene,
             BvhBuildParams::medium_build(),
+            super::triangles_per_cluster,
             |index, object| match (&object.geometry, terrain_meshes.get(index)) {
                 (Geometry::Mesh(mesh), _) => Ok(ObjectTriangles::mesh(mesh)),
                 (Geometry::Terrain(_), Some(Some(baked))) => Ok(ObjectTriangles {
@@ -120,28 +121,40 @@ impl SceneGeometry {
     /// build dominates (on the demo, 31k triangles: medium build 22-29 ms, very fast 18 ms, for
     /// 8 ms of tracing).
     pub fn prepass_proxy(scene: &Scene) -> Self {
-        Self::flatten(scene, BvhBuildParams::very_fast_build(), |_, object| {
-            Ok(match &object.geometry {
-                Geometry::Mesh(mesh) => ObjectTriangles::mesh(mesh),
-                Geometry::Terrain(terrain) => {
-                    let (mesh, regions) = terrain.proxy_mesh();
-                    ObjectTriangles {
-                        normals: std::borrow::Cow::Owned(area_weighted_normals(
-                            &mesh.positions,
-                            &mesh.triangles,
-                        )),
-                        mesh: std::borrow::Cow::Owned(mesh),
-                        regions: Some(regions),
+        Self::prepass_proxy_clustered(scene, super::triangles_per_cluster)
+    }
+
+    fn prepass_proxy_clustered(scene: &Scene, cluster_of: fn(usize) -> usize) -> Self {
+        Self::flatten(
+            scene,
+            BvhBuildParams::very_fast_build(),
+            cluster_of,
+            |_, object| {
+                Ok(match &object.geometry {
+                    Geometry::Mesh(mesh) => ObjectTriangles::mesh(mesh),
+                    Geometry::Terrain(terrain) => {
+                        let (mesh, regions) = terrain.proxy_mesh();
+                        ObjectTriangles {
+                            normals: std::borrow::Cow::Owned(area_weighted_normals(
+                                &mesh.positions,
+                                &mesh.triangles,
+                            )),
+                            mesh: std::borrow::Cow::Owned(mesh),
+                            regions: Some(regions),
+                        }
                     }
-                }
-            })
-        })
+                })
+            },
+        )
         .expect("proxies always exist")
     }
 
+    /// `cluster_of` gives the triangles per BVH primitive for a scene of that many
+    /// ([`super::triangles_per_cluster`]).
     fn flatten<'s>(
         scene: &'s Scene,
         params: BvhBuildParams,
+        cluster_of: fn(usize) -> usize,
         triangles_of: impl Fn(usize, &'s crate::scene::Object) -> Result<ObjectTriangles<'s>>,
     ) -> Result<Self> {
         let objects = (scene.objects.iter().enumerate())
@@ -161,7 +174,7 @@ impl SceneGeometry {
             triangles: Vec::with_capacity(count),
             object_starts: Vec::new(),
             regions: with_regions.then(|| Vec::with_capacity(count)),
-            cluster: super::triangles_per_cluster(count),
+            cluster: cluster_of(count),
             bvh: CwBvh::default(),
         };
         for ((index, object), made) in scene.objects.iter().enumerate().zip(objects) {
@@ -182,10 +195,17 @@ impl SceneGeometry {
                 None => (geometry.uvs).resize(geometry.positions.len(), Vec2::ZERO),
             }
             (geometry.object_starts).push((geometry.triangles.len() as u32, index as u32));
-            (geometry.triangles).extend(mesh.triangles.iter().map(|t| t.map(|v| first + v)));
+            // Clusters are consecutive triangles: each object's in an order that keeps them
+            // compact. A triangle's index is the tracer's own; nothing outside maps it back.
+            let order = (geometry.cluster > 1)
+                .then(|| super::cluster_order(&mesh.positions, &mesh.triangles));
+            let source = |i: usize| order.as_ref().map_or(i, |o| o[i] as usize);
+            let count = mesh.triangles.len();
+            (geometry.triangles)
+                .extend((0..count).map(|i| mesh.triangles[source(i)].map(|v| first + v)));
             if let Some(all) = geometry.regions.as_mut() {
                 match regions {
-                    Some(regions) => all.extend_from_slice(&regions),
+                    Some(regions) => all.extend((0..count).map(|i| regions[source(i)])),
                     None => all.resize(geometry.triangles.len(), 0),
                 }
             }
@@ -419,10 +439,11 @@ mod tests {
                 (forward + side * x * 0.6 + side.cross(forward) * y * 0.4).normalize()
             })
             .collect();
-        for cluster in [3, 8] {
-            let mut clustered = SceneGeometry::prepass_proxy(&scene);
-            clustered.cluster = cluster;
-            clustered.bvh = cluster_bvh(&clustered, BvhBuildParams::medium_build());
+        // Flattened in the clusters' own order, as a large scene is.
+        let clusters: [fn(usize) -> usize; 2] = [|_| 3, |_| 8];
+        for cluster_of in clusters {
+            let clustered = SceneGeometry::prepass_proxy_clustered(&scene, cluster_of);
+            let cluster = clustered.cluster;
             let (mut hits, mut same) = (0, 0);
             for &d in &rays {
                 let (a, b) = (
@@ -432,7 +453,13 @@ mod tests {
                 assert_eq!(a.map(|h| h.t), b.map(|h| h.t), "{d:?}");
                 if let (Some(a), Some(b)) = (a, b) {
                     hits += 1;
-                    same += usize::from(a.triangle == b.triangle && a.barycentric == b.barycentric);
+                    let (shaded_a, shaded_b) =
+                        (single.shading(a.triangle), clustered.shading(b.triangle));
+                    same += usize::from(
+                        single.triangle(a.triangle) == clustered.triangle(b.triangle)
+                            && shaded_a.region == shaded_b.region
+                            && a.barycentric == b.barycentric,
+                    );
                 }
                 assert_eq!(
                     single.occluded(camera.eye, d, 0.0),

@@ -20,7 +20,7 @@ pub use report::{
 use super::{
     bake_texture_set, image_error, ImageError, MipTexture, Referee, Renderer, TextureCache,
 };
-use crate::lod::{plan_loaded, PlanRun};
+use crate::lod::{plan_from_prepass, plan_loaded, prepass_of, PlanRun};
 use crate::prepass::Backend;
 use crate::scene::{Geometry, LevelMetric, ReflectionPolicy, Scene};
 use crate::terrain::{estimate_triangles, Meshing};
@@ -430,16 +430,20 @@ fn plan_sweep(
     backend: &Backend,
     settings: &CompareSettings,
 ) -> Result<Vec<SweepPlan>> {
-    let mut plans = Vec::new();
-    for metric in [LevelMetric::Edge, LevelMetric::Error] {
-        for &pe in &settings.pixel_errors {
-            if !(pe.is_finite() && pe > 0.0) {
-                bail!("pixel-error targets must be positive, got {pe}");
-            }
-            let mut s = scene.clone();
+    let metrics = [LevelMetric::Edge, LevelMetric::Error];
+    let mut by_metric: [Vec<SweepPlan>; 2] = Default::default();
+    for &pe in &settings.pixel_errors {
+        if !(pe.is_finite() && pe > 0.0) {
+            bail!("pixel-error targets must be positive, got {pe}");
+        }
+        let mut s = scene.clone();
+        s.plan.subdivision.pixel_error = pe;
+        // The prepass reads the target (hidden ground's margins), not the metric.
+        let prepass =
+            prepass_of(&s, backend).with_context(|| format!("plan at pixel error {pe}"))?;
+        for (metric, plans) in metrics.into_iter().zip(&mut by_metric) {
             s.plan.subdivision.metric = metric;
-            s.plan.subdivision.pixel_error = pe;
-            let plan = plan_loaded(&s, backend, &PlanRun::default())
+            let plan = plan_from_prepass(&s, backend, &prepass, &PlanRun::default())
                 .with_context(|| format!("plan at pixel error {pe} ({metric:?} metric)"))?;
             let series = match metric {
                 LevelMetric::Edge => SeriesKind::PlannedEdge,
@@ -448,6 +452,7 @@ fn plan_sweep(
             plans.push((series, Some(pe), plan));
         }
     }
+    let mut plans: Vec<SweepPlan> = by_metric.into_iter().flatten().collect();
     // With a mirror in the scene, its own settings under each reflection policy.
     if scene.materials.iter().any(|m| m.reflective) {
         for policy in [
