@@ -74,11 +74,16 @@ struct MaterialTextures {
     opacity: Option<usize>,
 }
 
-/// The evaluation renderer: a scene's geometry and its baked textures, ready to render.
-pub struct Renderer<'a> {
+/// The evaluation renderer: a scene's geometry and `N` sets of its baked textures, ready to
+/// render. The sets are drawn in one pass: rays, hits and shadow rays follow the geometry alone
+/// (a mirror reflects about its interpolated normal; a set whose normal map turns it gets its
+/// own reflected ray), so each is traced once and every set shades it, which draws each set's
+/// image bit for bit as a pass of its own does. `compare` draws every plan with its own
+/// textures and with the reference's.
+pub struct Renderer<'a, const N: usize = 1> {
     scene: &'a Scene,
     geometry: &'a SceneGeometry,
-    textures: &'a [MipTexture],
+    textures: [&'a [MipTexture]; N],
     materials: Vec<MaterialTextures>,
     /// Per object, its terrain normal map and the way back from material UVs to its own.
     normal_maps: Vec<Option<ObjectNormalMap>>,
@@ -111,7 +116,26 @@ struct ConeRay {
 impl<'a> Renderer<'a> {
     /// `textures` is indexed like `scene.textures` (reference or baked sizes).
     pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry, textures: &'a [MipTexture]) -> Self {
-        assert_eq!(textures.len(), scene.textures.len());
+        Renderer::with_sets(scene, geometry, [textures])
+    }
+
+    /// The image of `camera` ([`Renderer::render_sets`]).
+    pub fn render(&self, camera: &Camera, resolution: Resolution, sampling: Sampling) -> RgbImage {
+        let [image] = self.render_sets(camera, resolution, sampling);
+        image
+    }
+}
+
+impl<'a, const N: usize> Renderer<'a, N> {
+    /// Each of `textures` is indexed like `scene.textures` (reference or baked sizes).
+    pub fn with_sets(
+        scene: &'a Scene,
+        geometry: &'a SceneGeometry,
+        textures: [&'a [MipTexture]; N],
+    ) -> Self {
+        for set in textures {
+            assert_eq!(set.len(), scene.textures.len());
+        }
         let materials = scene
             .materials
             .iter()
@@ -153,13 +177,19 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Renders `camera` at `resolution`, rows in parallel, with `sampling.rays` squared rays per
-    /// pixel on a regular grid, each with its own cone (the pixel's over `rays`), their
-    /// radiance averaged before the tone map: a box pixel filter. At one ray through the mips
-    /// the cone's filter alone integrates the pixel, as a rasterizer does; with more rays they
-    /// integrate it and the mips only filter within a ray's share; without mips every lookup is
-    /// level 0, as in Cycles. Fixed grid and summation order: no randomness.
-    pub fn render(&self, camera: &Camera, resolution: Resolution, sampling: Sampling) -> RgbImage {
+    /// Renders `camera` at `resolution` with each texture set, rows in parallel, with
+    /// `sampling.rays` squared rays per pixel on a regular grid, each with its own cone (the
+    /// pixel's over `rays`), their radiance averaged before the tone map: a box pixel filter. At
+    /// one ray through the mips the cone's filter alone integrates the pixel, as a rasterizer
+    /// does; with more rays they integrate it and the mips only filter within a ray's share;
+    /// without mips every lookup is level 0, as in Cycles. Fixed grid and summation order: no
+    /// randomness.
+    pub fn render_sets(
+        &self,
+        camera: &Camera,
+        resolution: Resolution,
+        sampling: Sampling,
+    ) -> [RgbImage; N] {
         let Resolution { width, height } = resolution;
         let n = sampling.rays.max(1);
         let forward = (camera.target - camera.eye).normalize();
@@ -172,13 +202,14 @@ impl<'a> Renderer<'a> {
         // The image plane's steps per ray's share of a pixel: the differentials' seeds.
         let step_x = right * (2.0 * tan_half * aspect / (width * n) as f32);
         let step_y = up * (-2.0 * tan_half / (height * n) as f32);
-        let mut image = RgbImage::new(width, height);
-        image
-            .par_chunks_mut(width as usize * 3)
+        // Each row holds the sets' rows one after the other.
+        let row_bytes = width as usize * 3;
+        let mut rows = vec![0u8; N * row_bytes * height as usize];
+        rows.par_chunks_mut(N * row_bytes)
             .enumerate()
             .for_each(|(y, row)| {
-                for (x, pixel) in row.chunks_exact_mut(3).enumerate() {
-                    let mut sum = Vec3::ZERO;
+                for x in 0..width as usize {
+                    let mut sum = [Vec3::ZERO; N];
                     for (i, j) in (0..n).flat_map(|j| (0..n).map(move |i| (i, j))) {
                         let fx = x as f32 + (i as f32 + 0.5) / n as f32;
                         let fy = y as f32 + (j as f32 + 0.5) / n as f32;
@@ -194,17 +225,30 @@ impl<'a> Renderer<'a> {
                             spread,
                             differentials: Some(Differentials::camera(through, step_x, step_y)),
                         };
-                        sum += self.radiance(ray, camera.near, 0, sampling.mips);
+                        let radiance = self.radiance(ray, camera.near, 0, sampling.mips);
+                        for (sum, radiance) in sum.iter_mut().zip(radiance) {
+                            *sum += radiance;
+                        }
                     }
-                    pixel.copy_from_slice(&tone_map(sum / (n * n) as f32));
+                    for (set, sum) in sum.into_iter().enumerate() {
+                        let at = set * row_bytes + x * 3;
+                        row[at..at + 3].copy_from_slice(&tone_map(sum / (n * n) as f32));
+                    }
                 }
             });
-        image
+        std::array::from_fn(|set| {
+            let pixels = (rows.chunks_exact(N * row_bytes))
+                .flat_map(|row| &row[set * row_bytes..(set + 1) * row_bytes])
+                .copied()
+                .collect();
+            RgbImage::from_raw(width, height, pixels).expect("width x height pixels")
+        })
     }
 
-    fn radiance(&self, ray: ConeRay, t_min: f32, depth: u32, mips: bool) -> Vec3 {
+    /// The radiance along `ray` with each texture set: one trace, shaded by every set.
+    fn radiance(&self, ray: ConeRay, t_min: f32, depth: u32, mips: bool) -> [Vec3; N] {
         let Some(hit) = self.geometry.intersect(ray.origin, ray.direction, t_min) else {
-            return self.scene.lights.sky(ray.direction);
+            return [self.scene.lights.sky(ray.direction); N];
         };
         let shading = self.geometry.shading(hit.triangle);
         let object = &self.scene.objects[shading.object as usize];
@@ -245,42 +289,42 @@ impl<'a> Renderer<'a> {
             }
         };
         let lod_of = |t: &MipTexture| level(t, Mat2::IDENTITY, 0.0);
-        let sample = |index: Option<usize>| {
+        let sample = |set: usize, index: Option<usize>| {
             index.map(|i| {
-                let t = &self.textures[i];
+                let t = &self.textures[set][i];
                 t.sample(uv, lod_of(t))
             })
         };
-        let albedo = sample(slots.diffuse).unwrap_or(DEFAULT_ALBEDO);
-        let mut normal = (hit.interpolate(shading.corner_normals) * facing).normalize_or_zero();
-        if let Some(map) = &self.normal_maps[shading.object as usize] {
-            // A world-space normal map replaces the interpolated normal: the surface's own
-            // normals, whatever the mesh's level.
-            let t = &self.textures[map.texture];
-            let own_uv = map.inverse * (uv - map.offset);
-            let encoded = t.sample(own_uv, level(t, map.inverse, map.lod_shift));
-            let mapped = (encoded * 2.0 - 1.0).normalize_or_zero() * facing;
-            if mapped.is_finite() && mapped != Vec3::ZERO {
-                normal = mapped;
-            }
-        }
-        if normal == Vec3::ZERO {
-            normal = geometric_normal;
-        }
+        let offset = geometric_normal * (1e-4 * (1.0 + position.abs().max_element()));
+        // Traced when the first set's normal faces the sun, then known to every set.
+        let mut shadowed = None;
+        let mut colours = [Vec3::ZERO; N];
         // Mirrors reflect about the interpolated normal, as the prepass traces them: a curved
         // mirror's facets do not show.
-        let smooth_normal = normal;
-        if let Some(b) = slots.bump {
-            normal = self.bumped(
-                normal,
-                &hit,
-                uv,
-                &self.textures[b],
-                lod_of(&self.textures[b]),
-            );
+        let mut smooth_normals = [Vec3::ZERO; N];
+        for (set, textures) in self.textures.iter().enumerate() {
+            let albedo = sample(set, slots.diffuse).unwrap_or(DEFAULT_ALBEDO);
+            let mut normal = (hit.interpolate(shading.corner_normals) * facing).normalize_or_zero();
+            if let Some(map) = &self.normal_maps[shading.object as usize] {
+                // A world-space normal map replaces the interpolated normal: the surface's own
+                // normals, whatever the mesh's level.
+                let t = &textures[map.texture];
+                let own_uv = map.inverse * (uv - map.offset);
+                let encoded = t.sample(own_uv, level(t, map.inverse, map.lod_shift));
+                let mapped = (encoded * 2.0 - 1.0).normalize_or_zero() * facing;
+                if mapped.is_finite() && mapped != Vec3::ZERO {
+                    normal = mapped;
+                }
+            }
+            if normal == Vec3::ZERO {
+                normal = geometric_normal;
+            }
+            smooth_normals[set] = normal;
+            if let Some(b) = slots.bump {
+                normal = self.bumped(normal, &hit, uv, &textures[b], lod_of(&textures[b]));
+            }
+            colours[set] = self.direct(position + offset, normal, albedo, &mut shadowed);
         }
-        let offset = geometric_normal * (1e-4 * (1.0 + position.abs().max_element()));
-        let mut colour = self.direct(position + offset, normal, albedo);
         let next = |origin: Vec3, direction: Vec3| ConeRay {
             origin,
             direction,
@@ -289,21 +333,34 @@ impl<'a> Renderer<'a> {
             differentials: None,
         };
         if material.reflective && depth < MAX_DEPTH {
-            let roughness = sample(slots.roughness).map_or(0.0, |r| r.x);
-            let reflectance = MIRROR_REFLECTANCE * (1.0 - 0.5 * roughness);
-            let mirrored = ray.direction - 2.0 * ray.direction.dot(smooth_normal) * smooth_normal;
-            // Across the footprint the normal turns by curvature x width (geometric mean of the
-            // w / cos and w extents, which the mirror turns by 2 / cos and 2 cos: the angle
-            // cancels), and the reflection by twice that: the ray-cone rule for curved reflectors.
-            let cone = ConeRay {
-                spread: ray.spread + 2.0 * shading.curvature * facing * width,
-                ..next(position + offset, mirrored)
-            };
-            let reflected = self.radiance(cone, 0.0, depth + 1, mips);
-            colour = colour.lerp(reflected, reflectance);
+            // The last reflected ray traced and its radiance with every set.
+            let mut traced: Option<(Vec3, [Vec3; N])> = None;
+            for (set, colour) in colours.iter_mut().enumerate() {
+                let roughness = sample(set, slots.roughness).map_or(0.0, |r| r.x);
+                let reflectance = MIRROR_REFLECTANCE * (1.0 - 0.5 * roughness);
+                let smooth_normal = smooth_normals[set];
+                let mirrored =
+                    ray.direction - 2.0 * ray.direction.dot(smooth_normal) * smooth_normal;
+                let reflected = match traced {
+                    Some((direction, radiance)) if direction == mirrored => radiance,
+                    _ => {
+                        // Across the footprint the normal turns by curvature x width (geometric
+                        // mean of the w / cos and w extents, which the mirror turns by 2 / cos
+                        // and 2 cos: the angle cancels), and the reflection by twice that: the
+                        // ray-cone rule for curved reflectors.
+                        let cone = ConeRay {
+                            spread: ray.spread + 2.0 * shading.curvature * facing * width,
+                            ..next(position + offset, mirrored)
+                        };
+                        let radiance = self.radiance(cone, 0.0, depth + 1, mips);
+                        traced = Some((mirrored, radiance));
+                        radiance
+                    }
+                };
+                *colour = colour.lerp(reflected[set], reflectance);
+            }
         }
         if material.transparent && depth < MAX_DEPTH {
-            let opacity = sample(slots.opacity).map_or(DEFAULT_OPACITY, |o| o.x);
             let through = ConeRay {
                 differentials: ray
                     .differentials
@@ -312,17 +369,28 @@ impl<'a> Renderer<'a> {
                 ..next(position - offset, ray.direction)
             };
             let behind = self.radiance(through, 0.0, depth + 1, mips);
-            colour = behind.lerp(colour, opacity);
+            for (set, colour) in colours.iter_mut().enumerate() {
+                let opacity = sample(set, slots.opacity).map_or(DEFAULT_OPACITY, |o| o.x);
+                *colour = behind[set].lerp(*colour, opacity);
+            }
         }
-        colour
+        colours
     }
 
-    /// Lambert under the sun (shadowed) and the ambient sky.
-    fn direct(&self, origin: Vec3, normal: Vec3, albedo: Vec3) -> Vec3 {
+    /// Lambert under the sun (shadowed) and the ambient sky. `shadowed` is whether the sun is
+    /// hidden from `origin`, traced when first asked.
+    fn direct(
+        &self,
+        origin: Vec3,
+        normal: Vec3,
+        albedo: Vec3,
+        shadowed: &mut Option<bool>,
+    ) -> Vec3 {
         let lights = &self.scene.lights;
         let l = lights.sun_direction;
         let cos = normal.dot(l);
-        let sun = if cos > 0.0 && lights.has_sun() && !self.geometry.occluded(origin, l, 0.0) {
+        let mut hidden = || *shadowed.get_or_insert_with(|| self.geometry.occluded(origin, l, 0.0));
+        let sun = if cos > 0.0 && lights.has_sun() && !hidden() {
             lights.sun * cos
         } else {
             Vec3::ZERO

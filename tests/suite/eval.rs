@@ -254,6 +254,38 @@ fn rendering_is_deterministic_across_runs_and_thread_counts() {
     assert!(distinct.len() > 100, "{} colours", distinct.len());
 }
 
+/// One pass over two texture sets (`compare` draws each plan with its own textures and the
+/// reference's) draws each set's image bit for bit as a pass of its own does: the demo, with
+/// its mirror, its bump map and its normal map, under two unrelated sets.
+#[test]
+fn two_texture_sets_in_one_pass_draw_what_each_draws_alone() {
+    let (scene, textures, meshes) = small_demo();
+    let other: Vec<MipTexture> = (0..scene.textures.len())
+        .map(|i| {
+            let texels = (0..64).map(|t| Vec3::splat(((t * 29 + i * 5) % 64) as f32 / 63.0));
+            MipTexture::new(8, 8, texels.collect())
+        })
+        .collect();
+    let refs: Vec<_> = meshes.iter().map(Option::as_ref).collect();
+    let geometry = SceneGeometry::build(&scene, &refs).unwrap();
+    let alone = |set: &[MipTexture]| {
+        Renderer::new(&scene, &geometry, set).render(
+            &scene.cameras[0],
+            scene.render,
+            Sampling::MIP_FILTERED,
+        )
+    };
+    let [first, second] = Renderer::with_sets(&scene, &geometry, [&textures[..], &other[..]])
+        .render_sets(&scene.cameras[0], scene.render, Sampling::MIP_FILTERED);
+    assert_ne!(
+        first.as_raw(),
+        second.as_raw(),
+        "the sets draw different images"
+    );
+    assert_eq!(first.as_raw(), alone(&textures).as_raw());
+    assert_eq!(second.as_raw(), alone(&other).as_raw());
+}
+
 #[test]
 fn terrain_without_its_mesh_is_an_error() {
     let (scene, _, _) = small_demo();

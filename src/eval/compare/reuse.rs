@@ -48,7 +48,8 @@ pub(super) struct Rendered {
     /// FLIP's error map.
     pub difference: RgbImage,
     pub error: ImageError,
-    /// Time to render it, when it was rendered.
+    /// Time of the pass that rendered it (with another set, [`Sweep::render`]), when it was
+    /// rendered.
     pub ms: f64,
 }
 
@@ -133,8 +134,9 @@ impl<'a> Sweep<'a> {
     }
 
     /// For each texture set (its sizes and its textures), the index of the meshes at `meshes`
-    /// rendered with it and scored; each image rendered when new. New images are scored
-    /// together: FLIP is serial, so two of them use both cores.
+    /// rendered with it and scored; each image rendered when new, new sets two at a time in one
+    /// pass ([`Renderer::with_sets`]: a plan and its geometry-only image share their rays). New
+    /// images are scored together.
     pub fn render(
         &mut self,
         meshes: usize,
@@ -142,30 +144,49 @@ impl<'a> Sweep<'a> {
     ) -> Result<Vec<usize>> {
         let first_new = self.rendered.len();
         let mut indices = Vec::with_capacity(sets.len());
+        let mut new: Vec<(&[[u32; 2]], &[MipTexture])> = Vec::new();
         for &(texture_sizes, textures) in sets {
             let known = (self.rendered.iter())
-                .position(|r| r.meshes == meshes && r.texture_sizes == texture_sizes);
-            if let Some(i) = known {
-                self.reuse.render_hits += 1;
-                indices.push(i);
-                continue;
+                .map(|r| (r.meshes, r.texture_sizes.as_slice()))
+                .chain(new.iter().map(|&(sizes, _)| (meshes, sizes)))
+                .position(|(m, sizes)| m == meshes && sizes == texture_sizes);
+            match known {
+                Some(i) => {
+                    self.reuse.render_hits += 1;
+                    indices.push(i);
+                }
+                None => {
+                    indices.push(first_new + new.len());
+                    new.push((texture_sizes, textures));
+                }
             }
-            let (scene, camera, render, sampling) =
-                (self.scene, self.camera, self.scene.render, self.sampling);
+        }
+        let (scene, camera, render, sampling) =
+            (self.scene, self.camera, self.scene.render, self.sampling);
+        for pass in new.chunks(2) {
             let geometry = self.geometry(meshes)?;
             let start = Instant::now();
-            let image = Renderer::new(scene, geometry, textures).render(camera, render, sampling);
-            indices.push(self.rendered.len());
-            self.rendered.push(Rendered {
-                meshes,
-                texture_sizes: texture_sizes.to_vec(),
-                // Scored below, with the other new images.
-                difference: RgbImage::new(0, 0),
-                error: ImageError::default(),
-                ms: start.elapsed().as_secs_f64() * 1e3,
-                image,
-            });
-            self.reuse.renders += 1;
+            let images = match pass {
+                [(_, a), (_, b)] => Renderer::with_sets(scene, geometry, [*a, *b])
+                    .render_sets(camera, render, sampling)
+                    .to_vec(),
+                _ => {
+                    vec![Renderer::new(scene, geometry, pass[0].1).render(camera, render, sampling)]
+                }
+            };
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            for (&(texture_sizes, _), image) in pass.iter().zip(images) {
+                self.rendered.push(Rendered {
+                    meshes,
+                    texture_sizes: texture_sizes.to_vec(),
+                    // Scored below, with the other new images.
+                    difference: RgbImage::new(0, 0),
+                    error: ImageError::default(),
+                    ms,
+                    image,
+                });
+                self.reuse.renders += 1;
+            }
         }
         let reference = self.reference_image;
         self.rendered[first_new..]
