@@ -1,6 +1,7 @@
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    return_freed_memory();
     match lodplan::cli::run(lodplan::cli::Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
@@ -9,3 +10,19 @@ fn main() -> std::process::ExitCode {
         }
     }
 }
+
+/// Large blocks freed go back to the system at once. glibc raises its mmap threshold to the size
+/// of each large block freed (up to 32 MB), and blocks below it then come from heaps that keep
+/// what is freed: `compare` builds and drops meshes, BVHs and FLIP's images of tens of MB point
+/// after point, and `lodplan demo`'s peak resident fell from 475 to 410 MB with the threshold
+/// held at glibc's default of 128 KB, in the same time.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn return_freed_memory() {
+    // SAFETY: sets an allocator parameter, before any other thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 128 * 1024);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn return_freed_memory() {}

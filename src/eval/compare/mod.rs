@@ -284,7 +284,10 @@ fn in_lodplans_renderer(
         point.prepass_ms = candidate.prepass_ms;
         planned.push(point);
     }
-    let texture_cache = sets.cache;
+    // The points below draw with the reference textures alone: the plans' mip chains (12 bytes
+    // a texel, in the cache and in their sets) go before the finest uniform levels come.
+    let (textures_made, texture_hits) = (sets.cache.made_count, sets.cache.hits);
+    drop(sets);
     let finest = finest_error(&planned);
 
     // A uniform reference is the top uniform level itself: scored, not rendered again.
@@ -347,8 +350,8 @@ fn in_lodplans_renderer(
     }
     points.append(&mut planned);
     let mut reuse = sweep.reuse;
-    reuse.textures_made = texture_cache.made_count;
-    reuse.texture_hits = texture_cache.hits;
+    reuse.textures_made = textures_made;
+    reuse.texture_hits = texture_hits;
     Ok(Comparison {
         scene: scene.path.display().to_string(),
         reference: Reference {
