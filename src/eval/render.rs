@@ -18,7 +18,7 @@ use super::differentials::{gpu_level, uv_jacobian, Differentials};
 use super::mip::MipTexture;
 use crate::scene::{Camera, Resolution, Scene, TextureUsage};
 use crate::texture::linear_to_srgb;
-use crate::trace::{Hit, SceneGeometry};
+use crate::trace::{SceneGeometry, TriangleShading};
 use glam::{Mat2, Vec2, Vec3};
 use image::RgbImage;
 use rayon::prelude::*;
@@ -296,7 +296,7 @@ impl<'a, const N: usize> Renderer<'a, N> {
             })
         };
         let offset = geometric_normal * (1e-4 * (1.0 + position.abs().max_element()));
-        // Traced when the first set's normal faces the sun, then known to every set.
+        // The shadow ray, traced when a set's normal first faces the sun, then known to all.
         let mut shadowed = None;
         let mut colours = [Vec3::ZERO; N];
         // Mirrors reflect about the interpolated normal, as the prepass traces them: a curved
@@ -321,7 +321,7 @@ impl<'a, const N: usize> Renderer<'a, N> {
             }
             smooth_normals[set] = normal;
             if let Some(b) = slots.bump {
-                normal = self.bumped(normal, &hit, uv, &textures[b], lod_of(&textures[b]));
+                normal = Self::bumped(normal, &shading, uv, &textures[b], lod_of(&textures[b]));
             }
             colours[set] = self.direct(position + offset, normal, albedo, &mut shadowed);
         }
@@ -401,8 +401,13 @@ impl<'a, const N: usize> Renderer<'a, N> {
     /// The normal of the surface displaced by `BUMP_HEIGHT * h(u, v)`, to first order:
     /// `n - BUMP_HEIGHT * (h_u grad u + h_v grad v)`, with h's derivatives by central differences
     /// one texel apart on the level being sampled.
-    fn bumped(&self, normal: Vec3, hit: &Hit, uv: Vec2, bump: &MipTexture, lod: f32) -> Vec3 {
-        let shading = self.geometry.shading(hit.triangle);
+    fn bumped(
+        normal: Vec3,
+        shading: &TriangleShading,
+        uv: Vec2,
+        bump: &MipTexture,
+        lod: f32,
+    ) -> Vec3 {
         let step = bump.texel_step(lod);
         let h = |d: Vec2| bump.sample(uv + d, lod).x;
         let h_u = (h(Vec2::new(step.x, 0.0)) - h(Vec2::new(-step.x, 0.0))) / (2.0 * step.x);
