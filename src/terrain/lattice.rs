@@ -19,7 +19,7 @@
 
 use super::weld::{Key, ListedRegion, RegionFrame};
 use crate::mesh::EdgeTable;
-use glam::{DVec3, Vec2};
+use glam::DVec3;
 
 /// A region refined `level` steps, known as a lattice: its vertices, triangles and border are
 /// formulas of their index, so nothing is stored until the stitch writes the welded mesh.
@@ -100,14 +100,16 @@ impl LatticeRegion {
         }
     }
 
-    /// Calls `f` with every vertex's key and (u, v), in vertex order. `u_of` and `v_of` map a
-    /// key's coordinates to the flat domain; they run once per column and once per row, not
-    /// per vertex (their divisions per vertex were a third of welding's samples under `perf`).
-    pub fn for_each_key_uv(
+    /// Calls `f` with every row of vertices, in vertex order. `u_of` and `v_of` map a key's
+    /// coordinates to the flat domain; they run once per column and once per row, not per
+    /// vertex (their divisions per vertex were a third of welding's samples under `perf`).
+    /// A row says which of its vertices lie on the border, so that welding looks up only
+    /// those and copies the rest a row at a time.
+    pub fn for_each_row(
         &self,
         u_of: impl Fn(i64) -> f32,
         v_of: impl Fn(i64) -> f32,
-        mut f: impl FnMut(Key, Vec2),
+        mut f: impl FnMut(&LatticeRow<'_>),
     ) {
         let [mx, mz] = self.fine.map(|m| m as i64);
         // A row's columns, at `offset` thirds of a fine cell: nodes (0), A (1) and B (2)
@@ -125,18 +127,26 @@ impl LatticeRegion {
             true => [columns(1, mx), columns(2, mx)],
             false => [Vec::new(), Vec::new()],
         };
-        let mut row = |columns: &[(i64, f32)], z: i64| {
+        let mut row = |columns: &[(i64, f32)], z: i64, border| {
             let kz = self.key_at(0, z).1;
-            let v = v_of(kz);
-            for &(kx, u) in columns {
-                f((kx, kz), Vec2::new(u, v));
-            }
+            f(&LatticeRow {
+                kz,
+                v: v_of(kz),
+                columns,
+                border,
+            });
         };
         for j in 0..=mz {
-            row(&nodes, 3 * j);
+            let edge = j == 0 || j == mz;
+            let border = if edge {
+                RowBorder::All
+            } else {
+                RowBorder::Ends
+            };
+            row(&nodes, 3 * j, border);
             if self.odd && j < mz {
-                row(&a, 3 * j + 1);
-                row(&b, 3 * j + 2);
+                row(&a, 3 * j + 1, RowBorder::None);
+                row(&b, 3 * j + 2, RowBorder::None);
             }
         }
     }
@@ -154,9 +164,11 @@ impl LatticeRegion {
         border
     }
 
-    /// Calls `f` with every triangle in canonical order, and whether one of its sides lies on
-    /// the border (only those can need stitching).
-    pub fn for_each_triangle(&self, f: impl FnMut([u32; 3], bool)) {
+    /// Calls `f` with every triangle in canonical order, in runs: a row's interior is one run
+    /// (its triangles are a pattern shifted one vertex at a time), which the stitch writes
+    /// without a branch or a bounds check per triangle; what may touch the border comes one
+    /// triangle at a time.
+    pub fn for_each_run(&self, f: impl FnMut(TriangleRun)) {
         if self.odd {
             self.flipped_grid(f)
         } else {
@@ -165,23 +177,24 @@ impl LatticeRegion {
     }
 
     /// The fine grid split along the base grid's diagonal.
-    fn grid(&self, mut f: impl FnMut([u32; 3], bool)) {
+    fn grid(&self, mut f: impl FnMut(TriangleRun)) {
         let [mx, mz] = self.fine;
         let node = |i, j| self.node(i, j);
         for j in 0..mz {
             // Centroids at a third of the row, then at two thirds.
-            for i in 0..mx {
-                f(
-                    [node(i, j), node(i, j + 1), node(i + 1, j)],
-                    j == 0 || i == 0,
-                );
+            let below = |i| [node(i, j), node(i, j + 1), node(i + 1, j)];
+            let above = |i| [node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)];
+            if j == 0 {
+                (0..mx).for_each(|i| f(TriangleRun::One(below(i), true)));
+            } else {
+                f(TriangleRun::One(below(0), true));
+                f(TriangleRun::strip(below(1), mx - 1));
             }
-            for i in 0..mx {
-                let on_border = j + 1 == mz || i + 1 == mx;
-                f(
-                    [node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)],
-                    on_border,
-                );
+            if j + 1 == mz {
+                (0..mx).for_each(|i| f(TriangleRun::One(above(i), true)));
+            } else {
+                f(TriangleRun::strip(above(0), mx - 1));
+                f(TriangleRun::One(above(mx - 1), true));
             }
         }
     }
@@ -190,7 +203,7 @@ impl LatticeRegion {
     /// below the diagonal, at a third of the cell) and `B` (above it, at two thirds); every
     /// interior edge flipped into the two triangles joining its ends to the centroids beside it,
     /// every boundary edge one triangle with its centroid.
-    fn flipped_grid(&self, mut f: impl FnMut([u32; 3], bool)) {
+    fn flipped_grid(&self, mut f: impl FnMut(TriangleRun)) {
         let [mx, mz] = self.fine;
         let stride = self.stride();
         let node = |i, j| self.node(i, j);
@@ -201,35 +214,107 @@ impl LatticeRegion {
             // increasing u within each: the canonical order.
             if j == 0 {
                 // The bottom border's triangles.
-                (0..mx).for_each(|i| f([node(i, 0), a(i, 0), node(i + 1, 0)], true));
+                (0..mx).for_each(|i| {
+                    f(TriangleRun::One(
+                        [node(i, 0), a(i, 0), node(i + 1, 0)],
+                        true,
+                    ))
+                });
             } else {
                 // The flips of the horizontal edges at v = j.
-                for i in 0..mx {
-                    f([b(i, j - 1), node(i, j), a(i, j)], false);
-                    f([b(i, j - 1), a(i, j), node(i + 1, j)], false);
-                }
+                f(TriangleRun::pairs(
+                    [b(0, j - 1), node(0, j), a(0, j)],
+                    [b(0, j - 1), a(0, j), node(1, j)],
+                    mx,
+                ));
             }
             // The first triangles of the diagonals' and the vertical edges' flips, then the
             // left and right borders' triangles.
-            f([node(1, j), a(0, j), b(0, j)], false);
-            for i in 1..mx {
-                f([node(i, j), b(i - 1, j), a(i, j)], false);
-                f([node(i + 1, j), a(i, j), b(i, j)], false);
-            }
-            f([node(0, j), node(0, j + 1), a(0, j)], true);
-            f([node(mx, j), b(mx - 1, j), node(mx, j + 1)], true);
+            f(TriangleRun::One([node(1, j), a(0, j), b(0, j)], false));
+            f(TriangleRun::pairs(
+                [node(1, j), b(0, j), a(1, j)],
+                [node(2, j), a(1, j), b(1, j)],
+                mx - 1,
+            ));
+            f(TriangleRun::One(
+                [node(0, j), node(0, j + 1), a(0, j)],
+                true,
+            ));
+            f(TriangleRun::One(
+                [node(mx, j), b(mx - 1, j), node(mx, j + 1)],
+                true,
+            ));
             // The flips' second triangles.
-            f([a(0, j), node(0, j + 1), b(0, j)], false);
-            for i in 1..mx {
-                f([a(i, j), b(i - 1, j), node(i, j + 1)], false);
-                f([a(i, j), node(i, j + 1), b(i, j)], false);
-            }
+            f(TriangleRun::One([a(0, j), node(0, j + 1), b(0, j)], false));
+            f(TriangleRun::pairs(
+                [a(1, j), b(0, j), node(1, j + 1)],
+                [a(1, j), node(1, j + 1), b(1, j)],
+                mx - 1,
+            ));
             if j + 1 == mz {
                 // The top border's triangles.
-                (0..mx).for_each(|i| f([b(i, j), node(i, mz), node(i + 1, mz)], true));
+                (0..mx).for_each(|i| {
+                    f(TriangleRun::One(
+                        [b(i, j), node(i, mz), node(i + 1, mz)],
+                        true,
+                    ))
+                });
             }
         }
     }
+}
+
+/// Triangles of a lattice region, as [`LatticeRegion::for_each_run`] hands them out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum TriangleRun {
+    /// One triangle, and whether one of its sides may lie on the border (only those can need
+    /// stitching).
+    One([u32; 3], bool),
+    /// `count` repeats of `pattern`'s first `per_repeat` triangles (1 or 2), every vertex one
+    /// further at each repeat; none has a side on the border.
+    Interior {
+        pattern: [[u32; 3]; 2],
+        per_repeat: usize,
+        count: usize,
+    },
+}
+
+impl TriangleRun {
+    fn strip(first: [u32; 3], count: usize) -> Self {
+        Self::Interior {
+            pattern: [first; 2],
+            per_repeat: 1,
+            count,
+        }
+    }
+
+    fn pairs(first: [u32; 3], second: [u32; 3], count: usize) -> Self {
+        Self::Interior {
+            pattern: [first, second],
+            per_repeat: 2,
+            count,
+        }
+    }
+}
+
+/// One row of a lattice region's vertices: the key's `kz` and its v, and per vertex its `kx`
+/// and u.
+pub(super) struct LatticeRow<'a> {
+    pub kz: i64,
+    pub v: f32,
+    pub columns: &'a [(i64, f32)],
+    pub border: RowBorder,
+}
+
+/// Which of a lattice row's vertices lie on its region's border ([`LatticeRegion::border`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum RowBorder {
+    /// Every one: the first and the last row of nodes.
+    All,
+    /// The first and the last: the other rows of nodes.
+    Ends,
+    /// None: the rows of centroids.
+    None,
 }
 
 /// A refinement made by a scheme's steps, listed: native sqrt(3)'s in the canonical
@@ -292,4 +377,85 @@ fn canonical(raw: &[Key], triangles: &[[u32; 3]]) -> (Vec<Key>, Vec<[u32; 3]>) {
     };
     canonical.sort_unstable_by_key(centroid);
     (keys, canonical)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    /// Every triangle a region hands out, and whether it came as one that may touch the border.
+    fn triangles(region: &LatticeRegion) -> Vec<([u32; 3], bool)> {
+        let mut out = Vec::new();
+        region.for_each_run(|run| match run {
+            TriangleRun::One(t, on_border) => out.push((t, on_border)),
+            TriangleRun::Interior {
+                pattern,
+                per_repeat,
+                count,
+            } => {
+                for i in 0..count as u32 {
+                    for t in &pattern[..per_repeat] {
+                        out.push((t.map(|v| v + i), false));
+                    }
+                }
+            }
+        });
+        out
+    }
+
+    /// The stitch looks up only what the lattice says touches the border: the rows flag exactly
+    /// the border's vertices, and no triangle handed out as interior has a side on the border
+    /// (the stitch would leave a T-junction there). Every triangle comes once, as counted.
+    #[test]
+    fn rows_and_runs_say_exactly_what_touches_the_border() {
+        for cells in [[1, 1], [1, 3], [2, 2], [4, 3]] {
+            for level in 0..6 {
+                let frame = RegionFrame {
+                    origin: (0, 0),
+                    cells,
+                    cell_units: [81, 81],
+                };
+                let region = LatticeRegion::new(&frame, level);
+                let border = region.border();
+                let border_vertices: HashSet<u32> = border.iter().flatten().copied().collect();
+                let mut flagged = HashSet::new();
+                let mut vertex = 0u32;
+                region.for_each_row(
+                    |kx| kx as f32,
+                    |kz| kz as f32,
+                    |row| {
+                        let n = row.columns.len() as u32;
+                        for k in 0..n {
+                            let on = match row.border {
+                                RowBorder::All => true,
+                                RowBorder::Ends => k == 0 || k + 1 == n,
+                                RowBorder::None => false,
+                            };
+                            if on {
+                                flagged.insert(vertex + k);
+                            }
+                        }
+                        vertex += n;
+                    },
+                );
+                let what = format!("cells {cells:?}, level {level}");
+                assert_eq!(vertex as usize, region.vertex_count(), "{what}");
+                assert_eq!(flagged, border_vertices, "{what}");
+                let sides: HashSet<[u32; 2]> =
+                    border.iter().map(|&[a, b]| [a.min(b), a.max(b)]).collect();
+                let all = triangles(&region);
+                assert_eq!(all.len(), region.triangle_count(), "{what}");
+                let distinct: HashSet<[u32; 3]> = all.iter().map(|&(t, _)| t).collect();
+                assert_eq!(distinct.len(), all.len(), "{what}: a triangle twice");
+                for (t, on_border) in all {
+                    let touches = (0..3).any(|k| {
+                        let (a, b) = (t[k], t[(k + 1) % 3]);
+                        sides.contains(&[a.min(b), a.max(b)])
+                    });
+                    assert!(on_border || !touches, "{what}: {t:?} has a border side");
+                }
+            }
+        }
+    }
 }

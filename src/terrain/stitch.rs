@@ -4,7 +4,7 @@
 //! points, several smaller neighbours' corners) becomes a fan through them ([`BorderLines`]
 //! finds them), so no T-junction is left.
 
-use super::lattice::LatticeRegion;
+use super::lattice::{LatticeRegion, LatticeRow, RowBorder, TriangleRun};
 use super::weld::{Key, ListedRegion, RegionFrame};
 use super::{LeafRect, Partition, Terrain};
 use glam::{DVec3, Vec2};
@@ -54,11 +54,11 @@ impl RegionMesh {
         }
     }
 
-    /// Calls `f` with every triangle, and whether it may have a side on the border.
-    fn for_each_triangle(&self, mut f: impl FnMut([u32; 3], bool)) {
+    /// Calls `f` with every triangle, in runs ([`TriangleRun`]).
+    fn for_each_run(&self, mut f: impl FnMut(TriangleRun)) {
         match self {
-            Self::Lattice(l) => l.for_each_triangle(f),
-            Self::Listed(l) => l.triangles.iter().for_each(|&t| f(t, true)),
+            Self::Lattice(l) => l.for_each_run(f),
+            Self::Listed(l) => (l.triangles.iter()).for_each(|&t| f(TriangleRun::One(t, true))),
         }
     }
 }
@@ -192,11 +192,28 @@ pub(super) fn stitch(
             welded: &welded,
         };
         let global = weld.global.as_slice();
-        region.for_each_triangle(|tri, on_border| {
-            if on_border {
-                sides.stitch_triangle(tri, &mut out);
-            } else {
-                out.triangles.push(tri.map(|v| global[v as usize]));
+        region.for_each_run(|run| match run {
+            TriangleRun::One(tri, true) => sides.stitch_triangle(tri, &mut out),
+            TriangleRun::One(tri, false) => out.triangles.push(tri.map(|v| global[v as usize])),
+            TriangleRun::Interior {
+                pattern,
+                per_repeat,
+                count,
+            } => {
+                // Each vertex of the pattern walks a run of consecutive region vertices.
+                let walk = |t: [u32; 3]| t.map(|v| &global[v as usize..][..count]);
+                let [a, b, c] = walk(pattern[0]);
+                if per_repeat == 1 {
+                    let ids = a.iter().zip(b).zip(c);
+                    out.triangles.extend(ids.map(|((&a, &b), &c)| [a, b, c]));
+                } else {
+                    let [d, e, f] = walk(pattern[1]);
+                    let pick = |k: usize| match (k / 2, k % 2) {
+                        (i, 0) => [a[i], b[i], c[i]],
+                        (i, _) => [d[i], e[i], f[i]],
+                    };
+                    out.triangles.extend((0..2 * count).map(pick));
+                }
             }
         });
         // Every triangle the region added, fans included, is the region's: one fill, not a
@@ -256,21 +273,47 @@ fn weld(
         on_border[b as usize] = true;
     }
     let mut global = Vec::with_capacity(on_border.len());
-    // Vertex `global.len()` of the region, at `key` and `uv`: welded when on the border.
-    let mut place = |key: Key, uv: Vec2| {
-        let mut push = || {
+    // A vertex on the border at `key` and `uv`: welded.
+    let mut place_border = |global: &mut Vec<u32>, uvs: &mut Vec<Vec2>, key: Key, uv: Vec2| {
+        let id = *welded.entry(key).or_insert_with(|| {
             uvs.push(uv);
             uvs.len() as u32 - 1
-        };
-        let id = match on_border[global.len()] {
-            true => *welded.entry(key).or_insert_with(push),
-            false => push(),
-        };
+        });
         global.push(id);
     };
     match region {
         RegionMesh::Lattice(l) => {
-            l.for_each_key_uv(|kx| lattice.u_of(kx), |kz| lattice.v_of(kz), place)
+            // Interior vertices are copied a run at a time: no lookup, no branch per vertex.
+            let interior = |global: &mut Vec<u32>, uvs: &mut Vec<Vec2>, row: &LatticeRow| {
+                let (first, v) = (uvs.len() as u32, row.v);
+                uvs.extend(row.columns.iter().map(|&(_, u)| Vec2::new(u, v)));
+                global.extend(first..uvs.len() as u32);
+            };
+            l.for_each_row(
+                |kx| lattice.u_of(kx),
+                |kz| lattice.v_of(kz),
+                |row| match row.border {
+                    RowBorder::None => interior(&mut global, uvs, row),
+                    RowBorder::All => (row.columns.iter()).for_each(|&(kx, u)| {
+                        place_border(&mut global, uvs, (kx, row.kz), Vec2::new(u, row.v))
+                    }),
+                    RowBorder::Ends => {
+                        let [(kx0, u0), middle @ .., (kx1, u1)] = row.columns else {
+                            unreachable!("a lattice row has at least two nodes")
+                        };
+                        place_border(&mut global, uvs, (*kx0, row.kz), Vec2::new(*u0, row.v));
+                        interior(
+                            &mut global,
+                            uvs,
+                            &LatticeRow {
+                                columns: middle,
+                                ..*row
+                            },
+                        );
+                        place_border(&mut global, uvs, (*kx1, row.kz), Vec2::new(*u1, row.v));
+                    }
+                },
+            );
         }
         RegionMesh::Listed(l) => {
             for (v, &key) in l.keys.iter().enumerate() {
@@ -278,7 +321,12 @@ fn weld(
                     Some(uv) if !on_border[v] => Vec2::new(uv[v].x as f32, uv[v].y as f32),
                     _ => lattice.uv_of_key(key),
                 };
-                place(key, uv);
+                if on_border[v] {
+                    place_border(&mut global, uvs, key, uv);
+                } else {
+                    uvs.push(uv);
+                    global.push(uvs.len() as u32 - 1);
+                }
             }
         }
     }
