@@ -147,7 +147,7 @@ fn region_rows(mesh: &TerrainMesh, regions: &[u32], plan: &Plan, object: usize) 
                     TerrainMesher::Tin => {
                         settings.tin_tolerance.or(Some(region.tolerance(settings)))
                     }
-                    TerrainMesher::Regions => None,
+                    TerrainMesher::Regions | TerrainMesher::TexelGrid => None,
                 }
                 .filter(|t| t.is_finite()),
                 uv_rect: region.uv_rect,

@@ -345,6 +345,9 @@ impl Plan {
                     })
                     .collect(),
             },
+            TerrainMesher::TexelGrid => Meshing::TexelGrid {
+                cells_per_texel: settings.texel_grid_cells.unwrap_or(1),
+            },
         }
     }
 
@@ -354,6 +357,16 @@ impl Plan {
         self.prepass.subdivision.mesher = TerrainMesher::Tin;
         self.prepass.subdivision.tin_tolerance = Some(tolerance);
         self
+    }
+
+    /// This plan with every texture at `sizes` and every terrain its texel grid at
+    /// `cells_per_texel` cells per texel side, on its leaf grid: the converged reference of a
+    /// comparison, as a plan that a bake takes.
+    pub fn with_texel_grid(&self, scene: &Scene, sizes: &[[u32; 2]], cells_per_texel: u32) -> Self {
+        let mut plan = self.with_content(scene, sizes, Some(0));
+        plan.prepass.subdivision.mesher = TerrainMesher::TexelGrid;
+        plan.prepass.subdivision.texel_grid_cells = Some(cells_per_texel);
+        plan
     }
 
     /// Reads a plan file written by `lodplan plan` for `scene` and checks that it fits it (the

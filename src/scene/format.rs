@@ -508,6 +508,11 @@ pub enum TerrainMesher {
     /// Every region refined to its planned level by `scheme`, the regions stitched: the paper's
     /// mesh, and what a level means.
     Regions,
+    /// The height map's texel grid, every texel cut into `texel_grid_cells`^2 cells of two
+    /// triangles, whatever the view: the converged surface (exact along the texel lines, where
+    /// a bilinear height field is kinked) that `compare` measures every point against, baked
+    /// for rendering it elsewhere (Cycles). Not a plan: levels and tolerances do not move it.
+    TexelGrid,
 }
 
 /// The `plan.subdivision` block.
@@ -532,6 +537,9 @@ pub struct SubdivisionSettings {
     /// footprint, as the RTIN's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tin_tolerance: Option<f64>,
+    /// With `mesher: texel_grid`, cells per height-map texel side (1 to 64; absent: 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub texel_grid_cells: Option<u32>,
 }
 
 impl Default for SubdivisionSettings {
@@ -544,6 +552,7 @@ impl Default for SubdivisionSettings {
             min_level: 0,
             max_level: 12,
             tin_tolerance: None,
+            texel_grid_cells: None,
         }
     }
 }

@@ -403,6 +403,9 @@ fn check_plan_settings(file: &SceneFile) -> Result<()> {
             bail!("plan.subdivision.tin_tolerance must be positive, got {t}");
         }
     }
+    if let Some(k) = sub.texel_grid_cells.filter(|k| !(1..=64).contains(k)) {
+        bail!("plan.subdivision.texel_grid_cells must be 1 to 64, got {k}");
+    }
     if sub.min_level > sub.max_level || sub.max_level > 30 {
         bail!(
             "plan.subdivision: need min_level <= max_level <= 30, got {} and {}",

@@ -271,6 +271,59 @@ fn the_tin_is_baked_by_default_and_the_rtin_or_regions_on_request() {
     assert_eq!(plan.prepass.subdivision.mesher, TerrainMesher::Regions);
 }
 
+/// `mesher: texel_grid` bakes the converged surface whatever the plan says: every height-map
+/// texel cut into `texel_grid_cells`^2 cells, watertight, with no tolerance in the manifest; a
+/// budget refuses it (nothing it could trade) and the scene refuses cells outside 1 to 64.
+#[test]
+fn the_texel_grid_mesher_bakes_the_converged_surface_at_its_cells_per_texel() {
+    use lodplan::lod::{GeometryCosts, Plan};
+    use lodplan::scene::{load_scene, Geometry, TerrainMesher};
+    use lodplan::terrain::texel_grid_triangles;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::demo_with(dir.path(), |s| {
+        s["plan"]["subdivision"]["mesher"] = "texel_grid".into();
+        s["plan"]["subdivision"]["texel_grid_cells"] = 2.into();
+    });
+    let out = dir.path().join("bake");
+    common::assert_success(&common::bake_cpu(&scene, &out, &["--no-uniform"]));
+    let loaded = load_scene(&scene).unwrap();
+    let Geometry::Terrain(terrain) = &loaded.objects[0].geometry else {
+        panic!("the demo's first object is its terrain")
+    };
+    let baked = &Manifest::load(&out).unwrap().objects[0];
+    assert_eq!(baked.mesher, TerrainMesher::TexelGrid);
+    let want = texel_grid_triangles(&terrain.heightmap, 2);
+    assert_eq!(baked.triangles as u64, want);
+    assert!(baked.regions.iter().all(|r| r.tolerance.is_none()));
+    let plan = Plan::load(&out.join("plan.json"), &loaded).unwrap();
+    let mesh = plan.meshing(0, terrain);
+    let partition = plan.objects[0].partition().unwrap();
+    let built = mesh.build(terrain, &partition).unwrap();
+    // Manifold, and open only along the terrain's outline: 2 (w - 1) + 2 (h - 1) texel sides
+    // of two cells each.
+    let edges = EdgeTable::new(&built.mesh.triangles).unwrap();
+    let open = (0..edges.ends.len() as u32)
+        .filter(|&e| edges.is_boundary(e))
+        .count();
+    let (w, h) = (
+        terrain.heightmap.width as usize,
+        terrain.heightmap.height as usize,
+    );
+    assert_eq!(open, 2 * 2 * (w - 1 + h - 1));
+    let refused = GeometryCosts::of(&loaded, &plan).unwrap_err().to_string();
+    assert!(refused.contains("texel_grid"), "{refused}");
+    for cells in [0, 65] {
+        let bad = common::demo_with(&dir.path().join(format!("bad-{cells}")), |s| {
+            s["plan"]["subdivision"]["texel_grid_cells"] = cells.into();
+        });
+        let error = load_scene(&bad).unwrap_err().to_string();
+        assert!(
+            error.contains("texel_grid_cells must be 1 to 64"),
+            "{error}"
+        );
+    }
+}
+
 /// A bake killed outright (SIGKILL: no destructor runs) at 20 points spread over its run
 /// leaves the output absent or complete, never partial; the next bake removes the killed
 /// runs' staging folders and writes the bytes of a bake never interrupted.

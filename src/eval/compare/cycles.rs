@@ -1,13 +1,15 @@
 //! The sweep judged by Blender Cycles (`compare --referee cycles`): every point is a plan, baked
 //! as a user bakes it and rendered from its glTF in Cycles ([`Cycles`]); the reference (every
-//! texture at its reference size, uniform subdivision at the top level) is rendered twice, with
-//! two seeds, and their difference is the noise floor: a difference between two points below
+//! texture at its reference size, each terrain its converged surface as in lodplan's renderer:
+//! the texel grid, or uniform subdivision at the top level where no grid fits) is rendered
+//! twice, with two seeds, and their difference is the noise floor: a difference between two points below
 //! it is Cycles' noise, not a measurement. Every point renders at the reference's seed, so much
 //! of that noise cancels; the first plan rendered again with the reference at the second seed
 //! (`reference.paired_repeat`) shows how far a paired measurement moves. Geometry scores are
 //! lodplan's own, as in the sweep.
 
 use super::budget::{sizes_of, Geometry as CandidateGeometry};
+use super::reference::ReferenceTerrain;
 use super::report::{
     Comparison, PairedRepeat, Point, Reference, ReferenceTexture, Reuse, SeriesKind,
 };
@@ -75,15 +77,33 @@ pub(super) fn compare_in_cycles(
         made.push((key, done.clone()));
         anyhow::Ok(done)
     };
-    let reference = render("reference", &uniform(&reference_sizes, top), 0, None)?;
-    let second_seed = render("reference-seed-1", &uniform(&reference_sizes, top), 1, None)?;
+    // The converged surface, as in lodplan's renderer ([`ReferenceTerrain`]): each terrain's
+    // texel grid, baked and rendered like every point.
+    let reference_terrain = ReferenceTerrain::choose(scene, settings, &plans);
+    let reference_plan = match reference_terrain {
+        ReferenceTerrain::TexelGrid(k) => base.with_texel_grid(scene, &reference_sizes, k),
+        ReferenceTerrain::Uniform => uniform(&reference_sizes, top),
+    };
+    let reference = render("reference", &reference_plan, 0, None)?;
+    let second_seed = render("reference-seed-1", &reference_plan, 1, None)?;
     let noise_floor_mse = mse(&reference.image, &second_seed.image);
     save("reference", &reference.image)?;
     save("reference-seed-1", &second_seed.image)?;
     progress.inc(2);
+    // How converged the reference is: the grid at half its cells, at the reference's seed.
+    let half_grid_mse = match reference_terrain {
+        ReferenceTerrain::TexelGrid(k) if k >= 2 => {
+            let half = base.with_texel_grid(scene, &reference_sizes, k / 2);
+            Some(mse(
+                &reference.image,
+                &render("reference-half", &half, 0, None)?.image,
+            ))
+        }
+        _ => None,
+    };
 
-    let top_key = uniform_key(scene, top);
-    let reference_meshes = terrain_meshes(scene, &top_key)?;
+    let reference_key = reference_terrain.key(scene, top);
+    let reference_meshes = terrain_meshes(scene, &reference_key)?;
     let reference_triangles = triangle_count(&reference_meshes);
     let surfaces = reference_surfaces(&reference_meshes, settings.hausdorff_samples);
     // Geometry scores only: lodplan's renderer draws nothing here.
@@ -94,10 +114,10 @@ pub(super) fn compare_in_cycles(
         &reference.image,
         surfaces,
     );
-    // Each distinct terrain is built and measured once: the reference's meshes serve the top
-    // uniform level, and points that share a terrain share its scores.
+    // Each distinct terrain is built and measured once: points that share a terrain share its
+    // scores (the reference's serve a uniform reference's top level).
     let mut scored: Vec<(MeshKey, GeometryScores)> =
-        vec![(top_key, sweep.geometry_scores(&reference_meshes))];
+        vec![(reference_key, sweep.geometry_scores(&reference_meshes))];
     let mut measure = |label: String, plan: &Plan, key, rendered: &CyclesRender| -> Result<Point> {
         let (error, difference) = image_error(&reference.image, &rendered.image)?;
         save(&label, &rendered.image)?;
@@ -204,8 +224,8 @@ pub(super) fn compare_in_cycles(
         progress.inc(1);
     }
     // Each distinct bake is rendered once (the seed-1 renders of the reference and of the
-    // paired repeat not counted, as the sweep does not count its reference).
-    let repeats = 2 + paired_repeat.is_some() as usize;
+    // paired repeat, and the half grid, not counted, as the sweep does not count its reference).
+    let repeats = 2 + paired_repeat.is_some() as usize + half_grid_mse.is_some() as usize;
     let reuse = Reuse {
         renders: made.len().saturating_sub(repeats),
         render_hits: hits,
@@ -215,9 +235,12 @@ pub(super) fn compare_in_cycles(
         scene: scene.path.display().to_string(),
         reference: Reference {
             level: top,
-            cells_per_texel: None,
+            cells_per_texel: match reference_terrain {
+                ReferenceTerrain::TexelGrid(k) => Some(k),
+                ReferenceTerrain::Uniform => None,
+            },
             triangles: reference_triangles,
-            half_grid_mse: None,
+            half_grid_mse,
             wanted_level: (top < wanted).then_some(wanted),
             render: [scene.render.width, scene.render.height],
             referee: Referee::Cycles,

@@ -42,6 +42,10 @@ impl GeometryCosts {
                         "a memory budget trades regions' levels, and tin_tolerance holds terrain {:?} to one tolerance everywhere: budget without it",
                         object.name
                     ),
+                    TerrainMesher::TexelGrid => anyhow::bail!(
+                        "a memory budget trades regions' levels, and mesher texel_grid meshes terrain {:?} whatever its levels: budget with another mesher",
+                        object.name
+                    ),
                     TerrainMesher::Rtin | TerrainMesher::Tin => {
                         counted_region_bytes(plan, o, terrain)?
                     }
