@@ -346,14 +346,27 @@ pub fn markdown(c: &Comparison) -> String {
             megabytes(c.peak_rss_bytes)
         );
     }
-    if let Some(wanted) = r.wanted_level {
-        let _ = writeln!(
-            s,
-            "The plan asks for uniform level {wanted} as its reference, over the triangle limit \
-             (--max-reference-triangles): planned regions finer than level {} are measured against \
-             a reference coarser than they are.\n",
-            r.level
-        );
+    match (r.wanted_level, r.cells_per_texel) {
+        (Some(wanted), None) => {
+            let _ = writeln!(
+                s,
+                "The plan asks for uniform level {wanted} as its reference, over the triangle \
+                 limit (--max-reference-triangles): planned regions finer than level {} are \
+                 measured against a reference coarser than they are.\n",
+                r.level
+            );
+        }
+        // The texel grid is the reference: only the uniform series stops short.
+        (Some(wanted), Some(_)) => {
+            let _ = writeln!(
+                s,
+                "Uniform subdivision stops at level {}, the last under the triangle limit \
+                 (--max-reference-triangles); the plan's finest regions have the edges of level \
+                 {wanted}.\n",
+                r.level
+            );
+        }
+        (None, _) => {}
     }
     let _ = writeln!(
         s,
