@@ -313,3 +313,59 @@ fn in_cycles_a_tiled_bake_renders_as_the_whole_mesh() {
     assert!(many > 8, "{many} tiles");
     assert!(whole == tiled, "the tiled bake renders differently");
 }
+
+/// `compare --referee cycles` measures a terrain against its converged surface, as lodplan's
+/// renderer does: the reference is the height map's texel grid (the triangles of the grid at
+/// the cells per texel it reports), the grid at half those cells is rendered for
+/// `half_grid_mse`, and uniform subdivision's top level is one more point, rendered apart from
+/// the reference, with uniform's error falling toward it.
+#[test]
+fn the_cycles_referee_measures_against_the_texel_grid() {
+    if blender().is_none() {
+        return;
+    }
+    let dir = SceneDir::new();
+    let scene_path = ground_scene(&dir);
+    let out = dir.path("compare");
+    let extra = [
+        "--render",
+        "160x90",
+        "--pixel-errors",
+        "2",
+        "--referee",
+        "cycles",
+        "--samples",
+        "4",
+    ];
+    assert_success(&compare_cpu(&scene_path, &out, &extra));
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let reference = &report["reference"];
+    let cells = reference["cells_per_texel"]
+        .as_u64()
+        .expect("the reference is a texel grid") as u32;
+    let scene = lodplan::scene::load_scene(&scene_path).unwrap();
+    let lodplan::scene::Geometry::Terrain(terrain) = &scene.objects[0].geometry else {
+        panic!("the ground fixture is a terrain")
+    };
+    let grid = lodplan::terrain::texel_grid_triangles(&terrain.heightmap, cells);
+    assert_eq!(reference["triangles"].as_u64(), Some(grid));
+    match cells {
+        1 => assert!(reference["half_grid_mse"].is_null()),
+        _ => assert!(reference["half_grid_mse"].as_f64().unwrap() > 0.0),
+    }
+    let uniform = |level: u64| {
+        (report["points"].as_array().unwrap().iter())
+            .find(|p| p["label"] == format!("uniform-{level}"))
+            .unwrap_or_else(|| panic!("uniform-{level} is a point"))["mse"]
+            .as_f64()
+            .unwrap()
+    };
+    let top = reference["level"].as_u64().unwrap();
+    assert!(top >= 2, "uniform reaches level {top}");
+    let (coarse, finest) = (uniform(0), uniform(top));
+    assert!(
+        finest > 0.0 && finest < coarse,
+        "uniform-{top} scores {finest} against the grid, uniform-0 {coarse}"
+    );
+}
