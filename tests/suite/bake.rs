@@ -221,7 +221,9 @@ fn the_tin_is_baked_by_default_and_the_rtin_or_regions_on_request() {
             let tolerance = region.world_per_pixel.map(|sigma| 4.0 * sigma);
             match baked.mesher {
                 TerrainMesher::Rtin | TerrainMesher::Tin => assert_eq!(row.tolerance, tolerance),
-                TerrainMesher::Regions => assert_eq!(row.tolerance, None),
+                TerrainMesher::Regions | TerrainMesher::TexelGrid => {
+                    assert_eq!(row.tolerance, None)
+                }
             }
         }
         let expected = match mesher {
@@ -313,10 +315,12 @@ fn the_texel_grid_mesher_bakes_the_converged_surface_at_its_cells_per_texel() {
     let refused = GeometryCosts::of(&loaded, &plan).unwrap_err().to_string();
     assert!(refused.contains("texel_grid"), "{refused}");
     for cells in [0, 65] {
-        let bad = common::demo_with(&dir.path().join(format!("bad-{cells}")), |s| {
+        let folder = dir.path().join(format!("bad-{cells}"));
+        std::fs::create_dir(&folder).unwrap();
+        let bad = common::demo_with(&folder, |s| {
             s["plan"]["subdivision"]["texel_grid_cells"] = cells.into();
         });
-        let error = load_scene(&bad).unwrap_err().to_string();
+        let error = format!("{:#}", load_scene(&bad).unwrap_err());
         assert!(
             error.contains("texel_grid_cells must be 1 to 64"),
             "{error}"
