@@ -2,11 +2,11 @@
 //! as a user bakes it and rendered from its glTF in Cycles ([`Cycles`]); the reference (every
 //! texture at its reference size, each terrain its converged surface as in lodplan's renderer:
 //! the texel grid, or uniform subdivision at the top level where no grid fits) is rendered
-//! twice, with two seeds, and their difference is the noise floor: a difference between two points below
-//! it is Cycles' noise, not a measurement. Every point renders at the reference's seed, so much
-//! of that noise cancels; the first plan rendered again with the reference at the second seed
-//! (`reference.paired_repeat`) shows how far a paired measurement moves. Geometry scores are
-//! lodplan's own, as in the sweep.
+//! twice, with two seeds, and their difference is the noise floor: a difference between two
+//! points below it is Cycles' noise, not a measurement. Every point renders at the reference's
+//! seed, so much of that noise cancels; the first plan rendered again with the reference at the
+//! second seed (`reference.paired_repeat`) shows how far a paired measurement moves. Geometry
+//! scores are lodplan's own, as in the sweep.
 
 use super::budget::{sizes_of, Geometry as CandidateGeometry};
 use super::reference::ReferenceTerrain;
