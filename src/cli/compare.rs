@@ -41,6 +41,10 @@ pub struct CompareOptions {
     /// measures region levels against the same uniform curve).
     #[arg(long, value_enum)]
     pub mesher: Option<crate::scene::TerrainMesher>,
+    /// The fraction of the pixel error the plans hold a terrain's outline to; overrides
+    /// `plan.subdivision.silhouette_error`.
+    #[arg(long)]
+    pub silhouette_error: Option<f32>,
     /// Surface samples per mesh for the Hausdorff distance.
     #[arg(long, default_value_t = 200_000)]
     pub hausdorff_samples: usize,
@@ -118,6 +122,9 @@ fn load(scene_path: &Path, options: &CompareOptions) -> Result<Scene> {
     }
     if let Some(target) = options.target {
         scene.plan.target = target;
+    }
+    if let Some(f) = options.silhouette_error {
+        scene.plan.subdivision.silhouette_error = super::plan::silhouette_error(f)?;
     }
     if let Some(name) = &options.scene_name {
         scene.path = PathBuf::from(name);
@@ -247,6 +254,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
         render: (!full).then_some(DEMO_RENDER),
         reference_size: (!full).then_some(DEMO_REFERENCE_SIZE),
         mesher: None,
+        silhouette_error: None,
         hausdorff_samples: 200_000,
         scene_name: Some("terrain_fixtures/demo/scene.json (bundled)".to_string()),
         max_reference_triangles: MAX_REFERENCE_TRIANGLES,

@@ -33,6 +33,10 @@ pub struct PlanOptions {
     /// Rendered pixels an edge or a deviation may span; overrides `plan.subdivision.pixel_error`.
     #[arg(long)]
     pub pixel_error: Option<f32>,
+    /// The fraction of the pixel error a terrain's outline (against the sky or farther ground)
+    /// is held to, in (0, 1]; overrides `plan.subdivision.silhouette_error`.
+    #[arg(long)]
+    pub silhouette_error: Option<f32>,
     /// How objects seen only in mirrors are planned; overrides `plan.reflections.policy`.
     #[arg(long, value_enum)]
     pub reflections: Option<ReflectionPolicy>,
@@ -60,6 +64,7 @@ impl PlanOptions {
             (self.metric.is_some(), "--metric"),
             (self.mesher.is_some(), "--mesher"),
             (self.pixel_error.is_some(), "--pixel-error"),
+            (self.silhouette_error.is_some(), "--silhouette-error"),
             (self.reflections.is_some(), "--reflections"),
             (self.per_view, "--per-view"),
             (self.camera.is_some(), "--camera"),
@@ -101,11 +106,22 @@ impl PlanOptions {
             }
             scene.plan.subdivision.pixel_error = pe;
         }
+        if let Some(f) = self.silhouette_error {
+            scene.plan.subdivision.silhouette_error = silhouette_error(f)?;
+        }
         if let Some(name) = &self.camera {
             scene.keep_view(name)?;
         }
         Ok(())
     }
+}
+
+/// `--silhouette-error`, refused outside (0, 1].
+pub(super) fn silhouette_error(f: f32) -> Result<f32> {
+    if !(f > 0.0 && f <= 1.0) {
+        anyhow::bail!("--silhouette-error must be in (0, 1], got {f}");
+    }
+    Ok(f)
 }
 
 /// `--budget-mb` in bytes, refused unless positive and finite.
@@ -177,6 +193,7 @@ fn source_name(source: Source) -> &'static str {
         Source::Transparent => "through glass",
         Source::Reflection => "in a mirror",
         Source::Shadow => "that casts a shadow",
+        Source::Silhouette => "on its outline",
         Source::Hidden => "hidden behind nearer ground",
         Source::Unseen => "unseen",
     }
@@ -248,7 +265,7 @@ fn print_plan(plan: &Plan) {
         match o.source {
             Source::Unseen => println!("object {:?} is not visible from any camera", o.name),
             Source::Direct => {}
-            Source::Shadow | Source::Hidden => println!(
+            Source::Shadow | Source::Silhouette | Source::Hidden => println!(
                 "object {:?}: its finest detail is for ground {}",
                 o.name,
                 source_name(o.source)

@@ -22,6 +22,9 @@ pub enum Source {
     /// Casts the sun's shadow onto something a camera sees: its silhouette moves that shadow.
     /// Plans subdivision only (a shadow shows no texture).
     Shadow,
+    /// A terrain's outline against the sky or farther ground: its position error moves an edge
+    /// of full contrast. Plans subdivision only.
+    Silhouette,
     /// Terrain in the view that nearer ground covers: planned as if seen, because a coarser
     /// mesh would rise into view. Plans subdivision only.
     Hidden,

@@ -12,6 +12,7 @@ pub mod gpu;
 mod hidden;
 mod reflect;
 mod shadow;
+mod silhouette;
 mod subpixel;
 mod traced;
 
@@ -30,6 +31,7 @@ use hidden::hidden_ground;
 use reflect::{reflections, ViewRays};
 use serde::Serialize;
 use shadow::shadow_casters;
+use silhouette::silhouettes;
 use std::time::Instant;
 use subpixel::{subpixel_footprints, SubpixelView};
 use traced::TracedScene;
@@ -206,6 +208,10 @@ impl Backend {
             let start = Instant::now();
             let blur = scene.plan.transparency.refraction_blur;
             let mut footprints = Vec::from(split_by_glass(&opaque, transparent.as_ref(), blur));
+            let outline = scene.plan.subdivision.silhouette_error;
+            if outline < 1.0 {
+                footprints.push(silhouettes(scene, &opaque, outline));
+            }
             let frames: Vec<&Frame> = std::iter::once(&opaque).chain(&transparent).collect();
             let rays = ViewRays {
                 eye: camera.eye,

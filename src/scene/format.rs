@@ -540,6 +540,9 @@ pub struct SubdivisionSettings {
     /// With `mesher: texel_grid`, cells per height-map texel side (1 to 64; absent: 1).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub texel_grid_cells: Option<u32>,
+    /// The fraction of `pixel_error` a terrain's outline (where it meets the sky or covers
+    /// farther ground, `prepass::silhouette`) is held to, in (0, 1]; 1 holds it as the rest.
+    pub silhouette_error: f32,
 }
 
 impl Default for SubdivisionSettings {
@@ -553,6 +556,7 @@ impl Default for SubdivisionSettings {
             max_level: 12,
             tin_tolerance: None,
             texel_grid_cells: None,
+            silhouette_error: 1.0,
         }
     }
 }

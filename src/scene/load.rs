@@ -403,6 +403,12 @@ fn check_plan_settings(file: &SceneFile) -> Result<()> {
             bail!("plan.subdivision.tin_tolerance must be positive, got {t}");
         }
     }
+    if !(sub.silhouette_error > 0.0 && sub.silhouette_error <= 1.0) {
+        bail!(
+            "plan.subdivision.silhouette_error must be in (0, 1] (a fraction of pixel_error), got {}",
+            sub.silhouette_error
+        );
+    }
     if let Some(k) = sub.texel_grid_cells.filter(|k| !(1..=64).contains(k)) {
         bail!("plan.subdivision.texel_grid_cells must be 1 to 64, got {k}");
     }

@@ -30,7 +30,7 @@ use anyhow::{bail, Context, Result};
 use image::RgbImage;
 use reference::ReferenceTerrain;
 use reuse::{as_refs, reference_surfaces, terrain_meshes, triangle_count};
-use reuse::{GeometryScores, MeshKey, Sweep};
+use reuse::{BuiltMeshes, GeometryScores, MeshKey, Sweep};
 use std::path::Path;
 use std::time::Instant;
 
@@ -246,14 +246,19 @@ fn in_lodplans_renderer(
             vec![planned]
         };
         let images = sweep.render(meshes, &renders)?;
-        let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
+        let BuiltMeshes {
+            scores,
+            ms: built_ms,
+            ..
+        } = *sweep.built(meshes);
+        let (rendered, scored) = sweep.scored(images[0])?;
         save(&label, &rendered.image)?;
-        save(&format!("{label}.diff"), &rendered.difference)?;
-        let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
+        save(&format!("{label}.diff"), &scored.difference)?;
+        let mut point = point_of(label, scores, scored.error, rendered.ms);
         // The last image is the geometry-only one (the planned one itself without a terrain).
-        point.geometry_mse = sweep.rendered(images[renders.len() - 1]).error.mse;
+        point.geometry_mse = sweep.rendered(images[renders.len() - 1]).mse;
         point.texture_bytes = texture_bytes(&set.bakes);
-        point.bake_ms = built.ms + set.ms;
+        point.bake_ms = built_ms + set.ms;
         progress.inc(1);
         Ok(point)
     };
@@ -308,12 +313,17 @@ fn in_lodplans_renderer(
             progress.set_message(label.clone());
             let meshes = sweep.meshes(key)?;
             let images = sweep.render(meshes, &[(&reference_sizes, &reference_textures)])?;
-            let (built, rendered) = (sweep.built(meshes), sweep.rendered(images[0]));
+            let BuiltMeshes {
+                scores,
+                ms: built_ms,
+                ..
+            } = *sweep.built(meshes);
+            let (rendered, scored) = sweep.scored(images[0])?;
             save(&label, &rendered.image)?;
-            save(&format!("{label}.diff"), &rendered.difference)?;
-            let mut point = point_of(label, built.scores, rendered.error, rendered.ms);
+            save(&format!("{label}.diff"), &scored.difference)?;
+            let mut point = point_of(label, scores, scored.error, rendered.ms);
             point.texture_bytes = texture_bytes(&reference_bakes);
-            point.bake_ms = built.ms + reference_ms;
+            point.bake_ms = built_ms + reference_ms;
             progress.inc(1);
             Ok(point)
         };

@@ -5,7 +5,7 @@
 //! meshes are the same.
 
 use super::report::Reuse;
-use crate::eval::{image_error, terrain_error, HausdorffTarget, ImageError, MipTexture};
+use crate::eval::{image_error, mse, terrain_error, HausdorffTarget, ImageError, MipTexture};
 use crate::eval::{Renderer, Sampling, TerrainError};
 use crate::mesh::geometry_bytes;
 use crate::scene::{Camera, Geometry, Scene};
@@ -13,7 +13,6 @@ use crate::terrain::{Meshing, Partition, TerrainMesh};
 use crate::trace::SceneGeometry;
 use anyhow::{Context, Result};
 use image::RgbImage;
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// Per object, the partition and recipe its terrain mesh is made from (`None` for a mesh
@@ -40,17 +39,27 @@ pub(super) struct BuiltMeshes {
     pub scores: GeometryScores,
 }
 
-/// One distinct (meshes, textures) pair, rendered and scored against the reference.
+/// One distinct (meshes, textures) pair, rendered and measured against the reference.
 pub(super) struct Rendered {
     meshes: usize,
     texture_sizes: Vec<[u32; 2]>,
     pub image: RgbImage,
-    /// FLIP's error map.
-    pub difference: RgbImage,
-    pub error: ImageError,
+    /// Its mean squared error, found when it is rendered.
+    pub mse: f64,
+    /// Its full scores and FLIP's error map, found when a point first shows it
+    /// ([`Sweep::scored`]): a plan's geometry-only image is read for its MSE alone, and FLIP
+    /// was 16 % of the demo's time.
+    scored: Option<Scored>,
     /// Time of the pass that rendered it (with another set, [`Sweep::render`]), when it was
     /// rendered.
     pub ms: f64,
+}
+
+/// An image's scores against the reference.
+pub(super) struct Scored {
+    pub error: ImageError,
+    /// FLIP's error map.
+    pub difference: RgbImage,
 }
 
 /// Measures configurations against the reference, building and rendering each only once.
@@ -134,9 +143,9 @@ impl<'a> Sweep<'a> {
     }
 
     /// For each texture set (its sizes and its textures), the index of the meshes at `meshes`
-    /// rendered with it and scored; each image rendered when new, new sets two at a time in one
-    /// pass ([`Renderer::with_sets`]: a plan and its geometry-only image share their rays). New
-    /// images are scored together.
+    /// rendered with it; each image rendered when new (and its MSE measured), new sets two at a
+    /// time in one pass ([`Renderer::with_sets`]: a plan and its geometry-only image share
+    /// their rays).
     pub fn render(
         &mut self,
         meshes: usize,
@@ -176,31 +185,36 @@ impl<'a> Sweep<'a> {
             };
             let ms = start.elapsed().as_secs_f64() * 1e3;
             for (&(texture_sizes, _), image) in pass.iter().zip(images) {
+                let mse = mse(self.reference_image, &image);
                 self.rendered.push(Rendered {
                     meshes,
                     texture_sizes: texture_sizes.to_vec(),
-                    // Scored below, with the other new images.
-                    difference: RgbImage::new(0, 0),
-                    error: ImageError::default(),
+                    mse,
+                    scored: None,
                     ms,
                     image,
                 });
                 self.reuse.renders += 1;
             }
         }
-        let reference = self.reference_image;
-        self.rendered[first_new..]
-            .par_iter_mut()
-            .try_for_each(|r| -> Result<()> {
-                (r.error, r.difference) = image_error(reference, &r.image)?;
-                Ok(())
-            })?;
         Ok(indices)
     }
 
     /// The image at `index` of [`Sweep::render`].
     pub fn rendered(&self, index: usize) -> &Rendered {
         &self.rendered[index]
+    }
+
+    /// The image at `index` of [`Sweep::render`] with its scores, found the first time.
+    pub fn scored(&mut self, index: usize) -> Result<(&Rendered, &Scored)> {
+        let reference = self.reference_image;
+        let rendered = &mut self.rendered[index];
+        if rendered.scored.is_none() {
+            let (error, difference) = image_error(reference, &rendered.image)?;
+            rendered.scored = Some(Scored { error, difference });
+        }
+        let rendered = &*rendered;
+        Ok((rendered, rendered.scored.as_ref().expect("scored above")))
     }
 
     /// Size and distance to the reference of `meshes`, per terrain.

@@ -18,7 +18,7 @@ const PER_LEVEL: f64 = 4.0;
 /// Bins: up to 16 levels to spare (more counts as 16: no budget takes 16 steps off anything).
 const BINS: usize = 64;
 /// The sources a footprint can have, in `Source` order (`Unseen` has none).
-const SOURCES: usize = 5;
+const SOURCES: usize = 6;
 /// Texture shortfalls are summed in fixed point, 2^-20 of a level: integer sums are the same
 /// in any order, so the plan is bit for bit on any number of threads.
 const FIXED_POINT: f64 = (1u64 << 20) as f64;
@@ -32,6 +32,7 @@ fn weight(source: Source) -> f64 {
     match source {
         Source::Direct | Source::Transparent | Source::Reflection => 1.0,
         Source::Shadow => 0.5,
+        Source::Silhouette => 1.0,
         Source::Hidden | Source::Unseen => 0.25,
     }
 }
@@ -80,6 +81,7 @@ const SOURCE_ORDER: [Source; SOURCES] = [
     Source::Transparent,
     Source::Reflection,
     Source::Shadow,
+    Source::Silhouette,
     Source::Hidden,
 ];
 
