@@ -82,7 +82,8 @@ impl StageTimings {
 /// Per view, in scene camera order, the footprints it observed (direct, through glass,
 /// reflected).
 pub struct PrepassOutput {
-    /// Per view, its footprint sets (direct, transparent, reflection, shadow, hidden).
+    /// Per view, its footprint sets (direct, transparent, silhouette, reflection, shadow,
+    /// hidden).
     pub views: Vec<Vec<Footprints>>,
     /// Time per stage.
     pub timings: StageTimings,

@@ -9,12 +9,20 @@
 //! that fraction of the plan's pixel error.
 //!
 //! A pixel is on the outline when a neighbour (of four) shows nothing, or shows another
-//! surface that lies farther (a wider footprint: the world width of a pixel grows with its
-//! depth) and is not the same terrain's next leaf (which continues the surface). The outline
-//! is read from the raster's ids and footprints alone, so both backends find the same one.
+//! surface that lies [`DEPTH_JUMP`] times as far (the world width of a pixel grows with its
+//! depth) and is not the same terrain's next leaf (which continues the surface). Far ground
+//! seen at a grazing angle has leaves narrower than a pixel, so that neighbouring pixels fall
+//! on leaves apart without any cover between them: the jump tells them from an edge (there the
+//! depth grows by a few per cent a pixel). The outline is read from the raster's ids and
+//! footprints alone, so both backends find the same one.
 
 use super::{Footprints, Frame, Source};
 use crate::scene::{Geometry, Scene};
+
+/// How much farther the surface beside an outline lies, at least: continuous ground seen at a
+/// grazing angle `g` grows by `1 + alpha / tan(g)` a pixel of angle `alpha` (1.03 at 5 degrees
+/// and 1080 rows), the ground behind a ridge by far more.
+const DEPTH_JUMP: f32 = 1.5;
 
 /// The outline footprints of one view's opaque `frame`.
 pub fn silhouettes(scene: &Scene, frame: &Frame, silhouette_error: f32) -> Footprints {
@@ -62,7 +70,8 @@ fn outline(leaves_across: &[Option<u32>], frame: &Frame, silhouette_error: f32) 
             ];
             let on_outline = neighbours.into_iter().flatten().any(|n| {
                 let other = frame.ids[n];
-                other[0] == 0 || (!continues(other) && frame.world_footprint[n][0] > sigma)
+                other[0] == 0
+                    || (!continues(other) && frame.world_footprint[n][0] > DEPTH_JUMP * sigma)
             });
             if on_outline {
                 let s = sigma * silhouette_error;
@@ -114,6 +123,26 @@ mod tests {
         let mut expected = vec![([1, 0], [0.25, 0.25]); 6];
         expected.extend(vec![([1, 10], [0.125, 0.125]); 5]);
         assert_eq!(pixels, expected);
+    }
+
+    #[test]
+    fn ground_a_few_per_cent_farther_is_no_outline_whatever_its_leaf() {
+        // Two rows of far, grazing ground: the nearer row on leaf 8, the farther on leaf 0, two
+        // leaves apart (narrower than a pixel) but barely farther: no cover between them.
+        let mut f = Frame::empty(3, 2);
+        for x in 0..3 {
+            f.ids[x] = [1, 0];
+            f.world_footprint[x] = [1.0, 1.0];
+            f.ids[3 + x] = [1, 8];
+            f.world_footprint[3 + x] = [0.95, 0.95];
+        }
+        assert!(outline(&[Some(4)], &f, 0.5).is_empty());
+        // Behind a ridge: the same two leaves, the far one twice as far.
+        for x in 0..3 {
+            f.world_footprint[3 + x] = [0.5, 0.5];
+        }
+        let found = outline(&[Some(4)], &f, 0.5);
+        assert_eq!(found.ids, vec![[1, 8]; 3]);
     }
 
     #[test]

@@ -322,6 +322,55 @@ fn ground_that_shadows_a_seen_valley_is_planned_from_the_shadow() {
 }
 
 #[test]
+fn the_skyline_is_held_to_the_silhouette_error() {
+    let dir = SceneDir::new();
+    // A smooth ridge along v at u = 0.6, 10 high, seen from the low west against the sky.
+    write_exr(&dir.path("h.exr"), 129, |u, _| {
+        (-((u - 0.6) / 0.1).powi(2)).exp()
+    });
+    let scene = |silhouette_error: f32| {
+        let s = json!({
+            "render": { "width": 320, "height": 180 },
+            "cameras": [{ "eye": [-40, 3, 0], "target": [0, 5, 0], "fov_y_deg": 40 }],
+            "materials": [{ "name": "ground" }],
+            "objects": [{ "name": "terrain", "material": "ground",
+                          "terrain": { "heightmap": "h.exr", "size": [64, 64], "height_scale": 10,
+                                       "regions": [8, 8], "normal_map": false } }],
+            "plan": { "subdivision": { "silhouette_error": silhouette_error } }
+        });
+        plan(&load_scene(&dir.write_scene(&s)).unwrap())
+    };
+    let (plain, held) = (scene(1.0), scene(0.5));
+    let pairs: Vec<_> = (plain.objects[0].regions.iter())
+        .zip(&held.objects[0].regions)
+        .collect();
+    assert!(plain.objects[0]
+        .regions
+        .iter()
+        .all(|r| r.source != Source::Silhouette));
+    let mut outlined = 0;
+    for (a, b) in pairs {
+        let (Some(wa), Some(wb)) = (a.world_per_pixel, b.world_per_pixel) else {
+            assert_eq!(a.world_per_pixel, b.world_per_pixel, "{a:?} {b:?}");
+            continue;
+        };
+        // An outline pixel asks for half its own width: never more than the region's finest
+        // pixel asked before, never less than half of it.
+        assert!(wb <= wa && wb >= 0.5 * wa * (1.0 - 1e-6), "{a:?} {b:?}");
+        assert!(b.level >= a.level, "{a:?} {b:?}");
+        if b.source == Source::Silhouette {
+            outlined += 1;
+            // The crest: the regions across u = 0.6.
+            assert!(b.uv_rect[2] > 0.4, "{b:?}");
+        }
+    }
+    assert!(
+        outlined >= 4,
+        "the crest's regions along v are outlined: {outlined}"
+    );
+}
+
+#[test]
 fn several_views_plan_each_region_at_the_largest_of_their_levels() {
     let dir = SceneDir::new();
     let mut s = hills_scene(&dir);
