@@ -542,6 +542,9 @@ pub struct SubdivisionSettings {
     pub texel_grid_cells: Option<u32>,
     /// The fraction of `pixel_error` a terrain's outline (where it meets the sky or covers
     /// farther ground, `prepass::silhouette`) is held to, in (0, 1]; 1 holds it as the rest.
+    /// Default 0.5: measured in Cycles at equal MSE, the plans then needed 4.9-6.1x less
+    /// geometry than the greedy TIN on the ground fixture (3.3-5.9x at 1) and 13-22x on the
+    /// Andes (9.6-17.3x), the demo within 6 % of where it was.
     pub silhouette_error: f32,
 }
 
@@ -556,7 +559,7 @@ impl Default for SubdivisionSettings {
             max_level: 12,
             tin_tolerance: None,
             texel_grid_cells: None,
-            silhouette_error: 1.0,
+            silhouette_error: 0.5,
         }
     }
 }

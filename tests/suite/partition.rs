@@ -201,12 +201,16 @@ fn an_explicit_grid_plans_as_before() {
         assert_eq!(o.regions.len(), before.len());
         for (r, b) in o.regions.iter().zip(before) {
             let b = b.as_array().unwrap();
-            // New here: covered ground and shadow casters only ever add footprints and detail.
+            // New here: covered ground, shadow casters and outlines only ever add footprints
+            // and detail.
             assert!(
                 r.pixels >= b[1].as_u64().unwrap(),
                 "{which}: {r:?} against {b:?}"
             );
-            if matches!(r.source, Source::Hidden | Source::Shadow) {
+            if matches!(
+                r.source,
+                Source::Hidden | Source::Shadow | Source::Silhouette
+            ) {
                 assert!(
                     r.level >= b[0].as_u64().unwrap() as u32,
                     "{which}, region {}: {r:?} against {b:?}",
