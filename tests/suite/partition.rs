@@ -236,7 +236,11 @@ fn an_explicit_grid_plans_as_before() {
 #[test]
 fn the_quadtree_refines_near_the_camera_and_not_far_away() {
     let dir = SceneDir::new();
-    let scene = load_scene(&dir.write_scene(&hills_scene(&dir))).unwrap();
+    let mut s = hills_scene(&dir);
+    // Outlines held as the rest: the far hills against the sky are refined for their outline
+    // (test `the_skyline_is_held_to_the_silhouette_error`), and this is about distance.
+    s["plan"]["subdivision"]["silhouette_error"] = json!(1.0);
+    let scene = load_scene(&dir.write_scene(&s)).unwrap();
     let p = plan(&scene);
     let o = &p.objects[0];
     o.partition().unwrap().validate().unwrap();

@@ -471,8 +471,11 @@ fn flat_terrain_seen_from_above_gets_the_analytic_levels() {
             ("edge", 1.0, "loop"),
             ("edge", 3.0, "catmull-clark"),
         ] {
+            // Outlines held as the rest: the plane's edge against the background would halve
+            // the footprint there, and the analytic one is what is checked.
             scene["plan"] = json!({ "subdivision":
-                { "metric": metric, "pixel_error": pixel_error, "scheme": scheme } });
+                { "metric": metric, "pixel_error": pixel_error, "scheme": scheme,
+                  "silhouette_error": 1.0 } });
             let (plan, _) = plan_terrain(&dir, &scene);
             let wpp = 2.0 * height as f64 * 20f64.to_radians().tan() / 600.0;
             let ratio = 16.0 * 2f64.sqrt() / (pixel_error * wpp);
@@ -532,7 +535,9 @@ fn unseen_regions_get_min_level_and_grazing_views_no_more_than_needed() {
     // behind the camera.
     let camera = json!({ "eye": [0, 2, 10], "target": [0, 1.5, 0], "fov_y_deg": 40, "far": 1e5 });
     let mut scene = terrain_scene(64.0, [4, 4], camera);
-    scene["plan"] = json!({ "subdivision": { "min_level": 1 } });
+    // Outlines held as the rest: the far edge against the sky would halve its footprint, and
+    // this is about what the projection asks.
+    scene["plan"] = json!({ "subdivision": { "min_level": 1, "silhouette_error": 1.0 } });
     let (plan, _) = plan_terrain(&dir, &scene);
     let regions = &plan.objects[0].regions;
     for r in regions {
