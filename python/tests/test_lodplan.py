@@ -29,7 +29,11 @@ def cli():
 
 def test_a_plan_from_python_is_the_cli_plan_byte_for_byte(tmp_path):
     path = tmp_path / "plan.json"
-    for extra, kwargs in [([], {}), (["--pixel-error", "4", "--budget-mb", "3"], {"pixel_error": 4, "budget_mb": 3})]:
+    for extra, kwargs in [
+        ([], {}),
+        (["--pixel-error", "4", "--budget-mb", "3"], {"pixel_error": 4, "budget_mb": 3}),
+        (["--silhouette-error", "1"], {"silhouette_error": 1}),
+    ]:
         subprocess.run(
             [cli(), "plan", str(DEMO), "--backend", "cpu", "--reproducible", "-o", str(path)] + extra,
             check=True,
