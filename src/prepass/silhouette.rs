@@ -20,8 +20,8 @@ use super::{Footprints, Frame, Source};
 use crate::scene::{Geometry, Scene};
 
 /// How much farther the surface beside an outline lies, at least: continuous ground seen at a
-/// grazing angle `g` grows by `1 + alpha / tan(g)` a pixel of angle `alpha` (1.03 at 5 degrees
-/// and 1080 rows), the ground behind a ridge by far more.
+/// grazing angle `g` grows by `1 + alpha / tan(g)` a raster pixel of angle `alpha` (1.04 at 5
+/// degrees in 270 rows of a 45 degree field), the ground behind a ridge by far more.
 const DEPTH_JUMP: f32 = 1.5;
 
 /// The outline footprints of one view's opaque `frame`.
