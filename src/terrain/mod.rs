@@ -103,7 +103,10 @@ impl Terrain {
     }
 
     /// World position of the displaced surface at (u, v): the one function every vertex goes
-    /// through, so vertices shared by regions agree bit for bit.
+    /// through, so vertices shared by regions agree bit for bit. Inlined, as [`Self::normal`]:
+    /// a bake calls both once per vertex, and left to the compiler's choice a build that did
+    /// not inline them displaced 20 % slower (`lodplan bench terrain`).
+    #[inline]
     pub fn position(&self, uv: Vec2) -> Vec3 {
         let h = self.local_height(uv);
         let local = Vec3::new((uv.x - 0.5) * self.size.x, h, (uv.y - 0.5) * self.size.y);
@@ -120,6 +123,7 @@ impl Terrain {
     /// over one height-map texel ([`HeightMap::mean_gradient`]): what a vertex at (u, v) is
     /// shaded with whatever the level of the mesh around it, so a coarse mesh whose positions
     /// are right is shaded like a fine one.
+    #[inline]
     pub fn normal(&self, uv: Vec2) -> Vec3 {
         self.filtered_normal(uv, self.heightmap.texel_uv(), 1)
     }

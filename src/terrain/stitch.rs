@@ -164,7 +164,10 @@ pub(super) fn stitch(
         })
         .collect();
     // All regions are welded first, so that a region can find its neighbours' border vertices.
-    let mut welded: HashMap<Key, u32, KeyHashing> = HashMap::default();
+    // Every border vertex ends a segment of its region's border: sized once, not rehashed.
+    let border_vertices = borders.iter().map(Vec::len).sum();
+    let mut welded: HashMap<Key, u32, KeyHashing> =
+        HashMap::with_capacity_and_hasher(border_vertices, KeyHashing::default());
     let welds: Vec<Option<Weld>> = (regions.iter().zip(&borders).zip(emitted))
         .map(|((region, border), &emitted)| {
             if emitted {
@@ -175,15 +178,14 @@ pub(super) fn stitch(
             }
         })
         .collect();
-    let lines = BorderLines::of_segments(borders.iter().flatten().map(|&(_, ends)| ends));
+    let ends: Vec<[Key; 2]> = borders.iter().flatten().map(|&(_, ends)| ends).collect();
+    let lines = BorderLines::of_segments(&ends);
     for (((region, weld), border), &id) in regions.iter().zip(&welds).zip(&borders).zip(ids) {
         let Some(weld) = weld else { continue };
         // Per border segment of this region, the keys of its points: its start, then every
         // other region's border vertex on it (a finer neighbour's, a smaller neighbour's
         // corner), in order. Only segments that hold such points are kept.
-        let split_segments: HashMap<[u32; 2], Vec<Key>, KeyHashing> = (border.iter())
-            .filter_map(|&(edge, [a, b])| Some((edge, lines.points_from(a, b)?)))
-            .collect();
+        let split_segments = lines.split_segments(border);
         let sides = Sides {
             region,
             lattice,
@@ -192,9 +194,12 @@ pub(super) fn stitch(
             welded: &welded,
         };
         let global = weld.global.as_slice();
+        // A region whose every side matches its neighbours' points (all of a uniform grid's)
+        // has nothing to stitch: its border triangles are copied as the interior's are.
+        let conforming = split_segments.is_empty();
         region.for_each_run(|run| match run {
-            TriangleRun::One(tri, true) => sides.stitch_triangle(tri, &mut out),
-            TriangleRun::One(tri, false) => out.triangles.push(tri.map(|v| global[v as usize])),
+            TriangleRun::One(tri, true) if !conforming => sides.stitch_triangle(tri, &mut out),
+            TriangleRun::One(tri, _) => out.triangles.push(tri.map(|v| global[v as usize])),
             TriangleRun::Interior {
                 pattern,
                 per_repeat,
@@ -441,26 +446,71 @@ struct BorderLines {
 
 impl BorderLines {
     /// The lines of `segments` (every border segment of every region), each `[a, b]`.
-    fn of_segments(segments: impl IntoIterator<Item = [Key; 2]>) -> Self {
+    fn of_segments(segments: &[[Key; 2]]) -> Self {
         let mut lines = Self::default();
-        for [a, b] in segments {
-            lines.add(a, b);
+        for run in segments.chunk_by(|p, q| line_of(*p) == line_of(*q)) {
+            let (along_u, at) = line_of(run[0]);
+            let (lines, along): (_, fn(&Key) -> i64) = match along_u {
+                true => (&mut lines.along_u, |k| k.0),
+                false => (&mut lines.along_v, |k| k.1),
+            };
+            let line = lines.entry(at).or_default();
+            let start = line.len();
+            line.extend(run.iter().flatten().map(along));
+            // A run (a region's side: every inner point twice) is sorted and deduplicated on
+            // its own, so a line is left as a few ascending runs, which a stable sort merges
+            // rather than sorting every point again.
+            line[start..].sort_unstable();
+            let kept = start + dedup_sorted(&mut line[start..]);
+            line.truncate(kept);
         }
         for line in lines.along_u.values_mut().chain(lines.along_v.values_mut()) {
-            line.sort_unstable();
+            line.sort();
             line.dedup();
         }
         lines
     }
 
-    /// Lists the ends of the segment from `a` to `b` on its line.
-    fn add(&mut self, a: Key, b: Key) {
-        let (line, ends) = if a.1 == b.1 {
-            (self.along_u.entry(a.1).or_default(), [a.0, b.0])
-        } else {
-            (self.along_v.entry(a.0).or_default(), [a.1, b.1])
+    /// Per segment of one region's `border` that other regions' border vertices split, its
+    /// points ([`Self::points_from`]). Consecutive segments on one line (a lattice region's
+    /// side) are first checked together: when the line holds nothing in their span but their
+    /// own ends, none of them is split, found with two searches for the side
+    /// instead of two per segment.
+    fn split_segments(&self, border: &[Segment]) -> HashMap<[u32; 2], Vec<Key>, KeyHashing> {
+        let mut split = HashMap::default();
+        for run in border.chunk_by(|(_, p), (_, q)| line_of(*p) == line_of(*q)) {
+            if self.holds_only_its_ends(run) {
+                continue;
+            }
+            let points = run
+                .iter()
+                .filter_map(|&(edge, [a, b])| Some((edge, self.points_from(a, b)?)));
+            split.extend(points);
+        }
+        split
+    }
+
+    /// Whether the line of `run` (segments on one line) holds no point in the run's span but
+    /// the run's own ends: then no segment of the run has a point strictly inside. A region's
+    /// border segments do not overlap, so `n` of them in `k` chains have `n + k` ends, all on
+    /// the line: `n + 1` points in the span means one chain and nothing else.
+    fn holds_only_its_ends(&self, run: &[Segment]) -> bool {
+        let (along_u, at) = line_of(run[0].1);
+        let along = |k: Key| if along_u { k.0 } else { k.1 };
+        let ends = || run.iter().flat_map(|&(_, ends)| ends.map(along));
+        let (Some(lo), Some(hi)) = (ends().min(), ends().max()) else {
+            return true;
         };
-        line.extend(ends);
+        let lines = if along_u {
+            &self.along_u
+        } else {
+            &self.along_v
+        };
+        let Some(line) = lines.get(&at) else {
+            return false;
+        };
+        let inside = line.partition_point(|&k| k <= hi) - line.partition_point(|&k| k < lo);
+        inside == run.len() + 1
     }
 
     /// The points of the segment from `a` to `b` (on a line of constant u or v): `a`, then every
@@ -491,6 +541,28 @@ impl BorderLines {
         }
         Some(points)
     }
+}
+
+/// The line a border segment lies on: along u (constant v, keyed by its `kz`) or along v
+/// (constant u, keyed by its `kx`).
+fn line_of([a, b]: [Key; 2]) -> (bool, i64) {
+    if a.1 == b.1 {
+        (true, a.1)
+    } else {
+        (false, a.0)
+    }
+}
+
+/// Moves the distinct values of sorted `values` to its front; how many there are.
+fn dedup_sorted(values: &mut [i64]) -> usize {
+    let mut kept = 0;
+    for i in 0..values.len() {
+        if kept == 0 || values[i] != values[kept - 1] {
+            values[kept] = values[i];
+            kept += 1;
+        }
+    }
+    kept
 }
 
 /// Hashing for lattice keys and vertex pairs: a multiply-rotate mix (the keys are not chosen by
@@ -534,14 +606,50 @@ impl std::hash::Hasher for KeyHasher {
 
 #[cfg(test)]
 mod tests {
-    use super::BorderLines;
+    use super::{BorderLines, Segment};
+
+    #[test]
+    fn only_the_segments_another_region_splits_are_listed() {
+        // Region A's top side along v = 0 from u = 0 to 6 in segments of 2, directed right to
+        // left as a lattice region's bottom side runs; then its right side (u = 6). Beyond
+        // A's top, region B has the same points on [0, 4] and region C halves A's last
+        // segment (a point at 5).
+        let a: Vec<Segment> = vec![
+            ([1, 0], [(2, 0), (0, 0)]),
+            ([2, 1], [(4, 0), (2, 0)]),
+            ([3, 2], [(6, 0), (4, 0)]),
+            ([3, 4], [(6, 0), (6, 2)]),
+        ];
+        let others = [
+            [(0, 0), (2, 0)],
+            [(2, 0), (4, 0)],
+            [(4, 0), (5, 0)],
+            [(5, 0), (6, 0)],
+        ];
+        let ends: Vec<_> = a.iter().map(|s| s.1).chain(others).collect();
+        let lines = BorderLines::of_segments(&ends);
+        let split = lines.split_segments(&a);
+        assert_eq!(split.len(), 1, "{split:?}");
+        assert_eq!(split[&[3, 2]], vec![(6, 0), (5, 0)]);
+        // Without C, A's side holds only its own ends: nothing is split.
+        let lines = BorderLines::of_segments(&ends[..6]);
+        assert!(lines.split_segments(&a).is_empty());
+        // Segments with a gap (2 to 4, where B's point 3 lies) hold more ends than one chain:
+        // looked at one by one, neither holds the point.
+        let gap: Vec<Segment> = vec![([1, 0], [(2, 0), (0, 0)]), ([3, 2], [(6, 0), (4, 0)])];
+        let ends: Vec<_> = (gap.iter().map(|s| s.1))
+            .chain([[(2, 0), (3, 0)], [(3, 0), (4, 0)]])
+            .collect();
+        let lines = BorderLines::of_segments(&ends);
+        assert!(lines.split_segments(&gap).is_empty());
+    }
 
     #[test]
     fn a_segment_holds_the_border_vertices_strictly_between_its_ends_in_order() {
         // A coarse segment along u from (0, 3) to (6, 3), with a finer neighbour's segments
         // ending at kx = 2 and 4 on it, one point off the segment (kx = 8) and a segment on
         // another line.
-        let lines = BorderLines::of_segments([
+        let lines = BorderLines::of_segments(&[
             [(0, 3), (6, 3)],
             [(0, 3), (2, 3)],
             [(2, 3), (4, 3)],
@@ -559,7 +667,7 @@ mod tests {
             Some(vec![(6, 3), (4, 3), (2, 3)])
         );
         // Along v, on a line that holds only the segment's own ends: nothing splits it.
-        let lines = BorderLines::of_segments([[(2, 3), (2, 5)], [(2, 5), (4, 5)]]);
+        let lines = BorderLines::of_segments(&[[(2, 3), (2, 5)], [(2, 5), (4, 5)]]);
         assert_eq!(lines.points_from((2, 5), (2, 3)), None);
         // A line nobody's segment lies on.
         assert_eq!(lines.points_from((7, 1), (7, 3)), None);
