@@ -17,7 +17,7 @@
 //! order, row by row, so it never sorts, and it stores nothing: the stitch asks it for each
 //! vertex and triangle as it writes the welded mesh.
 
-use super::weld::{Key, ListedRegion, RegionFrame};
+use super::weld::{Key, ListedRegion, RegionFrame, Segment};
 use crate::mesh::EdgeTable;
 use glam::DVec3;
 
@@ -152,15 +152,17 @@ impl LatticeRegion {
     }
 
     /// The boundary edges, directed as their triangles run (counter-clockwise around the
-    /// region).
-    pub fn border(&self) -> Vec<[u32; 2]> {
+    /// region), with their ends' keys: made from the nodes' indices, with no division per
+    /// vertex as [`Self::key`] takes (4-6 % of a 1024-region stitch's samples under `perf`).
+    pub fn border(&self) -> Vec<Segment> {
         let [mx, mz] = self.fine;
-        let node = |i, j| self.node(i, j);
+        let end = |i: usize, j: usize| (self.node(i, j), self.key_at(3 * i as i64, 3 * j as i64));
+        let segment = |(a, ka): (u32, Key), (b, kb): (u32, Key)| ([a, b], [ka, kb]);
         let mut border = Vec::with_capacity(2 * (mx + mz));
-        border.extend((0..mx).map(|i| [node(i + 1, 0), node(i, 0)]));
-        border.extend((0..mx).map(|i| [node(i, mz), node(i + 1, mz)]));
-        border.extend((0..mz).map(|j| [node(0, j), node(0, j + 1)]));
-        border.extend((0..mz).map(|j| [node(mx, j + 1), node(mx, j)]));
+        border.extend((0..mx).map(|i| segment(end(i + 1, 0), end(i, 0))));
+        border.extend((0..mx).map(|i| segment(end(i, mz), end(i + 1, mz))));
+        border.extend((0..mz).map(|j| segment(end(0, j), end(0, j + 1))));
+        border.extend((0..mz).map(|j| segment(end(mx, j + 1), end(mx, j))));
         border
     }
 
@@ -418,7 +420,10 @@ mod tests {
                 };
                 let region = LatticeRegion::new(&frame, level);
                 let border = region.border();
-                let border_vertices: HashSet<u32> = border.iter().flatten().copied().collect();
+                let border_vertices: HashSet<u32> = border.iter().flat_map(|s| s.0).collect();
+                for &(edge, ends) in &border {
+                    assert_eq!(ends, edge.map(|v| region.key(v)), "a border end's key");
+                }
                 let mut flagged = HashSet::new();
                 let mut vertex = 0u32;
                 region.for_each_row(
@@ -442,8 +447,10 @@ mod tests {
                 let what = format!("cells {cells:?}, level {level}");
                 assert_eq!(vertex as usize, region.vertex_count(), "{what}");
                 assert_eq!(flagged, border_vertices, "{what}");
-                let sides: HashSet<[u32; 2]> =
-                    border.iter().map(|&[a, b]| [a.min(b), a.max(b)]).collect();
+                let sides: HashSet<[u32; 2]> = border
+                    .iter()
+                    .map(|&([a, b], _)| [a.min(b), a.max(b)])
+                    .collect();
                 let all = triangles(&region);
                 assert_eq!(all.len(), region.triangle_count(), "{what}");
                 let distinct: HashSet<[u32; 3]> = all.iter().map(|&(t, _)| t).collect();

@@ -5,7 +5,7 @@
 //! finds them), so no T-junction is left.
 
 use super::lattice::{LatticeRegion, LatticeRow, RowBorder, TriangleRun};
-use super::weld::{Key, ListedRegion, RegionFrame};
+use super::weld::{Key, ListedRegion, RegionFrame, Segment};
 use super::{LeafRect, Partition, Terrain};
 use glam::{DVec3, Vec2};
 use std::collections::HashMap;
@@ -40,10 +40,13 @@ impl RegionMesh {
         }
     }
 
-    fn border(&self) -> std::borrow::Cow<'_, [[u32; 2]]> {
+    /// The border segments with their ends' keys.
+    fn border(&self) -> Vec<Segment> {
         match self {
-            Self::Lattice(l) => l.border().into(),
-            Self::Listed(l) => l.border.as_slice().into(),
+            Self::Lattice(l) => l.border(),
+            Self::Listed(l) => (l.border.iter())
+                .map(|&e| (e, e.map(|v| l.keys[v as usize])))
+                .collect(),
         }
     }
 
@@ -156,13 +159,7 @@ pub(super) fn stitch(
     };
     // Each region's border segments, as vertex pairs and as their ends' keys: made once for
     // welding, the border lines and the splits.
-    let borders: Vec<Vec<Segment>> = (regions.iter())
-        .map(|region| {
-            let border = region.border();
-            let segments = border.iter().map(|&e| (e, e.map(|v| region.key(v))));
-            segments.collect()
-        })
-        .collect();
+    let borders: Vec<Vec<Segment>> = regions.iter().map(RegionMesh::border).collect();
     // All regions are welded first, so that a region can find its neighbours' border vertices.
     // Every border vertex ends a segment of its region's border: sized once, not rehashed.
     let border_vertices = borders.iter().map(Vec::len).sum();
@@ -251,9 +248,6 @@ fn drop_unused_vertices(mut mesh: FlatMesh) -> FlatMesh {
     mesh.uvs = uvs;
     mesh
 }
-
-/// A border segment: its vertices `[a, b]` in the region and their keys.
-type Segment = ([u32; 2], [Key; 2]);
 
 /// One region's vertices in the welded mesh.
 struct Weld {

@@ -6,6 +6,9 @@ use glam::DVec3;
 /// A lattice point: integer (u, v) in units of a third of the finest border segment.
 pub(super) type Key = (i64, i64);
 
+/// A border segment: its vertices `[a, b]` in the region and their keys.
+pub(super) type Segment = ([u32; 2], [Key; 2]);
+
 /// Where a region lies on the welding lattice and how its base grid is cut.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct RegionFrame {
