@@ -13,8 +13,9 @@
 //! are the height field's ([`Terrain::normal`]), so they too agree across borders.
 
 use super::lattice::{from_steps, LatticeRegion};
+use super::region_mesh::RegionMesh;
 pub use super::stitch::FlatMesh;
-use super::stitch::{stitch, Lattice, RegionMesh};
+use super::stitch::{stitch, Lattice};
 use super::tile::with_neighbours;
 use super::weld::ListedRegion;
 use super::{LeafRect, Partition, Terrain};

@@ -151,6 +151,13 @@ impl LatticeRegion {
         }
     }
 
+    /// How many segments of [`Self::border`] lie on each side, in its order: bottom, top,
+    /// left, right.
+    pub fn side_segments(&self) -> [usize; 4] {
+        let [mx, mz] = self.fine;
+        [mx, mx, mz, mz]
+    }
+
     /// The boundary edges, directed as their triangles run (counter-clockwise around the
     /// region), with their ends' keys: made from the nodes' indices, with no division per
     /// vertex as [`Self::key`] takes (4-6 % of a 1024-region stitch's samples under `perf`).

@@ -1,12 +1,15 @@
 //! Height-mapped terrain: the height map, the region grid, the base mesh that is subdivided,
 //! and the proxy grid the prepass draws.
 
+mod border_ids;
+mod border_lines;
 mod build;
 mod cut;
 mod heightmap;
 mod lattice;
 mod meshing;
 mod partition;
+mod region_mesh;
 mod rtin;
 mod stitch;
 mod tangent;

@@ -32,3 +32,42 @@ pub(super) struct ListedRegion {
     /// Boundary edges `[a, b]`, directed as their triangle runs.
     pub border: Vec<[u32; 2]>,
 }
+
+/// Hashing for lattice keys and vertex pairs: a multiply-rotate mix (the keys are not chosen by
+/// an adversary, so std's SipHash, built against hash flooding, only cost time: it was a large
+/// part of welding under `perf`). Deterministic, like everything else in a bake.
+pub(super) type KeyHashing = std::hash::BuildHasherDefault<KeyHasher>;
+
+#[derive(Default)]
+pub(super) struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+
+    fn write_u64(&mut self, n: u64) {
+        self.0 = (self.0.rotate_left(26) ^ n).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+
+    fn write_i64(&mut self, n: i64) {
+        self.write_u64(n as u64);
+    }
+
+    fn write_u32(&mut self, n: u32) {
+        self.write_u64(u64::from(n));
+    }
+
+    fn write_usize(&mut self, n: usize) {
+        self.write_u64(n as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        // The high bits are the best mixed; hashbrown takes its control bits from the top.
+        self.0 ^ (self.0 >> 29)
+    }
+}
