@@ -46,8 +46,8 @@ impl BorderLines {
     /// Per segment of one region's `border` that other regions' border vertices split, its
     /// points ([`Self::points_from`]). Consecutive segments on one line (a lattice region's
     /// side) are first checked together: when the line holds nothing in their span but their
-    /// own ends, none of them is split, found with two searches for the side
-    /// instead of two per segment.
+    /// own ends, none of them is split, found with two searches for the side instead of two per
+    /// segment.
     pub fn split_segments(&self, border: &[Segment]) -> HashMap<[u32; 2], Vec<Key>, KeyHashing> {
         let mut split = HashMap::default();
         for run in border.chunk_by(|(_, p), (_, q)| line_of(*p) == line_of(*q)) {

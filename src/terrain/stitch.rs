@@ -1,8 +1,9 @@
 //! Welding and stitching refined regions into one crack-free flat mesh. Every border vertex of
 //! every region lies on one integer lattice ([`Lattice`]), so border vertices are welded by an
-//! exact key (or by their place on a side two regions share exactly: `border_ids`); a border triangle whose side holds other regions' vertices (a finer neighbour's
-//! points, several smaller neighbours' corners) becomes a fan through them ([`BorderLines`]
-//! finds them), so no T-junction is left.
+//! exact key (or by their place on a side two regions share exactly: `border_ids`); a border
+//! triangle whose side holds other regions' vertices (a finer neighbour's points, several
+//! smaller neighbours' corners) becomes a fan through them (`border_lines` finds them), so no
+//! T-junction is left.
 
 use super::border_ids::{shared_sides, BorderIds, Side};
 use super::border_lines::BorderLines;
