@@ -20,21 +20,21 @@ impl BorderLines {
     /// The lines of `segments` (every border segment of every region), each `[a, b]`.
     pub fn of_segments(segments: &[[Key; 2]]) -> Self {
         let mut lines = Self::default();
+        let mut side = Vec::new();
         for run in segments.chunk_by(|p, q| line_of(*p) == line_of(*q)) {
             let (along_u, at) = line_of(run[0]);
             let (lines, along): (_, fn(&Key) -> i64) = match along_u {
                 true => (&mut lines.along_u, |k| k.0),
                 false => (&mut lines.along_v, |k| k.1),
             };
-            let line = lines.entry(at).or_default();
-            let start = line.len();
-            line.extend(run.iter().flatten().map(along));
             // A run (a region's side: every inner point twice) is sorted and deduplicated on
             // its own, so a line is left as a few ascending runs, which a stable sort merges
             // rather than sorting every point again.
-            line[start..].sort_unstable();
-            let kept = start + dedup_sorted(&mut line[start..]);
-            line.truncate(kept);
+            side.clear();
+            side.extend(run.iter().flatten().map(along));
+            side.sort_unstable();
+            side.dedup();
+            lines.entry(at).or_default().extend_from_slice(&side);
         }
         for line in lines.along_u.values_mut().chain(lines.along_v.values_mut()) {
             line.sort();
@@ -127,18 +127,6 @@ pub(super) fn span(run: &[Segment], along_u: bool) -> (i64, i64) {
     let along = |k: Key| if along_u { k.0 } else { k.1 };
     (run.iter().flat_map(|&(_, ends)| ends.map(along)))
         .fold((i64::MAX, i64::MIN), |(lo, hi), k| (lo.min(k), hi.max(k)))
-}
-
-/// Moves the distinct values of sorted `values` to its front; how many there are.
-fn dedup_sorted(values: &mut [i64]) -> usize {
-    let mut kept = 0;
-    for i in 0..values.len() {
-        if kept == 0 || values[i] != values[kept - 1] {
-            values[kept] = values[i];
-            kept += 1;
-        }
-    }
-    kept
 }
 
 #[cfg(test)]
