@@ -4,6 +4,7 @@
 //! uniform levels and planned targets that `lodplan compare` and `lodplan demo` report, and
 //! `chart` draws it.
 
+mod cell_guess;
 pub mod chart;
 pub mod compare;
 pub mod cycles;

@@ -1,6 +1,7 @@
 //! Geometric error: how far a baked terrain lies from its height field (in world units and in
 //! rendered pixels), and the symmetric Hausdorff distance between two meshes by surface sampling.
 
+use super::cell_guess::CellGuess;
 use crate::scene::{Camera, Resolution, TriMesh};
 use crate::terrain::Terrain;
 use glam::{Vec2, Vec3, Vec3A};
@@ -114,6 +115,9 @@ struct PointQuery<'m> {
     /// empty for single triangles, which keep the mesh's.
     order: Vec<u32>,
     bvh: Bvh2,
+    /// A triangle near any point, by the grid cell it falls in: the search's first bound when
+    /// the previous point's nearest triangle is too far.
+    guess: CellGuess,
 }
 
 impl<'m> PointQuery<'m> {
@@ -146,11 +150,21 @@ impl<'m> PointQuery<'m> {
             crate::trace::clustered_params(BvhBuildParams::fast_build(), cluster),
             &mut Default::default(),
         );
+        // Indexed like `triangle`: in the clusters' order.
+        let guess = CellGuess::new(mesh.triangles.len(), |t| {
+            let corners = mesh.triangles[order.get(t).map_or(t, |&o| o as usize)];
+            corners
+                .map(|v| mesh.positions[v as usize])
+                .iter()
+                .sum::<Vec3>()
+                / 3.0
+        });
         Self {
             mesh,
             cluster,
             order,
             bvh,
+            guess,
         }
     }
 
@@ -164,11 +178,13 @@ impl<'m> PointQuery<'m> {
 
     /// Distance from `p` to the mesh when it is at least `floor`, `None` when some triangle
     /// lies nearer than `floor`. The search first tries the triangle nearest to the previous
-    /// point (`near`: consecutive samples lie side by side, so it usually settles the point at
-    /// once), then descends the BVH nearest-first, skipping every box farther than the best
-    /// triangle so far and stopping at the first leaf that brings it under `floor`. Exact: the
-    /// minimum over every triangle that could hold it, the same value whatever `floor` and
-    /// `near` are when it is returned.
+    /// point (`near`: consecutive samples of a fine mesh lie side by side, so it usually settles
+    /// the point at once), then the triangle `p`'s grid cell names ([`CellGuess`]: samples of a
+    /// coarse mesh lie farther apart than the target's triangles), then descends the BVH
+    /// nearest-first, skipping every box farther than the best triangle so far and stopping at
+    /// the first leaf that brings it under `floor`. Exact: the minimum over every triangle that
+    /// could hold it, the same value whatever `floor`, `near` and the guess are when it is
+    /// returned.
     fn distance_beyond(&self, p: Vec3, floor: f32, near: &mut Neighbourhood) -> Option<f32> {
         let nodes = &self.bvh.nodes;
         let triangles = self.mesh.triangles.len();
@@ -178,6 +194,15 @@ impl<'m> PointQuery<'m> {
         let mut best = point_triangle_distance(p, &self.triangle(near.triangle));
         if best < floor {
             return None;
+        }
+        if let Some(t) = self.guess.triangle(p).filter(|&t| t != near.triangle) {
+            let d = point_triangle_distance(p, &self.triangle(t));
+            if d < best {
+                (best, near.triangle) = (d, t);
+            }
+            if best < floor {
+                return None;
+            }
         }
         let pa = Vec3A::from(p);
         let box_distance2 = |node: &Bvh2Node| {
