@@ -1,4 +1,4 @@
-//! A first guess for closest-point searches on a surface that is mostly a height field: a grid
+//! A starting guess for closest-point searches on a surface that is mostly a height field: a grid
 //! over the mesh's two widest axes holding, per cell, one triangle whose centroid lies in or
 //! near it. A point's cell names a triangle a few cells' widths from it at most, found by one
 //! division per axis and no descent.
@@ -8,7 +8,7 @@
 //! point. Consecutive samples of a coarse mesh (a greedy TIN's triangles, in insertion order;
 //! a grid of samples per large triangle) lie farther apart than the reference's triangles are
 //! wide, so that guess was usually too far and nearly every sample descended the reference's
-//! BVH from its root: three quarters of `compare`'s Hausdorff time on the demo. The grid's guess
+//! BVH from its root: two thirds of `compare`'s Hausdorff time on the demo. The grid's guess
 //! is only ever a starting bound: the search stays exact.
 
 use glam::Vec3;
