@@ -6,7 +6,7 @@
         [--camera NAME] [--sun R,G,B --sun-direction X,Y,Z --ambient R,G,B \
          --sky-horizon R,G,B --sky-zenith R,G,B] \
         [--adaptive OBJECT --heightmap PNG --height-scale S --height-offset O \
-         --interpolation Linear|Cubic --dicing-rate PX]
+         --interpolation Linear|Cubic --dicing-rate PX] [--true-normals OBJECT ...]
 
 Blender's own glTF importer reads the file: its meshes, every material and texture (base colour,
 normal, metallic-roughness, emission, KHR_texture_transform), its cameras. What glTF has no slot
@@ -27,6 +27,12 @@ adaptive subdivision (experimental feature set, a simple subdivision modifier, d
 displacement output (`offset + value * scale`, the map's samples at its texel corners as
 lodplan's `HeightMap::sample` reads them, row 0 at v = 0); the material's normal map stays, read
 in object space (it is baked in the flat terrain's frame). `compare --peers cycles-adaptive`.
+
+With `--true-normals OBJECT` (once per terrain node), that terrain is shaded as the adaptive one
+is: its custom normals (the flat frame's, which the tangent-space map needs) cleared, so its
+vertices carry the normals of its own triangles, and its normal map read in object space.
+Cycles' sky light on a slope depends on the interpolated normal as well as on the mapped one, so
+the flat normals darken slopes against the surface itself (`compare --true-normals`).
 
 Image: the camera named (else the file's first), box pixel filter one pixel wide (as lodplan's
 supersampled referee), N samples at fixed seed, no adaptive sampling, no denoising, direct light
@@ -87,6 +93,8 @@ def parse_args():
     p.add_argument("--height-offset", type=float, default=0.0)
     p.add_argument("--interpolation", choices=["Linear", "Cubic"], default="Linear")
     p.add_argument("--dicing-rate", type=float, default=1.0)
+    p.add_argument("--true-normals", action="append", default=[],
+                   help="a terrain node to shade with its true normals (repeatable)")
     for name in DEFAULT:
         p.add_argument("--" + name.replace("_", "-"), type=triple, default=DEFAULT[name])
     return p.parse_args(argv)
@@ -205,7 +213,9 @@ def object_space_normals(tree, node):
     """The terrain's normal map read in object space: it is baked in the flat terrain's tangent
     frame, which on the flat base mesh is Blender's object frame with v along -y, so the map's
     green flips and nothing else moves. Read in tangent space it would tilt the displaced
-    surface's normal by its own slope a second time."""
+    surface's normal by its own slope a second time. Once per node: a second call returns."""
+    if node.space == "OBJECT":
+        return
     node.space = "OBJECT"
     source = node.inputs["Color"].links[0].from_socket
     split = tree.nodes.new("ShaderNodeSeparateRGB")
@@ -221,10 +231,36 @@ def object_space_normals(tree, node):
     tree.links.new(join.outputs[0], node.inputs["Color"])
 
 
+def terrain_nodes(scene, name):
+    """The mesh objects the glTF importer made of terrain node `name` (one per tile)."""
+    return [o for o in scene.objects if o.type == "MESH" and o.name.split(".")[0] == name]
+
+
+def true_normals(args, scene):
+    """Each `--true-normals` terrain with the normals of its own triangles (its custom normals
+    cleared, every face smooth) and its normal map read in object space, as the adaptive peer's
+    is; a terrain diced at render time already has its displaced surface's normals."""
+    for name in args.true_normals:
+        matches = terrain_nodes(scene, name)
+        if not matches:
+            fail(f"no terrain node {name!r} to shade with its true normals")
+        for obj in matches:
+            if obj.cycles.use_adaptive_subdivision:
+                continue
+            with bpy.context.temp_override(object=obj, active_object=obj, selected_objects=[obj]):
+                bpy.ops.mesh.customdata_custom_splitnormals_clear()
+            for polygon in obj.data.polygons:
+                polygon.use_smooth = True
+            for material in obj.data.materials:
+                tree = material.node_tree
+                for node in [n for n in tree.nodes if n.type == "NORMAL_MAP"]:
+                    object_space_normals(tree, node)
+
+
 def adaptive_terrain(args, scene):
     """The terrain node flattened and displaced by the height map at render time, diced by
     Cycles' adaptive subdivision."""
-    matches = [o for o in scene.objects if o.type == "MESH" and o.name.split(".")[0] == args.adaptive]
+    matches = terrain_nodes(scene, args.adaptive)
     if not matches or not args.heightmap:
         fail(f"no terrain node {args.adaptive!r} (or no --heightmap) to subdivide adaptively")
     image = bpy.data.images.load(bpy.path.abspath(args.heightmap), check_existing=True)
@@ -299,6 +335,7 @@ def main():
     sun(args, scene)
     if args.adaptive is not None:
         adaptive_terrain(args, scene)
+    true_normals(args, scene)
 
     render = scene.render
     render.resolution_x, render.resolution_y = width, height

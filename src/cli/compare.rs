@@ -183,6 +183,7 @@ pub fn compare_scene(scene_path: &Path, options: &CompareOptions) -> Result<Comp
         referee: options.referee.referee(&scene),
         supersample: options.referee.supersample,
         cycles_samples: options.referee.samples,
+        cycles_true_normals: options.referee.true_normals,
         peers: options.peers.clone(),
         tin_tolerances: options.tin_tolerances.clone(),
         dicing_rates: options.dicing_rates.clone(),
@@ -270,6 +271,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
             referee: None,
             supersample: None,
             samples: crate::eval::cycles::CYCLES_SAMPLES,
+            true_normals: false,
         },
     };
     let demo = super::demo::DemoScene::write()?;

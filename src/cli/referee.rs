@@ -22,6 +22,11 @@ pub struct RefereeOptions {
     /// Samples per pixel of the Cycles referee.
     #[arg(long, default_value_t = crate::eval::cycles::CYCLES_SAMPLES)]
     pub samples: u32,
+    /// Cycles referee only: shade every normal-mapped terrain with the normals of its own
+    /// triangles and its normal map in object space, as Cycles' adaptive subdivision is shaded
+    /// (the bake's flat vertex normals give slopes less of Cycles' sky light than the surface).
+    #[arg(long)]
+    pub true_normals: bool,
 }
 
 impl RefereeOptions {
@@ -33,6 +38,9 @@ impl RefereeOptions {
     /// How lodplan's renderer samples for `scene`; refused for Cycles, which `what` cannot draw.
     pub fn sampling(&self, scene: &Scene, what: &str) -> Result<Sampling> {
         let referee = self.referee(scene);
+        if self.true_normals {
+            bail!("--true-normals shades terrains in Cycles; {what} draws with lodplan's renderer");
+        }
         match referee.sampling(self.supersample) {
             Some(sampling) => Ok(sampling),
             None => bail!(

@@ -7,7 +7,8 @@
 use super::render::tone_map;
 use crate::bake::{bake, BakeSettings, Manifest, GLTF_FILE};
 use crate::lod::{BakeLayout, Plan, UniformReference};
-use crate::scene::Scene;
+use crate::scene::{Object, Scene};
+use crate::terrain::Terrain;
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use image::RgbImage;
@@ -32,6 +33,12 @@ pub struct Cycles {
     script: PathBuf,
     /// Samples per pixel.
     pub samples: u32,
+    /// Every normal-mapped terrain shaded with the normals of its own triangles and its map read
+    /// in object space (`scripts/cycles_gltf.py --true-normals`), as the adaptive peer is: the
+    /// bake's vertices carry the flat frame's normal, and Cycles' sky light on a slope depends on
+    /// the interpolated normal as well as the mapped one (on the ground fixture the flat normals
+    /// held the adaptive peer at MSE 0.75 against 0.09 with true normals).
+    pub true_normals: bool,
 }
 
 /// Cycles' adaptive subdivision of a terrain (`compare --peers cycles-adaptive`): the terrain
@@ -70,13 +77,7 @@ impl Adaptive {
                 terrains.len()
             );
         };
-        let linear = glam::Mat3::from_mat4(terrain.transform);
-        if !linear.abs_diff_eq(glam::Mat3::IDENTITY, 1e-6) {
-            bail!(
-                "terrain {:?}: Cycles' adaptive subdivision peer takes a terrain that is only translated",
-                object.name
-            );
-        }
+        only_translated(object, terrain, "Cycles' adaptive subdivision peer")?;
         Ok(Self {
             object: object.name.clone(),
             heightmap: terrain.heightmap.path.clone(),
@@ -86,6 +87,19 @@ impl Adaptive {
             dicing_rate,
         })
     }
+}
+
+/// Refuses a terrain whose transform rotates or scales: the script reads its normal map in
+/// object space (and displaces along Blender's z), which is the flat terrain's frame only then.
+fn only_translated(object: &Object, terrain: &Terrain, what: &str) -> Result<()> {
+    let linear = glam::Mat3::from_mat4(terrain.transform);
+    if !linear.abs_diff_eq(glam::Mat3::IDENTITY, 1e-6) {
+        bail!(
+            "terrain {:?}: {what} takes a terrain that is only translated",
+            object.name
+        );
+    }
+    Ok(())
 }
 
 /// One plan baked and rendered in Cycles.
@@ -128,6 +142,7 @@ impl Cycles {
             blender,
             script,
             samples,
+            true_normals: false,
         })
     }
 
@@ -202,6 +217,12 @@ impl Cycles {
             .arg(format!("--ambient={}", rgb(lights.ambient)))
             .arg(format!("--sky-horizon={}", rgb(lights.sky_horizon)))
             .arg(format!("--sky-zenith={}", rgb(lights.sky_zenith)));
+        if self.true_normals {
+            for (object, terrain) in normal_mapped_terrains(scene) {
+                only_translated(object, terrain, "Cycles' true-normal shading")?;
+                command.arg(format!("--true-normals={}", object.name));
+            }
+        }
         if let Some(a) = adaptive {
             command
                 .arg("--adaptive")
@@ -242,6 +263,14 @@ impl Cycles {
             peak_memory_mb(&String::from_utf8_lossy(&output.stdout)),
         ))
     }
+}
+
+/// The terrains of `scene` that carry a planned normal map (the others keep their true normals).
+fn normal_mapped_terrains(scene: &Scene) -> impl Iterator<Item = (&Object, &Terrain)> {
+    (scene.objects.iter()).filter_map(|o| match &o.geometry {
+        crate::scene::Geometry::Terrain(t) if o.normal_map.is_some() => Some((o, t)),
+        _ => None,
+    })
 }
 
 /// The largest of Blender's status lines' `(Peak 919.62M)`, MB (0 when it printed none).

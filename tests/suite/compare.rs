@@ -509,4 +509,13 @@ fn the_plan_needs_a_fraction_of_the_view_independent_tins_geometry() {
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(stderr.contains("--referee cycles"), "{stderr}");
     assert!(!dir.path().join("adaptive").exists(), "nothing written");
+    // True-normal shading is the Cycles referee's: refused for lodplan's, before any planning.
+    let refused = compare(&scene, &dir.path().join("normals"), &["--true-normals"]);
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("--true-normals") && stderr.contains("--referee cycles"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("normals").exists(), "nothing written");
 }

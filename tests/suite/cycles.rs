@@ -254,7 +254,7 @@ fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
         height: 135,
     };
     let plan = plan_loaded(&scene, &Backend::Cpu, &PlanRun::reproducible()).unwrap();
-    let cycles = Cycles::find(16, &dir.path("work")).unwrap();
+    let mut cycles = Cycles::find(16, &dir.path("work")).unwrap();
     let baked = cycles
         .render_plan(&scene, &plan, &dir.path("plan"), 0, None)
         .unwrap();
@@ -273,12 +273,31 @@ fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
         "Cycles' displaced terrain is not the plan's: MSE {error}"
     );
     assert!(diced.peak_memory_mb > baked.peak_memory_mb && baked.peak_memory_mb > 0.0);
-    // A scene with a rotated terrain has no such peer.
+    // Most of that error is the bake's flat vertex normals, which darken slopes in Cycles' sky
+    // light: with the plan's terrain shaded with its true normals, as the diced one is, the two
+    // agree better (at 240 x 135 and 16 samples 1.47 -> 0.74; 0.90 -> 0.19 at 480 x 270 and 32,
+    // where noise and the plan's own normals weigh less).
+    cycles.true_normals = true;
+    let shaded = cycles
+        .render_plan(&scene, &plan, &dir.path("true-normals"), 0, None)
+        .unwrap();
+    let true_error = lodplan::eval::mse(&shaded.image, &diced.image);
+    eprintln!("adaptive against the plan with true normals: MSE {true_error:.3}");
+    assert!(
+        true_error < 0.7 * error,
+        "true normals {true_error} against flat {error}"
+    );
+    // A scene with a rotated terrain has no such peer, nor true-normal shading.
     let mut tilted = scene.clone();
     if let lodplan::scene::Geometry::Terrain(t) = &mut tilted.objects[0].geometry {
         t.transform = glam::Mat4::from_rotation_y(0.3);
     }
     let refused = Adaptive::of(&tilted, 1.0).unwrap_err().to_string();
+    assert!(refused.contains("only translated"), "{refused}");
+    let refused = (cycles.render_plan(&tilted, &plan, &dir.path("tilted"), 0, None))
+        .err()
+        .map(|e| format!("{e:#}"))
+        .unwrap_or_default();
     assert!(refused.contains("only translated"), "{refused}");
 }
 

@@ -57,6 +57,9 @@ pub struct CompareSettings {
     pub supersample: Option<u32>,
     /// Samples per pixel of the Cycles referee.
     pub cycles_samples: u32,
+    /// The Cycles referee shades normal-mapped terrains with their true normals
+    /// ([`super::cycles::Cycles::true_normals`]).
+    pub cycles_true_normals: bool,
     /// The peer series besides uniform subdivision.
     pub peers: Vec<Peer>,
     /// The `tin` peer's vertical tolerances (world units); empty: spanning the plans' own.
@@ -92,8 +95,15 @@ pub fn compare(
         Some(_) if settings.peers.contains(&Peer::CyclesAdaptive) => {
             bail!("the cycles-adaptive peer is Cycles' own subdivision: it needs --referee cycles")
         }
+        Some(_) if settings.cycles_true_normals => {
+            bail!("--true-normals shades terrains in Cycles: it needs --referee cycles")
+        }
         Some(sampling) => Judge::Lodplan(sampling),
-        None => Judge::Cycles(super::cycles::Cycles::find(settings.cycles_samples, work)?),
+        None => {
+            let mut cycles = super::cycles::Cycles::find(settings.cycles_samples, work)?;
+            cycles.true_normals = settings.cycles_true_normals;
+            Judge::Cycles(cycles)
+        }
     };
     let dicing_rates = match settings.peers.contains(&Peer::CyclesAdaptive) {
         true => {
