@@ -115,7 +115,7 @@ struct PointQuery<'m> {
     /// empty for single triangles, which keep the mesh's.
     order: Vec<u32>,
     bvh: Bvh2,
-    /// A triangle near any point, by the grid cell it falls in: the search's first bound when
+    /// A triangle near any point, by the grid cell it falls in: the search's second try when
     /// the previous point's nearest triangle is too far.
     guess: CellGuess,
 }
