@@ -32,7 +32,9 @@ With `--true-normals OBJECT` (once per terrain node), that terrain is shaded as 
 is: its custom normals (the flat frame's, which the tangent-space map needs) cleared, so its
 vertices carry the normals of its own triangles, and its normal map read in object space.
 Cycles' sky light on a slope depends on the interpolated normal as well as on the mapped one, so
-the flat normals darken slopes against the surface itself (`compare --true-normals`).
+the flat normals darken slopes against the surface itself (`compare --true-normals`). The
+tiles of a tiled bake each take their own triangles' normals, so their borders may show; the
+sweep bakes each point whole.
 
 Image: the camera named (else the file's first), box pixel filter one pixel wide (as lodplan's
 supersampled referee), N samples at fixed seed, no adaptive sampling, no denoising, direct light
