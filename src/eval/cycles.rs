@@ -65,12 +65,7 @@ impl Adaptive {
     /// several terrains, or one whose transform rotates or scales (the script displaces along
     /// Blender's z).
     pub fn of(scene: &Scene, dicing_rate: f64) -> Result<Self> {
-        let terrains: Vec<_> = (scene.objects.iter())
-            .filter_map(|o| match &o.geometry {
-                crate::scene::Geometry::Terrain(t) => Some((o, t)),
-                crate::scene::Geometry::Mesh(_) => None,
-            })
-            .collect();
+        let terrains: Vec<_> = terrains(scene).collect();
         let [(object, terrain)] = terrains[..] else {
             bail!(
                 "Cycles' adaptive subdivision peer takes a scene with one terrain, this one has {}",
@@ -218,7 +213,9 @@ impl Cycles {
             .arg(format!("--sky-horizon={}", rgb(lights.sky_horizon)))
             .arg(format!("--sky-zenith={}", rgb(lights.sky_zenith)));
         if self.true_normals {
-            for (object, terrain) in normal_mapped_terrains(scene) {
+            // The others keep their true normals.
+            let normal_mapped = terrains(scene).filter(|(o, _)| o.normal_map.is_some());
+            for (object, terrain) in normal_mapped {
                 only_translated(object, terrain, "Cycles' true-normal shading")?;
                 command.arg(format!("--true-normals={}", object.name));
             }
@@ -265,11 +262,11 @@ impl Cycles {
     }
 }
 
-/// The terrains of `scene` that carry a planned normal map (the others keep their true normals).
-fn normal_mapped_terrains(scene: &Scene) -> impl Iterator<Item = (&Object, &Terrain)> {
+/// The terrain objects of `scene`, each with its terrain.
+fn terrains(scene: &Scene) -> impl Iterator<Item = (&Object, &Terrain)> {
     (scene.objects.iter()).filter_map(|o| match &o.geometry {
-        crate::scene::Geometry::Terrain(t) if o.normal_map.is_some() => Some((o, t)),
-        _ => None,
+        crate::scene::Geometry::Terrain(t) => Some((o, t)),
+        crate::scene::Geometry::Mesh(_) => None,
     })
 }
 
