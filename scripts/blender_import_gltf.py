@@ -5,7 +5,9 @@ imports the file into an empty scene and writes what Blender found (mesh objects
 triangles, materials, cameras, and every image with its size in pixels) as JSON, and for every
 mesh whose material feeds an image through a tangent-space Normal Map node, the image and the
 mean tangent, bitangent and normal Blender's own tangent space (MikkTSpace) gives its corners,
-in glTF's axes. Any import error exits non-zero.
+in glTF's axes, and per vertex its corners' mean tangent and normal in the mesh's own glTF
+coordinates (what a map baked against the mesh's frame must agree with). Any import error exits
+non-zero.
 """
 import json
 import sys
@@ -50,6 +52,20 @@ def tangent_space(obj):
     return [[c / n for c in total] for total in sums]
 
 
+def vertex_frames(obj):
+    """Per vertex (Blender keeps the glTF's vertex order), its corners' mean MikkTSpace tangent
+    and normal in the mesh's glTF coordinates (Blender's (x, y, z) is glTF's (x, -z, y))."""
+    mesh = obj.data
+    mesh.calc_normals_split()
+    mesh.calc_tangents(uvmap=mesh.uv_layers.active.name)
+    tangents = numpy.zeros((len(mesh.vertices), 3))
+    normals = numpy.zeros((len(mesh.vertices), 3))
+    for loop in mesh.loops:
+        tangents[loop.vertex_index] += (loop.tangent.x, loop.tangent.z, -loop.tangent.y)
+        normals[loop.vertex_index] += (loop.normal.x, loop.normal.z, -loop.normal.y)
+    return tangents.round(6).tolist(), normals.round(6).tolist()
+
+
 def main():
     path, report_path = sys.argv[sys.argv.index("--") + 1:]
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -72,8 +88,10 @@ def main():
         image = normal_mapped(obj)
         if image is not None:
             tangent, bitangent, normal = tangent_space(obj)
+            vertex_tangents, vertex_normals = vertex_frames(obj)
             report["normal_maps"][obj.name] = {
                 "image": image, "tangent": tangent, "bitangent": bitangent, "normal": normal,
+                "vertex_tangents": vertex_tangents, "vertex_normals": vertex_normals,
             }
     with open(report_path, "w") as f:
         json.dump(report, f, indent=1)

@@ -127,20 +127,18 @@ impl MeshLayout {
 }
 
 /// Writes a mesh's vertices and triangles to `out` as [`MeshLayout`] lays them out;
-/// `tangent`: the constant tangent (with handedness) of a normal-mapped terrain, whose
-/// `normals` are then its frame's. Streamed: nothing is copied whole.
+/// `tangents`: a normal-mapped terrain's, with handedness, in the frame its map is baked in (as
+/// its `normals` are). Streamed: nothing is copied whole.
 fn write_mesh_buffer(
     out: &mut impl std::io::Write,
     mesh: &crate::mesh::TriMesh,
     normals: &[Vec3],
-    tangent: Option<Vec4>,
+    tangents: Option<&[Vec4]>,
 ) -> std::io::Result<()> {
     out.write_all(bytemuck::cast_slice(&mesh.positions))?;
     out.write_all(bytemuck::cast_slice(normals))?;
-    if let Some(t) = tangent {
-        for _ in 0..mesh.positions.len() {
-            out.write_all(bytemuck::bytes_of(&t))?;
-        }
+    if let Some(tangents) = tangents {
+        out.write_all(bytemuck::cast_slice(tangents))?;
     }
     for t in mesh.uvs.as_deref().unwrap_or_default() {
         out.write_all(bytemuck::bytes_of(&Vec2::new(t.x, 1.0 - t.y)))?;
@@ -153,11 +151,11 @@ pub(super) fn write_tile_buffer(
     path: &Path,
     mesh: &crate::mesh::TriMesh,
     normals: &[Vec3],
-    tangent: Option<Vec4>,
+    tangents: Option<&[Vec4]>,
 ) -> Result<()> {
     let write = || -> std::io::Result<()> {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-        write_mesh_buffer(&mut out, mesh, normals, tangent)?;
+        write_mesh_buffer(&mut out, mesh, normals, tangents)?;
         std::io::Write::flush(&mut out)
     };
     write().with_context(|| format!("cannot write {}", path.display()))

@@ -4,7 +4,8 @@
 use super::tile::{bake_tile, BakedTile};
 use super::{texture_requests, BakeSettings, TextureBake};
 use crate::lod::{BakeItem, Plan};
-use crate::scene::Scene;
+use crate::scene::{Geometry, Scene};
+use crate::terrain::NormalFrame;
 use crate::texture::{bake_textures, NormalSpace, TexelSource, TextureRequest, TextureUsage};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -72,10 +73,9 @@ pub(super) fn bake_part(
             } => tiles.push(bake_tile(
                 scene,
                 plan,
-                &settings.layout,
+                settings,
                 (object, cell, uniform),
                 dir,
-                settings.max_memory_gb,
             )?),
             BakeItem::Texture { texture } => texture_items.push(texture),
         }
@@ -89,6 +89,7 @@ pub(super) fn bake_part(
     for t in &tiles {
         files.extend([t.tile.obj.clone(), t.tile.ply.clone()]);
         files.extend(t.tile.bin.clone());
+        files.extend(t.tangent_map.clone());
     }
     let files = (files.into_iter())
         .map(|name| {
@@ -132,8 +133,15 @@ fn bake_texture_items(
     let sizes: Vec<[u32; 2]> = plan.textures.iter().map(|t| [t.width, t.height]).collect();
     let all = texture_requests(scene, &sizes);
     let mut requests: Vec<TextureRequest> = indices.iter().map(|&t| all[t]).collect();
+    // A map in the flat frame is the texture's twin; one in a mesh's frame is its tile's.
     let normal_maps: Vec<usize> = (indices.iter().copied())
-        .filter(|&t| scene.objects.iter().any(|o| o.normal_map == Some(t)))
+        .filter(|&t| {
+            (scene.objects.iter()).any(|o| {
+                o.normal_map == Some(t)
+                    && matches!(&o.geometry, Geometry::Terrain(terrain)
+                        if terrain.normal_frame == NormalFrame::Flat)
+            })
+        })
         .collect();
     let tangent_names: Vec<String> = (normal_maps.iter())
         .map(|&t| format!("{}.tangent", scene.textures[t].name))

@@ -2,11 +2,14 @@
 //! (for the plan's mesh) its glTF buffer, then dropped, so a bake holds one tile at a time.
 
 use super::gltf_out::write_tile_buffer;
-use super::{RegionBake, TileBake};
-use crate::lod::{BakeLayout, Plan};
-use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply};
+use super::{BakeSettings, RegionBake, TileBake};
+use crate::lod::Plan;
+use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply, TriMesh};
 use crate::scene::{Geometry, Scene, TerrainMesher};
-use crate::terrain::{tiles, Meshing, TerrainMesh};
+use crate::terrain::{
+    tiles, vertex_tangents, MeshFrame, Meshing, NormalFrame, Terrain, TerrainMesh,
+};
+use crate::texture::{bake_textures, NormalSpace, TexelSource, TextureRequest, TextureUsage};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use std::io::BufWriter;
@@ -23,18 +26,22 @@ pub struct BakedTile {
     pub tile: TileBake,
     /// Per region it holds (planned tiles only), what the manifest lists.
     pub regions: Vec<RegionBake>,
+    /// The terrain's glTF normal map baked against this tile's mesh (`normal_frame: mesh`,
+    /// whose terrains are baked whole), relative to the bake directory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tangent_map: Option<String>,
 }
 
 /// Builds and writes the tile at `cell` of terrain `object` (the plan's mesh, or the uniform
-/// reference's) into `dir`; refuses one whose estimate passes `max_memory_gb`.
+/// reference's) into `dir`; refuses one whose estimate passes `settings.max_memory_gb`.
 pub(super) fn bake_tile(
     scene: &Scene,
     plan: &Plan,
-    layout: &BakeLayout,
+    settings: &BakeSettings,
     (object, cell, uniform): (usize, [u32; 2], bool),
     dir: &Path,
-    max_memory_gb: f64,
 ) -> Result<BakedTile> {
+    let layout = &settings.layout;
     let o = &scene.objects[object];
     let Geometry::Terrain(terrain) = &o.geometry else {
         bail!("object {:?} is not a terrain: it has no tiles", o.name);
@@ -56,8 +63,22 @@ pub(super) fn bake_tile(
         .find(|t| t.cell == cell)
         .with_context(|| format!("terrain {:?} has no tile {cell:?}", o.name))?;
     let what = if uniform { "uniform" } else { "planned" };
-    check_memory(meshing.estimate(terrain, &tile.regions), max_memory_gb)
-        .with_context(|| format!("{what} bake of terrain {:?}, tile {cell:?}", o.name))?;
+    let mesh_frame = o
+        .normal_map
+        .filter(|_| terrain.normal_frame == NormalFrame::Mesh);
+    if let (Some(_), Some(leaves)) = (mesh_frame, layout.tile_leaves) {
+        bail!(
+            "terrain {:?} bakes its normal map against its mesh (\"normal_frame\": \"mesh\"), \
+             which needs the whole mesh: bake it without tiles (--tile-leaves {leaves}) or with \
+             \"normal_frame\": \"flat\"",
+            o.name
+        );
+    }
+    check_memory(
+        meshing.estimate(terrain, &tile.regions),
+        settings.max_memory_gb,
+    )
+    .with_context(|| format!("{what} bake of terrain {:?}, tile {cell:?}", o.name))?;
     let mesh = meshing.build_tile(terrain, &partition, &tile.regions)?;
     // No dots in the object's part: the suffixes' dots then cannot make two files one.
     let stem = format!(
@@ -72,20 +93,38 @@ pub(super) fn bake_tile(
     write_mesh(dir, &obj, &ply, &mesh)?;
     // An empty tile (no triangle's centroid in it: a TIN's triangles may span tiles) has no
     // buffer, as glTF refuses empty accessors.
+    let mut tangent_map = None;
     let bin = (!uniform && !mesh.mesh.triangles.is_empty())
         .then(|| -> Result<String> {
             let bin = format!("{stem}.bin");
             // With a normal map, the mesh carries the frame the tangent-space map is in.
-            let frame = terrain.tangent_frame();
             let count = mesh.mesh.positions.len();
-            let (normals, tangent) = match o.normal_map {
-                Some(_) => (
-                    vec![frame.normal; count],
-                    Some(frame.tangent.extend(frame.handedness)),
-                ),
-                None => (mesh.normals.clone(), None),
+            let (normals, tangents) = match (o.normal_map, mesh_frame) {
+                (Some(_), Some(texture)) => {
+                    // The height field's normals, not the triangles' own: the frame then turns
+                    // less between neighbouring texels, and the map read in it is nearer the
+                    // surface's normal (Cycles' normal pass on the ground fixture's plan, against
+                    // the object-space map: 2.4 degrees off at the 90th percentile, 3.2 with
+                    // area-weighted normals).
+                    let normals = mesh.normals.clone();
+                    let tangents = vertex_tangents(&mesh.mesh, &normals);
+                    tangent_map = Some(bake_mesh_frame_map(
+                        (scene, plan, texture),
+                        terrain,
+                        (&mesh.mesh, &normals, &tangents),
+                        dir,
+                        settings,
+                    )?);
+                    (normals, Some(tangents))
+                }
+                (Some(_), None) => {
+                    let frame = terrain.tangent_frame();
+                    let tangent = frame.tangent.extend(frame.handedness);
+                    (vec![frame.normal; count], Some(vec![tangent; count]))
+                }
+                (None, _) => (mesh.normals.clone(), None),
             };
-            write_tile_buffer(&dir.join(&bin), &mesh.mesh, &normals, tangent)?;
+            write_tile_buffer(&dir.join(&bin), &mesh.mesh, &normals, tangents.as_deref())?;
             Ok(bin)
         })
         .transpose()?;
@@ -115,7 +154,41 @@ pub(super) fn bake_tile(
             regions: tile.regions,
         },
         regions,
+        tangent_map,
     })
+}
+
+/// Bakes normal-map `texture` of `terrain` at its planned size against `mesh`'s own frame, as
+/// `textures/<texture>.tangent.png` (where the flat frame's map would be); returns its path.
+fn bake_mesh_frame_map(
+    (scene, plan, texture): (&Scene, &Plan, usize),
+    terrain: &Terrain,
+    (mesh, normals, tangents): (&TriMesh, &[Vec3], &[glam::Vec4]),
+    dir: &Path,
+    settings: &BakeSettings,
+) -> Result<String> {
+    let size = [plan.textures[texture].width, plan.textures[texture].height];
+    let frame = MeshFrame::new(mesh, normals, tangents, size);
+    let name = format!("{}.tangent", scene.textures[texture].name);
+    let request = TextureRequest {
+        name: &name,
+        usage: TextureUsage::Normal,
+        source: TexelSource::TerrainNormal(terrain, NormalSpace::Mesh(&frame)),
+        width: size[0],
+        height: size[1],
+    };
+    let baked = bake_textures(
+        &[request],
+        dir,
+        settings.texture_format,
+        settings.max_memory_bytes(),
+        &|| {},
+    )?;
+    Ok(baked
+        .into_iter()
+        .next()
+        .expect("one request, one texture")
+        .path)
 }
 
 /// Refuses a tile whose estimate ([`Meshing::estimate`]) passes the limit, before allocating

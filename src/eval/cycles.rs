@@ -7,11 +7,12 @@
 use super::render::tone_map;
 use crate::bake::{bake, BakeSettings, Manifest, GLTF_FILE};
 use crate::lod::{BakeLayout, Plan, UniformReference};
-use crate::scene::{Object, Scene};
-use crate::terrain::Terrain;
+use crate::scene::{Geometry, Object, Scene};
+use crate::terrain::{NormalFrame, Terrain};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use image::RgbImage;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -163,7 +164,13 @@ impl Cycles {
             reproducible: true,
             texture_format: None,
         };
-        let manifest = bake(scene, plan, dir, &settings, &|| {})?;
+        let manifest = bake(
+            &self.baked_scene(scene, adaptive),
+            plan,
+            dir,
+            &settings,
+            &|| {},
+        )?;
         let bake_ms = start.elapsed().as_secs_f64() * 1e3;
         let start = std::time::Instant::now();
         let (image, peak_memory_mb) =
@@ -175,6 +182,24 @@ impl Cycles {
             render_ms: start.elapsed().as_secs_f64() * 1e3,
             bake_ms,
         })
+    }
+
+    /// `scene` as it is baked for this render: the script reads a terrain's glTF normal map in
+    /// object space for the adaptive peer and for true-normal shading, which only the flat
+    /// frame's map is (on the flat base mesh its frame is Blender's object frame), so those bake
+    /// every terrain in it.
+    fn baked_scene<'s>(&self, scene: &'s Scene, adaptive: Option<&Adaptive>) -> Cow<'s, Scene> {
+        let mesh_frame = |o: &Object| matches!(&o.geometry, Geometry::Terrain(t) if t.normal_frame != NormalFrame::Flat);
+        if !(self.true_normals || adaptive.is_some()) || !scene.objects.iter().any(mesh_frame) {
+            return Cow::Borrowed(scene);
+        }
+        let mut flat = scene.clone();
+        for object in &mut flat.objects {
+            if let Geometry::Terrain(t) = &mut object.geometry {
+                t.normal_frame = NormalFrame::Flat;
+            }
+        }
+        Cow::Owned(flat)
     }
 
     /// Renders the glTF at `gltf` (a bake of `scene`) from the scene's first camera (with
@@ -265,8 +290,8 @@ impl Cycles {
 /// The terrain objects of `scene`, each with its terrain.
 fn terrains(scene: &Scene) -> impl Iterator<Item = (&Object, &Terrain)> {
     (scene.objects.iter()).filter_map(|o| match &o.geometry {
-        crate::scene::Geometry::Terrain(t) => Some((o, t)),
-        crate::scene::Geometry::Mesh(_) => None,
+        Geometry::Terrain(t) => Some((o, t)),
+        Geometry::Mesh(_) => None,
     })
 }
 

@@ -472,6 +472,13 @@ fn add_terrain_normal_maps(
             continue;
         };
         if !t.normal_map {
+            if t.normal_frame != crate::terrain::NormalFrame::Flat {
+                bail!(
+                    "terrain {:?} sets \"normal_frame\" but has no normal map (\"normal_map\": \
+                     false): there is no map to bake in a frame",
+                    object.name
+                );
+            }
             continue;
         }
         let name = format!("{}.normal", object.name);
@@ -598,6 +605,7 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
                 },
                 cells_per_region: t.cells_per_region,
                 transform,
+                normal_frame: t.normal_frame,
             }))
         }
         _ => bail!("give exactly one of \"mesh\" or \"terrain\""),

@@ -7,6 +7,7 @@ mod build;
 mod cut;
 mod heightmap;
 mod lattice;
+mod mesh_frame;
 mod meshing;
 mod partition;
 mod region_mesh;
@@ -24,6 +25,7 @@ pub use build::{
     estimate_triangles, FlatMesh, Refinement, TerrainMesh,
 };
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
+pub use mesh_frame::{vertex_tangents, MeshFrame, NormalFrame};
 pub use meshing::Meshing;
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 pub use rtin::{rtin_grid, rtin_steps_per_texel, MAX_RTIN_GRID};
@@ -57,6 +59,8 @@ pub struct Terrain {
     pub cells_per_region: [u32; 2],
     /// Local-to-world transform.
     pub transform: Mat4,
+    /// The frame its glTF normal map is baked in.
+    pub normal_frame: NormalFrame,
 }
 
 /// Who decides a terrain's regions.
@@ -89,6 +93,7 @@ impl Terrain {
             regions: Regions::Quadtree,
             cells_per_region: [1, 1],
             transform,
+            normal_frame: NormalFrame::Flat,
         }
     }
 

@@ -7,7 +7,7 @@ use super::{
     encode, resize_image, synthesize, ColourWeight, Generator, ImageOrigin, Resized, TextureFormat,
     TextureUsage,
 };
-use crate::terrain::Terrain;
+use crate::terrain::{MeshFrame, Terrain};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -24,18 +24,20 @@ pub enum TexelSource<'a> {
     /// An image, resized to the requested size, its colour averaged over the texels its
     /// materials show.
     Image(&'a ImageOrigin, ColourWeight),
-    /// The normal map of this terrain: world normals, or in the terrain's tangent frame
-    /// ([`Terrain::tangent_frame`]) for glTF's `normalTexture`.
-    TerrainNormal(&'a Terrain, NormalSpace),
+    /// The normal map of this terrain: world normals, or in a tangent frame for glTF's
+    /// `normalTexture`.
+    TerrainNormal(&'a Terrain, NormalSpace<'a>),
 }
 
 /// The coordinates a terrain normal map's texels are in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NormalSpace {
+#[derive(Debug, Clone, Copy)]
+pub enum NormalSpace<'a> {
     /// lodplan's world (the OBJ/PLY's coordinates).
     World,
-    /// The terrain's flat tangent frame.
+    /// The terrain's flat tangent frame ([`Terrain::tangent_frame`]).
     Tangent,
+    /// One mesh's own interpolated frame (`terrain::NormalFrame::Mesh`).
+    Mesh(&'a MeshFrame<'a>),
 }
 
 /// One texture to bake: what it is called, what it feeds, where its texels come from and the
@@ -204,14 +206,17 @@ fn band_texels(
             super::synth::synthesize_rows(generator, width, height, first, band, on_texel_row)
         }
         TexelSource::TerrainNormal(terrain, space) => {
-            terrain.normal_rows(width, height, first, band);
-            let frame = terrain.tangent_frame();
-            for n in band.iter_mut() {
-                if space == NormalSpace::Tangent {
-                    *n = frame.to_tangent_space(*n);
+            match space {
+                NormalSpace::World => terrain.normal_rows(width, height, first, band),
+                NormalSpace::Tangent => {
+                    terrain.normal_rows(width, height, first, band);
+                    let frame = terrain.tangent_frame();
+                    band.iter_mut()
+                        .for_each(|n| *n = frame.to_tangent_space(*n));
                 }
-                *n = *n * 0.5 + 0.5;
+                NormalSpace::Mesh(frame) => terrain.mesh_frame_rows(frame, first, band),
             }
+            band.iter_mut().for_each(|n| *n = *n * 0.5 + 0.5);
         }
         TexelSource::Image(..) => unreachable!("images are resized whole"),
     }

@@ -74,6 +74,23 @@ fn malformed_json_is_named_with_its_position() {
 }
 
 #[test]
+fn a_normal_frame_without_a_normal_map_is_refused() {
+    let dir = SceneDir::new();
+    let scene = demo_with(&dir.path(""), |s| {
+        s["objects"][0]["terrain"]["normal_map"] = json!(false);
+        s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
+    });
+    assert_fails(
+        &scene,
+        &["\"terrain\"", "\"normal_frame\"", "no normal map"],
+    );
+    let scene = demo_with(&dir.path(""), |s| {
+        s["objects"][0]["terrain"]["normal_frame"] = json!("object");
+    });
+    assert_fails(&scene, &["scene.json", "unknown variant `object`"]);
+}
+
+#[test]
 fn obj_without_uvs_under_a_textured_material_is_refused() {
     let dir = SceneDir::new();
     dir.write("bare.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");

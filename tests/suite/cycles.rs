@@ -299,6 +299,43 @@ fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
         .map(|e| format!("{e:#}"))
         .unwrap_or_default();
     assert!(refused.contains("only translated"), "{refused}");
+    // The bake's own remedy, `normal_frame: mesh` (the height field's normals on the vertices,
+    // the map baked against their MikkTSpace frame): the file as imported renders nearer the
+    // diced terrain than the flat frame's does, and the adaptive peer, which reads the flat
+    // frame's map in object space, is baked so whatever the scene says (the same image).
+    cycles.true_normals = false;
+    let mut meshed = scene.clone();
+    if let lodplan::scene::Geometry::Terrain(t) = &mut meshed.objects[0].geometry {
+        t.normal_frame = lodplan::terrain::NormalFrame::Mesh;
+    }
+    let in_frame = cycles
+        .render_plan(&meshed, &plan, &dir.path("mesh-frame"), 0, None)
+        .unwrap();
+    let frame_error = lodplan::eval::mse(&in_frame.image, &diced.image);
+    // The flat frame's darker slopes are a bias, which the mean difference measures apart from
+    // the samples' noise: the mesh frame takes most of it away.
+    let bias = |image: &image::RgbImage| {
+        let sum: f64 = (image.as_raw().iter().zip(diced.image.as_raw()))
+            .map(|(&a, &b)| f64::from(a) - f64::from(b))
+            .sum();
+        sum / image.as_raw().len() as f64
+    };
+    let (flat_bias, frame_bias) = (bias(&baked.image), bias(&in_frame.image));
+    eprintln!(
+        "adaptive against the plan in its mesh's frame: MSE {frame_error:.3}; mean difference \
+         {frame_bias:.3} (flat frame {flat_bias:.3}, true normals {:.3})",
+        bias(&shaded.image)
+    );
+    assert!(
+        frame_error < error && frame_bias.abs() < 0.5 * flat_bias.abs(),
+        "mesh frame {frame_error}, {frame_bias} against flat {error}, {flat_bias}"
+    );
+    let diced_again =
+        (cycles.render_plan(&meshed, &base, &dir.path("diced-again"), 0, Some(&adaptive))).unwrap();
+    assert!(
+        diced_again.image == diced.image,
+        "the adaptive peer moved with the frame"
+    );
 }
 
 /// A bake in tiles (one OBJ per tile, the script imports them all) renders in Cycles exactly as

@@ -51,10 +51,26 @@ fn bake_to(scene: &Path, out: &Path) -> lodplan::bake::Manifest {
 fn every_baked_gltf_passes_the_khronos_validator() {
     let dir = tempfile::tempdir().unwrap();
     let demo = demo_with(dir.path(), |_| {});
+    let meshed = dir.path().join("mesh-frame");
+    std::fs::create_dir(&meshed).unwrap();
+    let mesh_frame = demo_with(&meshed, |s| {
+        s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
+    });
+    // A map baked against a mesh needs the whole mesh: in tiles, refused before any output.
+    let tiled = dir.path().join("mesh-frame in tiles");
+    let refused = bake_cpu(&mesh_frame, &tiled, &["--tile-leaves", "8", "--no-uniform"]);
+    let error = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success(), "a tiled mesh-frame bake ran");
+    for part in ["\"normal_frame\": \"mesh\"", "--tile-leaves", "\"terrain\""] {
+        assert!(error.contains(part), "{part} not in: {error}");
+    }
+    assert!(!tiled.exists(), "a refused bake left {}", tiled.display());
     for (name, scene, extra) in [
         ("demo", demo.clone(), &[][..]),
         // In tiles: one primitive and one buffer file per tile.
         ("demo in tiles", demo, &["--tile-leaves", "8"][..]),
+        // Per-vertex normals and tangents, the map baked against them.
+        ("demo in its mesh's frame", mesh_frame, &[]),
         (
             "texture_transform",
             fixtures().join("texture_transform.json"),
@@ -183,8 +199,14 @@ fn blender_imports_the_baked_gltf_as_baked() {
     };
     let dir = tempfile::tempdir().unwrap();
     let demo = demo_with(dir.path(), |_| {});
+    let meshed = dir.path().join("mesh-frame");
+    std::fs::create_dir(&meshed).unwrap();
+    let mesh_frame = demo_with(&meshed, |s| {
+        s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
+    });
     for (name, scene) in [
         ("demo", demo),
+        ("demo-mesh-frame", mesh_frame),
         ("controller", fixtures().join("controller.json")),
     ] {
         let out = dir.path().join(name);
@@ -235,6 +257,10 @@ fn blender_imports_the_baked_gltf_as_baked() {
             let seen = &maps[&object.name];
             let image = seen["image"].as_str().unwrap();
             assert!(image.contains("tangent"), "{name}: Blender wired {image}");
+            if terrain.normal_frame == lodplan::terrain::NormalFrame::Mesh {
+                blender_frames_are_the_baked_ones(&out.join(&manifest.gltf), &object.name, seen);
+                continue;
+            }
             let frame = terrain.tangent_frame();
             for (axis, want) in [
                 ("tangent", frame.tangent),
@@ -378,6 +404,64 @@ fn material_factors_and_alpha_modes_pass_through_the_bake() {
     if let Some((errors, messages)) = khronos_validator(&out.join(&manifest.gltf)) {
         assert_eq!(errors, 0, "{messages:#?}");
     }
+}
+
+/// A terrain baked against its mesh's frame (`normal_frame: mesh`): the NORMAL and TANGENT of
+/// every vertex of node `name` in `gltf` are what Blender's importer and its MikkTSpace give
+/// (`seen`: the import script's per-vertex frames), so the map is read in the frame it was baked
+/// in (measured on the demo's plan: tangents within 0.03 degrees at the 99th percentile; a
+/// handful of vertices on near-vertical cliffs, where the triangles' `dP/du` cancel in the
+/// vertex's tangent plane, have a tangent neither side can pin down).
+fn blender_frames_are_the_baked_ones(gltf: &Path, name: &str, seen: &Value) {
+    let (document, buffers, _) = gltf::import(gltf).unwrap();
+    let node = document.nodes().find(|n| n.name() == Some(name)).unwrap();
+    let primitive = node.mesh().unwrap().primitives().next().unwrap();
+    let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+    let normals: Vec<Vec3> = reader.read_normals().unwrap().map(Vec3::from).collect();
+    let tangents: Vec<Vec4> = reader.read_tangents().unwrap().map(Vec4::from).collect();
+    let vector = |v: &Value| {
+        let c = |k: usize| v[k].as_f64().unwrap() as f32;
+        Vec3::new(c(0), c(1), c(2))
+    };
+    let theirs =
+        |key: &str| -> Vec<Vec3> { seen[key].as_array().unwrap().iter().map(vector).collect() };
+    let (their_tangents, their_normals) = (theirs("vertex_tangents"), theirs("vertex_normals"));
+    assert_eq!(
+        their_normals.len(),
+        normals.len(),
+        "{name}: Blender's vertices"
+    );
+    let distinct = normals
+        .iter()
+        .filter(|n| n.distance(normals[0]) > 0.01)
+        .count();
+    assert!(
+        distinct * 2 > normals.len(),
+        "{name}: the mesh's own normals, not one frame's"
+    );
+    let degrees = |a: Vec3, b: Vec3| a.angle_between(b).to_degrees();
+    let normal_worst = (normals.iter().zip(&their_normals))
+        .map(|(&a, &b)| degrees(a, b))
+        .fold(0.0f32, f32::max);
+    assert!(
+        normal_worst < 0.5,
+        "{name}: Blender's normals {normal_worst} degrees off"
+    );
+    let mut off: Vec<f32> = (tangents.iter().zip(&their_tangents))
+        .map(|(&a, &b)| degrees(a.truncate(), b))
+        .collect();
+    off.sort_by(f32::total_cmp);
+    let p99 = off[off.len() * 99 / 100];
+    let astray = off.iter().filter(|&&a| a > 5.0).count();
+    eprintln!(
+        "{name}: MikkTSpace against the baked tangents: p99 {p99:.3} degrees, {astray} over 5"
+    );
+    assert!(p99 < 0.2, "{name}: p99 {p99} degrees");
+    assert!(
+        astray * 1000 < off.len(),
+        "{name}: {astray} of {} over 5 degrees",
+        off.len()
+    );
 }
 
 /// The baked glTF's terrain carries its normal map in tangent space on the frame its NORMAL and

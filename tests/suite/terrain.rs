@@ -818,7 +818,7 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
 }
 
 /// A terrain normal map is made and written in bands (bounded memory); its image is the whole
-/// map's, texel for texel, in both spaces, over a band and a part.
+/// map's, texel for texel, in every space (a mesh's frame too), over a band and a part.
 #[test]
 fn terrain_normal_maps_bake_in_bands_as_the_whole_map() {
     use lodplan::texture::TextureUsage;
@@ -828,7 +828,20 @@ fn terrain_normal_maps_bake_in_bands_as_the_whole_map() {
     // 1100 x 1000: a band is 1 M texels, so this is one band and a part.
     let (w, h) = (1100, 1000);
     let frame = terrain.tangent_frame();
-    for space in [NormalSpace::World, NormalSpace::Tangent] {
+    let mesh = (lodplan::terrain::Meshing::Levels {
+        scheme: Default::default(),
+        levels: vec![1; 16],
+    })
+    .build_tile(&terrain, &terrain.leaf_grid(), &(0..16).collect::<Vec<_>>())
+    .unwrap();
+    let tangents = lodplan::terrain::vertex_tangents(&mesh.mesh, &mesh.normals);
+    let mesh_frame = lodplan::terrain::MeshFrame::new(&mesh.mesh, &mesh.normals, &tangents, [w, h]);
+    assert_eq!(mesh_frame.uncovered(), 0);
+    for space in [
+        NormalSpace::World,
+        NormalSpace::Tangent,
+        NormalSpace::Mesh(&mesh_frame),
+    ] {
         let request = TextureRequest {
             name: "n",
             usage: TextureUsage::Normal,
@@ -841,10 +854,11 @@ fn terrain_normal_maps_bake_in_bands_as_the_whole_map() {
         let banded = image::open(out.path().join(&baked[0].path)).unwrap();
         let mut whole = vec![Vec3::ZERO; (w * h) as usize];
         terrain.normal_rows(w, h, 0, &mut whole);
-        let encoded: Vec<Vec3> = (whole.iter())
-            .map(|&n| match space {
+        let encoded: Vec<Vec3> = (whole.iter().enumerate())
+            .map(|(i, &n)| match space {
                 NormalSpace::World => n,
                 NormalSpace::Tangent => frame.to_tangent_space(n),
+                NormalSpace::Mesh(f) => f.to_mesh_frame(i, n),
             })
             .map(|n| n * 0.5 + 0.5)
             .collect();

@@ -154,6 +154,7 @@ pub(super) fn grazing(
             regions: crate::terrain::Regions::Given(crate::terrain::Partition::leaf_grid([1, 1])),
             cells_per_region: [1, 1],
             transform: Mat4::IDENTITY,
+            normal_frame: Default::default(),
         };
         let t = plan(
             &single_object_scene(like, orbit, textured.clone(), Geometry::Terrain(terrain)),
