@@ -8,7 +8,10 @@
 //! transmission, so a slope lit by the sky gets none from below the horizontal (measured: sky
 //! light 8 % short over mountains), and a viewer without normal maps shades the terrain flat.
 //! This frame is what game and film bakers write (a high-resolution surface baked into a low
-//! one's MikkTSpace frame): the map belongs to its mesh.
+//! one's MikkTSpace frame): the map belongs to its mesh. Its cost: the map holds the normal at
+//! texel centres in a frame that turns between them, so a renderer's bilinear lookup is a little
+//! off where the frame turns fast (Cycles' normal pass on the ground fixture's plan, against the
+//! object-space map: 0.07 degrees at the median, 2.4 at the 90th percentile).
 
 use super::Terrain;
 use crate::mesh::TriMesh;
@@ -32,8 +35,11 @@ pub enum NormalFrame {
 /// each triangle's `dP/du` projected onto the vertex's tangent plane and normalized, summed
 /// with the corner's angle between its edges, also projected, as weight; the handedness is the
 /// sign of the triangles' UV area. Blender computes MikkTSpace itself on import (it reads no
-/// TANGENT), so the map must be baked against what it computes (measured on the demo's plan
-/// and the ground's: within 0.2 degrees at the 99th percentile, a few degrees on cliffs).
+/// TANGENT), so the map must be baked against what it computes. Measured against Blender 3.4:
+/// every corner of the ground fixture's plan within 0.05 degrees; the demo's within 0.015 at
+/// the 99th percentile, but 33 of its 169 k corners, on near-vertical coastal cliffs where the
+/// triangles' `dP/du` cancel in the vertex's tangent plane, more than 5 off (neither side can
+/// pin such a tangent down).
 pub fn vertex_tangents(mesh: &TriMesh, normals: &[Vec3]) -> Vec<Vec4> {
     let uvs = mesh.uvs.as_deref().expect("terrain meshes carry UVs");
     let mut sums = vec![(Vec3::ZERO, 0.0f32); mesh.positions.len()];
