@@ -195,24 +195,14 @@ impl Terrain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::terrain::{HeightMap, Meshing, Partition};
-    use glam::Mat4;
+    use crate::terrain::{Meshing, Partition};
 
     /// A bumpy terrain of `n x n` samples over 4 x 4 world units, heights up to 1.
     fn bumpy(n: u32) -> Terrain {
-        let values = (0..n * n)
-            .map(|i| {
-                let (x, y) = ((i % n) as f32 / n as f32, (i / n) as f32 / n as f32);
-                0.5 + 0.3 * (7.0 * x).sin() * (5.0 * y).cos() + 0.2 * (13.0 * (x + y)).sin()
-            })
-            .collect();
-        let heightmap = HeightMap {
-            path: "bumpy".into(),
-            width: n,
-            height: n,
-            values,
-        };
-        Terrain::for_tests(heightmap, Vec2::splat(4.0), Mat4::IDENTITY)
+        Terrain::square_for_tests(n, |x, y| {
+            let (x, y) = (x / n as f32, y / n as f32);
+            0.5 + 0.3 * (7.0 * x).sin() * (5.0 * y).cos() + 0.2 * (13.0 * (x + y)).sin()
+        })
     }
 
     /// Reading the map back as a renderer does (the mesh's normal and tangent interpolated at

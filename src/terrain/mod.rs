@@ -97,6 +97,22 @@ impl Terrain {
         }
     }
 
+    /// A `side x side` height map of `h(x, y)` (texel coordinates) over a 4 x 4 terrain, for
+    /// unit tests ([`Terrain::for_tests`]).
+    #[cfg(test)]
+    pub(crate) fn square_for_tests(side: u32, h: impl Fn(f32, f32) -> f32) -> Self {
+        let values = (0..side * side)
+            .map(|i| h((i % side) as f32, (i / side) as f32))
+            .collect();
+        let heightmap = HeightMap {
+            path: "test".into(),
+            width: side,
+            height: side,
+            values,
+        };
+        Self::for_tests(heightmap, Vec2::splat(4.0), Mat4::IDENTITY)
+    }
+
     /// Leaf index (row-major, x fastest) of the point at (u, v).
     pub fn leaf_of(&self, uv: Vec2) -> u32 {
         let [nx, nz] = self.leaves;

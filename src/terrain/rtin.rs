@@ -170,22 +170,6 @@ fn hypotenuse(i: usize, grid: usize) -> [usize; 4] {
 mod tests {
     use super::*;
     use crate::mesh::{topology_report, EdgeTable};
-    use crate::terrain::HeightMap;
-    use glam::Mat4;
-
-    /// A `side x side` height map of `h(x, y)` (texel coordinates) over a 4 x 4 terrain.
-    fn terrain(side: u32, h: impl Fn(f32, f32) -> f32) -> Terrain {
-        let values = (0..side * side)
-            .map(|i| h((i % side) as f32, (i / side) as f32))
-            .collect();
-        let heightmap = HeightMap {
-            path: "test".into(),
-            width: side,
-            height: side,
-            values,
-        };
-        Terrain::for_tests(heightmap, Vec2::splat(4.0), Mat4::IDENTITY)
-    }
 
     /// The whole RTIN of `t` (one leaf, one region) at one tolerance.
     fn whole(t: &Terrain, grid: u32, tolerance: f64) -> TerrainMesh {
@@ -194,7 +178,7 @@ mod tests {
 
     #[test]
     fn a_plane_is_two_triangles_whatever_the_tolerance() {
-        let t = terrain(9, |x, y| 0.05 * x + 0.02 * y);
+        let t = Terrain::square_for_tests(9, |x, y| 0.05 * x + 0.02 * y);
         let built = whole(&t, 64, 1e-6);
         assert_eq!(built.mesh.triangles.len(), 2);
         assert_eq!(built.normals.len(), 4);
@@ -202,7 +186,7 @@ mod tests {
 
     #[test]
     fn a_peak_refines_near_it_without_cracks_and_counter_clockwise() {
-        let t = terrain(33, |x, y| {
+        let t = Terrain::square_for_tests(33, |x, y| {
             (-((x - 8.0).powi(2) + (y - 8.0).powi(2)) / 8.0).exp()
         });
         let mut last = 0;
