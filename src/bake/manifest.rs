@@ -154,9 +154,10 @@ pub struct NormalMapBake {
     pub space: String,
     /// How a texel encodes a unit normal `n`.
     pub encoding: String,
-    /// The same normals in the terrain's tangent frame (`Terrain::tangent_frame`, encoded
-    /// alike): the baked glTF's `normalTexture`, on a mesh whose every `NORMAL` and `TANGENT`
-    /// is that frame's. Not counted in the totals: a renderer holds one of the two.
+    /// The same normals in tangent space (encoded alike): the baked glTF's `normalTexture`. In
+    /// the terrain's flat frame (`Terrain::tangent_frame`) on a mesh whose every `NORMAL` and
+    /// `TANGENT` is that frame's, or (`normal_frame: mesh`) in the frame the mesh's own normals
+    /// and MikkTSpace tangents give. Not counted in the totals: a renderer holds one of the two.
     pub tangent_path: String,
 }
 

@@ -69,7 +69,7 @@ pub(super) fn bake_tile(
     if let (Some(_), Some(leaves)) = (mesh_frame, layout.tile_leaves) {
         bail!(
             "terrain {:?} bakes its normal map against its mesh (\"normal_frame\": \"mesh\"), \
-             which needs the whole mesh: bake it without tiles (--tile-leaves {leaves}) or with \
+             which needs the whole mesh: bake it whole (without --tile-leaves {leaves}) or set \
              \"normal_frame\": \"flat\"",
             o.name
         );
