@@ -74,8 +74,14 @@ pub(super) fn bake_tile(
             o.name
         );
     }
+    let (triangles, mesh_bytes) = meshing.estimate(terrain, &tile.regions);
+    // A mesh-frame map locates every texel on the mesh first.
+    let locator_bytes = mesh_frame.map_or(0, |t| {
+        let texels = u64::from(plan.textures[t].width) * u64::from(plan.textures[t].height);
+        texels * MeshFrame::BYTES_PER_TEXEL
+    });
     check_memory(
-        meshing.estimate(terrain, &tile.regions),
+        (triangles, mesh_bytes + locator_bytes),
         settings.max_memory_gb,
     )
     .with_context(|| format!("{what} bake of terrain {:?}, tile {cell:?}", o.name))?;

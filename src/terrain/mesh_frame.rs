@@ -86,6 +86,9 @@ pub struct MeshFrame<'a> {
 }
 
 impl<'a> MeshFrame<'a> {
+    /// What locating one texel holds, for memory estimates.
+    pub const BYTES_PER_TEXEL: u64 = std::mem::size_of::<(u32, Vec2)>() as u64;
+
     /// Locates every texel centre of the map on `mesh` (a terrain mesh, flat in its UVs):
     /// each triangle is rasterized in texel space, edge functions in double precision, and a
     /// centre on an edge both triangles claim goes to the first, so the result is the same
