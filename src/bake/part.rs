@@ -4,8 +4,7 @@
 use super::tile::{bake_tile, BakedTile};
 use super::{texture_requests, BakeSettings, TextureBake};
 use crate::lod::{BakeItem, Plan};
-use crate::scene::{Geometry, Scene};
-use crate::terrain::NormalFrame;
+use crate::scene::Scene;
 use crate::texture::{bake_textures, NormalSpace, TexelSource, TextureRequest, TextureUsage};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -136,11 +135,8 @@ fn bake_texture_items(
     // A map in the flat frame is the texture's twin; one in a mesh's frame is its tile's.
     let normal_maps: Vec<usize> = (indices.iter().copied())
         .filter(|&t| {
-            (scene.objects.iter()).any(|o| {
-                o.normal_map == Some(t)
-                    && matches!(&o.geometry, Geometry::Terrain(terrain)
-                        if terrain.normal_frame == NormalFrame::Flat)
-            })
+            (scene.objects.iter())
+                .any(|o| o.normal_map == Some(t) && o.mesh_frame_normal_map().is_none())
         })
         .collect();
     let tangent_names: Vec<String> = (normal_maps.iter())

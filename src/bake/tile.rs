@@ -6,12 +6,11 @@ use super::{BakeSettings, RegionBake, TileBake};
 use crate::lod::Plan;
 use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply, TriMesh};
 use crate::scene::{Geometry, Scene, TerrainMesher};
-use crate::terrain::{
-    tiles, vertex_tangents, MeshFrame, Meshing, NormalFrame, Terrain, TerrainMesh,
-};
+use crate::terrain::{tiles, vertex_tangents, MeshFrame, Meshing, Terrain, TerrainMesh};
 use crate::texture::{bake_textures, NormalSpace, TexelSource, TextureRequest, TextureUsage};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
+use std::borrow::Cow;
 use std::io::BufWriter;
 use std::path::Path;
 
@@ -63,9 +62,7 @@ pub(super) fn bake_tile(
         .find(|t| t.cell == cell)
         .with_context(|| format!("terrain {:?} has no tile {cell:?}", o.name))?;
     let what = if uniform { "uniform" } else { "planned" };
-    let mesh_frame = o
-        .normal_map
-        .filter(|_| terrain.normal_frame == NormalFrame::Mesh);
+    let mesh_frame = o.mesh_frame_normal_map();
     if let (Some(_), Some(leaves)) = (mesh_frame, layout.tile_leaves) {
         bail!(
             "terrain {:?} bakes its normal map against its mesh (\"normal_frame\": \"mesh\"), \
@@ -105,30 +102,32 @@ pub(super) fn bake_tile(
             let bin = format!("{stem}.bin");
             // With a normal map, the mesh carries the frame the tangent-space map is in.
             let count = mesh.mesh.positions.len();
-            let (normals, tangents) = match (o.normal_map, mesh_frame) {
+            let (normals, tangents): (Cow<[Vec3]>, _) = match (o.normal_map, mesh_frame) {
                 (Some(_), Some(texture)) => {
                     // The height field's normals, not the triangles' own: the frame then turns
                     // less between neighbouring texels, and the map read in it is nearer the
                     // surface's normal (Cycles' normal pass on the ground fixture's plan, against
                     // the object-space map: 2.4 degrees off at the 90th percentile, 3.2 with
                     // area-weighted normals).
-                    let normals = mesh.normals.clone();
-                    let tangents = vertex_tangents(&mesh.mesh, &normals);
+                    let tangents = vertex_tangents(&mesh.mesh, &mesh.normals);
                     tangent_map = Some(bake_mesh_frame_map(
                         (scene, plan, texture),
                         terrain,
-                        (&mesh.mesh, &normals, &tangents),
+                        (&mesh.mesh, &mesh.normals, &tangents),
                         dir,
                         settings,
                     )?);
-                    (normals, Some(tangents))
+                    (Cow::Borrowed(&mesh.normals), Some(tangents))
                 }
                 (Some(_), None) => {
                     let frame = terrain.tangent_frame();
                     let tangent = frame.tangent.extend(frame.handedness);
-                    (vec![frame.normal; count], Some(vec![tangent; count]))
+                    (
+                        Cow::Owned(vec![frame.normal; count]),
+                        Some(vec![tangent; count]),
+                    )
                 }
-                (None, _) => (mesh.normals.clone(), None),
+                (None, _) => (Cow::Borrowed(&mesh.normals), None),
             };
             write_tile_buffer(&dir.join(&bin), &mesh.mesh, &normals, tangents.as_deref())?;
             Ok(bin)

@@ -189,8 +189,8 @@ impl Cycles {
     /// frame's map is (on the flat base mesh its frame is Blender's object frame), so those bake
     /// every terrain in it.
     fn baked_scene<'s>(&self, scene: &'s Scene, adaptive: Option<&Adaptive>) -> Cow<'s, Scene> {
-        let mesh_frame = |o: &Object| matches!(&o.geometry, Geometry::Terrain(t) if t.normal_frame != NormalFrame::Flat);
-        if !(self.true_normals || adaptive.is_some()) || !scene.objects.iter().any(mesh_frame) {
+        let in_mesh_frame = |o: &Object| o.mesh_frame_normal_map().is_some();
+        if !(self.true_normals || adaptive.is_some()) || !scene.objects.iter().any(in_mesh_frame) {
             return Cow::Borrowed(scene);
         }
         let mut flat = scene.clone();

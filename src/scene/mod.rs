@@ -233,6 +233,17 @@ impl Object {
             Geometry::Mesh(_) => 1,
         }
     }
+
+    /// The terrain normal map whose glTF copy is baked against this terrain's own mesh
+    /// (`normal_frame: mesh`), rather than in the flat frame beside the other textures.
+    pub fn mesh_frame_normal_map(&self) -> Option<usize> {
+        match &self.geometry {
+            Geometry::Terrain(t) if t.normal_frame == crate::terrain::NormalFrame::Mesh => {
+                self.normal_map
+            }
+            _ => None,
+        }
+    }
 }
 
 /// What an object is made of.
