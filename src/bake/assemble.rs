@@ -76,9 +76,7 @@ pub(super) fn assemble(
             height: textures[t].height,
             space: "object".to_string(),
             encoding: "8-bit linear RGB = (n + 1) / 2, +Y up (OpenGL-style)".to_string(),
-            tangent_path: (tangent_paths[t].clone())
-                .or_else(|| planned.iter().find_map(|tile| tile.tangent_map.clone()))
-                .expect("a normal map has its tangent twin, or its tile its own"),
+            tangent_path: tangent_paths[t].clone(),
         });
         let uniform = (layout.uniform_level(scene, plan, index)).map(|level| {
             let tiles: Vec<TileBake> = (tiles.remove(&(index, true)).unwrap_or_default())

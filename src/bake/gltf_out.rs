@@ -9,6 +9,7 @@
 
 use super::{NormalMapBake, TextureBake, TileBake};
 use crate::scene::{AlphaMode, Material, Scene, TextureUsage, UvTransform, DEFAULT_IOR};
+use crate::terrain::TexelWindow;
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3, Vec4};
 use serde_json::{json, Map, Value};
@@ -24,6 +25,9 @@ const FLOAT: u32 = 5126;
 const UNSIGNED_INT: u32 = 5125;
 const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+/// glTF's sampler wrap modes.
+const REPEAT: u32 = 10497;
+const CLAMP_TO_EDGE: u32 = 33071;
 
 /// A glTF scene being assembled: the meshes' binary buffer (`scene.bin`), the terrain tiles'
 /// buffers (one file each, written when the tile was baked), and the JSON arrays that point
@@ -38,9 +42,24 @@ pub(super) struct GltfScene {
     accessors: Vec<Value>,
     meshes: Vec<Value>,
     nodes: Vec<Value>,
-    /// (mesh, its material, its tangent-space normal map's path): the map is wired into the
-    /// material, or into a copy of it when other meshes share it.
-    normal_mapped: Vec<(usize, usize, String)>,
+    /// Meshes with a tangent-space normal map, wired into their material, or into a copy of it
+    /// when other meshes share it or their primitives read different maps.
+    normal_mapped: Vec<NormalMapped>,
+}
+
+/// A normal-mapped mesh: its index, its material and, per primitive, the map it reads.
+struct NormalMapped {
+    mesh: usize,
+    material: usize,
+    maps: Vec<PrimitiveMap>,
+}
+
+/// The tangent-space map one primitive reads: a terrain's one map (`window: None`), or its
+/// tile's own window of it.
+#[derive(Clone, PartialEq)]
+struct PrimitiveMap {
+    path: String,
+    window: Option<(TexelWindow, [u32; 2])>,
 }
 
 /// One mesh object for [`GltfScene::add_mesh`]: world-space vertices and lodplan's UVs.
@@ -186,6 +205,7 @@ impl GltfScene {
     /// of its own.
     pub fn add_terrain(&mut self, terrain: TerrainData) {
         let mut primitives = Vec::new();
+        let mut maps = Vec::new();
         for tile in terrain.tiles {
             let layout = MeshLayout {
                 vertices: tile.vertices,
@@ -200,13 +220,27 @@ impl GltfScene {
             let buffer = Some(self.tile_buffers.len() - 1);
             let bounds = (Vec3::from(tile.bounds[0]), Vec3::from(tile.bounds[1]));
             primitives.push(self.add_primitive(buffer, 0, &layout, bounds, terrain.material));
+            let map = match (&tile.normal_map, terrain.normal_map) {
+                (Some(own), _) => Some(PrimitiveMap {
+                    path: own.path.clone(),
+                    window: Some((own.window, tile.cell)),
+                }),
+                (
+                    None,
+                    Some(NormalMapBake {
+                        tangent_path: Some(path),
+                        ..
+                    }),
+                ) => Some(PrimitiveMap {
+                    path: path.clone(),
+                    window: None,
+                }),
+                (None, _) => None,
+            };
+            maps.extend(map);
         }
-        self.add_node(
-            terrain.name,
-            terrain.material,
-            primitives,
-            terrain.normal_map,
-        );
+        let normal_map = terrain.normal_map.map(|map| (map, maps));
+        self.add_node(terrain.name, terrain.material, primitives, normal_map);
     }
 
     /// The buffer views and accessors of a mesh laid out as `layout` from byte `start` of
@@ -241,22 +275,26 @@ impl GltfScene {
         json!({ "attributes": attributes, "indices": indices, "material": material })
     }
 
-    /// Appends a mesh of `primitives` and its node.
+    /// Appends a mesh of `primitives` and its node; a terrain's with its normal map and what
+    /// each primitive reads of it.
     fn add_node(
         &mut self,
         name: &str,
         material: usize,
         primitives: Vec<Value>,
-        normal_map: Option<&NormalMapBake>,
+        normal_map: Option<(&NormalMapBake, Vec<PrimitiveMap>)>,
     ) {
         self.meshes
             .push(json!({ "name": name, "primitives": primitives }));
-        let index = self.meshes.len() - 1;
-        let mut node = json!({ "name": name, "mesh": index });
-        if let Some(map) = normal_map {
+        let mesh = self.meshes.len() - 1;
+        let mut node = json!({ "name": name, "mesh": mesh });
+        if let Some((map, maps)) = normal_map {
             node["extras"] = json!({ "lodplan": { "object_space_normal_map": map.path } });
-            self.normal_mapped
-                .push((index, material, map.tangent_path.clone()));
+            self.normal_mapped.push(NormalMapped {
+                mesh,
+                material,
+                maps,
+            });
         }
         self.nodes.push(node);
     }
@@ -293,37 +331,57 @@ impl GltfScene {
             .map(|m| material(m, scene, &mut extensions))
             .collect();
         // A normal-mapped mesh's material: the scene's, wired in place when the mesh is its only
-        // user, else a copy of its own.
+        // user and reads one map, else a copy per map it reads (a tile's own, in its window).
         let users = |material: usize| {
             let primitives = self.meshes.iter().flat_map(|m| m["primitives"].as_array());
             let uses = |p: &&Value| p["material"] == json!(material);
             primitives.flatten().filter(uses).count()
         };
         let sole: Vec<bool> = (self.normal_mapped.iter())
-            .map(|&(_, base, _)| users(base) == 1)
+            .map(|m| users(m.material) == 1)
             .collect();
-        for ((mesh, base, path), sole) in self.normal_mapped.iter().zip(sole) {
-            let wired = json!({ "index": images.len() });
-            images.push(json!({ "uri": path }));
-            if sole {
-                materials[*base]["normalTexture"] = wired;
-                continue;
+        // The scene's textures repeat; a terrain's map clamps at its edge (a window's edge is
+        // the map's there, or past the last texel the tile's triangles read).
+        let repeating = images.len();
+        for (mapped, sole) in self.normal_mapped.iter().zip(sole) {
+            let mut distinct: Vec<&PrimitiveMap> = Vec::new();
+            for map in &mapped.maps {
+                if !distinct.contains(&map) {
+                    distinct.push(map);
+                }
             }
-            let mut own = materials[*base].clone();
-            let object = self.meshes[*mesh]["name"].as_str().unwrap_or_default();
-            own["name"] = json!(format!("{} ({object})", scene.materials[*base].name));
-            own["normalTexture"] = wired;
-            for p in self.meshes[*mesh]["primitives"]
-                .as_array_mut()
-                .into_iter()
-                .flatten()
-            {
-                p["material"] = json!(materials.len());
+            let base = mapped.material;
+            let object = self.meshes[mapped.mesh]["name"]
+                .as_str()
+                .unwrap_or_default()
+                .to_string();
+            for map in &distinct {
+                let wired = normal_texture(images.len(), map, &mut extensions);
+                images.push(json!({ "uri": map.path }));
+                if sole && distinct.len() == 1 {
+                    materials[base]["normalTexture"] = wired;
+                    continue;
+                }
+                let mut own = materials[base].clone();
+                own["name"] = json!(match map.window {
+                    Some((_, [x, y])) if distinct.len() > 1 => {
+                        format!("{} ({object}, tile {x}-{y})", scene.materials[base].name)
+                    }
+                    _ => format!("{} ({object})", scene.materials[base].name),
+                });
+                own["normalTexture"] = wired;
+                let primitives = self.meshes[mapped.mesh]["primitives"].as_array_mut();
+                for (p, _) in (primitives.into_iter().flatten())
+                    .zip(&mapped.maps)
+                    .filter(|(_, m)| m == map)
+                {
+                    p["material"] = json!(materials.len());
+                }
+                materials.push(own);
             }
-            materials.push(own);
         }
         let texture_refs: Vec<Value> = (0..images.len())
-            .map(|i| json!({ "source": i, "sampler": 0 }))
+            .map(|i| json!({ "source": i, "sampler": usize::from(i >= repeating) }))
             .collect();
         let aspect = scene.render.width as f32 / scene.render.height as f32;
         let mut cameras = Vec::new();
@@ -369,7 +427,10 @@ impl GltfScene {
             "accessors": self.accessors,
             "bufferViews": views,
             "buffers": buffers,
-            "samplers": [{ "wrapS": 10497, "wrapT": 10497 }],
+            "samplers": [
+                { "wrapS": REPEAT, "wrapT": REPEAT },
+                { "wrapS": CLAMP_TO_EDGE, "wrapT": CLAMP_TO_EDGE }
+            ],
         });
         if !images.is_empty() {
             gltf["images"] = json!(images);
@@ -392,6 +453,19 @@ impl GltfScene {
         }
         Ok(())
     }
+}
+
+/// The `normalTexture` of a terrain's map, texture `index`: a tile's window of it reached
+/// through `KHR_texture_transform` from the terrain's UVs.
+fn normal_texture(index: usize, map: &PrimitiveMap, extensions: &mut BTreeSet<&str>) -> Value {
+    let mut info = json!({ "index": index });
+    if let Some((window, _)) = map.window.filter(|(w, _)| !w.is_whole()) {
+        let (offset, scale) = window.texture_transform();
+        info["extensions"] =
+            json!({ "KHR_texture_transform": { "offset": offset, "scale": scale } });
+        extensions.insert("KHR_texture_transform");
+    }
+    info
 }
 
 /// A scene material as a glTF one: its shading factors as it came (`scene::Shading`), slots by

@@ -138,6 +138,21 @@ pub struct TileBake {
     pub topology: TopologyReport,
     /// Lower and upper corner of its positions.
     pub bounds: [[f32; 3]; 2],
+    /// Its own glTF normal map (`normal_frame: mesh`: baked against this tile's normals and
+    /// tangents), the window of the terrain's map its triangles read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_map: Option<TileNormalMap>,
+}
+
+/// A tile's tangent-space normal map: the terrain's map at its planned size, cut to the texels
+/// the tile reads, in the tile's own frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TileNormalMap {
+    /// Its file, relative to the bake directory.
+    pub path: String,
+    /// Which texels of the terrain's map it holds (the glTF maps the tile's UVs onto them with
+    /// `KHR_texture_transform`; the whole map needs none).
+    pub window: crate::terrain::TexelWindow,
 }
 
 /// How a renderer wires a terrain normal map.
@@ -154,11 +169,12 @@ pub struct NormalMapBake {
     pub space: String,
     /// How a texel encodes a unit normal `n`.
     pub encoding: String,
-    /// The same normals in tangent space (encoded alike): the baked glTF's `normalTexture`. In
+    /// The same normals in tangent space (encoded alike), the baked glTF's `normalTexture`, in
     /// the terrain's flat frame (`Terrain::tangent_frame`) on a mesh whose every `NORMAL` and
-    /// `TANGENT` is that frame's, or (`normal_frame: mesh`) in the frame the mesh's own normals
-    /// and MikkTSpace tangents give. Not counted in the totals: a renderer holds one of the two.
-    pub tangent_path: String,
+    /// `TANGENT` is that frame's. `null` with `normal_frame: mesh`, where each tile has its own
+    /// (`tiles[].normal_map`), in the frame its normals and MikkTSpace tangents give. Not
+    /// counted in the totals: a renderer holds one of the two.
+    pub tangent_path: Option<String>,
 }
 
 /// One region of a baked terrain.

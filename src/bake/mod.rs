@@ -14,7 +14,8 @@ pub use gltf_out::GLTF_FILE;
 pub use usd_out::USD_FILE;
 
 pub use manifest::{
-    Manifest, NormalMapBake, ObjectBake, RegionBake, TextureBake, TileBake, Totals, UniformBake,
+    Manifest, NormalMapBake, ObjectBake, RegionBake, TextureBake, TileBake, TileNormalMap, Totals,
+    UniformBake,
 };
 pub use part::{BakedTextureItem, Fragment};
 pub use shard::{bake_shard, merge_shards, shard_dir_name, FRAGMENT_FILE};

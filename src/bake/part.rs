@@ -88,7 +88,7 @@ pub(super) fn bake_part(
     for t in &tiles {
         files.extend([t.tile.obj.clone(), t.tile.ply.clone()]);
         files.extend(t.tile.bin.clone());
-        files.extend(t.tangent_map.clone());
+        files.extend(t.tile.normal_map.as_ref().map(|m| m.path.clone()));
     }
     let files = (files.into_iter())
         .map(|name| {

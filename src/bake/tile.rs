@@ -2,11 +2,13 @@
 //! (for the plan's mesh) its glTF buffer, then dropped, so a bake holds one tile at a time.
 
 use super::gltf_out::write_tile_buffer;
-use super::{BakeSettings, RegionBake, TileBake};
+use super::{BakeSettings, RegionBake, TileBake, TileNormalMap};
 use crate::lod::Plan;
 use crate::mesh::{geometry_bytes, topology_report, write_obj, write_ply, TriMesh};
 use crate::scene::{Geometry, Scene, TerrainMesher};
-use crate::terrain::{tiles, vertex_tangents, MeshFrame, Meshing, Terrain, TerrainMesh};
+use crate::terrain::{
+    tiles, vertex_tangents, MeshFrame, Meshing, Terrain, TerrainMesh, TexelWindow,
+};
 use crate::texture::{bake_textures, NormalSpace, TexelSource, TextureRequest, TextureUsage};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
@@ -25,10 +27,6 @@ pub struct BakedTile {
     pub tile: TileBake,
     /// Per region it holds (planned tiles only), what the manifest lists.
     pub regions: Vec<RegionBake>,
-    /// The terrain's glTF normal map baked against this tile's mesh (`normal_frame: mesh`,
-    /// whose terrains are baked whole), relative to the bake directory.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tangent_map: Option<String>,
 }
 
 /// Builds and writes the tile at `cell` of terrain `object` (the plan's mesh, or the uniform
@@ -63,19 +61,22 @@ pub(super) fn bake_tile(
         .with_context(|| format!("terrain {:?} has no tile {cell:?}", o.name))?;
     let what = if uniform { "uniform" } else { "planned" };
     let mesh_frame = o.mesh_frame_normal_map();
-    if let (Some(_), Some(leaves)) = (mesh_frame, layout.tile_leaves) {
-        bail!(
-            "terrain {:?} bakes its normal map against its mesh (\"normal_frame\": \"mesh\"), \
-             which needs the whole mesh: bake it whole (without --tile-leaves {leaves}) or set \
-             \"normal_frame\": \"flat\"",
-            o.name
-        );
-    }
     let (triangles, mesh_bytes) = meshing.estimate(terrain, &tile.regions);
-    // A mesh-frame map locates every texel on the mesh first.
+    // A mesh-frame map locates every texel of the tile's window on the mesh first; the window
+    // is the tile's share of the map and a little more, counted here as the tiles' share.
     let locator_bytes = mesh_frame.map_or(0, |t| {
         let texels = u64::from(plan.textures[t].width) * u64::from(plan.textures[t].height);
-        texels * MeshFrame::BYTES_PER_TEXEL
+        let leaves = u64::from(partition.leaves[0]) * u64::from(partition.leaves[1]);
+        let tile_leaves: u64 = (tile.regions.iter())
+            .map(|&r| {
+                partition.regions[r as usize]
+                    .size()
+                    .map(u64::from)
+                    .iter()
+                    .product::<u64>()
+            })
+            .sum();
+        texels * tile_leaves.max(1) / leaves.max(1) * MeshFrame::BYTES_PER_TEXEL
     });
     check_memory(
         (triangles, mesh_bytes + locator_bytes),
@@ -96,7 +97,7 @@ pub(super) fn bake_tile(
     write_mesh(dir, &obj, &ply, &mesh)?;
     // An empty tile (no triangle's centroid in it: a TIN's triangles may span tiles) has no
     // buffer, as glTF refuses empty accessors.
-    let mut tangent_map = None;
+    let mut normal_map = None;
     let bin = (!uniform && !mesh.mesh.triangles.is_empty())
         .then(|| -> Result<String> {
             let bin = format!("{stem}.bin");
@@ -110,11 +111,11 @@ pub(super) fn bake_tile(
                     // the object-space map: 2.4 degrees off at the 90th percentile, 3.2 with
                     // area-weighted normals).
                     let tangents = vertex_tangents(&mesh.mesh, &mesh.normals);
-                    tangent_map = Some(bake_mesh_frame_map(
+                    normal_map = Some(bake_mesh_frame_map(
                         (scene, plan, texture),
                         terrain,
                         (&mesh.mesh, &mesh.normals, &tangents),
-                        dir,
+                        (dir, &stem),
                         settings,
                     )?);
                     (Cow::Borrowed(&mesh.normals), Some(tangents))
@@ -157,30 +158,37 @@ pub(super) fn bake_tile(
             topology: topology_report(vertices, &mesh.mesh.triangles)?,
             bounds: bounds.map(|corner| corner.to_array()),
             regions: tile.regions,
+            normal_map,
         },
         regions,
-        tangent_map,
     })
 }
 
-/// Bakes normal-map `texture` of `terrain` at its planned size against `mesh`'s own frame, as
-/// `textures/<texture>.tangent.png` (where the flat frame's map would be); returns its path.
+/// Bakes normal-map `texture` of `terrain` at its planned size against `mesh`'s own frame, the
+/// window of it the mesh reads, as `textures/<texture>.tangent.png` (where the flat frame's map
+/// would be) for a whole terrain's mesh, `textures/<tile's stem>.tangent.png` for a tile's.
 fn bake_mesh_frame_map(
     (scene, plan, texture): (&Scene, &Plan, usize),
     terrain: &Terrain,
     (mesh, normals, tangents): (&TriMesh, &[Vec3], &[glam::Vec4]),
-    dir: &Path,
+    (dir, stem): (&Path, &str),
     settings: &BakeSettings,
-) -> Result<String> {
+) -> Result<TileNormalMap> {
     let size = [plan.textures[texture].width, plan.textures[texture].height];
-    let frame = MeshFrame::new(mesh, normals, tangents, size);
-    let name = format!("{}.tangent", scene.textures[texture].name);
+    let uvs = mesh.uvs.as_deref().expect("terrain meshes carry UVs");
+    let window = TexelWindow::around(size, uvs);
+    let frame = MeshFrame::new(mesh, normals, tangents, window);
+    let name = if window.is_whole() {
+        format!("{}.tangent", scene.textures[texture].name)
+    } else {
+        format!("{stem}.tangent")
+    };
     let request = TextureRequest {
         name: &name,
         usage: TextureUsage::Normal,
         source: TexelSource::TerrainNormal(terrain, NormalSpace::Mesh(&frame)),
-        width: size[0],
-        height: size[1],
+        width: window.size[0],
+        height: window.size[1],
     };
     let baked = bake_textures(
         &[request],
@@ -189,11 +197,11 @@ fn bake_mesh_frame_map(
         settings.max_memory_bytes(),
         &|| {},
     )?;
-    Ok(baked
-        .into_iter()
-        .next()
-        .expect("one request, one texture")
-        .path)
+    let baked = baked.into_iter().next().expect("one request, one texture");
+    Ok(TileNormalMap {
+        path: baked.path,
+        window,
+    })
 }
 
 /// Refuses a tile whose estimate ([`Meshing::estimate`]) passes the limit, before allocating

@@ -252,10 +252,19 @@ fn material(m: &gltf::Material, name: &str, document: &gltf::Document) -> Result
     let transform = infos.iter().flatten().find_map(|i| i.texture_transform());
     let transform = crate::scene::gltf_uv_transform(transform.as_ref());
     net.uv_transform(transform);
-    let image = |texture: usize| -> Option<String> {
-        let source = document.textures().nth(texture)?.source();
-        match source.source() {
-            gltf::image::Source::Uri { uri, .. } => Some(uri.to_string()),
+    let image = |texture: usize| -> Option<Image> {
+        let texture = document.textures().nth(texture)?;
+        let wrap = |mode| match mode {
+            gltf::texture::WrappingMode::ClampToEdge => "clamp",
+            gltf::texture::WrappingMode::MirroredRepeat => "mirror",
+            gltf::texture::WrappingMode::Repeat => "repeat",
+        };
+        let sampler = texture.sampler();
+        match texture.source().source() {
+            gltf::image::Source::Uri { uri, .. } => Some(Image {
+                file: uri.to_string(),
+                wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
+            }),
             gltf::image::Source::View { .. } => None,
         }
     };
@@ -341,7 +350,17 @@ fn material(m: &gltf::Material, name: &str, document: &gltf::Document) -> Result
                 format!("float4 inputs:scale = ({s}, {s}, 2, 1)"),
                 format!("float4 inputs:bias = ({b}, {b}, -1, 0)"),
             ];
-            let reader = net.texture("Normal", &file, "raw", &lines);
+            // A terrain tile's map is a window of the terrain's, reached through its own
+            // transform from the primvar's UVs.
+            let own = crate::scene::gltf_json_uv_transform(
+                normal.extension_value("KHR_texture_transform"),
+            )?;
+            let st = if own == transform {
+                net.st.clone()
+            } else {
+                net.transform("NormalTransform", own)
+            };
+            let reader = net.texture_at("Normal", &file, "raw", &lines, &st);
             net.connect("normal3f", "normal", &reader, "rgb");
         }
     }
@@ -354,12 +373,20 @@ fn material(m: &gltf::Material, name: &str, document: &gltf::Document) -> Result
     if let Some(file) =
         (maps.and_then(|m| m.get("bump")).and_then(|v| v.as_u64())).and_then(|t| image(t as usize))
     {
-        net.custom.push(format!("string lodplan_bump = \"{file}\""));
+        net.custom
+            .push(format!("string lodplan_bump = \"{}\"", file.file));
     }
     if let Some(ior) = m.ior() {
         net.value("float", "ior", &ior.to_string());
     }
     Ok(net.finish())
+}
+
+/// A texture's image file, relative to the bake, and its sampler's wrap modes (s, t) in USD's
+/// tokens.
+struct Image {
+    file: String,
+    wrap: [&'static str; 2],
 }
 
 /// A texture reader's `scale` input: its outputs multiplied by `factor` (glTF's factors).
@@ -421,14 +448,18 @@ impl Network {
     /// Routes every texture's UVs through the material's UV transform, unless it is the
     /// identity.
     fn uv_transform(&mut self, t: crate::scene::UvTransform) {
-        if t == crate::scene::UvTransform::default() {
-            return;
+        if t != crate::scene::UvTransform::default() {
+            self.st = self.transform("Transform", t);
         }
+    }
+
+    /// A `UsdTransform2d` named `name` of the primvar's UVs by `t`; returns its output.
+    fn transform(&mut self, name: &str, t: crate::scene::UvTransform) -> String {
         let [sx, sy] = t.scale;
         let [ox, oy] = t.offset;
-        let source = self.st.clone();
+        let source = format!("</World/Materials/{}/st.outputs:result>", self.name);
         self.shader(
-            "Transform",
+            name,
             "UsdTransform2d",
             &[
                 format!("float2 inputs:in.connect = {source}"),
@@ -438,17 +469,31 @@ impl Network {
                 "float2 outputs:result".to_string(),
             ],
         );
-        self.st = format!("</World/Materials/{}/Transform.outputs:result>", self.name);
+        format!("</World/Materials/{}/{name}.outputs:result>", self.name)
     }
 
-    /// A `UsdUVTexture` of `file` named `name`, with `extra` inputs (its `scale` and `bias`);
-    /// returns the shader's path.
-    fn texture(&mut self, name: &str, file: &str, space: &str, extra: &[String]) -> String {
+    /// A `UsdUVTexture` of `image` named `name`, with `extra` inputs (its `scale` and `bias`),
+    /// reading the material's UVs; returns the shader's path.
+    fn texture(&mut self, name: &str, image: &Image, space: &str, extra: &[String]) -> String {
+        let st = self.st.clone();
+        self.texture_at(name, image, space, extra, &st)
+    }
+
+    /// [`Network::texture`] reading its UVs from `st`.
+    fn texture_at(
+        &mut self,
+        name: &str,
+        image: &Image,
+        space: &str,
+        extra: &[String],
+        st: &str,
+    ) -> String {
+        let [wrap_s, wrap_t] = image.wrap;
         let mut lines = vec![
-            format!("asset inputs:file = @{file}@"),
-            format!("float2 inputs:st.connect = {}", self.st),
-            "token inputs:wrapS = \"repeat\"".to_string(),
-            "token inputs:wrapT = \"repeat\"".to_string(),
+            format!("asset inputs:file = @{}@", image.file),
+            format!("float2 inputs:st.connect = {st}"),
+            format!("token inputs:wrapS = \"{wrap_s}\""),
+            format!("token inputs:wrapT = \"{wrap_t}\""),
             format!("token inputs:sourceColorSpace = \"{space}\""),
         ];
         lines.extend_from_slice(extra);

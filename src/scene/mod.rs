@@ -16,7 +16,7 @@ pub use format::{
     Resolution, SceneFile, SubdivisionSettings, TerrainMesher, TransparencySettings, UnseenPolicy,
     UvTransform, SUPERSAMPLED_TEXELS_PER_PIXEL,
 };
-pub use from_gltf::gltf_uv_transform;
+pub use from_gltf::{gltf_json_uv_transform, gltf_uv_transform};
 pub use lights::{Lighting, DEFAULT_LIGHTING};
 pub use load::{is_gltf, load_scene, load_scene_str, GLTF_RENDER};
 pub use shading::{AlphaMode, Shading, DEFAULT_IOR};

@@ -25,7 +25,7 @@ pub use build::{
     estimate_triangles, FlatMesh, Refinement, TerrainMesh,
 };
 pub use heightmap::{HeightMap, Sampling, SecondDifferences};
-pub use mesh_frame::{vertex_tangents, MeshFrame, NormalFrame};
+pub use mesh_frame::{vertex_tangents, MeshFrame, NormalFrame, TexelWindow};
 pub use meshing::Meshing;
 pub use partition::{adaptive_leaf_grid, root_side, LeafRect, Partition};
 pub use rtin::{rtin_grid, rtin_steps_per_texel, MAX_RTIN_GRID};
@@ -177,16 +177,29 @@ impl Terrain {
     /// top (v = 1), like every texture lodplan writes. Enough sample lines per texel that each
     /// covers at most one height-map texel. Made in bands, so a large map never is whole.
     pub fn normal_rows(&self, width: u32, height: u32, first: u32, rows: &mut [Vec3]) {
+        self.normal_window_rows([width, height], [0, first], width, rows);
+    }
+
+    /// Rows of a window of the `size` normal map ([`Terrain::normal_rows`]): texels
+    /// `corner[0]..corner[0] + width` of rows `corner[1]..` (as many as `rows` holds), the
+    /// window's part of the map, texel for texel.
+    pub fn normal_window_rows(
+        &self,
+        [map_width, map_height]: [u32; 2],
+        [x0, y0]: [u32; 2],
+        width: u32,
+        rows: &mut [Vec3],
+    ) {
         use rayon::prelude::*;
-        let window = Vec2::new(1.0 / width as f32, 1.0 / height as f32);
+        let window = Vec2::new(1.0 / map_width as f32, 1.0 / map_height as f32);
         let per_texel = window / self.heightmap.texel_uv();
         let across = (per_texel.max_element().ceil() as u32).clamp(1, 16);
         rows.par_chunks_mut(width as usize)
             .enumerate()
             .for_each(|(y, row)| {
-                let v = 1.0 - ((first as usize + y) as f32 + 0.5) * window.y;
+                let v = 1.0 - ((y0 as usize + y) as f32 + 0.5) * window.y;
                 for (x, texel) in row.iter_mut().enumerate() {
-                    let uv = Vec2::new((x as f32 + 0.5) * window.x, v);
+                    let uv = Vec2::new(((x0 as usize + x) as f32 + 0.5) * window.x, v);
                     *texel = self.filtered_normal(uv, window, across);
                 }
             });

@@ -56,21 +56,18 @@ fn every_baked_gltf_passes_the_khronos_validator() {
     let mesh_frame = demo_with(&meshed, |s| {
         s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
     });
-    // A map baked against a mesh needs the whole mesh: in tiles, refused before any output.
-    let tiled = dir.path().join("mesh-frame in tiles");
-    let refused = bake_cpu(&mesh_frame, &tiled, &["--tile-leaves", "8", "--no-uniform"]);
-    let error = String::from_utf8_lossy(&refused.stderr);
-    assert!(!refused.status.success(), "a tiled mesh-frame bake ran");
-    for part in ["\"normal_frame\": \"mesh\"", "--tile-leaves", "\"terrain\""] {
-        assert!(error.contains(part), "{part} not in: {error}");
-    }
-    assert!(!tiled.exists(), "a refused bake left {}", tiled.display());
     for (name, scene, extra) in [
         ("demo", demo.clone(), &[][..]),
         // In tiles: one primitive and one buffer file per tile.
         ("demo in tiles", demo, &["--tile-leaves", "8"][..]),
         // Per-vertex normals and tangents, the map baked against them.
-        ("demo in its mesh's frame", mesh_frame, &[]),
+        ("demo in its mesh's frame", mesh_frame.clone(), &[]),
+        // Each tile its own window of the map, in its own frame, through KHR_texture_transform.
+        (
+            "demo in its mesh's frame in tiles",
+            mesh_frame,
+            &["--tile-leaves", "8"],
+        ),
         (
             "texture_transform",
             fixtures().join("texture_transform.json"),
@@ -101,6 +98,91 @@ fn every_baked_gltf_passes_the_khronos_validator() {
             assert_eq!(vertices, object.vertices, "{name}");
         }
     }
+    tiles_maps_are_windows_of_the_whole_map(
+        &dir.path().join("demo in its mesh's frame"),
+        &dir.path().join("demo in its mesh's frame in tiles"),
+    );
+}
+
+/// A tiled mesh-frame bake's tiles each read their own map through their own material, a
+/// window of the whole bake's that covers it with the others: mostly the same texels well
+/// inside the tile, where its triangles and tangents are the whole mesh's (measured on the
+/// demo: 82 %; shifted by one texel, 0.2 %). Not all: a TIN's long triangles reach inside from
+/// the tile's border, whose vertices' tangents see the tile's side only, as Blender's
+/// MikkTSpace of the tile's primitive does (`blender_imports_the_baked_gltf_as_baked`); the
+/// reading is checked in the tile's own frame by `terrain::mesh_frame`'s tests.
+fn tiles_maps_are_windows_of_the_whole_map(whole: &Path, tiled: &Path) {
+    let [whole_bake, tiled_bake] =
+        [whole, tiled].map(|d| lodplan::bake::Manifest::load(d).unwrap());
+    let (object, tiles) = (&whole_bake.objects[0], &tiled_bake.objects[0]);
+    let whole_map = object.tiles[0]
+        .normal_map
+        .as_ref()
+        .expect("the whole mesh's map");
+    assert!(whole_map.window.is_whole());
+    assert_eq!(object.normal_map.as_ref().unwrap().tangent_path, None);
+    let decode = |path: &Path| image::open(path).unwrap().to_rgb8();
+    let reference = decode(&whole.join(&whole_map.path));
+    let gltf: Value =
+        serde_json::from_str(&std::fs::read_to_string(tiled.join(&tiled_bake.gltf)).unwrap())
+            .unwrap();
+    let mut covered = vec![false; (reference.width() * reference.height()) as usize];
+    let (mut same, mut texels) = (0usize, 0usize);
+    for tile in tiles.tiles.iter().filter(|t| t.bin.is_some()) {
+        let map = tile.normal_map.as_ref().expect("every tile its own map");
+        assert!(!map.window.is_whole(), "{:?}", tile.cell);
+        // The glTF's material for this tile reads this file through the window's transform.
+        let material = (gltf["materials"].as_array().unwrap().iter())
+            .find(|m| {
+                let image = &gltf["images"]
+                    [m["normalTexture"]["index"].as_u64().unwrap_or(u64::MAX) as usize];
+                image["uri"] == json!(map.path)
+            })
+            .unwrap_or_else(|| panic!("no material reads {}", map.path));
+        let (offset, scale) = map.window.texture_transform();
+        let khr = &material["normalTexture"]["extensions"]["KHR_texture_transform"];
+        assert_eq!(khr["offset"], json!(offset), "{}", map.path);
+        assert_eq!(khr["scale"], json!(scale), "{}", map.path);
+        let own = decode(&tiled.join(&map.path));
+        assert_eq!([own.width(), own.height()], map.window.size);
+        let [cx, cy] = map.window.corner;
+        // The tile's rectangle in texels, rows from the top, less a margin of 3 texels.
+        let rect = (tile
+            .regions
+            .iter()
+            .map(|&r| tiles.regions[r as usize].uv_rect))
+        .fold(
+            [f32::MAX, f32::MAX, f32::MIN, f32::MIN],
+            |[a, b, c, d], [u0, v0, u1, v1]| [a.min(u0), b.min(v0), c.max(u1), d.max(v1)],
+        );
+        let [w, h] = [reference.width(), reference.height()].map(|n| n as f32);
+        let inside = |x: u32, y: u32| {
+            let (u, t) = ((x as f32 + 0.5) / w, (y as f32 + 0.5) / h);
+            let margin = [3.0 / w, 3.0 / h];
+            u > rect[0] + margin[0]
+                && u < rect[2] - margin[0]
+                && 1.0 - t > rect[1] + margin[1]
+                && 1.0 - t < rect[3] - margin[1]
+        };
+        for (x, y, texel) in own.enumerate_pixels() {
+            let theirs = reference.get_pixel(x + cx, y + cy);
+            covered[((y + cy) * reference.width() + x + cx) as usize] = true;
+            if !inside(x + cx, y + cy) {
+                continue;
+            }
+            texels += 1;
+            same += usize::from(texel == theirs);
+        }
+    }
+    assert!(
+        covered.iter().all(|&c| c),
+        "the tiles' windows leave texels out"
+    );
+    let share = same as f64 / texels as f64;
+    assert!(
+        share > 0.5,
+        "only {share:.3} of the tiles' texels are the whole map's"
+    );
 }
 
 /// Planning the baked glTF (same render size, its own cameras) asks for the sizes it holds:
@@ -204,13 +286,20 @@ fn blender_imports_the_baked_gltf_as_baked() {
     let mesh_frame = demo_with(&meshed, |s| {
         s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
     });
-    for (name, scene) in [
-        ("demo", demo),
-        ("demo-mesh-frame", mesh_frame),
-        ("controller", fixtures().join("controller.json")),
+    for (name, scene, extra) in [
+        ("demo", demo, &[][..]),
+        ("demo-mesh-frame", mesh_frame.clone(), &[]),
+        // Each tile its own map and material, through KHR_texture_transform.
+        ("demo-mesh-frame-tiles", mesh_frame, &["--tile-leaves", "8"]),
+        ("controller", fixtures().join("controller.json"), &[]),
     ] {
         let out = dir.path().join(name);
-        let manifest = bake_to(&scene, &out);
+        assert_success(&bake_cpu(
+            &scene,
+            &out,
+            &[extra, &["--no-uniform"]].concat(),
+        ));
+        let manifest = lodplan::bake::Manifest::load(&out).unwrap();
         let report_path = dir.path().join(format!("{name}.blender.json"));
         let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/blender_import_gltf.py");
         let output = std::process::Command::new(&blender)
@@ -415,10 +504,13 @@ fn material_factors_and_alpha_modes_pass_through_the_bake() {
 fn blender_frames_are_the_baked_ones(gltf: &Path, name: &str, seen: &Value) {
     let (document, buffers, _) = gltf::import(gltf).unwrap();
     let node = document.nodes().find(|n| n.name() == Some(name)).unwrap();
-    let primitive = node.mesh().unwrap().primitives().next().unwrap();
-    let reader = primitive.reader(|b| Some(&buffers[b.index()]));
-    let normals: Vec<Vec3> = reader.read_normals().unwrap().map(Vec3::from).collect();
-    let tangents: Vec<Vec4> = reader.read_tangents().unwrap().map(Vec4::from).collect();
+    // A tiled bake's primitives, one per tile, in order: Blender joins them so.
+    let (mut normals, mut tangents) = (Vec::<Vec3>::new(), Vec::<Vec4>::new());
+    for primitive in node.mesh().unwrap().primitives() {
+        let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+        normals.extend(reader.read_normals().unwrap().map(Vec3::from));
+        tangents.extend(reader.read_tangents().unwrap().map(Vec4::from));
+    }
     let vector = |v: &Value| {
         let c = |k: usize| v[k].as_f64().unwrap() as f32;
         Vec3::new(c(0), c(1), c(2))

@@ -835,7 +835,12 @@ fn terrain_normal_maps_bake_in_bands_as_the_whole_map() {
     .build_tile(&terrain, &terrain.leaf_grid(), &(0..16).collect::<Vec<_>>())
     .unwrap();
     let tangents = lodplan::terrain::vertex_tangents(&mesh.mesh, &mesh.normals);
-    let mesh_frame = lodplan::terrain::MeshFrame::new(&mesh.mesh, &mesh.normals, &tangents, [w, h]);
+    let mesh_frame = lodplan::terrain::MeshFrame::new(
+        &mesh.mesh,
+        &mesh.normals,
+        &tangents,
+        lodplan::terrain::TexelWindow::whole([w, h]),
+    );
     assert_eq!(mesh_frame.uncovered(), 0);
     for space in [
         NormalSpace::World,

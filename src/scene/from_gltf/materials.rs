@@ -29,7 +29,7 @@ struct Slot<'a> {
     usage: TextureUsage,
     texture: gltf::Texture<'a>,
     tex_coord: u32,
-    transform: Option<gltf::texture::TextureTransform<'a>>,
+    transform: UvTransform,
 }
 
 /// Every material of the file in its order, then an untextured one for primitives without a
@@ -119,24 +119,34 @@ fn import_material(
             name,
             usage,
             tex_coord: i.tex_coord(),
-            transform: i.texture_transform(),
+            transform: uv_transform(i.texture_transform().as_ref()),
             texture: i.texture(),
         })
     }
-    let normal = material.normal_texture().map(|t| Slot {
-        name: "normal",
-        usage: TextureUsage::Normal,
-        tex_coord: t.tex_coord(),
-        transform: None,
-        texture: t.texture(),
-    });
-    let occlusion = material.occlusion_texture().map(|t| Slot {
-        name: "occlusion",
-        usage: TextureUsage::Packed,
-        tex_coord: t.tex_coord(),
-        transform: None,
-        texture: t.texture(),
-    });
+    let normal = (material.normal_texture())
+        .map(|t| -> Result<Slot> {
+            Ok(Slot {
+                name: "normal",
+                usage: TextureUsage::Normal,
+                tex_coord: t.tex_coord(),
+                transform: json_uv_transform(t.extension_value("KHR_texture_transform"))
+                    .context("slot normal")?,
+                texture: t.texture(),
+            })
+        })
+        .transpose()?;
+    let occlusion = (material.occlusion_texture())
+        .map(|t| -> Result<Slot> {
+            Ok(Slot {
+                name: "occlusion",
+                usage: TextureUsage::Packed,
+                tex_coord: t.tex_coord(),
+                transform: json_uv_transform(t.extension_value("KHR_texture_transform"))
+                    .context("slot occlusion")?,
+                texture: t.texture(),
+            })
+        })
+        .transpose()?;
     let slots: Vec<Slot> = [
         info(
             "base_color",
@@ -161,9 +171,9 @@ fn import_material(
     .collect();
     // lodplan measures one UV set per object and applies one transform per material.
     let uv_set = slots.first().map_or(0, |s| s.tex_coord);
-    let transform = slots.first().map_or(UvTransform::default(), |s| {
-        uv_transform(s.transform.as_ref())
-    });
+    let transform = slots
+        .first()
+        .map_or(UvTransform::default(), |s| s.transform);
     for s in &slots {
         if s.tex_coord != uv_set {
             bail!(
@@ -171,7 +181,7 @@ fn import_material(
                 s.name, s.tex_coord, slots[0].name
             );
         }
-        if uv_transform(s.transform.as_ref()) != transform {
+        if s.transform != transform {
             bail!(
                 "slots {} and {} have different KHR_texture_transform: lodplan applies one UV transform per material",
                 slots[0].name, s.name
@@ -240,10 +250,39 @@ fn shading(material: &gltf::Material) -> Shading {
 /// sign around and moves the offset, giving `R(rotation) S uv + (ox + sy sin r, 1 - oy - sy cos r)`
 /// (tested against the flip applied to points).
 pub fn uv_transform(t: Option<&gltf::texture::TextureTransform>) -> UvTransform {
-    let Some(t) = t else {
-        return UvTransform::default();
+    t.map_or(UvTransform::default(), |t| {
+        from_khr(t.offset(), t.rotation(), t.scale())
+    })
+}
+
+/// [`uv_transform`] of a `KHR_texture_transform` the gltf crate gives only as JSON (on a
+/// normal or occlusion texture); refuses one that is not numbers, or not finite.
+pub fn json_uv_transform(value: Option<&serde_json::Value>) -> Result<UvTransform> {
+    #[derive(serde::Deserialize)]
+    struct Khr {
+        #[serde(default)]
+        offset: [f32; 2],
+        #[serde(default)]
+        rotation: f32,
+        #[serde(default = "unit_scale")]
+        scale: [f32; 2],
+    }
+    fn unit_scale() -> [f32; 2] {
+        [1.0, 1.0]
+    }
+    let Some(value) = value else {
+        return Ok(UvTransform::default());
     };
-    let ([ox, oy], r, [sx, sy]) = (t.offset(), t.rotation(), t.scale());
+    let t: Khr = serde_json::from_value(value.clone())
+        .context("KHR_texture_transform: offset, rotation and scale must be numbers")?;
+    let numbers = [t.offset[0], t.offset[1], t.rotation, t.scale[0], t.scale[1]];
+    if numbers.iter().any(|x| !x.is_finite()) {
+        bail!("KHR_texture_transform holds a number that is not finite");
+    }
+    Ok(from_khr(t.offset, t.rotation, t.scale))
+}
+
+fn from_khr([ox, oy]: [f32; 2], r: f32, [sx, sy]: [f32; 2]) -> UvTransform {
     UvTransform {
         scale: [sx, sy],
         rotation_deg: r.to_degrees(),

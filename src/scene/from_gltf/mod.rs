@@ -12,7 +12,9 @@
 mod cameras;
 mod materials;
 
-pub use materials::uv_transform as gltf_uv_transform;
+pub use materials::{
+    json_uv_transform as gltf_json_uv_transform, uv_transform as gltf_uv_transform,
+};
 mod meshes;
 
 use super::{Camera, Material, Texture, TriMesh};
