@@ -1,7 +1,7 @@
 """Reads a bake's scene.usda with Pixar's USD (PyPI usd-core) as lodplan's tests do: runs every
 registered validator (what usdchecker runs since OpenUSD 25.x) and prints, as JSON, the errors,
-the stage metadata, each Mesh's triangle count and each material's texture files and UV
-transform.
+the stage metadata, each Mesh's triangle count and each material's texture files, UV
+transform and, for its normal map, the transform and wrap modes it reads with.
 
     .venv/bin/python tests/usd_check.py BAKE/scene.usda
 """
@@ -42,13 +42,25 @@ for prim in stage.Traverse():
             file = shader.GetAttribute("inputs:file")
             if file and file.Get() is not None:
                 files.append(file.Get().path)
-        transform = prim.GetChild("Transform")
-        uv = None
-        if transform:
-            uv = {name: list(transform.GetAttribute("inputs:" + name).Get())
-                  if name != "rotation" else transform.GetAttribute("inputs:rotation").Get()
-                  for name in ("scale", "rotation", "translation")}
-        materials[str(prim.GetPath())] = {"files": files, "uv_transform": uv}
+        def transform_of(name):
+            transform = prim.GetChild(name)
+            if not transform:
+                return None
+            return {key: list(transform.GetAttribute("inputs:" + key).Get())
+                    if key != "rotation" else transform.GetAttribute("inputs:rotation").Get()
+                    for key in ("scale", "rotation", "translation")}
+        normal = None
+        reader = prim.GetChild("Normal")
+        if reader:
+            normal = {
+                "file": reader.GetAttribute("inputs:file").Get().path,
+                "transform": transform_of("NormalTransform"),
+                "wrap": [reader.GetAttribute("inputs:wrapS").Get(),
+                         reader.GetAttribute("inputs:wrapT").Get()],
+            }
+        materials[str(prim.GetPath())] = {
+            "files": files, "uv_transform": transform_of("Transform"), "normal": normal,
+        }
     elif prim.IsA(UsdGeom.Camera):
         cameras.append(str(prim.GetPath()))
 print(json.dumps({

@@ -370,6 +370,56 @@ fn in_cycles_a_tiled_bake_renders_as_the_whole_mesh() {
     assert!(whole == tiled, "the tiled bake renders differently");
 }
 
+/// A glTF bake in tiles in the mesh's frame (each tile its own window of the normal map, baked
+/// against its own MikkTSpace tangents, which at the tile's border see its side only) renders
+/// in Cycles as the whole mesh's bake does, far below the noise between two seeds (measured on
+/// the demo at 480 x 270 and 32 samples: MSE 6.7e-6 against a seed floor of 3.8e-4, linear).
+#[test]
+fn in_cycles_a_tiled_mesh_frame_bake_renders_as_the_whole_mesh() {
+    use lodplan::eval::cycles::Cycles;
+    if blender().is_none() {
+        return;
+    }
+    let dir = SceneDir::new();
+    let mut scene: Value =
+        serde_json::from_str(&std::fs::read_to_string(ground_scene(&dir)).unwrap()).unwrap();
+    scene["render"] = serde_json::json!({ "width": 240, "height": 135 });
+    scene["objects"][0]["terrain"]["normal_frame"] = serde_json::json!("mesh");
+    let scene_path = dir.write_scene(&scene);
+    let scene = lodplan::scene::load_scene(&scene_path).unwrap();
+    let cycles = Cycles::find(16, &dir.path("work")).unwrap();
+    let render = |extra: &[&str], name: &str, seed: u32| {
+        let bake = dir.path(name);
+        if !bake.exists() {
+            assert_success(&bake_cpu(
+                &scene_path,
+                &bake,
+                &[&["--no-uniform"], extra].concat(),
+            ));
+        }
+        let tiles = Manifest::load(&bake).unwrap().objects[0].tiles.len();
+        let gltf = bake.join(lodplan::bake::GLTF_FILE);
+        (
+            tiles,
+            cycles.render_gltf(&scene, &gltf, seed, None).unwrap().0,
+        )
+    };
+    let (one, whole) = render(&[], "whole", 0);
+    let (_, again) = render(&[], "whole", 1);
+    let (many, tiled) = render(&["--tile-leaves", "4"], "tiled", 0);
+    assert_eq!(one, 1);
+    assert!(many > 8, "{many} tiles");
+    let (seams, noise) = (
+        lodplan::eval::mse(&whole, &tiled),
+        lodplan::eval::mse(&whole, &again),
+    );
+    eprintln!("tiled against whole: MSE {seams:.4}; two seeds {noise:.4}");
+    assert!(
+        seams < 0.1 * noise,
+        "tiles {seams} against the seeds' {noise}"
+    );
+}
+
 /// `compare --referee cycles` measures a terrain against its converged surface, as lodplan's
 /// renderer does: the reference is the height map's texel grid (the triangles of the grid at
 /// the cells per texel it reports), the grid at half those cells is rendered for

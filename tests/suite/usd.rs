@@ -87,7 +87,64 @@ fn a_tiled_terrain_bake_is_valid_usd_holding_the_manifests_triangles() {
         "{files:?}"
     );
     assert_eq!(ground["uv_transform"]["scale"], json!([6.0, 6.0]));
+    assert_eq!(ground["normal"]["wrap"], json!(["clamp", "clamp"]));
     assert_eq!(report["cameras"], json!(["/World/overview"]));
+}
+
+/// In its mesh's frame, each tile of a tiled bake binds a material of its own whose normal
+/// reader takes the tile's window of the map, through its own transform of the terrain's UVs
+/// (the glTF's `KHR_texture_transform` on the `normalTexture`, in USD's v-up UVs).
+#[test]
+fn a_tiled_mesh_frame_bake_reads_each_tiles_window_in_usd() {
+    let Some(python) = venv_python("pxr.Usd") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let demo = demo_with(dir.path(), |s| {
+        s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
+    });
+    let out = dir.path().join("bake");
+    assert_success(&bake_cpu(
+        &demo,
+        &out,
+        &["--tile-leaves", "8", "--no-uniform"],
+    ));
+    let manifest = lodplan::bake::Manifest::load(&out).unwrap();
+    let report = check(&python, &out);
+    let terrain = &manifest.objects[0];
+    let mut bound = std::collections::BTreeSet::new();
+    for (path, mesh) in report["meshes"].as_object().unwrap() {
+        if !path.starts_with("/World/terrain/") {
+            continue;
+        }
+        let material = &report["materials"][mesh["material"].as_str().unwrap()];
+        let normal = &material["normal"];
+        let file = normal["file"].as_str().unwrap();
+        let tile = (terrain.tiles.iter())
+            .find(|t| t.normal_map.as_ref().is_some_and(|m| m.path == file))
+            .unwrap_or_else(|| panic!("{path} reads {file}, no tile's map"));
+        let window = tile.normal_map.as_ref().unwrap().window;
+        // glTF's (offset, scale) in v-down UVs; USD's v-up translation is 1 - oy - sy.
+        let (offset, scale) = window.texture_transform();
+        let t = &normal["transform"];
+        let close = |a: &Value, b: f64| (a.as_f64().unwrap() - b).abs() < 1e-4 * b.abs().max(1.0);
+        assert!(
+            close(&t["scale"][0], scale[0]) && close(&t["scale"][1], scale[1]),
+            "{t}"
+        );
+        assert!(close(&t["translation"][0], offset[0]), "{t}");
+        assert!(
+            close(&t["translation"][1], 1.0 - offset[1] - scale[1]),
+            "{t}"
+        );
+        assert_eq!(normal["wrap"], json!(["clamp", "clamp"]));
+        // The albedo keeps the ground's own transform.
+        assert_eq!(material["uv_transform"]["scale"], json!([6.0, 6.0]));
+        bound.insert(file.to_string());
+    }
+    let with_triangles = terrain.tiles.iter().filter(|t| t.bin.is_some()).count();
+    assert!(with_triangles > 1);
+    assert_eq!(bound.len(), with_triangles, "one map per tile");
 }
 
 #[test]
