@@ -454,3 +454,43 @@ fn camera_selects_one_view_by_name() {
         "{error}"
     );
 }
+
+/// A normal map's `KHR_texture_transform` is read as the base colour's is (the gltf crate hands
+/// it out only as JSON): the same transform on both slots loads as the material's one, a
+/// different one is refused naming both slots, and one that is not numbers names the slot.
+#[test]
+fn a_normal_maps_texture_transform_is_read() {
+    let (dir, mut gltf) = plain_quad_with_camera();
+    let transform = json!({ "offset": [0.1, 0.2], "rotation": 0.3, "scale": [2.0, 3.0] });
+    let material = &mut gltf["materials"][0];
+    material["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"] =
+        transform.clone();
+    material["normalTexture"] =
+        json!({ "index": 0, "extensions": { "KHR_texture_transform": transform } });
+    let path = dir.write("quad.gltf", &gltf.to_string());
+    let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e:#}"));
+    let m = &scene.materials[scene.objects[0].material];
+    assert!(
+        (m.uv_transform.scale[1] - 3.0).abs() < 1e-6,
+        "{:?}",
+        m.uv_transform
+    );
+    assert!(m.slots.contains_key("normal"), "{:?}", m.slots.keys());
+    for (edit, words) in [
+        (
+            json!({ "scale": [2.0, 2.0] }),
+            &["normal", "different KHR_texture_transform"][..],
+        ),
+        (
+            json!({ "offset": "left" }),
+            &["slot normal", "must be numbers"][..],
+        ),
+    ] {
+        gltf["materials"][0]["normalTexture"]["extensions"]["KHR_texture_transform"] = edit;
+        let path = dir.write("quad.gltf", &gltf.to_string());
+        let error = format!("{:#}", load_scene(&path).unwrap_err());
+        for word in words {
+            assert!(error.contains(word), "{word} not in: {error}");
+        }
+    }
+}
