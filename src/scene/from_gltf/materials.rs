@@ -123,28 +123,37 @@ fn import_material(
             texture: i.texture(),
         })
     }
-    let normal = (material.normal_texture())
-        .map(|t| -> Result<Slot> {
-            Ok(Slot {
-                name: "normal",
-                usage: TextureUsage::Normal,
-                tex_coord: t.tex_coord(),
-                transform: json_uv_transform(t.extension_value("KHR_texture_transform"))
-                    .context("slot normal")?,
-                texture: t.texture(),
-            })
+    // The gltf crate hands out these two slots' transforms only as JSON.
+    fn json_slot<'a>(
+        (name, usage): (&'static str, TextureUsage),
+        texture: gltf::Texture<'a>,
+        tex_coord: u32,
+        khr: Option<&serde_json::Value>,
+    ) -> Result<Slot<'a>> {
+        Ok(Slot {
+            name,
+            usage,
+            tex_coord,
+            transform: json_uv_transform(khr).with_context(|| format!("slot {name}"))?,
+            texture,
         })
+    }
+    const KHR: &str = "KHR_texture_transform";
+    let (normal, occlusion) = (
+        ("normal", TextureUsage::Normal),
+        ("occlusion", TextureUsage::Packed),
+    );
+    let normal = (material.normal_texture())
+        .map(|t| json_slot(normal, t.texture(), t.tex_coord(), t.extension_value(KHR)))
         .transpose()?;
     let occlusion = (material.occlusion_texture())
-        .map(|t| -> Result<Slot> {
-            Ok(Slot {
-                name: "occlusion",
-                usage: TextureUsage::Packed,
-                tex_coord: t.tex_coord(),
-                transform: json_uv_transform(t.extension_value("KHR_texture_transform"))
-                    .context("slot occlusion")?,
-                texture: t.texture(),
-            })
+        .map(|t| {
+            json_slot(
+                occlusion,
+                t.texture(),
+                t.tex_coord(),
+                t.extension_value(KHR),
+            )
         })
         .transpose()?;
     let slots: Vec<Slot> = [
