@@ -290,11 +290,12 @@ pub struct TerrainSource {
     /// `<object>.normal`, usage `normal`, on the terrain's own UVs).
     #[serde(default = "yes")]
     pub normal_map: bool,
-    /// The frame the glTF's tangent-space normal map is baked in: `flat` (the undisplaced
-    /// plane's, one map for every mesh and tile) or `mesh` (the mesh's own normals and
-    /// tangents, the map baked against them: what Blender 3.x's Cycles shades right).
+    /// The frame the glTF's tangent-space normal map is baked in: `mesh` (the default: the
+    /// mesh's own normals and tangents, the map baked against them, one per tile: what Blender
+    /// 3.x's Cycles shades right) or `flat` (the undisplaced plane's, one map for every mesh
+    /// and tile). Given, it needs a normal map.
     #[serde(default)]
-    pub normal_frame: crate::terrain::NormalFrame,
+    pub normal_frame: Option<crate::terrain::NormalFrame>,
 }
 
 fn yes() -> bool {

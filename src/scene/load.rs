@@ -472,7 +472,7 @@ fn add_terrain_normal_maps(
             continue;
         };
         if !t.normal_map {
-            if t.normal_frame != crate::terrain::NormalFrame::Flat {
+            if t.normal_frame.is_some() {
                 bail!(
                     "terrain {:?} sets \"normal_frame\" but has no normal map (\"normal_map\": \
                      false): there is no map to bake in a frame",
@@ -605,7 +605,7 @@ fn resolve_geometry(o: &ObjectFile, dir: &Path, textured: bool) -> Result<Geomet
                 },
                 cells_per_region: t.cells_per_region,
                 transform,
-                normal_frame: t.normal_frame,
+                normal_frame: t.normal_frame.unwrap_or_default(),
             }))
         }
         _ => bail!("give exactly one of \"mesh\" or \"terrain\""),

@@ -23,10 +23,11 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum NormalFrame {
     /// The flat domain's frame on every vertex: one map for every level and tile.
-    #[default]
     Flat,
     /// The mesh's own: the height field's normals and tangents on its vertices, the map baked
-    /// against them (one map per mesh, so the terrain is baked whole).
+    /// against them (one map per tile, the window of the terrain's map it reads). The default:
+    /// Cycles shades it as the surface.
+    #[default]
     Mesh,
 }
 

@@ -84,6 +84,11 @@ fn a_normal_frame_without_a_normal_map_is_refused() {
         &scene,
         &["\"terrain\"", "\"normal_frame\"", "no normal map"],
     );
+    // Not given, the default frame asks for nothing.
+    let scene = demo_with(&dir.path(""), |s| {
+        s["objects"][0]["terrain"]["normal_map"] = json!(false);
+    });
+    lodplan::scene::load_scene(&scene).unwrap_or_else(|e| panic!("{e:#}"));
     let scene = demo_with(&dir.path(""), |s| {
         s["objects"][0]["terrain"]["normal_frame"] = json!("object");
     });

@@ -161,6 +161,16 @@ pub fn demo_with(dir: &Path, edit: impl Fn(&mut Value)) -> PathBuf {
     path
 }
 
+/// [`demo_with`] in `dir/flat-frame`, its terrain's glTF normal map in the flat frame
+/// (`"normal_frame": "flat"`; the default is the mesh's).
+pub fn flat_frame_demo(dir: &Path) -> PathBuf {
+    let flat = dir.join("flat-frame");
+    std::fs::create_dir_all(&flat).unwrap();
+    demo_with(&flat, |s| {
+        s["objects"][0]["terrain"]["normal_frame"] = serde_json::json!("flat");
+    })
+}
+
 /// Runs `lodplan bake SCENE --out OUT --backend cpu EXTRA...`.
 pub fn bake_cpu(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![

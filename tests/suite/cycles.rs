@@ -253,6 +253,10 @@ fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
         width: 240,
         height: 135,
     };
+    // The flat frame first, the mesh's (the default) below.
+    if let lodplan::scene::Geometry::Terrain(t) = &mut scene.objects[0].geometry {
+        t.normal_frame = lodplan::terrain::NormalFrame::Flat;
+    }
     let plan = plan_loaded(&scene, &Backend::Cpu, &PlanRun::reproducible()).unwrap();
     let mut cycles = Cycles::find(16, &dir.path("work")).unwrap();
     let baked = cycles
@@ -384,7 +388,6 @@ fn in_cycles_a_tiled_mesh_frame_bake_renders_as_the_whole_mesh() {
     let mut scene: Value =
         serde_json::from_str(&std::fs::read_to_string(ground_scene(&dir)).unwrap()).unwrap();
     scene["render"] = serde_json::json!({ "width": 240, "height": 135 });
-    scene["objects"][0]["terrain"]["normal_frame"] = serde_json::json!("mesh");
     let scene_path = dir.write_scene(&scene);
     let scene = lodplan::scene::load_scene(&scene_path).unwrap();
     let cycles = Cycles::find(16, &dir.path("work")).unwrap();

@@ -50,17 +50,18 @@ fn bake_to(scene: &Path, out: &Path) -> lodplan::bake::Manifest {
 #[test]
 fn every_baked_gltf_passes_the_khronos_validator() {
     let dir = tempfile::tempdir().unwrap();
-    let demo = demo_with(dir.path(), |_| {});
-    let meshed = dir.path().join("mesh-frame");
-    std::fs::create_dir(&meshed).unwrap();
-    let mesh_frame = demo_with(&meshed, |s| {
-        s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
-    });
+    // The default frame, the mesh's: per-vertex normals and tangents, the map baked against them.
+    let mesh_frame = demo_with(dir.path(), |_| {});
+    let flat_frame = flat_frame_demo(dir.path());
     for (name, scene, extra) in [
-        ("demo", demo.clone(), &[][..]),
+        // One frame and one map for every vertex and tile.
+        ("demo in the flat frame", flat_frame.clone(), &[][..]),
         // In tiles: one primitive and one buffer file per tile.
-        ("demo in tiles", demo, &["--tile-leaves", "8"][..]),
-        // Per-vertex normals and tangents, the map baked against them.
+        (
+            "demo in the flat frame in tiles",
+            flat_frame,
+            &["--tile-leaves", "8"][..],
+        ),
         ("demo in its mesh's frame", mesh_frame.clone(), &[]),
         // Each tile its own window of the map, in its own frame, through KHR_texture_transform.
         (
@@ -280,14 +281,10 @@ fn blender_imports_the_baked_gltf_as_baked() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let demo = demo_with(dir.path(), |_| {});
-    let meshed = dir.path().join("mesh-frame");
-    std::fs::create_dir(&meshed).unwrap();
-    let mesh_frame = demo_with(&meshed, |s| {
-        s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
-    });
+    let mesh_frame = demo_with(dir.path(), |_| {});
+    let flat_frame = flat_frame_demo(dir.path());
     for (name, scene, extra) in [
-        ("demo", demo, &[][..]),
+        ("demo-flat-frame", flat_frame, &[][..]),
         ("demo-mesh-frame", mesh_frame.clone(), &[]),
         // Each tile its own map and material, through KHR_texture_transform.
         ("demo-mesh-frame-tiles", mesh_frame, &["--tile-leaves", "8"]),
@@ -563,7 +560,8 @@ fn blender_frames_are_the_baked_ones(gltf: &Path, name: &str, seen: &Value) {
 fn a_terrain_normal_map_in_tangent_space_gives_back_its_world_normals() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bake");
-    let manifest = bake_to(&demo_with(dir.path(), |_| {}), &out);
+    let flat_frame = flat_frame_demo(dir.path());
+    let manifest = bake_to(&flat_frame, &out);
     let terrain = &manifest.objects[0];
     let world_map = terrain
         .normal_map

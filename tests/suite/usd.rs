@@ -5,7 +5,7 @@
 //! material's UV transform as the scene has it. With `LODPLAN_REQUIRE_REFEREE=1` (set by
 //! `./scripts/test`) a missing `pxr` fails instead of skipping.
 
-use crate::common::{assert_success, bake_cpu, demo_with, venv_python};
+use crate::common::{assert_success, bake_cpu, demo_with, flat_frame_demo, venv_python};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -51,7 +51,8 @@ fn a_tiled_terrain_bake_is_valid_usd_holding_the_manifests_triangles() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let demo = demo_with(dir.path(), |_| {});
+    // The flat frame: one map, one material for every tile.
+    let demo = flat_frame_demo(dir.path());
     let out = dir.path().join("bake");
     assert_success(&bake_cpu(
         &demo,
@@ -100,9 +101,8 @@ fn a_tiled_mesh_frame_bake_reads_each_tiles_window_in_usd() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let demo = demo_with(dir.path(), |s| {
-        s["objects"][0]["terrain"]["normal_frame"] = json!("mesh");
-    });
+    // The default frame, the mesh's.
+    let demo = demo_with(dir.path(), |_| {});
     let out = dir.path().join("bake");
     assert_success(&bake_cpu(
         &demo,
