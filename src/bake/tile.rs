@@ -69,11 +69,8 @@ pub(super) fn bake_tile(
         let leaves = u64::from(partition.leaves[0]) * u64::from(partition.leaves[1]);
         let tile_leaves: u64 = (tile.regions.iter())
             .map(|&r| {
-                partition.regions[r as usize]
-                    .size()
-                    .map(u64::from)
-                    .iter()
-                    .product::<u64>()
+                let [w, h] = partition.regions[r as usize].size().map(u64::from);
+                w * h
             })
             .sum();
         texels * tile_leaves.max(1) / leaves.max(1) * MeshFrame::BYTES_PER_TEXEL
@@ -166,7 +163,7 @@ pub(super) fn bake_tile(
 
 /// Bakes normal-map `texture` of `terrain` at its planned size against `mesh`'s own frame, the
 /// window of it the mesh reads, as `textures/<texture>.tangent.png` (where the flat frame's map
-/// would be) for a whole terrain's mesh, `textures/<tile's stem>.tangent.png` for a tile's.
+/// would be) in a bake without tiles, `textures/<tile's stem>.tangent.png` in one with.
 fn bake_mesh_frame_map(
     (scene, plan, texture): (&Scene, &Plan, usize),
     terrain: &Terrain,
@@ -178,10 +175,10 @@ fn bake_mesh_frame_map(
     let uvs = mesh.uvs.as_deref().expect("terrain meshes carry UVs");
     let window = TexelWindow::around(size, uvs);
     let frame = MeshFrame::new(mesh, normals, tangents, window);
-    let name = if window.is_whole() {
-        format!("{}.tangent", scene.textures[texture].name)
-    } else {
-        format!("{stem}.tangent")
+    // By the tile, not by its window: two tiles of a coarse TIN may both read the whole map.
+    let name = match settings.layout.tile_leaves {
+        None => format!("{}.tangent", scene.textures[texture].name),
+        Some(_) => format!("{stem}.tangent"),
     };
     let request = TextureRequest {
         name: &name,
