@@ -175,14 +175,16 @@ pub enum TextureSource {
         /// The validated generator.
         function: crate::texture::Generator,
     },
-    /// The normal map of terrain object `object`, derived from its height map; that map's size
-    /// caps the plan (finer normals than the height map's samples carry no information).
+    /// The normal map of terrain object `object`, derived from its height map, whose size caps
+    /// the plan: in the flat frame the height map's (finer normals than its samples carry no
+    /// information), in the mesh's frame four times it (the map also carries the frame's turn at
+    /// every triangle edge, `scene::load`).
     TerrainNormal {
         /// The terrain object (scene index).
         object: usize,
-        /// The height map's width (the cap).
+        /// The cap's width.
         width: u32,
-        /// The height map's height.
+        /// The cap's height.
         height: u32,
     },
 }
