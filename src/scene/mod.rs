@@ -175,16 +175,14 @@ pub enum TextureSource {
         /// The validated generator.
         function: crate::texture::Generator,
     },
-    /// The normal map of terrain object `object`, derived from its height map, whose size caps
-    /// the plan: in the flat frame the height map's (finer normals than its samples carry no
-    /// information), in the mesh's frame four times it (the map also carries the frame's turn at
-    /// every triangle edge, `scene::load`).
+    /// The normal map of terrain object `object`, derived from its height map; that map's size
+    /// caps the plan (finer normals than the height map's samples carry no information).
     TerrainNormal {
         /// The terrain object (scene index).
         object: usize,
-        /// The cap's width.
+        /// The height map's width (the cap).
         width: u32,
-        /// The cap's height.
+        /// The height map's height.
         height: u32,
     },
 }

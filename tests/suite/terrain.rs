@@ -798,17 +798,6 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
     scene["cameras"][0] = top_down(5.0);
     let (close, _) = plan_terrain(&dir, &scene);
     let c = normal(&close);
-    // In the mesh's frame (the default) the map also carries the frame's turn at triangle
-    // edges, and may be four times the height map's size; in the flat frame, the height map's.
-    assert_eq!(
-        [c.width, c.height],
-        [2052, 2052],
-        "capped at 4x the height map"
-    );
-    let mut flat = scene.clone();
-    flat["objects"][0]["terrain"]["normal_frame"] = json!("flat");
-    let (close_flat, _) = plan_terrain(&dir, &flat);
-    let c = normal(&close_flat);
     assert_eq!([c.width, c.height], [513, 513], "capped by the height map");
 
     // Baked: every texel decodes to the plane's normal.
