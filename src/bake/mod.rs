@@ -49,8 +49,7 @@ impl BakeSettings {
     }
 }
 
-/// The requests that bake every texture of `scene` planned at `sizes` (scene order, one per
-/// texture), each at its [`Texture::baked_size`](crate::scene::Texture::baked_size).
+/// The requests that bake every texture of `scene` at `sizes` (scene order, one per texture).
 pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<TextureRequest<'a>> {
     assert_eq!(sizes.len(), scene.textures.len(), "one size per texture");
     scene
@@ -58,15 +57,12 @@ pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<Texture
         .iter()
         .zip(sizes)
         .enumerate()
-        .map(|(t, (texture, &size))| {
-            let [width, height] = texture.baked_size(size);
-            TextureRequest {
-                name: &texture.name,
-                usage: texture.usage,
-                source: scene.texel_source(t),
-                width,
-                height,
-            }
+        .map(|(t, (texture, &[width, height]))| TextureRequest {
+            name: &texture.name,
+            usage: texture.usage,
+            source: scene.texel_source(t),
+            width,
+            height,
         })
         .collect()
 }

@@ -44,10 +44,6 @@ pub(super) fn plan_texture(
             })
         }
     };
-    // Past the reference, the reference binds, whatever else clamped the size on the way.
-    if size[0] > reference[0] || size[1] > reference[1] {
-        limited_by = Some(cap);
-    }
     let size = if settings.mip_chain() && requirement.is_some() {
         let on_chain = on_mip_chain(size, reference);
         let fitted = within_max_size(on_chain, settings.max_size);
@@ -58,7 +54,12 @@ pub(super) fn plan_texture(
     } else {
         size
     };
-    let size = [size[0].min(reference[0]), size[1].min(reference[1])];
+    let size = if size[0] > reference[0] || size[1] > reference[1] {
+        limited_by = Some(cap);
+        [size[0].min(reference[0]), size[1].min(reference[1])]
+    } else {
+        size
+    };
     let bytes_per_texel = texture.usage.bytes_per_texel();
     let texels = |s: [u32; 2]| s[0] as u64 * s[1] as u64;
     TexturePlan {
@@ -150,7 +151,6 @@ mod tests {
                 object: 0,
                 width: 17280,
                 height: 8640,
-                samples: [4320, 2160],
             },
         };
         let requirement = Requirement {
