@@ -44,6 +44,10 @@ pub(super) fn plan_texture(
             })
         }
     };
+    // Past the reference, the reference binds, whatever else clamped the size on the way.
+    if size[0] > reference[0] || size[1] > reference[1] {
+        limited_by = Some(cap);
+    }
     let size = if settings.mip_chain() && requirement.is_some() {
         let on_chain = on_mip_chain(size, reference);
         let fitted = within_max_size(on_chain, settings.max_size);
@@ -54,12 +58,7 @@ pub(super) fn plan_texture(
     } else {
         size
     };
-    let size = if size[0] > reference[0] || size[1] > reference[1] {
-        limited_by = Some(cap);
-        [size[0].min(reference[0]), size[1].min(reference[1])]
-    } else {
-        size
-    };
+    let size = [size[0].min(reference[0]), size[1].min(reference[1])];
     let bytes_per_texel = texture.usage.bytes_per_texel();
     let texels = |s: [u32; 2]| s[0] as u64 * s[1] as u64;
     TexturePlan {
@@ -162,6 +161,37 @@ mod tests {
         let plan = plan_texture(&texture, Some(requirement), &PlanSettings::default());
         assert_eq!([plan.width, plan.height], [8640, 4320]);
         assert_eq!(plan.limited_by, Some(TextureLimit::MaxSize));
+    }
+
+    #[test]
+    fn a_requirement_past_max_size_and_the_reference_is_limited_by_the_reference() {
+        // The demo's terrain map: its view asks thousands of texels, max_size clamps that to
+        // 4096, and the height map's 120 x 91 samples bind, with or without a mip chain.
+        let texture = crate::scene::Texture {
+            name: "terrain.normal".into(),
+            usage: crate::scene::TextureUsage::Normal,
+            source: TextureSource::TerrainNormal {
+                object: 0,
+                width: 120,
+                height: 91,
+            },
+        };
+        let requirement = Requirement {
+            width: 2990.0,
+            height: 1385.0,
+            pixels: 1,
+            source: Source::Direct,
+        };
+        for mip_chain in [true, false] {
+            let settings = PlanSettings {
+                max_size: 4096,
+                mip_chain: Some(mip_chain),
+                ..PlanSettings::default()
+            };
+            let plan = plan_texture(&texture, Some(requirement), &settings);
+            assert_eq!([plan.width, plan.height], [120, 91]);
+            assert_eq!(plan.limited_by, Some(TextureLimit::Source), "{mip_chain}");
+        }
     }
 
     #[test]
