@@ -45,22 +45,47 @@ impl Manifest {
         serde_json::from_str(&text)
             .with_context(|| format!("{} is not a lodplan bake manifest", path.display()))
     }
+
+    /// Texture bytes a renderer of the glTF holds (uncompressed, no mip chain): every
+    /// texture's, except that a terrain in its mesh's frame holds its tiles' maps (their
+    /// windows, which overlap by a texel or two) instead of its object-space map, and a mesh-frame
+    /// map may be planned finer than its height map (`scene::Texture::baked_size`).
+    pub fn gltf_texture_bytes(&self) -> u64 {
+        let normal = crate::scene::TextureUsage::Normal.bytes_per_texel();
+        let mut bytes: u64 = self.textures.iter().map(|t| t.bytes).sum();
+        for object in &self.objects {
+            let windows: Vec<_> = (object.tiles.iter())
+                .filter_map(|t| t.normal_map.as_ref())
+                .map(|m| m.window.size)
+                .collect();
+            let Some(map) = object.normal_map.as_ref().filter(|_| !windows.is_empty()) else {
+                continue;
+            };
+            let object_space = self.textures.iter().find(|t| t.path == map.path);
+            bytes -= object_space.map_or(0, |t| t.bytes);
+            bytes += (windows.iter())
+                .map(|s| u64::from(s[0]) * u64::from(s[1]) * normal)
+                .sum::<u64>();
+        }
+        bytes
+    }
 }
 
-/// One texture's file, at its planned size.
+/// One texture's file, at its planned size (a terrain's object-space normal map at most at its
+/// height map's: `scene::Texture::baked_size`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TextureBake {
     /// The scene's texture name.
     pub name: String,
-    /// Planned width in texels.
+    /// Width in texels as baked.
     pub width: u32,
-    /// Planned height in texels.
+    /// Height in texels as baked.
     pub height: u32,
     /// Relative to the bake directory.
     pub path: String,
-    /// In-memory size as the plan counts it (uncompressed, no mip chain).
+    /// In-memory size as the plan counts it (uncompressed, no mip chain), at the size baked.
     pub bytes: u64,
-    /// The same at the texture's reference size.
+    /// The same at the texture's reference size (as baked).
     pub reference_bytes: u64,
     /// Size of the PNG file.
     pub file_bytes: u64,
@@ -217,7 +242,8 @@ pub struct UniformBake {
 /// Sums over a bake's textures and terrains, planned against reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Totals {
-    /// Planned texture bytes.
+    /// Planned texture bytes of the texture files (each terrain's object-space map, not its
+    /// tiles' mesh-frame maps: [`Manifest::gltf_texture_bytes`]).
     pub texture_bytes: u64,
     /// Texture bytes at the reference sizes.
     pub reference_texture_bytes: u64,

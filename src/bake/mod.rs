@@ -49,7 +49,8 @@ impl BakeSettings {
     }
 }
 
-/// The requests that bake every texture of `scene` at `sizes` (scene order, one per texture).
+/// The requests that bake every texture of `scene` planned at `sizes` (scene order, one per
+/// texture), each at its [`Texture::baked_size`](crate::scene::Texture::baked_size).
 pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<TextureRequest<'a>> {
     assert_eq!(sizes.len(), scene.textures.len(), "one size per texture");
     scene
@@ -57,12 +58,15 @@ pub fn texture_requests<'a>(scene: &'a Scene, sizes: &[[u32; 2]]) -> Vec<Texture
         .iter()
         .zip(sizes)
         .enumerate()
-        .map(|(t, (texture, &[width, height]))| TextureRequest {
-            name: &texture.name,
-            usage: texture.usage,
-            source: scene.texel_source(t),
-            width,
-            height,
+        .map(|(t, (texture, &size))| {
+            let [width, height] = texture.baked_size(size);
+            TextureRequest {
+                name: &texture.name,
+                usage: texture.usage,
+                source: scene.texel_source(t),
+                width,
+                height,
+            }
         })
         .collect()
 }

@@ -166,7 +166,10 @@ fn bake_texture_items(
         .zip(tangent_maps.into_iter().map(|b| b.path));
     Ok((indices.iter().zip(baked))
         .map(|(&texture, baked)| {
-            let mut bake = TextureBake::new(baked, plan.textures[texture].reference_bytes);
+            let planned = &plan.textures[texture];
+            let [w, h] = scene.textures[texture].baked_size(planned.reference);
+            let reference_bytes = u64::from(w) * u64::from(h) * planned.usage.bytes_per_texel();
+            let mut bake = TextureBake::new(baked, reference_bytes);
             if settings.reproducible {
                 bake.millis = 0.0;
             }

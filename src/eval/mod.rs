@@ -53,8 +53,11 @@ pub fn bake_texture_set(
     on_texel_row: &(dyn Fn() + Sync),
 ) -> Result<(Vec<BakedTexture>, Vec<MipTexture>)> {
     let requests = texture_requests(scene, sizes);
+    // By the size baked, not the size planned: a terrain's object-space map planned at two
+    // sizes past its height map's is one file.
+    let key = |i: usize| (i, [requests[i].width, requests[i].height]);
     let missing: Vec<usize> = (0..requests.len())
-        .filter(|&i| !cache.made.contains_key(&(i, sizes[i])))
+        .filter(|&i| !cache.made.contains_key(&key(i)))
         .collect();
     let to_make: Vec<_> = missing.iter().map(|&i| requests[i]).collect();
     let made = bake_textures(&to_make, dir, None, None, on_texel_row)?;
@@ -68,13 +71,13 @@ pub fn bake_texture_set(
         .collect();
     for loaded in loaded {
         let (i, bake, path, texture) = loaded?;
-        cache.made.insert((i, sizes[i]), (bake, path, texture));
+        cache.made.insert(key(i), (bake, path, texture));
         cache.made_count += 1;
     }
     let mut baked = Vec::with_capacity(sizes.len());
     let mut textures = Vec::with_capacity(sizes.len());
-    for (i, size) in sizes.iter().enumerate() {
-        let (bake, made_at, texture) = &cache.made[&(i, *size)];
+    for i in 0..sizes.len() {
+        let (bake, made_at, texture) = &cache.made[&key(i)];
         let here = dir.join(&bake.path);
         if *made_at != here {
             if let Some(folder) = here.parent() {

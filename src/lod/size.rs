@@ -150,6 +150,7 @@ mod tests {
                 object: 0,
                 width: 17280,
                 height: 8640,
+                samples: [4320, 2160],
             },
         };
         let requirement = Requirement {

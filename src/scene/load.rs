@@ -8,7 +8,7 @@ use super::{
     Camera, Geometry, HeightMap, Material, Object, Scene, Shading, Terrain, Texture, TextureSource,
 };
 use super::{Lighting, Resolution, TextureUsage, TriMesh};
-use crate::terrain::{adaptive_leaf_grid, Partition, Regions};
+use crate::terrain::{adaptive_leaf_grid, NormalFrame, Partition, Regions};
 use crate::texture::ImageOrigin;
 use anyhow::{bail, Context, Result};
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
@@ -460,6 +460,14 @@ fn unique_names<'a>(
     Ok(index)
 }
 
+/// How many times the height map's size a mesh-frame normal map may be planned. The map holds
+/// the surface's normal in the frame the mesh interpolates, which turns at every triangle edge;
+/// a texel either side of an edge holds one triangle's frame, so the seam it shows is a texel
+/// wide, and at the height map's own size a texel was many pixels (the demo's map was planned
+/// 120 x 91 where its view asked 2990 x 1385; at up to 4x its plans' Cycles MSE fell 31.8 /
+/// 17.1 / 9.9 -> 22.9 / 8.3 / 3.45 at 4 / 2 / 1 px).
+const MESH_FRAME_MAP_SCALE: u32 = 4;
+
 /// A normal-map texture `<object>.normal` for every terrain that asks for one (the default):
 /// planned and baked like any texture, on the terrain's own UVs.
 fn add_terrain_normal_maps(
@@ -489,13 +497,21 @@ fn add_terrain_normal_maps(
                 object.name
             );
         }
+        // In the mesh's frame the glTF's map also carries the frame's turn at every triangle
+        // edge, finer than the height map's samples: its cap is finer too.
+        let scale = match terrain.normal_frame {
+            NormalFrame::Mesh => MESH_FRAME_MAP_SCALE,
+            NormalFrame::Flat => 1,
+        };
+        let samples = [terrain.heightmap.width, terrain.heightmap.height];
         textures.push(Texture {
             name,
             usage: TextureUsage::Normal,
             source: TextureSource::TerrainNormal {
                 object: index,
-                width: terrain.heightmap.width,
-                height: terrain.heightmap.height,
+                width: samples[0].saturating_mul(scale),
+                height: samples[1].saturating_mul(scale),
+                samples,
             },
         });
         object.normal_map = Some(textures.len() - 1);

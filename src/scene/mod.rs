@@ -175,16 +175,36 @@ pub enum TextureSource {
         /// The validated generator.
         function: crate::texture::Generator,
     },
-    /// The normal map of terrain object `object`, derived from its height map; that map's size
-    /// caps the plan (finer normals than the height map's samples carry no information).
+    /// The normal map of terrain object `object`, derived from its height map. Its cap is the
+    /// height map's size in the flat frame (finer normals than the height map's samples carry
+    /// no information) and four times it in the mesh's frame, where the glTF's copy also
+    /// carries the mesh's frame, which turns at every triangle edge (`scene::load`). The
+    /// object-space copy stops at the height map's size in both ([`Texture::baked_size`]).
     TerrainNormal {
         /// The terrain object (scene index).
         object: usize,
-        /// The height map's width (the cap).
+        /// The cap's width.
         width: u32,
-        /// The height map's height.
+        /// The cap's height.
         height: u32,
+        /// The height map's width and height.
+        samples: [u32; 2],
     },
+}
+
+impl Texture {
+    /// The size this texture's file is baked at when it is planned at `size`: `size`, except a
+    /// terrain normal map's object-space copy (the manifest's, the USD's, lodplan's renderer's),
+    /// which stops at its height map's size: no frame turns in object space, and finer normals
+    /// than the samples carry nothing. Only the mesh-frame copy is baked at `size` itself.
+    pub fn baked_size(&self, size: [u32; 2]) -> [u32; 2] {
+        match self.source {
+            TextureSource::TerrainNormal { samples, .. } => {
+                [size[0].min(samples[0]), size[1].min(samples[1])]
+            }
+            _ => size,
+        }
+    }
 }
 
 /// A material: textures by slot, a UV transform, glass or mirror.

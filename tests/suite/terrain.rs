@@ -798,6 +798,17 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
     scene["cameras"][0] = top_down(5.0);
     let (close, _) = plan_terrain(&dir, &scene);
     let c = normal(&close);
+    // In the mesh's frame (the default) the map also carries the frame's turn at triangle
+    // edges, and may be four times the height map's size; in the flat frame, the height map's.
+    assert_eq!(
+        [c.width, c.height],
+        [2052, 2052],
+        "capped at 4x the height map"
+    );
+    let mut flat = scene.clone();
+    flat["objects"][0]["terrain"]["normal_frame"] = json!("flat");
+    let (close_flat, _) = plan_terrain(&dir, &flat);
+    let c = normal(&close_flat);
     assert_eq!([c.width, c.height], [513, 513], "capped by the height map");
 
     // Baked: every texel decodes to the plane's normal.
@@ -806,6 +817,19 @@ fn terrain_normal_map_is_planned_on_the_terrains_own_uvs_and_baked_from_the_heig
     let manifest = Manifest::load(&out).unwrap();
     let map = manifest.objects[0].normal_map.as_ref().unwrap();
     assert_eq!(map.space, "object", "{map:?}");
+    // The object-space copy stops at the height map's size (no frame turns in it); the glTF's
+    // mesh-frame copy is baked at the planned size, and the glTF's bytes count it.
+    assert_eq!([map.width, map.height], [513, 513], "{map:?}");
+    let tangent = manifest.objects[0].tiles[0].normal_map.as_ref().unwrap();
+    assert_eq!(
+        image::image_dimensions(out.join(&tangent.path)).unwrap(),
+        (2052, 2052)
+    );
+    let extra = (2052 * 2052 - 513 * 513) * lodplan::scene::TextureUsage::Normal.bytes_per_texel();
+    assert_eq!(
+        manifest.gltf_texture_bytes(),
+        manifest.totals.texture_bytes + extra
+    );
     let image = image::open(out.join(&map.path)).unwrap().to_rgb8();
     let want = field_normal(6.0, -4.0, 64.0);
     for texel in image.pixels() {

@@ -418,14 +418,25 @@ fn bake_writes_every_texture_at_its_planned_size() {
         "five of the scene's and the terrain's normal map"
     );
     for (t, p) in manifest.textures.iter().zip(&plan.textures) {
-        assert_eq!((t.width, t.height), (p.width, p.height), "{}", t.name);
+        // The terrain's object-space map stops at its height map's 120 x 91 texels; its
+        // mesh-frame copy (the glTF's, one tile here) is the planned size.
+        let want = match p.kind.as_str() {
+            "terrain-normal" => (p.width.min(120), p.height.min(91)),
+            _ => (p.width, p.height),
+        };
+        assert_eq!((t.width, t.height), want, "{}", t.name);
         assert_eq!(
             image::image_dimensions(out.join(&t.path)).unwrap(),
             (t.width, t.height)
         );
     }
+    let terrain_map = plan.textures.iter().find(|p| p.kind == "terrain-normal");
+    assert!(
+        terrain_map.is_some_and(|p| p.width > 120),
+        "the demo's view asks a finer mesh-frame map than its height map: {terrain_map:?}"
+    );
+    assert_eq!(manifest.gltf_texture_bytes(), plan.totals.texture_bytes);
     let totals = &manifest.totals;
-    assert_eq!(totals.texture_bytes, plan.totals.texture_bytes);
     assert!(
         totals.texture_bytes < totals.reference_texture_bytes,
         "{totals:?}"

@@ -132,7 +132,7 @@ pub(super) fn compare_in_cycles(
         };
         let mut point = point_of(label, scores, error, rendered.render_ms);
         point.peak_memory_mb = Some(rendered.peak_memory_mb);
-        point.texture_bytes = rendered.manifest.totals.texture_bytes;
+        point.texture_bytes = rendered.manifest.gltf_texture_bytes();
         point.bake_ms = rendered.bake_ms;
         point.prepass_ms = plan.prepass.millis;
         Ok(point)
