@@ -196,11 +196,20 @@ fn print_bake(manifest: &Manifest, verbose: bool) {
             megabytes(manifest.peak_rss_bytes)
         );
     }
+    let gltf_bytes = manifest.gltf_texture_bytes();
     println!(
-        "texture memory: reference {:.3} MB, planned {:.3} MB ({:.2}x)",
+        "texture memory: reference {:.3} MB, planned {:.3} MB ({:.2}x){}",
         megabytes(totals.reference_texture_bytes),
         megabytes(totals.texture_bytes),
-        totals.reference_texture_bytes as f64 / totals.texture_bytes.max(1) as f64
+        totals.reference_texture_bytes as f64 / totals.texture_bytes.max(1) as f64,
+        if gltf_bytes == totals.texture_bytes {
+            String::new()
+        } else {
+            format!(
+                "; the glTF's {:.3} MB (its terrains' maps in their meshes' frames)",
+                megabytes(gltf_bytes)
+            )
+        }
     );
     for o in &manifest.objects {
         let levels: Vec<u32> = o.regions.iter().map(|r| r.level).collect();
