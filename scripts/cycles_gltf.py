@@ -25,11 +25,11 @@ rotation or scale) is what a Cycles user makes instead of a plan: flattened, giv
 adaptive subdivision (experimental feature set, a simple subdivision modifier, dicing by
 `--dicing-rate` pixels) and displaced at render time by the height map through the material's
 displacement output (`offset + value * scale`, the map's samples at its texel corners as
-lodplan's `HeightMap::sample` reads them, row 0 at v = 0); the material's normal map stays, read
-in object space (it is baked in the flat terrain's frame). `compare --peers cycles-adaptive`.
+lodplan's `HeightMap::sample` reads them, row 0 at v = 0) and shaded by the diced surface's own
+normals, the material's normal map unplugged. `compare --peers cycles-adaptive`.
 
-With `--true-normals OBJECT` (once per terrain node), that terrain is shaded as the adaptive one
-is: its custom normals (the flat frame's, which the tangent-space map needs) cleared, so its
+With `--true-normals OBJECT` (once per terrain node), that terrain is shaded with its own
+triangles' normals and the object-space map: its custom normals (the flat frame's, which the tangent-space map needs) cleared, so its
 vertices carry the normals of its own triangles, and its normal map read in object space.
 Cycles' sky light on a slope depends on the interpolated normal as well as on the mapped one, so
 the flat normals darken slopes against the surface itself (`compare --true-normals`). The
@@ -240,8 +240,8 @@ def terrain_nodes(scene, name):
 
 def true_normals(args, scene):
     """Each `--true-normals` terrain with the normals of its own triangles (its custom normals
-    cleared, every face smooth) and its normal map read in object space, as the adaptive peer's
-    is; a terrain diced at render time already has its displaced surface's normals."""
+    cleared, every face smooth) and its normal map read in object space; a terrain diced at
+    render time has its displaced surface's own normals."""
     for name in args.true_normals:
         matches = terrain_nodes(scene, name)
         if not matches:
@@ -295,9 +295,13 @@ def adaptive_terrain(args, scene):
             tree.links.new(texture.outputs["Color"], displacement.inputs["Height"])
             output = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
             tree.links.new(displacement.outputs["Displacement"], output.inputs["Displacement"])
-            for node in tree.nodes:
-                if node.type == "NORMAL_MAP":
-                    object_space_normals(tree, node)
+            # Shaded by the diced surface's own normals: the baked normal map, at whatever size,
+            # would stand between the surface and its judge (read in object space at the height
+            # map's size it was 1.3 MSE and +0.16 levels off the surface on the ground fixture,
+            # at 480 x 270 and 64 samples, where dicing at 1 and at 0.5 px differ by 0.055).
+            for node in [n for n in tree.nodes if n.type == "NORMAL_MAP"]:
+                for link in list(node.outputs["Normal"].links):
+                    tree.links.remove(link)
     scene.cycles.feature_set = "EXPERIMENTAL"
     scene.cycles.dicing_rate = args.dicing_rate
     scene.cycles.max_subdivisions = 16

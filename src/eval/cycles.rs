@@ -35,10 +35,11 @@ pub struct Cycles {
     /// Samples per pixel.
     pub samples: u32,
     /// Every normal-mapped terrain shaded with the normals of its own triangles and its map read
-    /// in object space (`scripts/cycles_gltf.py --true-normals`), as the adaptive peer is: the
-    /// bake's vertices carry the flat frame's normal, and Cycles' sky light on a slope depends on
-    /// the interpolated normal as well as the mapped one (on the ground fixture the flat normals
-    /// held the adaptive peer at MSE 0.75 against 0.09 with true normals).
+    /// in object space (`scripts/cycles_gltf.py --true-normals`): the flat frame's bake's
+    /// vertices carry that frame's normal, and Cycles' sky light on a slope depends on the
+    /// interpolated normal as well as the mapped one (on the ground fixture the flat normals
+    /// held the adaptive peer, then shaded with the same map, at MSE 0.75 against 0.09 with true
+    /// normals).
     pub true_normals: bool,
 }
 
@@ -185,9 +186,9 @@ impl Cycles {
     }
 
     /// `scene` as it is baked for this render: the script reads a terrain's glTF normal map in
-    /// object space for the adaptive peer and for true-normal shading, which only the flat
-    /// frame's map is (on the flat base mesh its frame is Blender's object frame), so those bake
-    /// every terrain in it.
+    /// object space for true-normal shading, which only the flat frame's map is (on the flat
+    /// base mesh its frame is Blender's object frame), so that bakes every terrain in it; so
+    /// does the adaptive peer, which reads no map, so that one bake serves both frames.
     fn baked_scene<'s>(&self, scene: &'s Scene, adaptive: Option<&Adaptive>) -> Cow<'s, Scene> {
         let in_mesh_frame = |o: &Object| o.mesh_frame_normal_map().is_some();
         if !(self.true_normals || adaptive.is_some()) || !scene.objects.iter().any(in_mesh_frame) {

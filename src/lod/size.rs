@@ -175,6 +175,7 @@ mod tests {
                 object: 0,
                 width: 120,
                 height: 91,
+                samples: [120, 91],
             },
         };
         let requirement = Requirement {

@@ -236,9 +236,9 @@ fn in_cycles_the_plan_needs_less_geometry_than_a_view_independent_tin_at_equal_e
 
 /// Cycles' adaptive subdivision of the ground fixture (the peer `compare --peers cycles-adaptive`
 /// measures): uniform level 0 flattened, diced at 1 px and displaced by the height map at render
-/// time, renders as the baked plan does (measured: MSE 1.78 at 240x135; with the normal map read
-/// in tangent space on the displaced mesh, 231), and Blender reports more peak memory for it
-/// than for the plan's few thousand triangles.
+/// time, shaded by the diced surface's own normals (no map: the surface itself, the judge here),
+/// renders as the baked plan does, nearest in the mesh's frame, and Blender reports more peak
+/// memory for it than for the plan's few thousand triangles.
 #[test]
 fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
     use lodplan::eval::cycles::{Adaptive, Cycles};
@@ -277,20 +277,16 @@ fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
         "Cycles' displaced terrain is not the plan's: MSE {error}"
     );
     assert!(diced.peak_memory_mb > baked.peak_memory_mb && baked.peak_memory_mb > 0.0);
-    // Most of that error is the bake's flat vertex normals, which darken slopes in Cycles' sky
-    // light: with the plan's terrain shaded with its true normals, as the diced one is, the two
-    // agree better (at 240 x 135 and 16 samples 1.47 -> 0.74; 0.90 -> 0.19 at 480 x 270 and 32,
-    // where noise and the plan's own normals weigh less).
+    // Shaded with its triangles' own normals and the object-space map (at the height map's
+    // size), the plan is hardly nearer (measured 2.48 -> 2.36) and brighter, where the flat
+    // frame is darker: that map is too coarse to show the surface's creases.
     cycles.true_normals = true;
     let shaded = cycles
         .render_plan(&scene, &plan, &dir.path("true-normals"), 0, None)
         .unwrap();
     let true_error = lodplan::eval::mse(&shaded.image, &diced.image);
     eprintln!("adaptive against the plan with true normals: MSE {true_error:.3}");
-    assert!(
-        true_error < 0.7 * error,
-        "true normals {true_error} against flat {error}"
-    );
+
     // A scene with a rotated terrain has no such peer, nor true-normal shading.
     let mut tilted = scene.clone();
     if let lodplan::scene::Geometry::Terrain(t) = &mut tilted.objects[0].geometry {
@@ -304,9 +300,10 @@ fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
         .unwrap_or_default();
     assert!(refused.contains("only translated"), "{refused}");
     // The bake's own remedy, `normal_frame: mesh` (the height field's normals on the vertices,
-    // the map baked against their MikkTSpace frame): the file as imported renders nearer the
-    // diced terrain than the flat frame's does, and the adaptive peer, which reads the flat
-    // frame's map in object space, is baked so whatever the scene says (the same image).
+    // the map baked against their MikkTSpace frame, planned up to 4x the height map's size):
+    // the file as imported renders far nearer the diced terrain than either (measured 0.91,
+    // mean difference -0.06 levels; flat frame -0.22, true normals +0.20), and the adaptive
+    // peer, which reads no map, is baked alike whatever the scene says (the same image).
     cycles.true_normals = false;
     let mut meshed = scene.clone();
     if let lodplan::scene::Geometry::Terrain(t) = &mut meshed.objects[0].geometry {
@@ -331,8 +328,9 @@ fn cycles_adaptive_subdivision_renders_the_terrain_the_plan_bakes() {
         bias(&shaded.image)
     );
     assert!(
-        frame_error < error && frame_bias.abs() < 0.5 * flat_bias.abs(),
-        "mesh frame {frame_error}, {frame_bias} against flat {error}, {flat_bias}"
+        frame_error < 0.5 * error.min(true_error) && frame_bias.abs() < 0.5 * flat_bias.abs(),
+        "mesh frame {frame_error}, {frame_bias} against flat {error}, {flat_bias} and true \
+         normals {true_error}"
     );
     let diced_again =
         (cycles.render_plan(&meshed, &base, &dir.path("diced-again"), 0, Some(&adaptive))).unwrap();

@@ -264,8 +264,13 @@ fn a_plan_with_uniform_content_bakes_what_uniform_subdivision_bakes() {
     let baked: Vec<[u32; 2]> = (manifest.textures.iter())
         .map(|t| [t.width, t.height])
         .collect();
-    assert_eq!(baked, references);
-    assert_eq!(manifest.totals.texture_bytes, uniform.totals.texture_bytes);
+    // Each file at its reference size, the terrain's object-space map at its height map's
+    // (its mesh-frame copy, the glTF's, at the reference itself).
+    let as_baked: Vec<[u32; 2]> = (scene.textures.iter().zip(&references))
+        .map(|(t, &r)| t.baked_size(r))
+        .collect();
+    assert_eq!(baked, as_baked);
+    assert_eq!(manifest.gltf_texture_bytes(), uniform.totals.texture_bytes);
     // Without a level only the textures change: the plan's own regions stay.
     let textured = plan.with_content(&scene, &references, None);
     assert_eq!(textured.objects, plan.objects);
