@@ -138,27 +138,38 @@ mod tests {
         assert_eq!(on_mip_chain([5000, 10], [4096, 4096]), [4096, 4096]);
     }
 
+    /// A terrain normal map capped at `cap`, of a height map of `samples`.
+    fn terrain_map(cap: [u32; 2], samples: [u32; 2]) -> crate::scene::Texture {
+        crate::scene::Texture {
+            name: "terrain.normal".into(),
+            usage: crate::scene::TextureUsage::Normal,
+            source: TextureSource::TerrainNormal {
+                object: 0,
+                width: cap[0],
+                height: cap[1],
+                samples,
+            },
+        }
+    }
+
+    /// A requirement of `size` texels, seen directly.
+    fn seen(size: [f64; 2]) -> Requirement {
+        Requirement {
+            width: size[0],
+            height: size[1],
+            pixels: 1,
+            source: Source::Direct,
+        }
+    }
+
     #[test]
     fn a_chain_past_max_size_steps_down_to_the_level_within_it() {
         assert_eq!(within_max_size([17280, 8640], 16384), [8640, 4320]);
         assert_eq!(within_max_size([16384, 100], 16384), [16384, 100]);
-        // The planned size of a seen texture whose reference passes max_size.
-        let texture = crate::scene::Texture {
-            name: "globe.normal".into(),
-            usage: crate::scene::TextureUsage::Normal,
-            source: TextureSource::TerrainNormal {
-                object: 0,
-                width: 17280,
-                height: 8640,
-                samples: [4320, 2160],
-            },
-        };
-        let requirement = Requirement {
-            width: 16000.0,
-            height: 8000.0,
-            pixels: 1,
-            source: Source::Direct,
-        };
+        // The planned size of a seen texture whose reference passes max_size: the 4x globe's
+        // mesh-frame map.
+        let texture = terrain_map([17280, 8640], [4320, 2160]);
+        let requirement = seen([16000.0, 8000.0]);
         let plan = plan_texture(&texture, Some(requirement), &PlanSettings::default());
         assert_eq!([plan.width, plan.height], [8640, 4320]);
         assert_eq!(plan.limited_by, Some(TextureLimit::MaxSize));
@@ -166,24 +177,11 @@ mod tests {
 
     #[test]
     fn a_requirement_past_max_size_and_the_reference_is_limited_by_the_reference() {
-        // The demo's terrain map: its view asks thousands of texels, max_size clamps that to
-        // 4096, and the height map's 120 x 91 samples bind, with or without a mip chain.
-        let texture = crate::scene::Texture {
-            name: "terrain.normal".into(),
-            usage: crate::scene::TextureUsage::Normal,
-            source: TextureSource::TerrainNormal {
-                object: 0,
-                width: 120,
-                height: 91,
-                samples: [120, 91],
-            },
-        };
-        let requirement = Requirement {
-            width: 2990.0,
-            height: 1385.0,
-            pixels: 1,
-            source: Source::Direct,
-        };
+        // The demo's terrain map in the flat frame: its view asks thousands of texels,
+        // max_size clamps that to 4096, and the height map's 120 x 91 samples bind, with or
+        // without a mip chain.
+        let texture = terrain_map([120, 91], [120, 91]);
+        let requirement = seen([2990.0, 1385.0]);
         for mip_chain in [true, false] {
             let settings = PlanSettings {
                 max_size: 4096,
