@@ -29,8 +29,9 @@ lodplan's `HeightMap::sample` reads them, row 0 at v = 0) and shaded by the dice
 normals, the material's normal map unplugged. `compare --peers cycles-adaptive`.
 
 With `--true-normals OBJECT` (once per terrain node), that terrain is shaded with its own
-triangles' normals and the object-space map: its custom normals (the flat frame's, which the tangent-space map needs) cleared, so its
-vertices carry the normals of its own triangles, and its normal map read in object space.
+triangles' normals and the object-space map: its custom normals (the flat frame's, which the
+tangent-space map needs) cleared, so its vertices carry the normals of its own triangles, and
+its normal map read in object space.
 Cycles' sky light on a slope depends on the interpolated normal as well as on the mapped one, so
 the flat normals darken slopes against the surface itself (`compare --true-normals`). The
 tiles of a tiled bake each take their own triangles' normals, so their borders may show; the

@@ -464,8 +464,10 @@ fn unique_names<'a>(
 /// the surface's normal in the frame the mesh interpolates, which turns at every triangle edge;
 /// a texel either side of an edge holds one triangle's frame, so the seam it shows is a texel
 /// wide, and at the height map's own size a texel was many pixels (the demo's map was planned
-/// 120 x 91 where its view asked 2990 x 1385; at up to 4x its plans' Cycles MSE fell 31.8 /
-/// 17.1 / 9.9 -> 22.9 / 8.3 / 3.45 at 4 / 2 / 1 px).
+/// 120 x 91 where its view asked 2990 x 1385) and too coarse for the bilinear surface's creases.
+/// At up to 4x, against Cycles' own displacement of the ground fixture shaded by its diced
+/// surface alone, its plans' MSE fell 2.67 / 1.43 / 1.02 -> 1.45 / 0.36 / 0.31 at 4 / 1 / 0.25 px
+/// (docs/src/results.md).
 const MESH_FRAME_MAP_SCALE: u32 = 4;
 
 /// A normal-map texture `<object>.normal` for every terrain that asks for one (the default):

@@ -176,10 +176,10 @@ pub enum TextureSource {
         function: crate::texture::Generator,
     },
     /// The normal map of terrain object `object`, derived from its height map. Its cap is the
-    /// height map's size in the flat frame (finer normals than the height map's samples carry
-    /// no information) and four times it in the mesh's frame, where the glTF's copy also
-    /// carries the mesh's frame, which turns at every triangle edge (`scene::load`). The
-    /// object-space copy stops at the height map's size in both ([`Texture::baked_size`]).
+    /// height map's size in the flat frame and four times it in the mesh's frame, where the
+    /// glTF's copy also carries the mesh's frame, which turns at every triangle edge, and shows
+    /// the bilinear surface's creases (`scene::load`). The object-space copy stops at the
+    /// height map's size in both ([`Texture::baked_size`]).
     TerrainNormal {
         /// The terrain object (scene index).
         object: usize,
@@ -195,8 +195,10 @@ pub enum TextureSource {
 impl Texture {
     /// The size this texture's file is baked at when it is planned at `size`: `size`, except a
     /// terrain normal map's object-space copy (the manifest's, the USD's, lodplan's renderer's),
-    /// which stops at its height map's size: no frame turns in object space, and finer normals
-    /// than the samples carry nothing. Only the mesh-frame copy is baked at `size` itself.
+    /// which stops at its height map's size, where its consumers were measured (no frame turns
+    /// in it; at 4x the ground fixture's plan in lodplan's renderer needed 2.9x less memory than
+    /// uniform instead of 22.8x, and whether its finer creases pay there is not measured). Only
+    /// the mesh-frame copy is baked at `size` itself.
     pub fn baked_size(&self, size: [u32; 2]) -> [u32; 2] {
         match self.source {
             TextureSource::TerrainNormal { samples, .. } => {
