@@ -122,6 +122,14 @@ fn tiles_maps_are_windows_of_the_whole_map(whole: &Path, tiled: &Path) {
         .expect("the whole mesh's map");
     assert!(whole_map.window.is_whole());
     assert_eq!(object.normal_map.as_ref().unwrap().tangent_path, None);
+    // The glTF's texture bytes count the tiles' windows, which overlap (measured on the demo:
+    // 0.29 MB over its 0.70 MB map), never less than the whole map nor a second map more.
+    let map_bytes = whole_map.window.size.map(u64::from).iter().product::<u64>() * 4;
+    let extra = (tiled_bake.gltf_texture_bytes()).saturating_sub(whole_bake.gltf_texture_bytes());
+    assert!(
+        tiled_bake.gltf_texture_bytes() > whole_bake.gltf_texture_bytes() && extra < map_bytes,
+        "tiles' windows add {extra} bytes to a {map_bytes}-byte map"
+    );
     let decode = |path: &Path| image::open(path).unwrap().to_rgb8();
     let reference = decode(&whole.join(&whole_map.path));
     let gltf: Value =
