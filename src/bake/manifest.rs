@@ -47,9 +47,10 @@ impl Manifest {
     }
 
     /// Texture bytes a renderer of the glTF holds (uncompressed, no mip chain): every
-    /// texture's, except that a terrain in its mesh's frame holds its tiles' maps (their
-    /// windows, which overlap by a texel or two) instead of its object-space map, and a mesh-frame
-    /// map may be planned finer than its height map (`scene::Texture::baked_size`).
+    /// texture's, except that a terrain in its mesh's frame holds its tiles' maps instead of
+    /// its object-space map: windows of a map planned up to 4x finer than the object-space
+    /// file (`scene::Texture::baked_size`), which overlap where the tiles' triangles reach
+    /// past their borders.
     pub fn gltf_texture_bytes(&self) -> u64 {
         let normal = crate::scene::TextureUsage::Normal.bytes_per_texel();
         let mut bytes: u64 = self.textures.iter().map(|t| t.bytes).sum();
