@@ -52,7 +52,7 @@ impl Manifest {
     /// file (`scene::Texture::baked_size`), which overlap where the tiles' triangles reach
     /// past their borders.
     pub fn gltf_texture_bytes(&self) -> u64 {
-        let normal = crate::scene::TextureUsage::Normal.bytes_per_texel();
+        let normal = crate::scene::TextureUsage::Normal;
         let mut bytes: u64 = self.textures.iter().map(|t| t.bytes).sum();
         for object in &self.objects {
             let windows: Vec<_> = (object.tiles.iter())
@@ -64,9 +64,7 @@ impl Manifest {
             };
             let object_space = self.textures.iter().find(|t| t.path == map.path);
             bytes -= object_space.map_or(0, |t| t.bytes);
-            bytes += (windows.iter())
-                .map(|s| u64::from(s[0]) * u64::from(s[1]) * normal)
-                .sum::<u64>();
+            bytes += windows.iter().map(|&s| normal.bytes_at(s)).sum::<u64>();
         }
         bytes
     }

@@ -167,9 +167,8 @@ fn bake_texture_items(
     Ok((indices.iter().zip(baked))
         .map(|(&texture, baked)| {
             let planned = &plan.textures[texture];
-            let [w, h] = scene.textures[texture].baked_size(planned.reference);
-            let reference_bytes = u64::from(w) * u64::from(h) * planned.usage.bytes_per_texel();
-            let mut bake = TextureBake::new(baked, reference_bytes);
+            let reference = scene.textures[texture].baked_size(planned.reference);
+            let mut bake = TextureBake::new(baked, planned.usage.bytes_at(reference));
             if settings.reproducible {
                 bake.millis = 0.0;
             }

@@ -298,7 +298,7 @@ impl Plan {
         let mut plan = self.clone();
         for (t, &[width, height]) in plan.textures.iter_mut().zip(sizes) {
             (t.width, t.height) = (width, height);
-            t.bytes = width as u64 * height as u64 * t.usage.bytes_per_texel();
+            t.bytes = t.usage.bytes_at([width, height]);
         }
         plan.totals.texture_bytes = plan.textures.iter().map(|t| t.bytes).sum();
         let Some(level) = level else {

@@ -59,8 +59,6 @@ pub(super) fn plan_texture(
         size
     };
     let size = [size[0].min(reference[0]), size[1].min(reference[1])];
-    let bytes_per_texel = texture.usage.bytes_per_texel();
-    let texels = |s: [u32; 2]| s[0] as u64 * s[1] as u64;
     TexturePlan {
         name: texture.name.clone(),
         usage: texture.usage,
@@ -76,8 +74,8 @@ pub(super) fn plan_texture(
         bias,
         limited_by,
         pixels: requirement.map_or(0, |r| r.pixels),
-        bytes: texels(size) * bytes_per_texel,
-        reference_bytes: texels(reference) * bytes_per_texel,
+        bytes: texture.usage.bytes_at(size),
+        reference_bytes: texture.usage.bytes_at(reference),
     }
 }
 

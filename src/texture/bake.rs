@@ -116,7 +116,7 @@ pub fn bake_textures(
                 width,
                 height,
                 path: relative,
-                bytes: width as u64 * height as u64 * request.usage.bytes_per_texel(),
+                bytes: request.usage.bytes_at([width, height]),
                 file_bytes,
                 millis: start.elapsed().as_secs_f64() * 1e3,
             };

@@ -39,6 +39,12 @@ impl TextureUsage {
         }
     }
 
+    /// Bytes of a `[width, height]` texture of this usage, at [`Self::bytes_per_texel`]: what
+    /// the plan, the bake and the budget count.
+    pub fn bytes_at(self, [width, height]: [u32; 2]) -> u64 {
+        u64::from(width) * u64::from(height) * self.bytes_per_texel()
+    }
+
     /// Whether it holds one scalar per texel (stored as one 16-bit or float channel) rather
     /// than an RGB triple.
     pub fn is_scalar(self) -> bool {

@@ -98,7 +98,7 @@ fn halved(size: [u32; 2], k: u32, floor: u32) -> [u32; 2] {
 
 fn texture_bytes(free: &Plan, sizes: &[[u32; 2]]) -> u64 {
     (free.textures.iter().zip(sizes))
-        .map(|(t, s)| s[0] as u64 * s[1] as u64 * t.usage.bytes_per_texel())
+        .map(|(t, &s)| t.usage.bytes_at(s))
         .sum()
 }
 

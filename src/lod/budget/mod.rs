@@ -172,12 +172,11 @@ fn budget_items(
     let textures = plan.textures.iter().zip(&lattices).zip(candidates);
     for (t, (((texture, lattice), sizes), errors)) in textures.zip(texture_errors).enumerate() {
         let path = lattice.path(&errors);
-        let per_texel = texture.usage.bytes_per_texel();
         items.push(BudgetItem {
             name: texture.name.clone(),
             target: Target::Texture(t),
             bytes: (path.iter())
-                .map(|&k| sizes[k][0] as u64 * sizes[k][1] as u64 * per_texel)
+                .map(|&k| texture.usage.bytes_at(sizes[k]))
                 .collect(),
             errors: path.iter().map(|&k| errors[k]).collect(),
             coarser: path.iter().map(|&k| Coarser::Size(sizes[k])).collect(),
