@@ -97,12 +97,7 @@ impl MipTexture {
 }
 
 impl Level {
-    fn texel(&self, x: i64, y: i64) -> Vec3 {
-        let x = x.rem_euclid(self.width as i64) as usize;
-        let y = y.rem_euclid(self.height as i64) as usize;
-        self.texels[y * self.width as usize + x]
-    }
-
+    /// The bilinear filter of the texels around `uv`, the texture repeating.
     fn bilinear(&self, uv: Vec2) -> Vec3 {
         let x = uv.x * self.width as f32 - 0.5;
         let y = (1.0 - uv.y) * self.height as f32 - 0.5;
@@ -111,9 +106,24 @@ impl Level {
         }
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
-        let (x0, y0) = (x0 as i64, y0 as i64);
-        let top = self.texel(x0, y0).lerp(self.texel(x0 + 1, y0), fx);
-        let bottom = self.texel(x0, y0 + 1).lerp(self.texel(x0 + 1, y0 + 1), fx);
+        // The two columns and rows the filter reads, wrapped once each: a wrap per texel read
+        // was eight 64-bit divisions a lookup, most of the renderer's texture time under `perf`.
+        let wrapped = |at: f32, size: u32| {
+            let first = (at as i64).rem_euclid(i64::from(size)) as usize;
+            [
+                first,
+                if first + 1 == size as usize {
+                    0
+                } else {
+                    first + 1
+                },
+            ]
+        };
+        let [c0, c1] = wrapped(x0, self.width);
+        let [r0, r1] = wrapped(y0, self.height).map(|r| r * self.width as usize);
+        let texel = |row: usize, column: usize| self.texels[row + column];
+        let top = texel(r0, c0).lerp(texel(r0, c1), fx);
+        let bottom = texel(r1, c0).lerp(texel(r1, c1), fx);
         top.lerp(bottom, fy)
     }
 
