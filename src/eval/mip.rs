@@ -104,7 +104,7 @@ impl Level {
         if !(x.is_finite() && y.is_finite()) {
             return self.texels[0];
         }
-        let (x0, y0) = (x.floor(), y.floor());
+        let (x0, y0) = (floor(x), floor(y));
         let (fx, fy) = (x - x0, y - y0);
         // The two columns and rows the filter reads, wrapped once each: a wrap per texel read
         // was eight 64-bit divisions a lookup, most of the renderer's texture time under `perf`.
@@ -149,6 +149,22 @@ impl Level {
             height,
             texels,
         }
+    }
+}
+
+/// `v.floor()` for a finite `v`, inline: without SSE4.1 `floor` is a call into libm, two per
+/// bilinear lookup. Below 2^23 a truncation toward zero, one lower for a negative fraction;
+/// from there every `f32` is an integer.
+fn floor(v: f32) -> f32 {
+    if v.abs() < 8_388_608.0 {
+        let truncated = v as i32 as f32;
+        if truncated > v {
+            truncated - 1.0
+        } else {
+            truncated
+        }
+    } else {
+        v
     }
 }
 
@@ -198,5 +214,43 @@ mod tests {
             tex.sample(Vec2::new(0.25, 0.75), f32::NAN),
             Vec3::splat(1.5)
         );
+    }
+
+    #[test]
+    fn floor_is_the_standard_floor_and_lookups_wrap_on_both_sides() {
+        let values = [
+            -8_388_609.0,
+            -2.5,
+            -2.0,
+            -0.25,
+            0.0,
+            0.75,
+            3.0,
+            1e9,
+            f32::MAX,
+            -f32::MAX,
+        ];
+        for v in values
+            .into_iter()
+            .chain((0..2000).map(|i| (i as f32 - 1000.0) * 0.137))
+        {
+            assert_eq!(floor(v), v.floor(), "{v}");
+        }
+        // A 3 x 2 texture read a whole number of repeats away is read where it started.
+        let texels: Vec<Vec3> = (0..6).map(|i| Vec3::splat(i as f32)).collect();
+        let tex = MipTexture::new(3, 2, texels);
+        for uv in [
+            Vec2::new(0.3, 0.6),
+            Vec2::new(0.01, 0.99),
+            Vec2::new(0.99, 0.01),
+        ] {
+            for repeat in [-3.0, -1.0, 2.0] {
+                let far = tex.sample(uv + Vec2::splat(repeat), 0.0);
+                assert!(
+                    (far - tex.sample(uv, 0.0)).abs().max_element() < 1e-4,
+                    "{uv}"
+                );
+            }
+        }
     }
 }

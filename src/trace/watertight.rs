@@ -7,18 +7,13 @@
 
 use glam::{DVec3, Vec2, Vec3};
 
-/// A ray prepared for [`WatertightRay::intersect`]: its sheared frame as three rows.
+/// A ray prepared for [`WatertightRay::intersect`]: its dominant axis and shear.
 #[derive(Debug, Clone, Copy)]
 pub struct WatertightRay {
     origin: Vec3,
-    /// The sheared frame's x and y: with the axes permuted so that `kz` is the direction's
-    /// largest component (`kx`, `ky` keeping the winding), `e_kx - S_x e_kz` and
-    /// `e_ky - S_y e_kz`. A dot product with a row is the paper's `p[kx] - S_x p[kz]` bit for
-    /// bit (the other terms are exact zeros), without indexing a vector by a runtime axis per
-    /// corner: that indexing (a branch per component) was most of the test under `perf`.
-    rows: [Vec3; 2],
-    /// `S_z e_kz`: a corner's depth along the ray in the sheared frame.
-    depth: Vec3,
+    /// Axis permutation: `kz` is the direction's largest component, `kx`, `ky` keep the winding.
+    axes: [usize; 3],
+    shear: Vec3,
 }
 
 impl WatertightRay {
@@ -29,20 +24,24 @@ impl WatertightRay {
         if direction[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let axis = |k: usize| Vec3::AXES[k];
-        let row = |k: usize| axis(k) - direction[k] / direction[kz] * axis(kz);
+        let shear = Vec3::new(
+            direction[kx] / direction[kz],
+            direction[ky] / direction[kz],
+            1.0 / direction[kz],
+        );
         Self {
             origin,
-            rows: [row(kx), row(ky)],
-            depth: axis(kz) / direction[kz],
+            axes: [kx, ky, kz],
+            shear,
         }
     }
 
     /// Distance and barycentrics (of corners 1 and 2) of the hit within `[t_min, t_max]`.
     pub fn intersect(&self, corners: [Vec3; 3], t_min: f32, t_max: f32) -> Option<(f32, Vec2)> {
+        let [kx, ky, kz] = self.axes;
+        let s = self.shear;
         let local = corners.map(|p| p - self.origin);
-        let [x, y] = self.rows;
-        let sheared = local.map(|p| (p.dot(x), p.dot(y)));
+        let sheared = local.map(|p| (p[kx] - s.x * p[kz], p[ky] - s.y * p[kz]));
         let [(ax, ay), (bx, by), (cx, cy)] = sheared;
         let mut weights = [cx * by - cy * bx, ax * cy - ay * cx, bx * ay - by * ax];
         if weights.contains(&0.0) {
@@ -63,7 +62,11 @@ impl WatertightRay {
         if det == 0.0 {
             return None;
         }
-        let depth = DVec3::from(local.map(|p| p.dot(self.depth) as f64));
+        let depth = DVec3::new(
+            (s.z * local[0][kz]) as f64,
+            (s.z * local[1][kz]) as f64,
+            (s.z * local[2][kz]) as f64,
+        );
         let t =
             ((u as f64 * depth.x + v as f64 * depth.y + w as f64 * depth.z) / det as f64) as f32;
         (t.is_finite() && t >= t_min && t <= t_max).then(|| (t, Vec2::new(v / det, w / det)))
