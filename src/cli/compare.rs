@@ -342,6 +342,15 @@ pub fn markdown(c: &Comparison) -> String {
         },
         r.camera
     );
+    if r.noise_floor_mse.is_some() {
+        let _ = writeln!(
+            s,
+            "`noise corr.`: whether a point's error sits where Cycles' noise does (the \
+             correlation, over 8 x 8 pixel blocks, of its squared error with the reference's \
+             between seeds). Coarse meshes measured near 0.3; plans and TINs at the fine end \
+             0.55-0.7: where it is high, check the equal-error ratios at more --samples.\n"
+        );
+    }
     if let Some(repeat) = &r.paired_repeat {
         let _ = writeln!(
             s,
@@ -380,16 +389,16 @@ pub fn markdown(c: &Comparison) -> String {
     }
     let _ = writeln!(
         s,
-        "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px | Blender peak MB |"
+        "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px | Blender peak MB | noise corr. |"
     );
     let _ = writeln!(
         s,
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for p in &c.points {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} | {} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} | {} | {} |",
             p.series.name(),
             p.setting(),
             p.triangles,
@@ -405,7 +414,9 @@ pub fn markdown(c: &Comparison) -> String {
             p.terrain.max_vertical,
             p.terrain.max_screen_px,
             p.peak_memory_mb
-                .map_or_else(|| "-".to_string(), |m| format!("{m:.0}"))
+                .map_or_else(|| "-".to_string(), |m| format!("{m:.0}")),
+            p.noise_correlation
+                .map_or_else(|| "-".to_string(), |c| format!("{c:.2}"))
         );
     }
     let _ = writeln!(

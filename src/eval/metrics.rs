@@ -98,9 +98,83 @@ pub fn mse(a: &RgbImage, b: &RgbImage) -> f64 {
     sum as f64 / a.as_raw().len().max(1) as f64
 }
 
+/// Pixels a side of the blocks [`noise_correlation`] averages over: a path tracer's noise is
+/// per pixel, a block's mean is what has a pattern.
+const NOISE_BLOCK: u32 = 8;
+
+/// How much `test`'s error against `reference` looks like the renderer's own noise: the Pearson
+/// correlation, over blocks of [`NOISE_BLOCK`] pixels, of its squared error with the squared
+/// difference between `reference` and `other_seed` (the same scene at another seed): whether the
+/// error sits where the renderer's noise does. Measured in Cycles at 64 samples: 0.27-0.32 for
+/// coarse meshes on the Andes and the ground fixture, and for uniform subdivision down to its
+/// finest levels (0.30 at MSE 0.097 on the ground); 0.55-0.70 for the plans and the greedy TIN
+/// at the fine end, at the same MSE. So the fine end's equal-error ratios compare errors of a
+/// noise-like kind, which more samples would show or rule out (not measured yet). `None` when
+/// the images differ in size or either map is flat.
+pub fn noise_correlation(
+    reference: &RgbImage,
+    test: &RgbImage,
+    other_seed: &RgbImage,
+) -> Option<f64> {
+    let (width, height) = reference.dimensions();
+    if test.dimensions() != (width, height) || other_seed.dimensions() != (width, height) {
+        return None;
+    }
+    let (columns, rows) = (width / NOISE_BLOCK, height / NOISE_BLOCK);
+    let block_errors = |image: &RgbImage| -> Vec<f64> {
+        let mut sums = vec![0.0; (columns * rows) as usize];
+        for (x, y, pixel) in image.enumerate_pixels() {
+            let (bx, by) = (x / NOISE_BLOCK, y / NOISE_BLOCK);
+            if bx < columns && by < rows {
+                let at = reference.get_pixel(x, y);
+                let squared = (0..3)
+                    .map(|c| (f64::from(pixel[c]) - f64::from(at[c])).powi(2))
+                    .sum::<f64>();
+                sums[(by * columns + bx) as usize] += squared;
+            }
+        }
+        sums
+    };
+    let (error, noise) = (block_errors(test), block_errors(other_seed));
+    let n = error.len() as f64;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / n;
+    let (me, mn) = (mean(&error), mean(&noise));
+    let (mut cov, mut ve, mut vn) = (0.0, 0.0, 0.0);
+    for (e, o) in error.iter().zip(&noise) {
+        cov += (e - me) * (o - mn);
+        ve += (e - me).powi(2);
+        vn += (o - mn).powi(2);
+    }
+    (ve > 0.0 && vn > 0.0).then(|| cov / (ve * vn).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn noise_correlation_tells_noise_like_error_from_a_pattern() {
+        // A reference, its "other seed" with noise in blocks of a pseudo-random pattern, a test
+        // whose error is that noise at half strength (correlation 1), and one whose error lies
+        // in the left half only, away from where the noise is strongest (correlation near 0).
+        let noise = |x: u32, y: u32| ((x / 8 * 7 + y / 8 * 13) % 5) as u8 * 6;
+        let reference = RgbImage::from_pixel(64, 32, image::Rgb([100, 100, 100]));
+        let shifted = |f: &dyn Fn(u32, u32) -> u8| {
+            RgbImage::from_fn(64, 32, |x, y| image::Rgb([100 + f(x, y), 100, 100]))
+        };
+        let other_seed = shifted(&|x, y| noise(x, y));
+        let alike = shifted(&|x, y| noise(x, y) / 2);
+        let correlation = noise_correlation(&reference, &alike, &other_seed).unwrap();
+        assert!((correlation - 1.0).abs() < 0.01, "{correlation}");
+        let pattern = shifted(&|x, y| if x < 32 { 10 + (y % 2) as u8 } else { 0 });
+        let correlation = noise_correlation(&reference, &pattern, &other_seed).unwrap();
+        assert!(correlation.abs() < 0.3, "{correlation}");
+        assert_eq!(
+            noise_correlation(&reference, &reference, &other_seed),
+            None,
+            "no error"
+        );
+    }
 
     #[test]
     fn mse_and_psnr_of_a_known_offset() {

@@ -475,4 +475,15 @@ fn the_cycles_referee_measures_against_the_texel_grid() {
         finest > 0.0 && finest < coarse,
         "uniform-{top} scores {finest} against the grid, uniform-0 {coarse}"
     );
+    // Every point (each differs from the grid, uniform-0 and uniform-top above) says how
+    // noise-like its error is: a correlation.
+    for p in report["points"].as_array().unwrap() {
+        let correlation = p.get("noise_correlation").and_then(Value::as_f64);
+        assert!(
+            correlation.is_some_and(|c| (-1.0..=1.0).contains(&c)),
+            "{}: MSE {}, noise correlation {correlation:?}",
+            p["label"],
+            p["mse"]
+        );
+    }
 }

@@ -113,6 +113,8 @@ fn cycles_renders_a_textured_quad_as_the_supersampled_referee_does() {
     assert_eq!(theirs["reference"]["referee"], "supersampled");
     assert_eq!(theirs["reference"]["supersample"], 4);
     assert!(theirs["reference"].get("noise_floor_mse").is_none());
+    let points = theirs["points"].as_array().unwrap();
+    assert!(points.iter().all(|p| p.get("noise_correlation").is_none()));
 }
 
 #[test]

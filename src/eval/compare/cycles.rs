@@ -19,7 +19,7 @@ use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
 };
 use crate::eval::cycles::{Adaptive, Cycles, CyclesRender};
-use crate::eval::{image_error, mse, Referee, Sampling};
+use crate::eval::{image_error, mse, noise_correlation, Referee, Sampling};
 use crate::lod::Plan;
 use crate::scene::Scene;
 use anyhow::Result;
@@ -132,6 +132,8 @@ pub(super) fn compare_in_cycles(
         };
         let mut point = point_of(label, scores, error, rendered.render_ms);
         point.peak_memory_mb = Some(rendered.peak_memory_mb);
+        point.noise_correlation =
+            noise_correlation(&reference.image, &rendered.image, &second_seed.image);
         point.texture_bytes = rendered.manifest.gltf_texture_bytes();
         point.bake_ms = rendered.bake_ms;
         point.prepass_ms = plan.prepass.millis;

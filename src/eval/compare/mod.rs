@@ -425,6 +425,7 @@ fn point_of(label: String, scores: GeometryScores, error: ImageError, render_ms:
         tolerance: None,
         dicing_rate: None,
         peak_memory_mb: None,
+        noise_correlation: None,
         label,
         geometry_bytes: scores.geometry_bytes,
         texture_bytes: 0,

@@ -101,6 +101,10 @@ pub struct Point {
     /// Blender's peak memory while it rendered this point, MB (the Cycles referee).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub peak_memory_mb: Option<f64>,
+    /// How much this point's error looks like Cycles' own noise
+    /// ([`crate::eval::noise_correlation`] against the reference at its second seed).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub noise_correlation: Option<f64>,
     /// File stem of this point's images.
     pub label: String,
     /// Terrain geometry bytes (planned or uniform meshes).
@@ -485,6 +489,7 @@ mod tests {
             tolerance: None,
             dicing_rate: None,
             peak_memory_mb: None,
+            noise_correlation: None,
             label: format!("{}-{level:?}", series.name()),
             geometry_bytes,
             texture_bytes: 100,
