@@ -109,8 +109,8 @@ const NOISE_BLOCK: u32 = 8;
 /// coarse meshes on the Andes and the ground fixture, and for uniform subdivision down to its
 /// finest levels (0.30 at MSE 0.097 on the ground); 0.55-0.70 for the plans and the greedy TIN
 /// at the fine end, at the same MSE. So the fine end's equal-error ratios compare errors of a
-/// noise-like kind, which more samples would show or rule out (not measured yet). `None` when
-/// the images differ in size or either map is flat.
+/// noise-like kind: at 256 samples the ground's fine-end plans went 0.158 -> 0.094 and their lead
+/// over the TIN 3.33x -> 3.83x. `None` when the images differ in size or either map is flat.
 pub fn noise_correlation(
     reference: &RgbImage,
     test: &RgbImage,
