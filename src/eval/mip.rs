@@ -107,7 +107,8 @@ impl Level {
         let (x0, y0) = (floor(x), floor(y));
         let (fx, fy) = (x - x0, y - y0);
         // The two columns and rows the filter reads, wrapped once each: a wrap per texel read
-        // was eight 64-bit divisions a lookup, most of the renderer's texture time under `perf`.
+        // was eight 64-bit divisions a lookup (with `floor` inline, the lookup's samples under
+        // `perf` fell by a quarter).
         let wrapped = |at: f32, size: u32| {
             let first = (at as i64).rem_euclid(i64::from(size)) as usize;
             [
