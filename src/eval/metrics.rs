@@ -98,54 +98,73 @@ pub fn mse(a: &RgbImage, b: &RgbImage) -> f64 {
     sum as f64 / a.as_raw().len().max(1) as f64
 }
 
-/// Pixels a side of the blocks [`noise_correlation`] averages over: a path tracer's noise is
-/// per pixel, a block's mean is what has a pattern.
+/// Pixels a side of the blocks [`SeedNoise`] averages over: a path tracer's noise is per
+/// pixel, a block's mean is what has a pattern.
 const NOISE_BLOCK: u32 = 8;
 
-/// How much `test`'s error against `reference` looks like the renderer's own noise: the Pearson
-/// correlation, over blocks of [`NOISE_BLOCK`] pixels, of its squared error with the squared
-/// difference between `reference` and `other_seed` (the same scene at another seed): whether the
-/// error sits where the renderer's noise does. Measured in Cycles at 64 samples: 0.27-0.32 for
-/// coarse meshes on the Andes and the ground fixture, and for uniform subdivision down to its
-/// finest levels (0.30 at MSE 0.097 on the ground); 0.55-0.70 for the plans and the greedy TIN
-/// at the fine end, at the same MSE. So the fine end's equal-error ratios compare errors of a
-/// noise-like kind: at 256 samples the ground's fine-end plans went 0.158 -> 0.094 and their lead
-/// over the TIN 3.33x -> 3.83x. `None` when the images differ in size or either map is flat.
-pub fn noise_correlation(
-    reference: &RgbImage,
-    test: &RgbImage,
-    other_seed: &RgbImage,
-) -> Option<f64> {
-    let (width, height) = reference.dimensions();
-    if test.dimensions() != (width, height) || other_seed.dimensions() != (width, height) {
-        return None;
-    }
-    let (columns, rows) = (width / NOISE_BLOCK, height / NOISE_BLOCK);
-    let block_errors = |image: &RgbImage| -> Vec<f64> {
-        let mut sums = vec![0.0; (columns * rows) as usize];
-        for (x, y, pixel) in image.enumerate_pixels() {
-            let (bx, by) = (x / NOISE_BLOCK, y / NOISE_BLOCK);
-            if bx < columns && by < rows {
-                let at = reference.get_pixel(x, y);
-                let squared = (0..3)
-                    .map(|c| (f64::from(pixel[c]) - f64::from(at[c])).powi(2))
-                    .sum::<f64>();
-                sums[(by * columns + bx) as usize] += squared;
+/// A renderer's own noise on a sweep's reference, per block of [`NOISE_BLOCK`] pixels: the
+/// squared difference between the reference and the same scene at another seed. Made once per
+/// sweep; [`Self::correlation`] holds every point's error against it.
+pub struct SeedNoise<'a> {
+    reference: &'a RgbImage,
+    /// Per block, the noise's squared difference, less its mean over the blocks.
+    centred: Vec<f64>,
+    /// The sum of `centred`'s squares.
+    spread: f64,
+}
+
+impl<'a> SeedNoise<'a> {
+    /// The noise between `reference` and `other_seed`; `None` when their sizes differ.
+    pub fn new(reference: &'a RgbImage, other_seed: &RgbImage) -> Option<Self> {
+        (reference.dimensions() == other_seed.dimensions()).then(|| {
+            let (centred, spread) = centred_blocks(reference, other_seed);
+            Self {
+                reference,
+                centred,
+                spread,
             }
-        }
-        sums
-    };
-    let (error, noise) = (block_errors(test), block_errors(other_seed));
-    let n = error.len() as f64;
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / n;
-    let (me, mn) = (mean(&error), mean(&noise));
-    let (mut cov, mut ve, mut vn) = (0.0, 0.0, 0.0);
-    for (e, o) in error.iter().zip(&noise) {
-        cov += (e - me) * (o - mn);
-        ve += (e - me).powi(2);
-        vn += (o - mn).powi(2);
+        })
     }
-    (ve > 0.0 && vn > 0.0).then(|| cov / (ve * vn).sqrt())
+
+    /// How much `test`'s error against the reference looks like this noise: the Pearson
+    /// correlation over the blocks of its squared error with the noise's, that is, whether the
+    /// error sits where the renderer's noise does. Measured in Cycles at 64 samples: 0.27-0.32
+    /// for coarse meshes on the Andes and the ground fixture, and for uniform subdivision down
+    /// to its finest levels (0.30 at MSE 0.097 on the ground); 0.55-0.70 for the plans and the
+    /// greedy TIN at the fine end, at the same MSE. So the fine end's equal-error ratios compare
+    /// errors of a noise-like kind: at 256 samples the ground's fine-end plans went 0.158 ->
+    /// 0.094 and their lead over the TIN 3.33x -> 3.83x. `None` when `test`'s size differs or
+    /// either map is flat.
+    pub fn correlation(&self, test: &RgbImage) -> Option<f64> {
+        if test.dimensions() != self.reference.dimensions() {
+            return None;
+        }
+        let (error, spread) = centred_blocks(self.reference, test);
+        let covariance: f64 = error.iter().zip(&self.centred).map(|(e, n)| e * n).sum();
+        (spread > 0.0 && self.spread > 0.0).then(|| covariance / (spread * self.spread).sqrt())
+    }
+}
+
+/// Per whole block of [`NOISE_BLOCK`] pixels, the squared difference of `image` from
+/// `reference` less its mean over the blocks, and the sum of their squares.
+fn centred_blocks(reference: &RgbImage, image: &RgbImage) -> (Vec<f64>, f64) {
+    let (width, height) = reference.dimensions();
+    let (columns, rows) = (width / NOISE_BLOCK, height / NOISE_BLOCK);
+    let mut blocks = vec![0.0; (columns * rows) as usize];
+    for (x, y, pixel) in image.enumerate_pixels() {
+        let (bx, by) = (x / NOISE_BLOCK, y / NOISE_BLOCK);
+        if bx < columns && by < rows {
+            let at = reference.get_pixel(x, y);
+            let squared = (0..3)
+                .map(|c| (f64::from(pixel[c]) - f64::from(at[c])).powi(2))
+                .sum::<f64>();
+            blocks[(by * columns + bx) as usize] += squared;
+        }
+    }
+    let mean = blocks.iter().sum::<f64>() / blocks.len().max(1) as f64;
+    blocks.iter_mut().for_each(|b| *b -= mean);
+    let spread = blocks.iter().map(|b| b * b).sum();
+    (blocks, spread)
 }
 
 #[cfg(test)]
@@ -163,17 +182,14 @@ mod tests {
             RgbImage::from_fn(64, 32, |x, y| image::Rgb([100 + f(x, y), 100, 100]))
         };
         let other_seed = shifted(&|x, y| noise(x, y));
+        let seed_noise = SeedNoise::new(&reference, &other_seed).unwrap();
         let alike = shifted(&|x, y| noise(x, y) / 2);
-        let correlation = noise_correlation(&reference, &alike, &other_seed).unwrap();
+        let correlation = seed_noise.correlation(&alike).unwrap();
         assert!((correlation - 1.0).abs() < 0.01, "{correlation}");
         let pattern = shifted(&|x, y| if x < 32 { 10 + (y % 2) as u8 } else { 0 });
-        let correlation = noise_correlation(&reference, &pattern, &other_seed).unwrap();
+        let correlation = seed_noise.correlation(&pattern).unwrap();
         assert!(correlation.abs() < 0.3, "{correlation}");
-        assert_eq!(
-            noise_correlation(&reference, &reference, &other_seed),
-            None,
-            "no error"
-        );
+        assert_eq!(seed_noise.correlation(&reference), None, "no error");
     }
 
     #[test]

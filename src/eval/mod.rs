@@ -16,7 +16,7 @@ mod render;
 pub mod stability;
 mod surface;
 
-pub use metrics::{image_error, mse, noise_correlation, ImageError};
+pub use metrics::{image_error, mse, ImageError, SeedNoise};
 pub use mip::MipTexture;
 pub use referee::{Referee, SUPERSAMPLED_RAYS};
 pub use render::{tone_map, Renderer, Sampling, DEFAULT_ALBEDO};

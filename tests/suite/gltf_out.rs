@@ -124,7 +124,7 @@ fn tiles_maps_are_windows_of_the_whole_map(whole: &Path, tiled: &Path) {
     assert_eq!(object.normal_map.as_ref().unwrap().tangent_path, None);
     // The glTF's texture bytes count the tiles' windows, which overlap (measured on the demo:
     // 0.29 MB over its 0.70 MB map), never less than the whole map nor a second map more.
-    let map_bytes = whole_map.window.size.map(u64::from).iter().product::<u64>() * 4;
+    let map_bytes = lodplan::scene::TextureUsage::Normal.bytes_at(whole_map.window.size);
     let extra = (tiled_bake.gltf_texture_bytes()).saturating_sub(whole_bake.gltf_texture_bytes());
     assert!(
         tiled_bake.gltf_texture_bytes() > whole_bake.gltf_texture_bytes() && extra < map_bytes,

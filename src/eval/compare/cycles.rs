@@ -19,7 +19,7 @@ use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
 };
 use crate::eval::cycles::{Adaptive, Cycles, CyclesRender};
-use crate::eval::{image_error, mse, noise_correlation, Referee, Sampling};
+use crate::eval::{image_error, mse, Referee, Sampling, SeedNoise};
 use crate::lod::Plan;
 use crate::scene::Scene;
 use anyhow::Result;
@@ -118,6 +118,8 @@ pub(super) fn compare_in_cycles(
     // scores (the reference's serve a uniform reference's top level).
     let mut scored: Vec<(MeshKey, GeometryScores)> =
         vec![(reference_key, sweep.geometry_scores(&reference_meshes))];
+    // The reference's noise between its seeds, made once: each point's error is held against it.
+    let seed_noise = SeedNoise::new(&reference.image, &second_seed.image);
     let mut measure = |label: String, plan: &Plan, key, rendered: &CyclesRender| -> Result<Point> {
         let (error, difference) = image_error(&reference.image, &rendered.image)?;
         save(&label, &rendered.image)?;
@@ -132,8 +134,9 @@ pub(super) fn compare_in_cycles(
         };
         let mut point = point_of(label, scores, error, rendered.render_ms);
         point.peak_memory_mb = Some(rendered.peak_memory_mb);
-        point.noise_correlation =
-            noise_correlation(&reference.image, &rendered.image, &second_seed.image);
+        point.noise_correlation = seed_noise
+            .as_ref()
+            .and_then(|n| n.correlation(&rendered.image));
         point.texture_bytes = rendered.manifest.gltf_texture_bytes();
         point.bake_ms = rendered.bake_ms;
         point.prepass_ms = plan.prepass.millis;

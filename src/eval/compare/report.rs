@@ -102,7 +102,7 @@ pub struct Point {
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub peak_memory_mb: Option<f64>,
     /// How much this point's error looks like Cycles' own noise
-    /// ([`crate::eval::noise_correlation`] against the reference at its second seed).
+    /// ([`crate::eval::SeedNoise::correlation`], against the reference at its second seed).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub noise_correlation: Option<f64>,
     /// File stem of this point's images.
