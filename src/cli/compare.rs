@@ -183,6 +183,7 @@ pub fn compare_scene(scene_path: &Path, options: &CompareOptions) -> Result<Comp
         referee: options.referee.referee(&scene),
         supersample: options.referee.supersample,
         cycles_samples: options.referee.samples,
+        cycles_seeds: options.referee.seeds,
         cycles_true_normals: options.referee.true_normals,
         peers: options.peers.clone(),
         tin_tolerances: options.tin_tolerances.clone(),
@@ -271,6 +272,7 @@ pub(super) fn run_demo(out: PathBuf, full: bool, backend: BackendChoice) -> Resu
             referee: None,
             supersample: None,
             samples: crate::eval::cycles::CYCLES_SAMPLES,
+            seeds: 1,
             true_normals: false,
         },
     };
@@ -330,13 +332,14 @@ pub fn markdown(c: &Comparison) -> String {
         r.render[0],
         r.render[1],
         r.referee.name(),
-        match (r.referee, r.supersample, r.samples, r.noise_floor_mse) {
+        match (r.referee, r.supersample, r.samples, r.noise_floor_mse, r.seeds) {
             (Referee::MipFiltered, 1, ..) => "one ray per pixel through the mips, as every point)".to_string(),
             (Referee::MipFiltered, n, ..) => format!("{n}x{n} rays per pixel through the mips, as every point)"),
             (Referee::Supersampled, n, ..) => format!("{n}x{n} rays per pixel, level-0 lookups, as every point)"),
-            (Referee::Cycles, _, samples, floor) => format!(
-                "{} samples per pixel at seed 0, as every point; noise floor: MSE {} between seeds 0 and 1)",
+            (Referee::Cycles, _, samples, floor, seeds) => format!(
+                "{} samples per pixel at {}, as every point; noise floor: MSE {} between seeds 0 and 1)",
                 samples.unwrap_or_default(),
+                seeds.map_or_else(|| "seed 0".to_string(), |n| format!("seeds 0 to {}", n - 1)),
                 floor.map_or_else(|| "-".to_string(), |f| format!("{f:.3}"))
             ),
         },
@@ -348,7 +351,17 @@ pub fn markdown(c: &Comparison) -> String {
             "`noise corr.`: whether a point's error sits where Cycles' noise does (the \
              correlation, over 8 x 8 pixel blocks, of its squared error with the reference's \
              between seeds). Coarse meshes measured near 0.3; plans and TINs at the fine end \
-             0.55-0.7: where it is high, check the equal-error ratios at more --samples.\n"
+             0.55-0.7: where it is high, check the equal-error ratios at more --samples or with --seeds 2.\n"
+        );
+    }
+    if let Some(seeds) = r.seeds {
+        let _ = writeln!(
+            s,
+            "MSE, at {seeds} seeds: the converged images' error, estimated as the mean over every \
+             two seeds of the product of the point's errors against the reference at each (the \
+             noise by which a point's samples and the reference's part ways differs from seed to \
+             seed and cancels); `paired MSE`: the point and the reference at seed 0 alone, that \
+             noise included.\n"
         );
     }
     if let Some(repeat) = &r.paired_repeat {
@@ -389,16 +402,16 @@ pub fn markdown(c: &Comparison) -> String {
     }
     let _ = writeln!(
         s,
-        "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px | Blender peak MB | noise corr. |"
+        "| series | setting | triangles | geometry MB | texture MB | prepass ms | bake ms | render ms | MSE | PSNR dB | FLIP | Hausdorff | max height err | max screen px | Blender peak MB | noise corr. | paired MSE |"
     );
     let _ = writeln!(
         s,
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for p in &c.points {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} | {} | {} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {:.4} | {:.4} | {:.4} | {:.2} | {} | {} | {} |",
             p.series.name(),
             p.setting(),
             p.triangles,
@@ -416,7 +429,9 @@ pub fn markdown(c: &Comparison) -> String {
             p.peak_memory_mb
                 .map_or_else(|| "-".to_string(), |m| format!("{m:.0}")),
             p.noise_correlation
-                .map_or_else(|| "-".to_string(), |c| format!("{c:.2}"))
+                .map_or_else(|| "-".to_string(), |c| format!("{c:.2}")),
+            p.paired_mse
+                .map_or_else(|| "-".to_string(), |m| format!("{m:.3}"))
         );
     }
     let _ = writeln!(

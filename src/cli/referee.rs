@@ -7,6 +7,9 @@ use anyhow::{bail, Result};
 /// The most rays per pixel per axis lodplan's referees take (256 rays a pixel).
 pub const MAX_RAYS: u32 = 16;
 
+/// The most seeds the Cycles referee renders each point at (`--seeds`): each is a whole render.
+pub const MAX_SEEDS: u32 = 8;
+
 /// Which renderer judges, and how finely it samples.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RefereeOptions {
@@ -22,6 +25,11 @@ pub struct RefereeOptions {
     /// Samples per pixel of the Cycles referee.
     #[arg(long, default_value_t = crate::eval::cycles::CYCLES_SAMPLES)]
     pub samples: u32,
+    /// Cycles referee only: render every point and the reference at this many seeds and
+    /// report the converged error estimated from them (the noise where a point's samples and
+    /// the reference's part ways cancels; see Evaluation). 1: the seed-0 pair's error alone.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=MAX_SEEDS as i64))]
+    pub seeds: u32,
     /// Cycles referee only: shade every normal-mapped terrain with the normals of its own
     /// triangles and its normal map in object space, as Cycles' adaptive subdivision is shaded
     /// (the bake's flat vertex normals give slopes less of Cycles' sky light than the surface).
@@ -40,6 +48,9 @@ impl RefereeOptions {
         let referee = self.referee(scene);
         if self.true_normals {
             bail!("--true-normals shades terrains in Cycles; {what} draws with lodplan's renderer");
+        }
+        if self.seeds != 1 {
+            bail!("--seeds renders Cycles at several seeds; {what} draws with lodplan's renderer, which has none");
         }
         match referee.sampling(self.supersample) {
             Some(sampling) => Ok(sampling),

@@ -28,7 +28,7 @@ pub fn image_error(reference: &RgbImage, test: &RgbImage) -> Result<(ImageError,
     }
     let (width, height) = reference.dimensions();
     let mse = mse(reference, test);
-    let psnr = (mse > 0.0).then(|| 10.0 * (255.0f64 * 255.0 / mse).log10());
+    let psnr = psnr(mse);
     let flip_map = flip_in_bands(reference, test);
     let flip = nv_flip::FlipPool::from_image(&flip_map).mean() as f64;
     let difference = RgbImage::from_raw(
@@ -87,6 +87,11 @@ fn flip_in_bands(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFlo
     nv_flip::FlipImageFloat::with_data(width, height, &bands.concat())
 }
 
+/// `10 log10(255^2 / mse)` in dB; `None` for no error (identical images).
+pub fn psnr(mse: f64) -> Option<f64> {
+    (mse > 0.0).then(|| 10.0 * (255.0f64 * 255.0 / mse).log10())
+}
+
 /// Mean squared error over every channel of every pixel (8-bit units).
 pub fn mse(a: &RgbImage, b: &RgbImage) -> f64 {
     let sum: u64 = a
@@ -96,6 +101,40 @@ pub fn mse(a: &RgbImage, b: &RgbImage) -> f64 {
         .map(|(&x, &y)| (x as i64 - y as i64).pow(2) as u64)
         .sum();
     sum as f64 / a.as_raw().len().max(1) as f64
+}
+
+/// The squared error between two converged images, estimated from renders at several seeds,
+/// each `(reference, test)` pair rendered at the same seed: the mean over every pair of seeds
+/// `s != t` of `(test_s - reference_s) (test_t - reference_t)`, over every channel of every
+/// pixel (8-bit units), floored at 0.
+///
+/// Why: a path tracer's paired error (test and reference at one seed) is the converged error
+/// plus the noise by which the two renders' samples part ways, and every mesh that is not the
+/// reference's parts them: Cycles' grazing shadow rays towards the sky meet one mesh and miss
+/// another. At the fine end that noise is the larger part (the ground fixture's plans at
+/// 0.125 px: MSE 0.158 at 64 samples, 0.094 at 256, nearly all of it per-pixel speckle in the
+/// foreground that uniform level 6, nearly the reference's grid, does not show). Seeds are
+/// independent, so the product of two seeds' errors keeps only what they share, the converged
+/// difference, in expectation: the noise cancels without the samples it would take to drown
+/// it. With one pair it is [`mse`].
+pub fn converged_mse(pairs: &[(&RgbImage, &RgbImage)]) -> f64 {
+    let seeds = pairs.len();
+    if seeds < 2 {
+        return pairs.first().map_or(0.0, |(r, t)| mse(r, t));
+    }
+    let values = pairs[0].0.as_raw().len();
+    // Per value, (sum of the seeds' errors)^2 - sum of their squares = twice the sum over pairs.
+    let cross: f64 = (0..values)
+        .map(|i| {
+            let (sum, squares) = pairs.iter().fold((0i64, 0i64), |(sum, squares), (r, t)| {
+                let e = i64::from(t.as_raw()[i]) - i64::from(r.as_raw()[i]);
+                (sum + e, squares + e * e)
+            });
+            (sum * sum - squares) as f64
+        })
+        .sum();
+    let pairs_of_seeds = (seeds * (seeds - 1)) as f64;
+    (cross / pairs_of_seeds / values.max(1) as f64).max(0.0)
 }
 
 /// Pixels a side of the blocks [`SeedNoise`] averages over: a path tracer's noise is per
@@ -190,6 +229,48 @@ mod tests {
         let correlation = seed_noise.correlation(&pattern).unwrap();
         assert!(correlation.abs() < 0.3, "{correlation}");
         assert_eq!(seed_noise.correlation(&reference), None, "no error");
+    }
+
+    #[test]
+    fn converged_mse_keeps_the_shared_difference_and_drops_each_seeds_noise() {
+        // Each seed: the reference and the test share that seed's noise where their samples
+        // agree (the first half of the pixels) and part ways elsewhere; the test is 4 levels
+        // brighter everywhere. The converged difference is 4^2 = 16.
+        let mut state = 0x9e37_79b9_u32;
+        let mut noise = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 27) as u8 // 0..32
+        };
+        let seed = |noise: &mut dyn FnMut() -> u8| {
+            let mut reference = RgbImage::new(64, 64);
+            let mut test = RgbImage::new(64, 64);
+            for (i, (r, t)) in reference.pixels_mut().zip(test.pixels_mut()).enumerate() {
+                let shared = 100 + noise();
+                let own = if i < 2048 { shared } else { 100 + noise() };
+                *r = image::Rgb([shared; 3]);
+                *t = image::Rgb([own + 4; 3]);
+            }
+            (reference, test)
+        };
+        let seeds: Vec<(RgbImage, RgbImage)> = (0..4).map(|_| seed(&mut noise)).collect();
+        let pairs: Vec<(&RgbImage, &RgbImage)> = seeds.iter().map(|(r, t)| (r, t)).collect();
+        let paired = mse(pairs[0].0, pairs[0].1);
+        // The paired error carries the noise: half the pixels differ by two draws of 0..32.
+        assert!(paired > 16.0 + 60.0, "{paired}");
+        for n in 2..=4 {
+            let converged = converged_mse(&pairs[..n]);
+            assert!((converged - 16.0).abs() < 3.0, "{n} seeds: {converged}");
+        }
+        assert_eq!(converged_mse(&pairs[..1]), paired);
+        // Noise alike at every seed (a deterministic renderer): the paired error itself.
+        let same = [pairs[0], pairs[0]];
+        assert!((converged_mse(&same) - paired).abs() < 1e-9);
+        // Images that differ by independent noise alone: nothing left (floored at 0), where
+        // their paired error is two draws' spread.
+        let noise_only = [(&seeds[1].0, &seeds[2].0), (&seeds[3].0, &seeds[0].0)];
+        let converged = converged_mse(&noise_only);
+        assert!((0.0..3.0).contains(&converged), "{converged}");
+        assert!(mse(noise_only[0].0, noise_only[0].1) > 100.0);
     }
 
     #[test]

@@ -16,7 +16,7 @@ mod render;
 pub mod stability;
 mod surface;
 
-pub use metrics::{image_error, mse, ImageError, SeedNoise};
+pub use metrics::{converged_mse, image_error, mse, psnr, ImageError, SeedNoise};
 pub use mip::MipTexture;
 pub use referee::{Referee, SUPERSAMPLED_RAYS};
 pub use render::{tone_map, Renderer, Sampling, DEFAULT_ALBEDO};

@@ -518,4 +518,13 @@ fn the_plan_needs_a_fraction_of_the_view_independent_tins_geometry() {
         "{stderr}"
     );
     assert!(!dir.path().join("normals").exists(), "nothing written");
+    // So are several seeds: lodplan's referees are deterministic, with no noise to cancel.
+    let refused = compare(&scene, &dir.path().join("seeds"), &["--seeds", "2"]);
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("--seeds") && stderr.contains("--referee cycles"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("seeds").exists(), "nothing written");
 }

@@ -443,6 +443,8 @@ fn the_cycles_referee_measures_against_the_texel_grid() {
         "cycles",
         "--samples",
         "4",
+        "--seeds",
+        "2",
     ];
     assert_success(&compare_cpu(&scene_path, &out, &extra));
     let report: Value =
@@ -475,6 +477,22 @@ fn the_cycles_referee_measures_against_the_texel_grid() {
         finest > 0.0 && finest < coarse,
         "uniform-{top} scores {finest} against the grid, uniform-0 {coarse}"
     );
+    // At two seeds every MSE is the converged one: below the seed-0 pair's, which carries the
+    // noise where a point's samples and the reference's part ways (at 4 samples most of it:
+    // uniform 0 measured 11.0 against 17.8 paired at 160 x 90), and above 0 where the mesh
+    // differs from the grid.
+    assert_eq!(reference["seeds"].as_u64(), Some(2));
+    let paired = (report["points"].as_array().unwrap().iter())
+        .find(|p| p["label"] == "uniform-0")
+        .and_then(|p| p["paired_mse"].as_f64())
+        .expect("a paired MSE beside the converged one");
+    assert!(
+        coarse > 0.0 && coarse < 0.9 * paired,
+        "uniform-0: converged {coarse}, paired {paired}"
+    );
+    for p in report["points"].as_array().unwrap() {
+        assert!(p["paired_mse"].as_f64().is_some(), "{}", p["label"]);
+    }
     // Every point (each differs from the grid, uniform-0 and uniform-top above) says how
     // noise-like its error is: a correlation.
     for p in report["points"].as_array().unwrap() {

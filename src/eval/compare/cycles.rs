@@ -19,10 +19,11 @@ use super::{
     plan_key, point_of, scene_has_terrain, uniform_key, CompareSettings, ImageSink, SweepPoints,
 };
 use crate::eval::cycles::{Adaptive, Cycles, CyclesRender};
-use crate::eval::{image_error, mse, Referee, Sampling, SeedNoise};
+use crate::eval::{converged_mse, image_error, mse, psnr, Referee, Sampling, SeedNoise};
 use crate::lod::Plan;
 use crate::scene::Scene;
 use anyhow::Result;
+use std::ops::Range;
 use std::path::Path;
 use std::rc::Rc;
 
@@ -64,19 +65,29 @@ pub(super) fn compare_in_cycles(
     // a budget that keeps the plan) share one render: Cycles takes seconds to minutes a frame.
     let mut made: Vec<(RenderKey, Rc<CyclesRender>)> = Vec::new();
     let mut hits = 0;
-    let mut render = |label: &str, plan: &Plan, seed: u32, adaptive: Option<&Adaptive>| {
+    // Each of `seeds`, in order.
+    let mut render = |label: &str, plan: &Plan, seeds: Range<u32>, adaptive: Option<&Adaptive>| {
         let dicing = adaptive.map(|a| a.dicing_rate.to_bits());
-        let key = (sizes_of(plan), plan_key(scene, plan), seed, dicing);
-        if let Some((_, done)) = made.iter().find(|(k, _)| *k == key) {
-            hits += 1;
-            return Ok(done.clone());
-        }
-        progress.set_message(format!("{label} in Cycles"));
-        let dir = work.join(format!("{}-{label}", made.len() + 1));
-        let done = Rc::new(cycles.render_plan(scene, plan, &dir, seed, adaptive)?);
-        made.push((key, done.clone()));
-        anyhow::Ok(done)
+        let content = (sizes_of(plan), plan_key(scene, plan));
+        seeds
+            .map(|seed| {
+                let key = (content.0.clone(), content.1.clone(), seed, dicing);
+                if let Some((_, done)) = made.iter().find(|(k, _)| *k == key) {
+                    hits += 1;
+                    return Ok(done.clone());
+                }
+                progress.set_message(match seed {
+                    0 => format!("{label} in Cycles"),
+                    _ => format!("{label} in Cycles, seed {seed}"),
+                });
+                let dir = work.join(format!("{}-{label}", made.len() + 1));
+                let done = Rc::new(cycles.render_plan(scene, plan, &dir, seed, adaptive)?);
+                made.push((key, done.clone()));
+                anyhow::Ok(done)
+            })
+            .collect::<Result<Vec<_>>>()
     };
+    let seeds = 0..settings.cycles_seeds;
     // The converged surface, as in lodplan's renderer ([`ReferenceTerrain`]): each terrain's
     // texel grid, baked and rendered like every point.
     let reference_terrain = ReferenceTerrain::choose(scene, settings, &plans);
@@ -84,8 +95,9 @@ pub(super) fn compare_in_cycles(
         ReferenceTerrain::TexelGrid(k) => base.with_texel_grid(scene, &reference_sizes, k),
         ReferenceTerrain::Uniform => uniform(&reference_sizes, top),
     };
-    let reference = render("reference", &reference_plan, 0, None)?;
-    let second_seed = render("reference-seed-1", &reference_plan, 1, None)?;
+    // At every seed the points are, and at least at two: their difference is the noise floor.
+    let references = render("reference", &reference_plan, 0..seeds.end.max(2), None)?;
+    let (reference, second_seed) = (&references[0], &references[1]);
     let noise_floor_mse = mse(&reference.image, &second_seed.image);
     save("reference", &reference.image)?;
     save("reference-seed-1", &second_seed.image)?;
@@ -96,7 +108,7 @@ pub(super) fn compare_in_cycles(
             let half = base.with_texel_grid(scene, &reference_sizes, k / 2);
             Some(mse(
                 &reference.image,
-                &render("reference-half", &half, 0, None)?.image,
+                &render("reference-half", &half, 0..1, None)?[0].image,
             ))
         }
         _ => None,
@@ -120,34 +132,50 @@ pub(super) fn compare_in_cycles(
         vec![(reference_key, sweep.geometry_scores(&reference_meshes))];
     // The reference's noise between its seeds, made once: each point's error is held against it.
     let seed_noise = SeedNoise::new(&reference.image, &second_seed.image);
-    let mut measure = |label: String, plan: &Plan, key, rendered: &CyclesRender| -> Result<Point> {
-        let (error, difference) = image_error(&reference.image, &rendered.image)?;
-        save(&label, &rendered.image)?;
-        save(&format!("{label}.diff"), &difference)?;
-        let scores = match scored.iter().find(|(k, _)| *k == key) {
-            Some(&(_, scores)) => scores,
-            None => {
-                let scores = sweep.geometry_scores(&terrain_meshes(scene, &key)?);
-                scored.push((key, scores));
-                scores
-            }
-        };
-        let mut point = point_of(label, scores, error, rendered.render_ms);
-        point.peak_memory_mb = Some(rendered.peak_memory_mb);
-        point.noise_correlation = seed_noise
-            .as_ref()
-            .and_then(|n| n.correlation(&rendered.image));
-        point.texture_bytes = rendered.manifest.gltf_texture_bytes();
-        point.bake_ms = rendered.bake_ms;
-        point.prepass_ms = plan.prepass.millis;
-        Ok(point)
+    // A point's error at the sweep's seeds, each against the reference at the same seed.
+    let error_at_seeds = |rendered: &[Rc<CyclesRender>]| {
+        let pairs: Vec<_> = (references.iter().zip(rendered))
+            .map(|(r, p)| (&r.image, &p.image))
+            .collect();
+        converged_mse(&pairs)
     };
+    let several_seeds = seeds.len() > 1;
+    let mut measure =
+        |label: String, plan: &Plan, key, renders: &[Rc<CyclesRender>]| -> Result<Point> {
+            let rendered = &renders[0];
+            let (error, difference) = image_error(&reference.image, &rendered.image)?;
+            save(&label, &rendered.image)?;
+            save(&format!("{label}.diff"), &difference)?;
+            let scores = match scored.iter().find(|(k, _)| *k == key) {
+                Some(&(_, scores)) => scores,
+                None => {
+                    let scores = sweep.geometry_scores(&terrain_meshes(scene, &key)?);
+                    scored.push((key, scores));
+                    scores
+                }
+            };
+            let mut point = point_of(label, scores, error, rendered.render_ms);
+            if several_seeds {
+                point.paired_mse = Some(point.mse);
+                point.mse = error_at_seeds(renders);
+                point.geometry_mse = point.mse;
+                point.psnr = psnr(point.mse);
+            }
+            point.peak_memory_mb = Some(rendered.peak_memory_mb);
+            point.noise_correlation = seed_noise
+                .as_ref()
+                .and_then(|n| n.correlation(&rendered.image));
+            point.texture_bytes = rendered.manifest.gltf_texture_bytes();
+            point.bake_ms = rendered.bake_ms;
+            point.prepass_ms = plan.prepass.millis;
+            Ok(point)
+        };
 
     let mut points = Vec::new();
     for level in 0..=uniform_levels {
         let label = format!("uniform-{level}");
         let plan = uniform(&reference_sizes, level);
-        let rendered = render(&label, &plan, 0, None)?;
+        let rendered = render(&label, &plan, seeds.clone(), None)?;
         let mut point = measure(label, &plan, uniform_key(scene, level), &rendered)?;
         point.level = Some(level);
         point.prepass_ms = 0.0;
@@ -159,15 +187,20 @@ pub(super) fn compare_in_cycles(
             Some(pe) => format!("{}-{pe}", series.name()),
             None => series.name().to_string(),
         };
-        let rendered = render(&label, plan, 0, None)?;
+        let rendered = render(&label, plan, seeds.clone(), None)?;
         let mut point = measure(label.clone(), plan, plan_key(scene, plan), &rendered)?;
         point.series = *series;
         point.pixel_error = *pe;
         // With a terrain, the same meshes with the reference textures too: geometry alone.
         if has_terrain {
             let geometry_only = plan.with_content(scene, &reference_sizes, None);
-            let alone = render(&format!("{label}-geometry"), &geometry_only, 0, None)?;
-            point.geometry_mse = mse(&reference.image, &alone.image);
+            let alone = render(
+                &format!("{label}-geometry"),
+                &geometry_only,
+                seeds.clone(),
+                None,
+            )?;
+            point.geometry_mse = error_at_seeds(&alone);
         }
         points.push(point);
         progress.inc(1);
@@ -176,10 +209,13 @@ pub(super) fn compare_in_cycles(
     // paired measurement (point and reference at one seed) moves with the seed.
     let paired_repeat = match (plans.first(), points.get(uniform_levels as usize + 1)) {
         (Some((_, _, plan)), Some(first)) => {
-            let again = render(&format!("{}-seed-1", first.label), plan, 1, None)?;
+            let again = &render(&format!("{}-seed-1", first.label), plan, 1..2, None)?[0];
             Some(PairedRepeat {
                 point: first.label.clone(),
-                mse: [first.mse, mse(&second_seed.image, &again.image)],
+                mse: [
+                    first.paired_mse.unwrap_or(first.mse),
+                    mse(&second_seed.image, &again.image),
+                ],
             })
         }
         _ => None,
@@ -187,7 +223,7 @@ pub(super) fn compare_in_cycles(
     for &tolerance in &tin_tolerances {
         let plan = super::peers::tin_plan(base, scene, &reference_sizes, tolerance);
         let label = super::peers::tin_label(tolerance);
-        let rendered = render(&label, &plan, 0, None)?;
+        let rendered = render(&label, &plan, seeds.clone(), None)?;
         let mut point = measure(label, &plan, plan_key(scene, &plan), &rendered)?;
         point.series = SeriesKind::Tin;
         point.tolerance = Some(tolerance);
@@ -202,7 +238,7 @@ pub(super) fn compare_in_cycles(
         let adaptive = Adaptive::of(scene, rate)?;
         let plan = uniform(&reference_sizes, 0);
         let label = format!("{}-{rate}", SeriesKind::CyclesAdaptive.name());
-        let rendered = render(&label, &plan, 0, Some(&adaptive))?;
+        let rendered = render(&label, &plan, seeds.clone(), Some(&adaptive))?;
         let mut point = measure(label, &plan, uniform_key(scene, 0), &rendered)?;
         point.series = SeriesKind::CyclesAdaptive;
         point.dicing_rate = Some(rate);
@@ -219,7 +255,7 @@ pub(super) fn compare_in_cycles(
                 uniform_key(scene, *level),
             ),
         };
-        let rendered = render(&label, &plan, 0, None)?;
+        let rendered = render(&label, &plan, seeds.clone(), None)?;
         let mut point = measure(label, &plan, key, &rendered)?;
         point.series = candidate.series;
         point.budget_mb = Some(candidate.budget_mb);
@@ -228,12 +264,15 @@ pub(super) fn compare_in_cycles(
         points.push(point);
         progress.inc(1);
     }
-    // Each distinct bake is rendered once (the seed-1 renders of the reference and of the
-    // paired repeat, and the half grid, not counted, as the sweep does not count its reference).
-    let repeats = 2 + paired_repeat.is_some() as usize + half_grid_mse.is_some() as usize;
+    // Each distinct bake is rendered once at each seed (the reference's renders, the half
+    // grid's and the paired repeat's not counted, as the sweep does not count its reference;
+    // at several seeds the repeat is the first plan's seed-1 render, a hit not counted either).
+    let repeat_made = paired_repeat.is_some() && !several_seeds;
+    let repeat_hit = paired_repeat.is_some() && several_seeds;
+    let repeats = references.len() + repeat_made as usize + half_grid_mse.is_some() as usize;
     let reuse = Reuse {
         renders: made.len().saturating_sub(repeats),
-        render_hits: hits,
+        render_hits: hits - repeat_hit as usize,
         ..Reuse::default()
     };
     Ok(Comparison {
@@ -251,6 +290,7 @@ pub(super) fn compare_in_cycles(
             referee: Referee::Cycles,
             supersample: 1,
             samples: Some(cycles.samples),
+            seeds: several_seeds.then_some(seeds.end),
             noise_floor_mse: Some(noise_floor_mse),
             paired_repeat,
             camera: format!("{:?} -> {:?}", camera.eye, camera.target),

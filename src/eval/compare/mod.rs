@@ -57,6 +57,9 @@ pub struct CompareSettings {
     pub supersample: Option<u32>,
     /// Samples per pixel of the Cycles referee.
     pub cycles_samples: u32,
+    /// Seeds the Cycles referee renders every point and the reference at; from 2, each
+    /// point's error is the converged one estimated from them ([`crate::eval::converged_mse`]).
+    pub cycles_seeds: u32,
     /// The Cycles referee shades normal-mapped terrains with their true normals
     /// ([`super::cycles::Cycles::true_normals`]).
     pub cycles_true_normals: bool,
@@ -97,6 +100,9 @@ pub fn compare(
         }
         Some(_) if settings.cycles_true_normals => {
             bail!("--true-normals shades terrains in Cycles: it needs --referee cycles")
+        }
+        Some(_) if settings.cycles_seeds != 1 => {
+            bail!("--seeds averages out Cycles' noise: it needs --referee cycles (lodplan's referees have none)")
         }
         Some(sampling) => Judge::Lodplan(sampling),
         None => {
@@ -387,6 +393,7 @@ fn in_lodplans_renderer(
             referee: settings.referee,
             supersample: sampling.rays,
             samples: None,
+            seeds: None,
             noise_floor_mse: None,
             paired_repeat: None,
             camera: format!("{:?} -> {:?}", camera.eye, camera.target),
@@ -426,6 +433,7 @@ fn point_of(label: String, scores: GeometryScores, error: ImageError, render_ms:
         dicing_rate: None,
         peak_memory_mb: None,
         noise_correlation: None,
+        paired_mse: None,
         label,
         geometry_bytes: scores.geometry_bytes,
         texture_bytes: 0,

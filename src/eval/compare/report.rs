@@ -119,8 +119,14 @@ pub struct Point {
     pub bake_ms: f64,
     /// Time to render its image.
     pub render_ms: f64,
-    /// Mean squared error of its image against the reference (8-bit units).
+    /// Mean squared error of its image against the reference (8-bit units). With the Cycles
+    /// referee at several seeds (`reference.seeds`), the converged images' error estimated
+    /// from them ([`crate::eval::converged_mse`]), and `paired_mse` the seed-0 pair's.
     pub mse: f64,
+    /// The Cycles referee at several seeds: the MSE of this point and the reference at seed 0
+    /// alone, Cycles' noise where their samples part ways included (what `mse` is at one seed).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub paired_mse: Option<f64>,
     /// MSE of this point's geometry rendered with the reference textures, so that it measures
     /// the geometry alone (for uniform points, which use those textures, `mse` itself).
     pub geometry_mse: f64,
@@ -202,6 +208,11 @@ pub struct Reference {
     /// Samples per pixel of every render (the Cycles referee).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub samples: Option<u32>,
+    /// Seeds every point and the reference were rendered at (the Cycles referee with
+    /// `--seeds`, 2 or more): each point's `mse` and `geometry_mse` are then the converged
+    /// error estimated from them. Absent: one seed, the paired error.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub seeds: Option<u32>,
     /// MSE between two renders of the reference with different seeds (the Cycles referee):
     /// differences below it are the referee's noise, not measurements. Absent for lodplan's
     /// referees, which are deterministic (0).
@@ -490,6 +501,7 @@ mod tests {
             dicing_rate: None,
             peak_memory_mb: None,
             noise_correlation: None,
+            paired_mse: None,
             label: format!("{}-{level:?}", series.name()),
             geometry_bytes,
             texture_bytes: 100,
