@@ -101,7 +101,14 @@ fn figure(s: &mut String, dir: &Path, label: &str, caption: &str, with_diff: boo
 
 /// Every point as a table row.
 fn table(s: &mut String, c: &Comparison) {
-    s.push_str("<table><tr><th>series</th><th>setting</th><th>triangles</th><th>geometry MB</th><th>texture MB</th><th>MSE</th><th>FLIP</th><th>Hausdorff</th></tr>\n");
+    let mse = match c.reference.seeds {
+        Some(n) => format!("MSE, converged from {n} seeds"),
+        None => "MSE".to_string(),
+    };
+    let _ = writeln!(
+        s,
+        "<table><tr><th>series</th><th>setting</th><th>triangles</th><th>geometry MB</th><th>texture MB</th><th>{mse}</th><th>FLIP</th><th>Hausdorff</th></tr>"
+    );
     for p in &c.points {
         let _ = writeln!(
             s,
