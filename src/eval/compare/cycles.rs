@@ -68,10 +68,10 @@ pub(super) fn compare_in_cycles(
     // Each of `seeds`, in order.
     let mut render = |label: &str, plan: &Plan, seeds: Range<u32>, adaptive: Option<&Adaptive>| {
         let dicing = adaptive.map(|a| a.dicing_rate.to_bits());
-        let content = (sizes_of(plan), plan_key(scene, plan));
+        let (sizes, meshes) = (sizes_of(plan), plan_key(scene, plan));
         seeds
             .map(|seed| {
-                let key = (content.0.clone(), content.1.clone(), seed, dicing);
+                let key = (sizes.clone(), meshes.clone(), seed, dicing);
                 if let Some((_, done)) = made.iter().find(|(k, _)| *k == key) {
                     hits += 1;
                     return Ok(done.clone());
