@@ -500,31 +500,25 @@ fn the_plan_needs_a_fraction_of_the_view_independent_tins_geometry() {
         "{md}"
     );
 
-    let refused = compare(
-        &scene,
-        &dir.path().join("adaptive"),
+    // What only Cycles can do is refused for lodplan's referee, before any planning, naming
+    // the option and the referee it needs: Cycles' own subdivision, true-normal shading, and
+    // several seeds (lodplan's referees are deterministic: no noise to cancel).
+    let refused_without_cycles = |name: &str, args: &[&str], option: &str| {
+        let out = dir.path().join(name);
+        let refused = compare(&scene, &out, args);
+        assert!(!refused.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(
+            stderr.contains(option) && stderr.contains("--referee cycles"),
+            "{args:?}: {stderr}"
+        );
+        assert!(!out.exists(), "{args:?}: nothing written");
+    };
+    refused_without_cycles(
+        "adaptive",
         &["--peers", "cycles-adaptive"],
+        "cycles-adaptive",
     );
-    assert!(!refused.status.success());
-    let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(stderr.contains("--referee cycles"), "{stderr}");
-    assert!(!dir.path().join("adaptive").exists(), "nothing written");
-    // True-normal shading is the Cycles referee's: refused for lodplan's, before any planning.
-    let refused = compare(&scene, &dir.path().join("normals"), &["--true-normals"]);
-    assert!(!refused.status.success());
-    let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(
-        stderr.contains("--true-normals") && stderr.contains("--referee cycles"),
-        "{stderr}"
-    );
-    assert!(!dir.path().join("normals").exists(), "nothing written");
-    // So are several seeds: lodplan's referees are deterministic, with no noise to cancel.
-    let refused = compare(&scene, &dir.path().join("seeds"), &["--seeds", "2"]);
-    assert!(!refused.status.success());
-    let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(
-        stderr.contains("--seeds") && stderr.contains("--referee cycles"),
-        "{stderr}"
-    );
-    assert!(!dir.path().join("seeds").exists(), "nothing written");
+    refused_without_cycles("normals", &["--true-normals"], "--true-normals");
+    refused_without_cycles("seeds", &["--seeds", "2"], "--seeds");
 }
