@@ -148,9 +148,11 @@ pub struct Point {
 
 impl Point {
     /// A uniform point measured against the reference, not a uniform reference's own point
-    /// (scored against itself, MSE 0): what plans are compared with.
+    /// (scored against itself, MSE 0): what plans are compared with. Told by the seed-0 pair
+    /// where there is one: a converged estimate may floor at 0 for a level that is not the
+    /// reference, and that level must stay a peer.
     pub fn is_measured_uniform(&self) -> bool {
-        self.series == SeriesKind::Uniform && self.mse > 0.0
+        self.series == SeriesKind::Uniform && self.paired_mse.unwrap_or(self.mse) > 0.0
     }
 
     /// Geometry plus texture bytes.
@@ -518,6 +520,21 @@ mod tests {
             budget_mb: None,
             predicted_error: None,
         }
+    }
+
+    #[test]
+    fn a_uniform_level_estimated_at_zero_stays_a_peer_and_the_reference_does_not() {
+        let estimated_zero = Point {
+            paired_mse: Some(0.05),
+            ..point(SeriesKind::Uniform, Some(7), 1000, 0.0)
+        };
+        assert!(estimated_zero.is_measured_uniform());
+        let own = Point {
+            paired_mse: Some(0.0),
+            ..point(SeriesKind::Uniform, Some(7), 1000, 0.0)
+        };
+        assert!(!own.is_measured_uniform());
+        assert!(!point(SeriesKind::Uniform, Some(7), 1000, 0.0).is_measured_uniform());
     }
 
     #[test]
